@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.18)
+project(fwmav_swarm LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+# Eigen comes from PyPI's cmeel-eigen: its headers live under site-packages/cmeel.prefix.
+find_package(Python COMPONENTS Interpreter Development.Module QUIET)
+if(Python_Interpreter_FOUND)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -c "import cmeel, os; print(cmeel.__path__[0] + '.prefix')"
+                  OUTPUT_VARIABLE _cmeel_prefix OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -c "import sysconfig, os; print(os.path.join(sysconfig.get_paths()['purelib'], 'cmeel.prefix'))"
+                  OUTPUT_VARIABLE _cmeel_prefix2 OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  list(APPEND CMAKE_PREFIX_PATH "${_cmeel_prefix}" "${_cmeel_prefix2}")
+endif()
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP)
+
+add_library(fwmav_core STATIC cpp/src/dynamics.cpp cpp/src/engine.cpp cpp/src/thermal.cpp)
+target_include_directories(fwmav_core PUBLIC cpp/include)
+target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
+target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(fwmav_core PUBLIC OpenMP::OpenMP_CXX)
+endif()
+
+option(FWMAV_BUILD_PYTHON "Build the Python extension" ON)
+if(FWMAV_BUILD_PYTHON AND SKBUILD)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_engine cpp/bindings/module.cpp)
+  target_link_libraries(_engine PRIVATE fwmav_core)
+  install(TARGETS _engine DESTINATION fwmav_swarm)
+endif()
+
+option(FWMAV_BUILD_TESTS "Build the C++ tests (needs doctest)" OFF)
+if(FWMAV_BUILD_TESTS)
+  enable_testing()
+  find_package(doctest REQUIRED)
+  add_executable(fwmav_tests cpp/tests/test_main.cpp cpp/tests/test_aero_thermal.cpp cpp/tests/test_dynamics.cpp)
+  target_link_libraries(fwmav_tests PRIVATE fwmav_core doctest::doctest)
+  include(doctest)
+  doctest_discover_tests(fwmav_tests)
+endif()

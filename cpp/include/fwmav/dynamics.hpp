@@ -1,0 +1,64 @@
+// Equations of motion of one vehicle: body (6 DOF), two wings (flap theta, passive pitch phi),
+// two resonant actuators and their thermal nodes. Kane's method over generalized speeds
+// u = [v_body(3), omega_body(3), thetadot_L, phidot_L, thetadot_R, phidot_R]; see docs/model.md.
+#pragma once
+#include "fwmav/params.hpp"
+
+namespace fwmav {
+
+// Layout of the per-vehicle continuous state vector.
+namespace sx {
+constexpr int kPos = 0;      // world position of the body-frame origin [m] (3)
+constexpr int kQuat = 3;     // attitude quaternion w, x, y, z (body -> world) (4)
+constexpr int kVel = 7;      // velocity of the origin in body coordinates [m/s] (3)
+constexpr int kOmega = 10;   // angular velocity in body coordinates [rad/s] (3)
+constexpr int kTheta = 13;   // flap angle L, R [rad]
+constexpr int kPhi = 15;     // pitch angle L, R [rad]
+constexpr int kThetaDot = 17;
+constexpr int kPhiDot = 19;
+constexpr int kTw = 21;      // winding temperature L, R [°C]
+constexpr int kTc = 23;      // case temperature L, R [°C]
+constexpr int kOmegaEff = 25;  // filtered |thetadot| (effective speed) L, R [rpm]
+constexpr int kDrivePhase = 27;  // drive oscillator phase L, R [rad]
+constexpr int kHeave = 29;   // vertical wing heave (stroke-plane compliance) L, R [m]
+constexpr int kHeaveDot = 31;
+constexpr int kN = 33;
+}  // namespace sx
+
+// Drive command of one vehicle (held constant over a call to step()).
+struct Drive {
+  int raw = 0;                           // 0: sinusoidal driver input (eq. 6.1), 1: raw motor volts
+  double vpp[2] = {0, 0};                // driver input peak-to-peak [V]
+  double vb[2] = {2.5, 2.5};             // driver input bias [V] (2.5 = zero output)
+  double freq[2] = {23, 23};             // [Hz]
+  double phase[2] = {0, 0};              // phase offset [rad], wing coordinates
+  double v_raw[2] = {0, 0};              // motor voltage in raw mode [V]
+  double wind[3] = {0, 0, 0};            // world-frame wind [m/s]
+};
+
+// Instantaneous outputs of one derivative evaluation.
+struct Outputs {
+  double voltage[2];       // motor terminal voltage [V]
+  double current[2];       // motor current [A]
+  double p_elec[2];        // electrical power V*I [W]
+  double p_aero;           // aerodynamic power delivered to the air by both wings [W]
+  double lc_force[3];      // bench: force the vehicle applies to the load cell, tared [N]
+  double lc_torque[3];     // bench: torque about the body origin, tared [N m]
+  double wing_force[6];    // aerodynamic force per wing in body frame (L xyz, R xyz) [N]
+  double motor_torque[2];  // actuator torque at the output, eq. 2.4 without inertia [N m]
+  int contact;             // any ground contact point penetrating
+  double contact_speed;    // max normal approach speed of penetrating points [m/s]
+  int stopper;             // a wing in stopper contact
+};
+
+// Wing kinematics imposed in Mode::Prescribed at time t: angles, rates, accelerations.
+void prescribed_kinematics(const VehicleParams& p, double t, double th[3], double ph[3]);
+
+// State derivative dx = f(t, x) and outputs. wake_t_rev: time of each wing's last stroke reversal.
+void derivative(const VehicleParams& p, const Drive& d, double t, const double* x,
+                const double wake_t_rev[2], double* dx, Outputs& out);
+
+// Total mechanical energy (kinetic incl. rotor, springs, flexure, stoppers, gravity) [J].
+double mechanical_energy(const VehicleParams& p, const double* x);
+
+}  // namespace fwmav

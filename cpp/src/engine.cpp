@@ -1,0 +1,285 @@
+#include "fwmav/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace fwmav {
+namespace {
+
+void check_params(const VehicleParams& p, int i) {
+  auto bad = [&](const std::string& what) {
+    throw std::invalid_argument("vehicle " + std::to_string(i) + ": " + what);
+  };
+  if (p.n_strips < 1 || p.n_strips > kMaxStrips) bad("n_strips must be in [1, 32]");
+  if ((int)p.strip_r.size() != p.n_strips || (int)p.strip_chord.size() != p.n_strips ||
+      (int)p.strip_dr.size() != p.n_strips)
+    bad("strip_r, strip_chord and strip_dr must each have n_strips entries");
+  if (p.n_damper_plates < 0 || p.n_damper_plates > kMaxDamperPlates) bad("n_damper_plates must be in [0, 8]");
+  if ((int)p.damper_center.size() != 3 * p.n_damper_plates || (int)p.damper_normal.size() != 3 * p.n_damper_plates ||
+      (int)p.damper_area.size() != p.n_damper_plates)
+    bad("damper arrays must match n_damper_plates");
+  if (p.n_contacts < 0 || p.n_contacts > kMaxContacts) bad("n_contacts must be in [0, 8]");
+  if ((int)p.contact_points.size() != 3 * p.n_contacts) bad("contact_points must have 3*n_contacts entries");
+  if (p.mode < 0 || p.mode > 2) bad("mode must be 0 (free), 1 (bench) or 2 (prescribed)");
+  if (!(p.R0 > 0) || !(p.C1 > 0) || !(p.C23 > 0) || !(p.R4 > 0) || !(p.omega_filter_tau > 0))
+    bad("R0, C1, C23, R4 and omega_filter_tau must be positive");
+  if (p.mode == 0 && !(p.body_mass > 0)) bad("body_mass must be positive in free flight");
+}
+
+}  // namespace
+
+Engine::Engine(std::vector<VehicleParams> params, double dt) : n_((int)params.size()), dt_(dt), params_(std::move(params)) {
+  if (n_ < 1) throw std::invalid_argument("an engine needs at least one vehicle");
+  set_dt(dt);
+  for (int i = 0; i < n_; ++i) check_params(params_[i], i);
+  auto z = [&](std::vector<double>& v, int k) { v.assign((size_t)n_ * k, 0.0); };
+  z(time, 1); z(pos, 3); z(quat, 4); z(vel, 3); z(omega, 3);
+  z(theta, 2); z(phi, 2); z(theta_dot, 2); z(phi_dot, 2); z(T_w, 2); z(T_c, 2);
+  z(omega_eff, 2); z(drive_phase, 2); z(heave, 2); z(heave_dot, 2); z(wake_t_rev, 2);
+  z(voltage, 2); z(current, 2); z(p_elec, 2); z(motor_torque, 2); z(p_aero, 1);
+  z(lc_force, 3); z(lc_torque, 3); z(wing_force, 6);
+  z(acc_time, 1); z(acc_lc_force, 3); z(acc_lc_torque, 3); z(acc_wing_force, 6);
+  z(acc_p_elec, 2); z(acc_current_sq, 2); z(acc_abs_theta_dot, 2); z(acc_p_aero, 1);
+  events.assign(n_, 0);
+  active.assign(n_, 1);
+  drive_.assign(n_, Drive{});
+  const double origin[3] = {0, 0, 0};
+  for (int i = 0; i < n_; ++i) reset_vehicle(i, origin);
+}
+
+void Engine::set_dt(double dt) {
+  if (!(dt > 0) || !(dt <= 0.01)) throw std::invalid_argument("dt must be in (0, 0.01] s");
+  dt_ = dt;
+}
+
+void Engine::set_params(int i, const VehicleParams& p) {
+  if (i < 0 || i >= n_) throw std::out_of_range("vehicle index out of range");
+  check_params(p, i);
+  params_[i] = p;
+}
+
+void Engine::reset_vehicle(int i, const double p0[3]) {
+  if (i < 0 || i >= n_) throw std::out_of_range("vehicle index out of range");
+  double x[sx::kN] = {0};
+  x[sx::kPos] = p0[0]; x[sx::kPos + 1] = p0[1]; x[sx::kPos + 2] = p0[2];
+  x[sx::kQuat] = 1.0;
+  const VehicleParams& p = params_[i];
+  for (int m = 0; m < 2; ++m) { x[sx::kTw + m] = p.T_amb; x[sx::kTc + m] = p.T_amb; }
+  if (p.mode == static_cast<int>(Mode::Prescribed)) {
+    double th[3], ph[3];
+    prescribed_kinematics(p, 0.0, th, ph);
+    for (int m = 0; m < 2; ++m) {
+      x[sx::kTheta + m] = th[0]; x[sx::kThetaDot + m] = th[1];
+      x[sx::kPhi + m] = ph[0]; x[sx::kPhiDot + m] = ph[1];
+    }
+  }
+  scatter(i, x);
+  time[i] = 0.0;
+  wake_t_rev[2 * i] = wake_t_rev[2 * i + 1] = -1e9;
+  events[i] = 0;
+  active[i] = 1;
+}
+
+void Engine::gather(int i, double* x) const {
+  for (int j = 0; j < 3; ++j) { x[sx::kPos + j] = pos[3 * i + j]; x[sx::kVel + j] = vel[3 * i + j]; x[sx::kOmega + j] = omega[3 * i + j]; }
+  for (int j = 0; j < 4; ++j) x[sx::kQuat + j] = quat[4 * i + j];
+  for (int m = 0; m < 2; ++m) {
+    const int k = 2 * i + m;
+    x[sx::kTheta + m] = theta[k]; x[sx::kPhi + m] = phi[k];
+    x[sx::kThetaDot + m] = theta_dot[k]; x[sx::kPhiDot + m] = phi_dot[k];
+    x[sx::kTw + m] = T_w[k]; x[sx::kTc + m] = T_c[k]; x[sx::kOmegaEff + m] = omega_eff[k];
+    x[sx::kDrivePhase + m] = drive_phase[k]; x[sx::kHeave + m] = heave[k]; x[sx::kHeaveDot + m] = heave_dot[k];
+  }
+}
+
+void Engine::scatter(int i, const double* x) {
+  for (int j = 0; j < 3; ++j) { pos[3 * i + j] = x[sx::kPos + j]; vel[3 * i + j] = x[sx::kVel + j]; omega[3 * i + j] = x[sx::kOmega + j]; }
+  for (int j = 0; j < 4; ++j) quat[4 * i + j] = x[sx::kQuat + j];
+  for (int m = 0; m < 2; ++m) {
+    const int k = 2 * i + m;
+    theta[k] = x[sx::kTheta + m]; phi[k] = x[sx::kPhi + m];
+    theta_dot[k] = x[sx::kThetaDot + m]; phi_dot[k] = x[sx::kPhiDot + m];
+    T_w[k] = x[sx::kTw + m]; T_c[k] = x[sx::kTc + m]; omega_eff[k] = x[sx::kOmegaEff + m];
+    drive_phase[k] = x[sx::kDrivePhase + m]; heave[k] = x[sx::kHeave + m]; heave_dot[k] = x[sx::kHeaveDot + m];
+  }
+}
+
+namespace {
+bool state_ok(const double* x) {
+  for (int j = 0; j < sx::kN; ++j)
+    if (!std::isfinite(x[j])) return false;
+  for (int j = 0; j < 3; ++j) {
+    if (std::abs(x[sx::kVel + j]) > 1e3 || std::abs(x[sx::kOmega + j]) > 1e5 || std::abs(x[sx::kPos + j]) > 1e6) return false;
+  }
+  for (int m = 0; m < 2; ++m) {
+    if (std::abs(x[sx::kThetaDot + m]) > 1e5 || std::abs(x[sx::kPhiDot + m]) > 1e6) return false;
+    if (std::abs(x[sx::kTheta + m]) > 100.0 || std::abs(x[sx::kPhi + m]) > 100.0) return false;
+    if (std::abs(x[sx::kTw + m]) > 1e4 || std::abs(x[sx::kTc + m]) > 1e4) return false;
+  }
+  return true;
+}
+
+// Adds w * outputs to the accumulators of vehicle i.
+struct Acc {
+  double lcf[3] = {0, 0, 0}, lct[3] = {0, 0, 0}, wf[6] = {0, 0, 0, 0, 0, 0};
+  double pe[2] = {0, 0}, i2[2] = {0, 0}, athd[2] = {0, 0}, pa = 0;
+  void add(const Outputs& o, const double* x, double w) {
+    for (int j = 0; j < 3; ++j) { lcf[j] += w * o.lc_force[j]; lct[j] += w * o.lc_torque[j]; }
+    for (int j = 0; j < 6; ++j) wf[j] += w * o.wing_force[j];
+    for (int m = 0; m < 2; ++m) {
+      pe[m] += w * o.p_elec[m];
+      i2[m] += w * o.current[m] * o.current[m];
+      athd[m] += w * std::abs(x[sx::kThetaDot + m]);
+    }
+    pa += w * o.p_aero;
+  }
+};
+}  // namespace
+
+void Engine::step_vehicle(int i, int k) {
+  if (!active[i]) return;
+  const VehicleParams& p = params_[i];
+  const Drive& d = drive_[i];
+  const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
+  const bool free = p.mode == static_cast<int>(Mode::Free);
+  double x[sx::kN], x0[sx::kN], xs[sx::kN], k1[sx::kN], k2[sx::kN], k3[sx::kN], k4[sx::kN];
+  gather(i, x);
+  double t = time[i];
+  double* trev = &wake_t_rev[2 * i];
+  const double h = dt_;
+  Outputs o1, o2, o3, o4;
+  Acc acc;
+  for (int s = 0; s < k; ++s) {
+    std::copy(x, x + sx::kN, x0);
+    derivative(p, d, t, x, trev, k1, o1);
+    for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k1[j];
+    derivative(p, d, t + 0.5 * h, xs, trev, k2, o2);
+    for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k2[j];
+    derivative(p, d, t + 0.5 * h, xs, trev, k3, o3);
+    for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + h * k3[j];
+    derivative(p, d, t + h, xs, trev, k4, o4);
+    for (int j = 0; j < sx::kN; ++j) x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    if (free) {
+      double nq = 0;
+      for (int j = 0; j < 4; ++j) nq += x[sx::kQuat + j] * x[sx::kQuat + j];
+      nq = 1.0 / std::sqrt(nq);
+      for (int j = 0; j < 4; ++j) x[sx::kQuat + j] *= nq;
+    }
+    if (presc) {
+      double th[3], ph[3];
+      prescribed_kinematics(p, t + h, th, ph);
+      for (int m = 0; m < 2; ++m) {
+        x[sx::kTheta + m] = th[0]; x[sx::kThetaDot + m] = th[1];
+        x[sx::kPhi + m] = ph[0]; x[sx::kPhiDot + m] = ph[1];
+      }
+    }
+    if (!state_ok(x)) {
+      std::copy(x0, x0 + sx::kN, x);
+      events[i] |= kEvDiverged;
+      active[i] = 0;
+      break;
+    }
+    acc.add(o1, x0, h / 6.0);
+    // RK4-weighted integral of the outputs over the step, each stage with its own state
+    {
+      double tmp[sx::kN];
+      for (int j = 0; j < sx::kN; ++j) tmp[j] = x0[j] + 0.5 * h * k1[j];
+      acc.add(o2, tmp, h / 3.0);
+      for (int j = 0; j < sx::kN; ++j) tmp[j] = x0[j] + 0.5 * h * k2[j];
+      acc.add(o3, tmp, h / 3.0);
+      acc.add(o4, xs, h / 6.0);
+    }
+    acc_time[i] += h;
+    // stroke reversal times (wake capture) and events
+    for (int m = 0; m < 2; ++m) {
+      if ((x0[sx::kThetaDot + m] > 0) != (x[sx::kThetaDot + m] > 0)) trev[m] = t + h;
+      if (x[sx::kTc + m] > p.case_limit_c) events[i] |= kEvCaseLimit;
+      if (x[sx::kTw + m] > p.winding_limit_c) events[i] |= kEvWindingLimit;
+    }
+    if (o1.stopper) events[i] |= kEvStopperHit;
+    if (free) {
+      if (o1.contact) {
+        if (!(events[i] & kEvGroundContact) && o1.contact_speed > p.crash_speed) events[i] |= kEvCrashed;
+        events[i] |= kEvGroundContact;
+        double sp = 0, sw = 0;
+        for (int j = 0; j < 3; ++j) { sp += x[sx::kVel + j] * x[sx::kVel + j]; sw += x[sx::kOmega + j] * x[sx::kOmega + j]; }
+        if (sp < 0.05 * 0.05 && sw < 0.5 * 0.5) events[i] |= kEvLanded; else events[i] &= ~kEvLanded;
+      } else {
+        events[i] &= ~(kEvGroundContact | kEvLanded);
+      }
+    }
+    t += h;
+  }
+  scatter(i, x);
+  time[i] = t;
+  for (int j = 0; j < 3; ++j) { acc_lc_force[3 * i + j] += acc.lcf[j]; acc_lc_torque[3 * i + j] += acc.lct[j]; }
+  for (int j = 0; j < 6; ++j) acc_wing_force[6 * i + j] += acc.wf[j];
+  for (int m = 0; m < 2; ++m) {
+    acc_p_elec[2 * i + m] += acc.pe[m];
+    acc_current_sq[2 * i + m] += acc.i2[m];
+    acc_abs_theta_dot[2 * i + m] += acc.athd[m];
+  }
+  acc_p_aero[i] += acc.pa;
+}
+
+void Engine::outputs_vehicle(int i) {
+  double x[sx::kN], dx[sx::kN];
+  gather(i, x);
+  Outputs o;
+  derivative(params_[i], drive_[i], time[i], x, &wake_t_rev[2 * i], dx, o);
+  for (int m = 0; m < 2; ++m) {
+    voltage[2 * i + m] = o.voltage[m];
+    current[2 * i + m] = o.current[m];
+    p_elec[2 * i + m] = o.p_elec[m];
+    motor_torque[2 * i + m] = o.motor_torque[m];
+  }
+  p_aero[i] = o.p_aero;
+  for (int j = 0; j < 3; ++j) { lc_force[3 * i + j] = o.lc_force[j]; lc_torque[3 * i + j] = o.lc_torque[j]; }
+  for (int j = 0; j < 6; ++j) wing_force[6 * i + j] = o.wing_force[j];
+}
+
+static int resolve_threads(int n_threads) {
+#ifdef _OPENMP
+  return n_threads > 0 ? n_threads : omp_get_num_procs();
+#else
+  (void)n_threads;
+  return 1;
+#endif
+}
+
+void Engine::step(int k, int n_threads) {
+  if (k < 0) throw std::invalid_argument("number of substeps must be >= 0");
+  const int nt = resolve_threads(n_threads);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int i = 0; i < n_; ++i) step_vehicle(i, k);
+  (void)nt;
+  compute_outputs(n_threads);
+}
+
+void Engine::compute_outputs(int n_threads) {
+  const int nt = resolve_threads(n_threads);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int i = 0; i < n_; ++i) outputs_vehicle(i);
+  (void)nt;
+}
+
+void Engine::reset_accumulators() {
+  for (auto* v : {&acc_time, &acc_lc_force, &acc_lc_torque, &acc_wing_force, &acc_p_elec,
+                  &acc_current_sq, &acc_abs_theta_dot, &acc_p_aero})
+    std::fill(v->begin(), v->end(), 0.0);
+}
+
+double Engine::energy(int i) const {
+  if (i < 0 || i >= n_) throw std::out_of_range("vehicle index out of range");
+  double x[sx::kN];
+  gather(i, x);
+  return mechanical_energy(params_[i], x);
+}
+
+}  // namespace fwmav

@@ -1,0 +1,8 @@
+"""fwmav-swarm: batched simulation of resonant, motor-driven flapping-wing micro air vehicles."""
+
+__version__ = "0.1.0"
+
+from .vehicle import Vehicle, VehicleFileError, beta_planform, wing_geometry  # noqa: E402
+from .swarm import DEFAULT_DT, EVENT_BITS, Swarm  # noqa: E402
+
+__all__ = ["Vehicle", "VehicleFileError", "Swarm", "DEFAULT_DT", "EVENT_BITS", "beta_planform", "wing_geometry"]

@@ -1,0 +1,94 @@
+"""The library of physical effects beyond the thesis's baseline model.
+
+Each effect is a named, parameterised term of the C++ engine (cpp/include/fwmav/params.hpp,
+enum Effect) that can be switched on or off per vehicle. Names are stable: the discrepancy
+workflow searches over them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class EffectParam:
+    name: str
+    unit: str
+    typical: float
+    range: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class EffectSpec:
+    name: str
+    index: int  # position in the engine's effect arrays
+    description: str
+    experiments: tuple[str, ...]
+    params: tuple[EffectParam, ...] = field(default_factory=tuple)
+
+    def as_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "description": self.description,
+            "experiments": list(self.experiments),
+            "params": [
+                {"name": p.name, "unit": p.unit, "typical": p.typical, "range": list(p.range)}
+                for p in self.params
+            ],
+        }
+
+
+EFFECTS: tuple[EffectSpec, ...] = (
+    EffectSpec("winding_temp_coeff", 0,
+               "Winding resistance rises with winding temperature, R = R0 (1 + alpha (T_w - T0)) (eq. 3.4): current, torque and lift fall as the motor heats.",
+               ("thermal", "bench", "hover"),
+               (EffectParam("alpha", "1/K", 3.42e-3, (0.0, 6e-3)),)),
+    EffectSpec("bushing_friction_heat", 1,
+               "Friction in the shaft bushing heats the case in proportion to the effective speed (sec. 3.6.3).",
+               ("thermal",),
+               (EffectParam("m", "W/rpm", 5e-6, (0.0, 5e-5)),)),
+    EffectSpec("speed_dependent_convection", 2,
+               "Forced convection in the air gap: R12 = 33.29 - slope * omega falls with speed (eq. 3.5).",
+               ("thermal",),
+               (EffectParam("slope", "K/W/rpm", 0.034, (0.0, 0.05)),)),
+    EffectSpec("spring_asymmetry", 3,
+               "The torsional spring is stiffer coiling than uncoiling: K = K_s (1 +- a/2) (sec. 5.2, Fig. 5.2: 22 % at 45 deg).",
+               ("bench", "proof_mass"),
+               (EffectParam("asymmetry", "-", 0.22, (0.0, 0.5)),)),
+    EffectSpec("spring_deflection_limit", 4,
+               "The spring stiffens past its deflection limit (about 132 deg pk-pk, sec. 5.2), so amplitude saturates.",
+               ("bench", "proof_mass"),
+               (EffectParam("theta_limit", "rad", 1.1519, (0.5, 1.6)),
+                EffectParam("gain", "-", 5.0, (0.0, 50.0)))),
+    EffectSpec("gearbox_wear", 5,
+               "Wear of the plastic gearbox lowers its efficiency, and lift by about 10-15 % over a set of experiments (sec. 4.6.6, 5.2).",
+               ("bench", "proof_mass", "hover"),
+               (EffectParam("wear", "-", 0.12, (0.0, 0.5)),)),
+    EffectSpec("stroke_plane_compliance", 6,
+               "Vertical compliance of the wing mount: lift pushes the wing up mid-stroke and it drops at reversal, an inertial lift dip (sec. 2.4, Fig. 2.7-2.10).",
+               ("bench",),
+               (EffectParam("natural_frequency", "Hz", 60.0, (20.0, 200.0)),
+                EffectParam("damping_ratio", "-", 0.2, (0.01, 1.0)))),
+    EffectSpec("twist_lift_factor", 7,
+               "3D twist of flexible wings scales the effective lift and drag coefficients (sec. 4.7.1, Table 4.6).",
+               ("bench", "hover"),
+               (EffectParam("lift_factor", "-", 1.353, (0.5, 2.0)),
+                EffectParam("drag_factor", "-", 1.0, (0.5, 2.0)))),
+    EffectSpec("wake_capture", 8,
+               "Wake capture after stroke reversal raises the translational force early in each half-stroke (neglected in sec. 2.3, up to 10 %).",
+               ("bench",),
+               (EffectParam("gain", "-", 0.1, (0.0, 0.5)),
+                EffectParam("decay", "period", 0.1, (0.01, 0.5)))),
+    EffectSpec("stopper_rebound", 9,
+               "The wing rebounds from its pitch stoppers instead of resting on them (sec. 2.4).",
+               ("bench",),
+               (EffectParam("restitution", "-", 0.4, (0.0, 0.95)),)),
+)
+
+BY_NAME = {e.name: e for e in EFFECTS}
+
+
+def get(name: str) -> EffectSpec:
+    try:
+        return BY_NAME[name]
+    except KeyError:
+        raise ValueError(f"unknown effect {name!r}; known effects: {', '.join(BY_NAME)}") from None
