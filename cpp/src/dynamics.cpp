@@ -258,12 +258,14 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   out.stopper = 0;
   for (int j = 0; j < 6; ++j) out.wing_force[j] = 0.0;
 
-  // ---- aerodynamics of the wings: blade elements over spanwise strips (eq. 2.8-2.11)
+  // ---- aerodynamics of the wings: blade elements over spanwise strips (eq. 2.8-2.11).
+  // Strip forces enter the generalized forces through the total force and the moment about the
+  // hinge; the added mass (eq. 2.11) is affine in the strip position, so it enters the mass matrix
+  // through a 3x3 moment matrix of the strips (docs/model.md, "Added mass").
   V3 wingF[2] = {V3::Zero(), V3::Zero()};
-  V10 Radd[2 * kMaxStrips];
-  double add_ma[2 * kMaxStrips], add_an0[2 * kMaxStrips];
-  int add_wing[2 * kMaxStrips];
-  int n_add = 0;
+  Eigen::Matrix<double, 10, 3> addB[2];
+  Eigen::Vector3d addE[2], addW1[2];
+  bool add_on[2] = {false, false};
   if (p.aero_on) {
     const double Crot = rotational_coefficient(p.x0_hat);
     const double Lf = ef.on[kTwistLiftFactor] ? ef.p0[kTwistLiftFactor] : 1.0;
@@ -280,53 +282,69 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
         const double tau = std::max(ef.p1[kWakeCapture] / f, 1e-6);
         wake += ef.p0[kWakeCapture] * std::exp(-std::max(t - wake_t_rev[i], 0.0) / tau);
       }
+      // air-relative velocity of the axis point at span r: v0 + r v1
+      const V3 v0 = k.v + k.om.cross(w.h) - k.windB;
+      const V3 v1 = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
+      const V3 wc = omw.cross(w.c);  // velocity per unit chordwise offset
+      V3 Ftot = V3::Zero(), Mh = V3::Zero();
+      double Wm[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
       for (int j = 0; j < p.n_strips; ++j) {
         const double r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
-        const V3 o = w.h + r * w.s;  // strip point on the pitch axis
-        // translational velocity of the strip relative to the air, without its spanwise part
-        V3 vrel = k.v + k.om.cross(o) + k.thd[i] * w.a.cross(r * w.s) - k.windB;
-        V3 vt = vrel - vrel.dot(w.s) * w.s;
+        const V3 vrel = v0 + r * v1;
+        const V3 vt = vrel - vrel.dot(w.s) * w.s;  // without the spanwise part
         const double Ut = vt.norm();
         const double zc = (p.cop_hat - p.x0_hat) * cj;
-        const V3 pcp = o + zc * w.c;
-        V3 F = V3::Zero();
+        const double zm = (0.5 - p.x0_hat) * cj;
         if (Ut > 1e-12) {
           const double vn = w.n.dot(vt), vc = w.c.dot(vt);
           const double alpha = std::atan2(std::abs(vn), std::abs(vc));
           const double CL = Lf * lift_coefficient(alpha), CD = Df * drag_coefficient(alpha);
-          const double zm = (0.5 - p.x0_hat) * cj;
-          const double U = Ut + k.phd[i] * zm * w.n.dot(vt) / Ut;  // eq. 2.9
+          const double U = Ut + k.phd[i] * zm * vn / Ut;  // eq. 2.9
           const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * wake;
-          F += -(vn >= 0 ? 1.0 : -1.0) * Ftr * w.n;                   // eq. 2.8, normal to the plate
-          F += -Crot * p.rho * Ut * k.phd[i] * cj * cj * dr * w.n;    // eq. 2.10
+          const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - Crot * p.rho * Ut * k.phd[i] * cj * cj * dr;  // eq. 2.8, 2.10
+          const V3 F = Fn * w.n;
+          const V3 dcp = r * w.s + zc * w.c;
+          Ftot += F;
+          Mh += dcp.cross(F);
+          out.p_aero -= F.dot(vrel + zc * wc);
         }
-        const J310 Jcp = point_jacobian(w, i, pcp, true);
-        Q.noalias() += Jcp.transpose() * F;
-        wingF[i] += F;
-        const V3 vcp = k.v + k.om.cross(pcp) + Om.cross(pcp - w.h) - k.windB;
-        out.p_aero -= F.dot(vcp);
-        // added mass at mid-chord, normal to the plate (eq. 2.11), enters the mass matrix
-        const double zm = (0.5 - p.x0_hat) * cj;
-        const V3 pm = o + zm * w.c;
-        const V3 dm = pm - w.h;
         const double ma = p.rho * kPi * cj * cj * dr / 4.0;
-        V10 R = V10::Zero();
-        R.segment<3>(0) = w.n;
-        R.segment<3>(3) = pm.cross(w.n);
-        R(6 + 2 * i) = w.n.dot(w.a.cross(dm));
-        R(7 + 2 * i) = w.n.dot(w.b.cross(dm));
-        const V3 vm = k.v + k.om.cross(pm) + Om.cross(dm) - k.windB;
-        const V3 am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pm)) + 2.0 * k.om.cross(Om.cross(dm)) +
-                       Omd0.cross(dm) + Om.cross(Om.cross(dm));
-        const double an0 = w.n.dot(am0) + omw.cross(w.n).dot(vm);
-        M.noalias() += ma * R * R.transpose();
-        h.noalias() += ma * an0 * R;
-        Radd[n_add] = R;
-        add_ma[n_add] = ma;
-        add_an0[n_add] = an0;
-        add_wing[n_add] = i;
-        ++n_add;
+        const double e[3] = {1.0, r, zm};
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) Wm[a][b] += ma * e[a] * e[b];
       }
+      Q.segment<3>(0) += Ftot;
+      Q.segment<3>(3) += w.h.cross(Ftot) + Mh;
+      Q(6 + 2 * i) += w.a.dot(Mh);
+      Q(7 + 2 * i) += w.b.dot(Mh);
+      wingF[i] = Ftot;
+      // added mass: row R_j = A0 + r_j A1 + z_j A2 of the normal velocity at the mid-chord point
+      Eigen::Matrix<double, 10, 3> B = Eigen::Matrix<double, 10, 3>::Zero();
+      B.block<3, 1>(0, 0) = w.n;
+      B.block<3, 1>(3, 0) = w.h.cross(w.n);
+      B.block<3, 1>(3, 1) = -w.sigma * w.c;
+      B(6 + 2 * i, 1) = w.n.dot(w.t);
+      B.block<3, 1>(3, 2) = w.b;
+      B(6 + 2 * i, 2) = w.n.dot(w.a.cross(w.c));
+      B(7 + 2 * i, 2) = 1.0;
+      // velocity part of the normal acceleration, affine in the point offset d: e0 + r e1 + z e2
+      auto an0 = [&](const V3& dd) {
+        const V3 pp = w.h + dd;
+        const V3 am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pp)) + 2.0 * k.om.cross(Om.cross(dd)) +
+                       Omd0.cross(dd) + Om.cross(Om.cross(dd));
+        const V3 vm = k.v + k.om.cross(pp) + Om.cross(dd) - k.windB;
+        return w.n.dot(am0) + omw.cross(w.n).dot(vm);
+      };
+      const double e0 = an0(V3::Zero());
+      const Eigen::Vector3d E(e0, an0(w.s) - e0, an0(w.c) - e0);
+      Eigen::Matrix3d W;
+      W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
+      M.noalias() += B * W * B.transpose();
+      h.noalias() += B * (W * E);
+      addB[i] = B;
+      addE[i] = E;
+      addW1[i] = W.col(0);  // sum of m_j e_j
+      add_on[i] = true;
     }
   }
 
@@ -437,11 +455,9 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   } else {
     for (int j = 0; j < 3; ++j) { out.lc_force[j] = 0.0; out.lc_torque[j] = 0.0; }
   }
-  // aerodynamic force per wing including the added-mass force -m_a a_n n (eq. 2.11)
-  for (int a = 0; a < n_add; ++a) {
-    const double an = Radd[a].dot(ud) + add_an0[a];
-    wingF[add_wing[a]] -= add_ma[a] * an * Radd[a].segment<3>(0);
-  }
+  // aerodynamic force per wing including the added-mass force -sum m_j a_n,j n (eq. 2.11)
+  for (int i = 0; i < 2; ++i)
+    if (add_on[i]) wingF[i] -= addW1[i].dot(addB[i].transpose() * ud + addE[i]) * k.w[i].n;
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 3; ++j) out.wing_force[3 * i + j] = wingF[i](j);
 
