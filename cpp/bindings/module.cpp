@@ -84,6 +84,10 @@ PYBIND11_MODULE(_engine, m) {
     out["current"] = std::vector<double>(o.current, o.current + 2);
     out["voltage"] = std::vector<double>(o.voltage, o.voltage + 2);
     out["p_aero"] = o.p_aero;
+    out["motor_torque"] = std::vector<double>(o.motor_torque, o.motor_torque + 2);
+    out["p_elec"] = std::vector<double>(o.p_elec, o.p_elec + 2);
+    out["stopper"] = o.stopper;
+    out["contact"] = o.contact;
     return py::make_tuple(dx, out);
   }, "Single state derivative (for tests against the NumPy reference).");
 

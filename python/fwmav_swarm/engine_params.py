@@ -11,15 +11,16 @@ MODES = {"free": 0, "bench": 1, "prescribed": 2}
 WING_MODELS = {"plate": 0, "proof_mass": 1}
 
 
-def motor_friction(k_a: float, R0: float, N: float, I0: float, I_gb: float) -> float:
+def motor_friction(k_a: float, R0: float, N: float, eta: float, I0: float, I_gb: float) -> float:
     """Viscous friction at the gearbox output [N m s/rad] from the unloaded currents of sec. 3.2.1.
 
     The motor alone draws I0 at 6 V: its friction torque k_a I0 at the no-load speed
-    (6 - I0 R0)/k_a. The gearbox adds I_gb at 3 V, measured the same way. Both are reflected to the
-    output through N^2."""
+    (6 - I0 R0)/k_a. The gearbox adds I_gb at 3 V, measured the same way. Both act on the motor
+    side, so they reach the output through the gearbox like the motor torque: eta N^2. With this,
+    the unloaded motor draws exactly I0 at 6 V (tests/test_physics.py)."""
     w6 = (6.0 - I0 * R0) / k_a
     w3 = (3.0 - (0.5 * I0 + I_gb) * R0) / k_a
-    return N * N * (k_a * I0 / w6 + k_a * I_gb / max(w3, 1.0))
+    return eta * N * N * (k_a * I0 / w6 + k_a * I_gb / max(w3, 1.0))
 
 
 def damper_plates(v: Vehicle):
@@ -117,7 +118,7 @@ def to_engine_params(v: Vehicle, mode: str = "free", wing_model: str = "plate",
         else:
             I0_i, Igb_i, ka_i = I0, Igb, ka
         kas.append(ka_i)
-        bms.append(motor_friction(ka_i, a["winding_resistance"], a["gear_ratio"], I0_i, Igb_i))
+        bms.append(motor_friction(ka_i, a["winding_resistance"], a["gear_ratio"], a["gear_efficiency"], I0_i, Igb_i))
     P.k_a, P.b_m = kas, bms
     P.K_w, P.b_w = fl["stiffness"], fl["damping"]
     P.phi_stop, P.k_stop, P.e_stop = fl["stopper_angle"], fl["stopper_stiffness"], fl["stopper_restitution"]

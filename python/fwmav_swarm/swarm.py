@@ -14,7 +14,7 @@ from . import _engine
 from .engine_params import to_engine_params
 from .vehicle import Vehicle
 
-DEFAULT_DT = 4.0e-4  # [s]: 108.7 substeps per 23 Hz wing beat; chosen by tests/test_timestep.py
+DEFAULT_DT = 2.0e-4  # [s]: 217 substeps per 23 Hz wing beat; chosen by tests/test_energy.py and tests/test_timestep.py
 EVENT_BITS: dict[str, int] = dict(_engine.EVENT_BITS)
 
 

@@ -46,7 +46,7 @@ flexure:
   stiffness: {value: 2.5e-4, unit: N*m/rad, source: "estimate: aerodynamic pitch moment (~1e-3 N m) holds the wing on the stoppers mid-stroke"}
   damping: {value: 1.0e-7, unit: N*m*s/rad, source: "estimate: small structural damping of the Kapton flexure"}
   stopper_angle: {value: 45.0, unit: deg, source: "sec. 2.4"}
-  stopper_stiffness: {value: 0.02, unit: N*m/rad, source: "estimate: stiff contact, about 1 ms contact period"}
+  stopper_stiffness: {value: 0.05, unit: N*m/rad, source: "estimate: stiff contact (about 3 ms contact period), a few degrees of overtravel"}
   stopper_restitution: {value: 0.05, unit: "-", source: "estimate: nearly plastic; the rebound is the stopper_rebound effect"}
 
 thermal:
