@@ -66,7 +66,7 @@ def test_lift_coefficients_at_fixed_angles():
         cl, cd = dickinson(a)
         assert _engine.lift_coefficient(math.radians(a)) == pytest.approx(cl, abs=1e-14)
         assert _engine.drag_coefficient(math.radians(a)) == pytest.approx(cd, abs=1e-14)
-    assert _engine.lift_coefficient(math.radians(45.0)) == pytest.approx(1.8037, abs=1e-3)
+    assert _engine.lift_coefficient(math.radians(45.0)) == pytest.approx(1.80456, abs=1e-5)
     assert _engine.drag_coefficient(math.radians(90.0)) == pytest.approx(3.4609, abs=1e-3)
     assert _engine.rotational_coefficient(0.0) == pytest.approx(0.75 * math.pi)
     assert _engine.rotational_coefficient(0.15) == pytest.approx(0.6 * math.pi)

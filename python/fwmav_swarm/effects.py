@@ -57,7 +57,7 @@ EFFECTS: tuple[EffectSpec, ...] = (
     EffectSpec("spring_deflection_limit", 4,
                "The spring stiffens past its deflection limit (about 132 deg pk-pk, sec. 5.2), so amplitude saturates.",
                ("bench", "proof_mass"),
-               (EffectParam("theta_limit", "rad", 1.1519, (0.5, 1.6)),
+               (EffectParam("theta_limit", "rad", 1.1519, (0.2, 1.6)),
                 EffectParam("gain", "-", 5.0, (0.0, 50.0)))),
     EffectSpec("gearbox_wear", 5,
                "Wear of the plastic gearbox lowers its efficiency, and lift by about 10-15 % over a set of experiments (sec. 4.6.6, 5.2).",
