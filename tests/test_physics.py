@@ -199,7 +199,7 @@ def test_stoppers_hold_the_pitch_near_45_degrees():
 
 
 def test_strip_count_converged():
-    """Mean prescribed lift with the default strips is within 0.5 % of 32 strips."""
+    """Mean prescribed lift and aerodynamic power with the default strips are within 0.5 % of 32 strips."""
     v = fs.Vehicle.load()
     out = []
     for n in [int(v.p["wing"]["n_strips"]), 32]:
@@ -208,5 +208,6 @@ def test_strip_count_converged():
         s.step(int(round(1 / 21 / s.dt)))
         s.reset_accumulators()
         s.step(int(round(2 / 21 / s.dt)))
-        out.append(s.means()["lc_force"][0, 2])
-    assert out[0] == pytest.approx(out[1], rel=5e-3)
+        out.append((s.means()["lc_force"][0, 2], s.means()["p_aero"][0]))
+    assert out[0][0] == pytest.approx(out[1][0], rel=5e-3)
+    assert out[0][1] == pytest.approx(out[1][1], rel=5e-3)
