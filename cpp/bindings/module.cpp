@@ -36,7 +36,7 @@ PYBIND11_MODULE(_engine, m) {
       RW(rho) RW(g) RW(T_amb) RW(body_mass) RW(body_com) RW(body_inertia) RW(hinge) RW(n_strips)
       RW(strip_r) RW(strip_chord) RW(strip_dr) RW(x0_hat) RW(cop_hat) RW(wing_mass) RW(wing_com)
       RW(wing_inertia) RW(hub_inertia) RW(proof_mass_inertia) RW(pitch_inertia) RW(gear_ratio)
-      RW(gear_eff) RW(k_a) RW(R0) RW(T0) RW(J_m) RW(b_m) RW(K_s) RW(V_supply) RW(K_w) RW(b_w)
+      RW(gear_eff) RW(k_a) RW(R0) RW(T0) RW(J_m) RW(b_m) RW(K_s) RW(V_supply) RW(cl_kp) RW(cl_ki) RW(K_w) RW(b_w)
       RW(phi_stop) RW(k_stop) RW(e_stop) RW(C1) RW(C23) RW(C23_heatsink) RW(R12_0) RW(R12_min)
       RW(R4) RW(R_fin) RW(heatsink) RW(omega_filter_tau) RW(case_limit_c) RW(winding_limit_c)
       RW(n_damper_plates) RW(damper_center) RW(damper_normal) RW(damper_area) RW(damper_cd)
@@ -127,6 +127,8 @@ PYBIND11_MODULE(_engine, m) {
                throw py::value_error("set_drive_all: arrays must be (N,), (N,2) x5 and (N,3)");
              const int* r = raw.data();
              const double *a = vpp.data(), *b = vb.data(), *f = freq.data(), *ph = phase.data(), *vr = v_raw.data(), *w = wind.data();
+             for (py::ssize_t i = 0; i < n; ++i)
+               if (r[i] < 0 || r[i] > 2) throw py::value_error("set_drive_all: raw must be 0 (sine), 1 (volts) or 2 (current loop)");
              for (py::ssize_t i = 0; i < n; ++i) {
                Drive& d = e.drive((int)i);
                d.raw = r[i];
@@ -139,6 +141,7 @@ PYBIND11_MODULE(_engine, m) {
       FWMAV_VIEW(T_w, 2) FWMAV_VIEW(T_c, 2) FWMAV_VIEW(omega_eff, 2) FWMAV_VIEW(drive_phase, 2)
       FWMAV_VIEW(heave, 2) FWMAV_VIEW(heave_dot, 2) FWMAV_VIEW(wake_t_rev, 2)
       FWMAV_VIEW(events, 1) FWMAV_VIEW(active, 1)
+      FWMAV_VIEW(cl_integral, 2) FWMAV_VIEW(cl_voltage, 2) FWMAV_VIEW(cl_i_ref, 2) FWMAV_VIEW(cl_i_meas, 2)
       FWMAV_VIEW(voltage, 2) FWMAV_VIEW(current, 2) FWMAV_VIEW(p_elec, 2) FWMAV_VIEW(motor_torque, 2)
       FWMAV_VIEW(p_aero, 1) FWMAV_VIEW(lc_force, 3) FWMAV_VIEW(lc_torque, 3) FWMAV_VIEW(wing_force, 6)
       FWMAV_VIEW(acc_time, 1) FWMAV_VIEW(acc_lc_force, 3) FWMAV_VIEW(acc_lc_torque, 3)

@@ -222,6 +222,31 @@ void fill_kinematics(const VehicleParams& p, const Drive& d, double t, const dou
 
 }  // namespace
 
+double commanded_voltage(const VehicleParams& p, const Drive& d, const double* x, int m) {
+  const double uin = 0.5 * d.vpp[m] * std::sin(x[sx::kDrivePhase + m] + d.phase[m]) + d.vb[m];
+  return std::clamp((uin - 2.5) / 2.5, -1.0, 1.0) * p.V_supply;  // motor driver (sec. 4.6.5)
+}
+
+double motor_current(const VehicleParams& p, const double* x, int m, double v) {
+  if (!p.motor_connected) return 0.0;
+  const double V = std::clamp(v, -p.V_supply, p.V_supply);
+  return (V - p.k_a[m] * p.gear_ratio * x[sx::kThetaDot + m]) / winding_resistance(p, x[sx::kTw + m]);
+}
+
+double current_loop_update(double v_cmd, double r_nominal, double i_meas, double kp, double ki,
+                           double v_supply, double dt, double& integral, double& i_ref) {
+  i_ref = v_cmd / r_nominal;  // Ohm's law with the nominal resistance (sec. 6.2)
+  const double e = i_ref - i_meas;
+  const double trial = integral + e * dt;
+  const double v_trial = v_cmd + kp * e + ki * trial;
+  // anti-windup by conditional integration: no integration while the output would saturate in the
+  // direction the error pushes it
+  if ((v_trial > v_supply && e > 0) || (v_trial < -v_supply && e < 0))
+    return std::clamp(v_cmd + kp * e + ki * integral, -v_supply, v_supply);
+  integral = trial;
+  return std::clamp(v_trial, -v_supply, v_supply);
+}
+
 void prescribed_kinematics(const VehicleParams& p, double t, double th[3], double ph[3]) {
   const double w = 2.0 * kPi * p.pk_freq;
   const double s = std::sin(w * t), c = std::cos(w * t);
@@ -399,10 +424,10 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   for (int i = 0; i < 2; ++i) {
     double V;
     if (d.raw) {
+      // raw volts, or the voltage the current loop holds over this substep (set by the engine)
       V = std::clamp(d.v_raw[i], -p.V_supply, p.V_supply);
     } else {
-      const double uin = 0.5 * d.vpp[i] * std::sin(x[sx::kDrivePhase + i] + d.phase[i]) + d.vb[i];
-      V = std::clamp((uin - 2.5) / 2.5, -1.0, 1.0) * p.V_supply;  // motor driver (sec. 4.6.5)
+      V = commanded_voltage(p, d, x, i);
     }
     const double Rw = winding_resistance(p, x[sx::kTw + i]);
     double I = 0.0;

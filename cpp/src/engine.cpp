@@ -42,6 +42,7 @@ Engine::Engine(std::vector<VehicleParams> params, double dt) : n_((int)params.si
   z(time, 1); z(pos, 3); z(quat, 4); z(vel, 3); z(omega, 3);
   z(theta, 2); z(phi, 2); z(theta_dot, 2); z(phi_dot, 2); z(T_w, 2); z(T_c, 2);
   z(omega_eff, 2); z(drive_phase, 2); z(heave, 2); z(heave_dot, 2); z(wake_t_rev, 2);
+  z(cl_integral, 2); z(cl_voltage, 2); z(cl_i_ref, 2); z(cl_i_meas, 2);
   z(voltage, 2); z(current, 2); z(p_elec, 2); z(motor_torque, 2); z(p_aero, 1);
   z(lc_force, 3); z(lc_torque, 3); z(wing_force, 6);
   z(acc_time, 1); z(acc_lc_force, 3); z(acc_lc_torque, 3); z(acc_wing_force, 6);
@@ -82,6 +83,9 @@ void Engine::reset_vehicle(int i, const double p0[3]) {
   scatter(i, x);
   time[i] = 0.0;
   wake_t_rev[2 * i] = wake_t_rev[2 * i + 1] = -1e9;
+  for (int m = 0; m < 2; ++m) {
+    cl_integral[2 * i + m] = cl_voltage[2 * i + m] = cl_i_ref[2 * i + m] = cl_i_meas[2 * i + m] = 0.0;
+  }
   events[i] = 0;
   active[i] = 1;
 }
@@ -145,7 +149,9 @@ struct Acc {
 void Engine::step_vehicle(int i, int k) {
   if (!active[i]) return;
   const VehicleParams& p = params_[i];
-  const Drive& d = drive_[i];
+  Drive d = drive_[i];
+  const bool current_loop = d.raw == 2;
+  if (current_loop) d.raw = 1;  // derivative() sees the held voltage as raw volts
   const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
   const bool free = p.mode == static_cast<int>(Mode::Free);
   double x[sx::kN], x0[sx::kN], xs[sx::kN], k1[sx::kN], k2[sx::kN], k3[sx::kN], k4[sx::kN];
@@ -157,6 +163,19 @@ void Engine::step_vehicle(int i, int k) {
   Acc acc;
   for (int s = 0; s < k; ++s) {
     std::copy(x, x + sx::kN, x0);
+    if (current_loop) {
+      // digital PI per motor, sampled at the start of the substep, output held (zero-order hold)
+      const Drive& dc = drive_[i];
+      for (int m = 0; m < 2; ++m) {
+        const int km = 2 * i + m;
+        const double i_meas = motor_current(p, x, m, cl_voltage[km]);
+        const double v_cmd = commanded_voltage(p, dc, x, m);
+        cl_voltage[km] = current_loop_update(v_cmd, p.R0, i_meas, p.cl_kp, p.cl_ki, p.V_supply, h,
+                                             cl_integral[km], cl_i_ref[km]);
+        cl_i_meas[km] = i_meas;
+        d.v_raw[m] = cl_voltage[km];
+      }
+    }
     derivative(p, d, t, x, trev, k1, o1);
     for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k1[j];
     derivative(p, d, t + 0.5 * h, xs, trev, k2, o2);
@@ -232,7 +251,13 @@ void Engine::outputs_vehicle(int i) {
   double x[sx::kN], dx[sx::kN];
   gather(i, x);
   Outputs o;
-  derivative(params_[i], drive_[i], time[i], x, &wake_t_rev[2 * i], dx, o);
+  Drive d = drive_[i];
+  if (d.raw == 2) {  // the voltage the current loop holds now
+    d.raw = 1;
+    d.v_raw[0] = cl_voltage[2 * i];
+    d.v_raw[1] = cl_voltage[2 * i + 1];
+  }
+  derivative(params_[i], d, time[i], x, &wake_t_rev[2 * i], dx, o);
   for (int m = 0; m < 2; ++m) {
     voltage[2 * i + m] = o.voltage[m];
     current[2 * i + m] = o.current[m];

@@ -78,17 +78,24 @@ class Swarm:
         self._phase = np.zeros((self.n, 2))
         self._vraw = np.zeros((self.n, 2))
         self._wind = np.zeros((self.n, 3))
+        self._current_loop = np.zeros(self.n, dtype=bool)
         self._push_drive()
 
     # ------------------------------------------------------------------ commands
     def _push_drive(self) -> None:
         self._e.set_drive_all(self._raw, self._vpp, self._vb, self._freq, self._phase, self._vraw, self._wind)
 
-    def set_drive(self, vpp=None, vb=None, freq=None, phase=None) -> None:
+    def set_drive(self, vpp=None, vb=None, freq=None, phase=None, current_loop=None) -> None:
         """Sinusoidal driver input per motor (eq. 6.1): u = vpp/2 sin(2 pi f t + phase) + vb, in
         driver-input volts 0-5 V (2.5 V = zero). Arrays broadcast to (N, 2) [left, right]; phase in
-        radians in wing coordinates (equal phases = mirror-symmetric stroke)."""
+        radians in wing coordinates (equal phases = mirror-symmetric stroke).
+
+        current_loop: bool or (N,) bools; True drives the motors through the closed current loop of
+        sec. 6.2 (digital PI per motor each substep, set point V_cmd/R0; gains VehicleParams.cl_kp,
+        cl_ki); None keeps each vehicle's previous choice (initially off: open-loop voltage drive)."""
         n2 = (self.n, 2)
+        if current_loop is not None:
+            self._current_loop = _array("current_loop", current_loop, (self.n,), dtype=bool).copy()
         if vpp is not None:
             self._vpp = _array("vpp [V]", vpp, n2, 0.0, 10.0)
         if vb is not None:
@@ -97,7 +104,7 @@ class Swarm:
             self._freq = _array("freq [Hz]", freq, n2, 0.0, 200.0)
         if phase is not None:
             self._phase = _array("phase [rad]", phase, n2, -100.0, 100.0)
-        self._raw[:] = 0
+        self._raw[:] = np.where(self._current_loop, 2, 0)
         self._push_drive()
 
     def set_voltage(self, volts) -> None:
@@ -173,6 +180,11 @@ class Swarm:
                           doc="aerodynamic force per wing, body frame [N], (N,2,3)")
     events = property(lambda s: s._e.events, doc="event bits per vehicle (see EVENT_BITS), (N,)")
     active = property(lambda s: s._e.active, doc="1 while integrated, 0 once diverged, (N,)")
+    cl_integral = property(lambda s: s._e.cl_integral, doc="current loop: integral of the current error [A s], (N,2)")
+    cl_voltage = property(lambda s: s._e.cl_voltage, doc="current loop: voltage held over the last substep [V], (N,2)")
+    cl_i_ref = property(lambda s: s._e.cl_i_ref, doc="current loop: set point V_cmd/R0 at the last update [A], (N,2)")
+    cl_i_meas = property(lambda s: s._e.cl_i_meas, doc="current loop: sensed current at the last update [A], (N,2)")
+    current_loop = property(lambda s: s._current_loop.copy(), doc="current loop on per vehicle, (N,) bool")
     heave = property(lambda s: s._e.heave, doc="vertical wing heave (stroke_plane_compliance) [m], (N,2)")
 
     def events_of(self, i: int) -> list[str]:

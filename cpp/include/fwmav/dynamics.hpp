@@ -26,8 +26,11 @@ constexpr int kN = 33;
 }  // namespace sx
 
 // Drive command of one vehicle (held constant over a call to step()).
+// raw = 2 (current loop, sec. 6.2): the engine runs a digital PI per motor once per substep (its
+// state lives in Engine::cl_*) and passes the held voltage to derivative() as a raw-mode Drive.
 struct Drive {
-  int raw = 0;                           // 0: sinusoidal driver input (eq. 6.1), 1: raw motor volts
+  int raw = 0;                           // 0: sinusoidal driver input (eq. 6.1), 1: raw motor volts,
+                                         // 2: eq. 6.1 through the closed current loop (sec. 6.2)
   double vpp[2] = {0, 0};                // driver input peak-to-peak [V]
   double vb[2] = {2.5, 2.5};             // driver input bias [V] (2.5 = zero output)
   double freq[2] = {23, 23};             // [Hz]
@@ -50,6 +53,20 @@ struct Outputs {
   double contact_speed;    // max normal approach speed of penetrating points [m/s]
   int stopper;             // a wing in stopper contact
 };
+
+// Digital PI current loop of one motor (sec. 6.2), one update per substep (zero-order hold).
+// v_cmd: driver output the sine command asks for [V]; i_ref = v_cmd / R_nominal (Ohm's law);
+// i_meas: sensed current [A]; integral: state [A s], updated in place (conditional integration:
+// frozen while the output is saturated and the error would drive it further). Returns the
+// voltage to hold over the substep, within +-v_supply.
+double current_loop_update(double v_cmd, double r_nominal, double i_meas, double kp, double ki,
+                           double v_supply, double dt, double& integral, double& i_ref);
+
+// Current through motor m at state x when the voltage v is applied (the current sensor's reading).
+double motor_current(const VehicleParams& p, const double* x, int m, double v);
+
+// Driver output voltage the sine command of eq. 6.1 asks for at state x (sec. 4.6.5) [V].
+double commanded_voltage(const VehicleParams& p, const Drive& d, const double* x, int m);
 
 // Wing kinematics imposed in Mode::Prescribed at time t: angles, rates, accelerations.
 void prescribed_kinematics(const VehicleParams& p, double t, double th[3], double ph[3]);

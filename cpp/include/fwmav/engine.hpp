@@ -42,6 +42,11 @@ class Engine {
   std::vector<double> drive_phase;  // (N,2)    [rad]
   std::vector<double> heave, heave_dot;  // (N,2) [m], [m/s]
   std::vector<double> wake_t_rev;   // (N,2)    time of last stroke reversal [s]
+  // ---- discrete current-loop state per motor (Drive.raw = 2), updated once per substep
+  std::vector<double> cl_integral;  // (N,2)    integral of the current error [A s]
+  std::vector<double> cl_voltage;   // (N,2)    voltage held over the last substep [V]
+  std::vector<double> cl_i_ref;     // (N,2)    last current set point V_cmd/R0 [A]
+  std::vector<double> cl_i_meas;    // (N,2)    last sensed current [A]
   std::vector<std::int32_t> events; // (N)      EventBits
   std::vector<std::int32_t> active; // (N)      0 once a vehicle diverged
 

@@ -104,6 +104,10 @@ struct VehicleParams {
   std::array<double, 2> b_m{{8e-6, 8e-6}};       // viscous friction at the output [N m s/rad]
   double K_s = 0.018;                 // torsional spring [N m/rad]
   double V_supply = 17.5;             // motor driver supply [V]
+  // current loop (Drive.raw = 2, sec. 6.2): V = V_cmd + kp e + ki int(e), e = V_cmd/R0 - I
+  double cl_kp = 3.0;                 // proportional gain [V/A] (thesis P = 3)
+  double cl_ki = 12500.0;             // integral gain [V/(A s)]: thesis I = 4e-6 read as the LabVIEW
+                                      // integral time Ti = 4e-6 min = 0.24 ms, ki = P/Ti
 
   // ---- flexure and stoppers
   double K_w = 3e-4;                  // flexure stiffness [N m/rad]
