@@ -17,12 +17,14 @@ commands:
              oscillation) and print simulated vs thesis values; exit 1 if any check fails
   effects    list the library of physical effects beyond the baseline model
   vehicle    show a vehicle parameter file in SI, with the source of every value
+  calibrate  load-cell calibration of the wing drive (sec. 6.2) for N vehicles -> YAML + plot
 
 examples:
   fwmav-swarm validate
   fwmav-swarm validate --json --check thermal_case_80C
   fwmav-swarm effects --json
   fwmav-swarm vehicle thesis_3g2
+  fwmav-swarm calibrate thesis_3g2 -o calib.yaml --n-vehicles 20 --seed 1
 """
 
 
@@ -90,6 +92,71 @@ def _cmd_vehicle(args) -> int:
     return 0
 
 
+def _floats(text: str) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return vals
+
+
+def _cmd_calibrate(args) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from . import calibration as cal
+    from .vehicle import Vehicle, VehicleFileError
+
+    try:
+        v = Vehicle.load(args.file)
+    except VehicleFileError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.n_vehicles < 1:
+        print("error: --n-vehicles must be >= 1", file=sys.stderr)
+        return 2
+    proc = cal.Procedure(current_loop=not args.no_current_loop)
+    if args.dense:
+        proc.vpp_offsets = tuple(np.round(np.linspace(0.0, 0.45, 7), 4))
+        proc.vb_values = tuple(np.round(np.linspace(2.35, 2.65, 7), 4))
+    if args.vpp_offsets:
+        proc.vpp_offsets = args.vpp_offsets
+    if args.vb:
+        proc.vb_values = args.vb
+    if len(proc.vpp_offsets) < 2 or len(proc.vb_values) < 2 or len(proc.vpp_offsets) * len(proc.vb_values) < 6:
+        print("error: the grid needs at least 2 amplitudes, 2 offsets and 6 points", file=sys.stderr)
+        return 2
+    if not all(0.0 < x < 5.0 for x in proc.vb_values):
+        print("error: --vb values must lie inside the driver input range (0, 5) V", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    log = (lambda m: print(m, file=sys.stderr, flush=True)) if not args.quiet else None
+    c = cal.run_calibration(v, n_vehicles=args.n_vehicles, variation_seed=args.seed, procedure=proc,
+                            threads=args.threads, progress=not args.quiet, log=log)
+    out = Path(args.output)
+    c.save(out)
+    print(f"calibrated {c.n} vehicle(s) of {v.name} in {time.perf_counter() - t0:.1f} s -> {out}")
+    print(f"  grid: V_pp = V_trim + {list(proc.vpp_offsets)} x V_b = {list(proc.vb_values)}; "
+          f"current loop {'on' if proc.current_loop else 'off'}")
+    print(f"  V_trim left  {c.v_trim[:, 0].mean():.4f} +- {c.v_trim[:, 0].std():.4f} V, "
+          f"right {c.v_trim[:, 1].mean():.4f} +- {c.v_trim[:, 1].std():.4f} V (weight {c.weight * 1e3:.2f} mN)")
+    print(f"  fit rms (max over vehicles and wings): F_z {c.rms[:, :, 0].max() * 1e3:.3g} mN, "
+          f"tau_x {c.rms[:, :, 1].max() * 1e6:.3g} uN m, tau_y {c.rms[:, :, 2].max() * 1e6:.3g} uN m")
+    if not args.no_plot:
+        png = out.with_suffix(".png")
+        cal.plot_calibration(c, png)
+        print(f"  plot of the fitted surfaces vs measured points (vehicle 0): {png}")
+    if args.verify:
+        r = cal.verify_inversion(v, c, threads=args.threads)
+        e = np.abs(r["rel_error_fz"])
+        print(f"  inversion re-measured on the load cell: |F_z error| max {e.max() * 100:.2f} %, "
+              f"mean {e.mean() * 100:.2f} % over {e.size} requests")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fwmav-swarm", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -113,6 +180,27 @@ def build_parser() -> argparse.ArgumentParser:
                                     "validates it and prints every parameter in SI with its source.")
     ve.add_argument("file", nargs="?", default="thesis_3g2", help="vehicle YAML path or shipped name")
     ve.set_defaults(func=_cmd_vehicle)
+    c = sub.add_parser("calibrate", help="load-cell calibration of the wing drive (sec. 6.2)",
+                       description="Runs the thesis's calibration on the virtual load cell for N vehicles at once "
+                                   "(each its own, with vehicle-to-vehicle variation from --seed): V_trim per wing, "
+                                   "the 4 x 3 grid V_pp = V_trim + {0, .15, .3, .45} x V_b = {2.4, 2.5, 2.6} with the "
+                                   "other wing at trim and subtracted, start-up and transient strokes discarded, "
+                                   "whole strokes averaged, quadratic surfaces fitted by SVD least squares. Writes "
+                                   "the YAML file (format: docs/control.md) and a plot next to it.")
+    c.add_argument("file", help="vehicle YAML path or shipped name (e.g. thesis_3g2)")
+    c.add_argument("-o", "--output", required=True, help="calibration file to write (YAML)")
+    c.add_argument("--n-vehicles", type=int, default=1, help="vehicles to calibrate (default 1)")
+    c.add_argument("--seed", type=int, default=None,
+                   help="variation seed (as Swarm(..., variation_seed=S)); default: nominal vehicles")
+    c.add_argument("--dense", action="store_true", help="denser grid: 7 amplitudes x 7 offsets (2.35-2.65 V)")
+    c.add_argument("--vpp-offsets", type=_floats, metavar="LIST", help="user grid: V_pp offsets from V_trim, e.g. 0,0.1,0.2")
+    c.add_argument("--vb", type=_floats, metavar="LIST", help="user grid: V_b values, e.g. 2.4,2.45,2.5,2.55,2.6")
+    c.add_argument("--no-current-loop", action="store_true", help="open-loop voltage drive instead of the current loop")
+    c.add_argument("--no-plot", action="store_true", help="do not write the plot")
+    c.add_argument("--verify", action="store_true", help="invert and re-measure on the load cell, print the F_z error")
+    c.add_argument("--threads", type=int, default=0, help="engine threads (0 = all cores)")
+    c.add_argument("-q", "--quiet", action="store_true", help="no progress bar or log")
+    c.set_defaults(func=_cmd_calibrate)
     return p
 
 
