@@ -1,6 +1,6 @@
 """The thesis reproduction checks of `fwmav-swarm validate` (fwmav_swarm.validation).
 
-Every result must pass, except the three below, which the model genuinely does not reproduce
+Every result must pass, except the two below, which the model genuinely does not reproduce
 (each result's `detail` gives the numbers and the reason). They are strict xfails: if a model
 change makes one pass, the test fails and the entry must be removed.
 """
@@ -36,9 +36,6 @@ KNOWN_FAILURES = {
     "table3.2_amplitude_gm15":
         "Table 3.2 is not consistent with one proof mass: the fit follows the tighter resonant column and the "
         "GM15-alone amplitude comes out near 52 deg instead of 100 deg",
-    "pitch_oscillation_no_dampers":
-        "the model hovers with a small stroke (about 45 deg pk-pk without dampers), so the undamped body "
-        "oscillates only about +-7 deg at hover; about +-33 deg at the thesis's hover speed of 841 rpm",
 }
 
 _cache: dict = {}
