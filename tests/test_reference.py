@@ -16,7 +16,7 @@ import fwmav_swarm as fs
 from fwmav_swarm import _engine
 from fwmav_swarm import effects as fx
 from fwmav_swarm.engine_params import to_engine_params
-from fwmav_swarm.reference import CPP_QUIRKS, N_STATE, ReferenceSwarm
+from fwmav_swarm.reference import N_STATE, ReferenceSwarm
 
 DT = 4.0e-4
 BEAT = 110        # substeps: one 23 Hz wing beat is 108.7
@@ -119,9 +119,8 @@ def heatsink(v: fs.Vehicle) -> fs.Vehicle:
     return v
 
 
-def make(case: str, quirks=tuple(CPP_QUIRKS)):
-    """(swarm, reference) for a named case. The reference reproduces the C++ where it is suspected
-    to deviate from the equations (reference.CPP_QUIRKS; the xfail tests below show each)."""
+def make(case: str):
+    """(swarm, reference) for a named case."""
     v = fs.Vehicle.load()
     kw = dict(n=3, dt=DT, threads=1, variation_seed=11)
     wind = None
@@ -167,7 +166,7 @@ def make(case: str, quirks=tuple(CPP_QUIRKS)):
     if case == "free_one_diverges":  # vehicle 1 leaves the valid range (|pos| <= 1e6 m) at once
         s.pos[1] = [0.0, 0.0, 1e6 - 1e-3]
         s.vel[1] = [0.0, 0.0, 10.0]
-    ref = ReferenceSwarm.from_swarm(s, cpp_quirks=quirks)
+    ref = ReferenceSwarm.from_swarm(s)
     return s, ref
 
 
@@ -217,36 +216,18 @@ def test_comparison_detects_a_small_parameter_change():
         assert max(err.values()) > 1e2 * TOL, (key, err)
 
 
-# Each suspected deviation of the C++ from the equations: without that quirk, the reference (which
-# then follows the equations) must disagree with the engine. strict: once the C++ is changed to
-# follow the equations these XPASS and fail, and the quirk should be removed from CPP_QUIRKS.
-def _gearbox_wear_case():
+# Writing the reference found two deviations of the engine from the equations, since fixed: the
+# worn gearbox efficiency in the reflected rotor inertia, and the body rotation in the pitch rate
+# of eq. 2.9/2.10. These set-ups exercise exactly those terms.
+def test_worn_gearbox_reflected_inertia_agrees():
     v = fs.Vehicle.load().copy()
     v.set_effect("gearbox_wear", True)
     s = fs.Swarm(v, n=1, mode="bench", dt=DT, threads=1)
     drive(s)
-    return s
+    assert_agree(*run_pair(s, ReferenceSwarm.from_swarm(s)))
 
 
-@pytest.mark.parametrize("quirk", [
-    pytest.param("rotor_inertia_ignores_gearbox_wear", marks=pytest.mark.xfail(
-        strict=True, raises=AssertionError, reason="C++ keeps the unworn eta_g in the reflected rotor inertia eta N^2 J_m")),
-    pytest.param("rotational_terms_use_relative_pitch_rate", marks=pytest.mark.xfail(
-        strict=True, raises=AssertionError, reason="C++ drops the body rotation from the pitch rate of eq. 2.9/2.10 in free flight")),
-])
-def test_cpp_follows_the_equations_without_quirk(quirk):
-    if quirk == "rotor_inertia_ignores_gearbox_wear":
-        s = _gearbox_wear_case()
-        ref = ReferenceSwarm.from_swarm(s, cpp_quirks=set(CPP_QUIRKS) - {quirk})
-    else:
-        s, ref = make("free_wind_attitude", quirks=set(CPP_QUIRKS) - {quirk})
-    assert_agree(*run_pair(s, ref))
-
-
-def test_quirks_are_the_whole_difference():
-    """With the quirks the same set-ups agree (so the xfails above fail for the named reason)."""
-    s = _gearbox_wear_case()
-    assert_agree(*run_pair(s, ReferenceSwarm.from_swarm(s, cpp_quirks=CPP_QUIRKS)))
+def test_pitch_rate_relative_to_air_agrees_in_rotating_flight():
     s, ref = make("free_wind_attitude")
     assert_agree(*run_pair(s, ref))
 
@@ -288,7 +269,7 @@ def test_single_derivative_matches_reference_at_random_states(mode, wing_model, 
     X = random_states(rng, m, mode)
     t = rng.uniform(0, 2, m)
     trev = t[:, None] - rng.uniform(0, 0.02, (m, 2))
-    ref = ReferenceSwarm([P] * m, DT, cpp_quirks=CPP_QUIRKS)
+    ref = ReferenceSwarm([P] * m, DT)
     ref.set_drive(vpp=rng.uniform(0, 4, (m, 2)), vb=rng.uniform(1.5, 3.5, (m, 2)),
                   freq=rng.uniform(15, 30, (m, 2)), phase=rng.uniform(-3, 3, (m, 2)))
     ref.set_wind(rng.uniform(-2, 2, (m, 3)))
@@ -321,6 +302,6 @@ def test_single_derivative_matches_reference_at_random_states(mode, wing_model, 
         assert np.linalg.norm(out_r["lc_force"]) > 1e-3
 
 
-def test_reference_rejects_unknown_quirk():
-    with pytest.raises(ValueError):
-        ReferenceSwarm([to_engine_params(fs.Vehicle.load())], DT, cpp_quirks=["no_such_quirk"])
+def test_reference_rejects_bad_dt():
+    with pytest.raises(ValueError, match="dt"):
+        ReferenceSwarm([to_engine_params(fs.Vehicle.load())], 0.5)

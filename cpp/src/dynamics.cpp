@@ -86,6 +86,11 @@ struct Kin {
   V10 u;
 };
 
+// Gearbox efficiency, lowered by the gearbox_wear effect.
+double gearbox_efficiency(const VehicleParams& p) {
+  return p.gear_eff * (p.effects.on[kGearboxWear] ? 1.0 - p.effects.p0[kGearboxWear] : 1.0);
+}
+
 // Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
 void assemble_rigid(const VehicleParams& p, const Kin& k, M10& M, V10& h, V10& G) {
   M.setZero();
@@ -122,8 +127,8 @@ void assemble_rigid(const VehicleParams& p, const Kin& k, M10& M, V10& h, V10& G
       M.noalias() += Jw.transpose() * I * Jw;
       h.noalias() += Jw.transpose() * (I * al0 + omh.cross(I * omh));
     }
-    // reflected rotor inertia (eq. 2.4)
-    M(6 + 2 * i, 6 + 2 * i) += p.gear_eff * p.gear_ratio * p.gear_ratio * p.J_m;
+    // reflected rotor inertia (eq. 2.4), through the same (possibly worn) gearbox as the torque
+    M(6 + 2 * i, 6 + 2 * i) += gearbox_efficiency(p) * p.gear_ratio * p.gear_ratio * p.J_m;
     if (proof || p.wing_mass <= 0) continue;
     // wing plate
     const V3 d = w.R * V3(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
@@ -311,6 +316,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       const V3 v0 = k.v + k.om.cross(w.h) - k.windB;
       const V3 v1 = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
       const V3 wc = omw.cross(w.c);  // velocity per unit chordwise offset
+      const double prate = k.phd[i] + w.b.dot(k.om);  // pitch rate of the plate relative to the air
       V3 Ftot = V3::Zero(), Mh = V3::Zero();
       double Wm[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
       for (int j = 0; j < p.n_strips; ++j) {
@@ -324,9 +330,9 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
           const double vn = w.n.dot(vt), vc = w.c.dot(vt);
           const double alpha = std::atan2(std::abs(vn), std::abs(vc));
           const double CL = Lf * lift_coefficient(alpha), CD = Df * drag_coefficient(alpha);
-          const double U = Ut + k.phd[i] * zm * vn / Ut;  // eq. 2.9
+          const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
           const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * wake;
-          const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - Crot * p.rho * Ut * k.phd[i] * cj * cj * dr;  // eq. 2.8, 2.10
+          const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10
           const V3 F = Fn * w.n;
           const V3 dcp = r * w.s + zc * w.c;
           Ftot += F;
@@ -420,7 +426,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   }
 
   // ---- actuators (eq. 2.4), springs, flexures and stoppers
-  const double eta = p.gear_eff * (ef.on[kGearboxWear] ? 1.0 - ef.p0[kGearboxWear] : 1.0);
+  const double eta = gearbox_efficiency(p);
   for (int i = 0; i < 2; ++i) {
     double V;
     if (d.raw) {

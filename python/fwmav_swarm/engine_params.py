@@ -103,7 +103,11 @@ def to_engine_params(v: Vehicle, mode: str = "free", wing_model: str = "plate",
     P.wing_inertia = [Ic[0, 0], Ic[1, 1], Ic[2, 2], Ic[0, 1], Ic[0, 2], Ic[1, 2]]
     P.hub_inertia = w["hub_inertia"]
     P.proof_mass_inertia = float(proof_mass_inertia)
-    P.pitch_inertia = float(g["J_pitch"])
+    # pitch inertia seen by the stoppers: the plate plus its added air mass about the pitch axis
+    # (eq. 2.11 at mid-chord), so the stopper restitution comes out as specified
+    zm = (0.5 - w["pitch_axis_fraction"]) * g["strip_chord"]
+    J_added = np.sum(v.p["environment"]["air_density"] * np.pi * g["strip_chord"] ** 2 / 4 * g["strip_dr"] * zm ** 2)
+    P.pitch_inertia = float(g["J_pitch"] + J_added)
     P.gear_ratio, P.gear_eff = a["gear_ratio"], a["gear_efficiency"]
     P.R0, P.T0, P.J_m, P.K_s = a["winding_resistance"], th["T0"], a["rotor_inertia"], a["spring_stiffness"]
     P.V_supply = a["supply_voltage"]

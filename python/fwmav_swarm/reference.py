@@ -36,14 +36,13 @@ partials of V_n, e = its velocity part).
 
 Every quantity is SI; the state layout is the engine's (namespace sx in cpp/include/fwmav/dynamics.hpp).
 
-Known differences from the C++ engine (`CPP_QUIRKS`): by default this module follows the equations
-where the C++ is suspected to deviate from them; pass ``cpp_quirks=CPP_QUIRKS`` (or a subset) to
-reproduce the engine exactly. Each quirk is explained in `CPP_QUIRKS`.
+Writing this reference found two places where the engine deviated from the equations (the worn
+gearbox efficiency missing from the reflected rotor inertia, and the body's rotation missing from
+the pitch rate of eq. 2.9/2.10 in free flight); both are fixed in the engine.
 """
 from __future__ import annotations
 
 import math
-from typing import Iterable
 
 import numpy as np
 
@@ -63,24 +62,6 @@ N_EFFECTS = 10
 
 EVENT_BITS = {"diverged": 1, "case_limit": 2, "winding_limit": 4, "ground_contact": 8,
               "landed": 16, "crashed": 32, "stopper_hit": 64}
-
-# Places where the C++ engine is suspected to deviate from the model's own equations. The
-# reference follows the equations unless a quirk is named in `cpp_quirks`.
-CPP_QUIRKS: dict[str, str] = {
-    "rotor_inertia_ignores_gearbox_wear": (
-        "Effect gearbox_wear replaces eta_g by eta_g (1 - w) in eq. 2.4, but the C++ applies the worn "
-        "efficiency only to the motor torque (dynamics.cpp, 'const double eta = ...'); the reflected "
-        "rotor inertia eta_g N_g^2 J_m of the same equation keeps the unworn eta_g "
-        "(assemble_rigid: 'M(6 + 2 * i, 6 + 2 * i) += p.gear_eff * ...'). Eq. 2.4 derives both terms "
-        "from one gearbox (output torque = eta N (k_a I - N J_m thetaddot)), so both should wear."),
-    "rotational_terms_use_relative_pitch_rate": (
-        "In free flight the C++ evaluates the rotational force (eq. 2.10) and the pitch term of "
-        "eq. 2.9 with phidot, the pitch rate relative to the flapping frame (dynamics.cpp: "
-        "'Crot * p.rho * Ut * k.phd[i]' and 'U = Ut + k.phd[i] * zm * vn / Ut'). The plate's rotation "
-        "relative to the air about its pitch axis is b . omega_wing = phidot + b . omega_body (a . b = 0), "
-        "and the mid-chord velocity these terms stand for is (phidot + b . omega_body) z_mid n; the "
-        "body's own rotation is dropped. Identical on the bench (omega = 0)."),
-}
 
 _EYE3 = np.eye(3)
 
@@ -234,16 +215,12 @@ class ReferenceSwarm:
     """N vehicles integrated with the NumPy reference of the engine's equations (RK4 substeps).
 
     params: list of engine VehicleParams (e.g. [swarm.params(i) for i in range(swarm.n)]);
-    dt: substep [s]; cpp_quirks: names from CPP_QUIRKS to reproduce the C++ engine exactly.
+    dt: substep [s].
     """
 
-    def __init__(self, params, dt: float, cpp_quirks: Iterable[str] = ()):
+    def __init__(self, params, dt: float):
         if not (0 < dt <= 0.01):
             raise ValueError(f"dt: expected a substep in (0, 0.01] s, got {dt!r}")
-        self.quirks = frozenset(cpp_quirks)
-        unknown = self.quirks - set(CPP_QUIRKS)
-        if unknown:
-            raise ValueError(f"unknown cpp_quirks {sorted(unknown)}; known: {sorted(CPP_QUIRKS)}")
         self.P = params_to_arrays(params)
         self.n = n = len(self.P["mode"])
         self.dt = float(dt)
@@ -264,9 +241,9 @@ class ReferenceSwarm:
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod
-    def from_swarm(cls, swarm, cpp_quirks: Iterable[str] = (), copy_state: bool = True) -> "ReferenceSwarm":
+    def from_swarm(cls, swarm, copy_state: bool = True) -> "ReferenceSwarm":
         """A reference with the parameters, dt, drive and (by default) the current state of a Swarm."""
-        ref = cls([swarm.params(i) for i in range(swarm.n)], swarm.dt, cpp_quirks)
+        ref = cls([swarm.params(i) for i in range(swarm.n)], swarm.dt)
         # the drive Swarm last pushed to its engine (Swarm keeps it in these private arrays)
         for mine, theirs in (("raw", "_raw"), ("vpp", "_vpp"), ("vb", "_vb"), ("freq", "_freq"),
                              ("phase", "_phase"), ("v_raw", "_vraw"), ("wind", "_wind")):
@@ -359,7 +336,7 @@ class ReferenceSwarm:
             drv = tuple(a[idx] for a in (self.raw, self.vpp, self.vb, self.freq, self.phase, self.v_raw, self.wind))
             trev = self.wake_t_rev[idx] if wake_t_rev is None else wake_t_rev
         t = np.broadcast_to(np.asarray(t, dtype=float), (x.shape[0],))
-        return _derivative(P, drv, t, x, np.asarray(trev, dtype=float), self.quirks, extras)
+        return _derivative(P, drv, t, x, np.asarray(trev, dtype=float), extras)
 
     # ------------------------------------------------------------------ integration
     def step(self, k: int = 1) -> None:
@@ -468,9 +445,9 @@ class ReferenceSwarm:
         return (self.events & EVENT_BITS["diverged"]) != 0
 
 
-def from_swarm(swarm, cpp_quirks: Iterable[str] = ()) -> ReferenceSwarm:
+def from_swarm(swarm) -> ReferenceSwarm:
     """Shorthand for ReferenceSwarm.from_swarm."""
-    return ReferenceSwarm.from_swarm(swarm, cpp_quirks)
+    return ReferenceSwarm.from_swarm(swarm)
 
 
 def _state_ok(x: np.ndarray) -> np.ndarray:
@@ -502,7 +479,7 @@ def _rigid_terms(m, I, Jv, Jw, V, A0, W, Al0, gB):
     return M, h, G
 
 
-def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray, quirks: frozenset,
+def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
                 extras: dict | None = None):
     n = x.shape[0]
     raw, vpp, vb, freq, phase, v_raw, wind = drv
@@ -629,8 +606,7 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray, qu
 
     # ---------------------------------------------------------------- reflected rotor inertia (eq. 2.4)
     eta = P["gear_eff"] * np.where(eon[:, E_GEAR_WEAR], 1.0 - ep0[:, E_GEAR_WEAR], 1.0)
-    eta_rotor = P["gear_eff"] if "rotor_inertia_ignores_gearbox_wear" in quirks else eta
-    Jr = eta_rotor * P["gear_ratio"] ** 2 * P["J_m"]
+    Jr = eta * P["gear_ratio"] ** 2 * P["J_m"]  # the same (possibly worn) gearbox as the torque
     M[:, 6, 6] += Jr
     M[:, 8, 8] += Jr
 
@@ -667,10 +643,7 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray, qu
         # eq. 2.9: U = speed of the mid-chord point along the translational velocity
         # pitch rate of the plate relative to the air: phidot plus the body's rotation about the
         # pitch axis (zero on the bench, where the thesis writes phidot)
-        if "rotational_terms_use_relative_pitch_rate" in quirks:
-            phd_air = phd[:, :, None]
-        else:
-            phd_air = (phd + _dot(om[:, None], b_))[:, :, None]
+        phd_air = (phd + _dot(om[:, None], b_))[:, :, None]
         U = Ut + phd_air * zm * vn / Uts
         wake = np.ones((n, 2))
         if eon[:, E_WAKE].any():
