@@ -36,8 +36,8 @@ def test_energy_error_small_at_default_dt(mode):
 
 @pytest.mark.parametrize("mode", ["bench", "free"])
 def test_energy_error_shrinks_at_rk4_order(mode):
-    e1 = max_energy_error(mode, 2 * fs.DEFAULT_DT)
-    e2 = max_energy_error(mode, fs.DEFAULT_DT)
+    e1 = max_energy_error(mode, fs.DEFAULT_DT)
+    e2 = max_energy_error(mode, fs.DEFAULT_DT / 2)
     order = np.log2(e1 / e2)
     # RK4: the error falls by 2^4 = 16 when dt halves (pre-asymptotic terms allow a little more)
     assert 3.3 < order < 6.0, f"{mode}: observed order {order:.2f} (errors {e1:.3g} -> {e2:.3g})"

@@ -92,60 +92,107 @@ double gearbox_efficiency(const VehicleParams& p) {
 }
 
 // Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
+// Generalized inertia of rigid parts, written block by block over the local speeds
+// [v(3), omega(3), thetadot_i, phidot_i] of one wing (the body uses the first six only).
+using M8 = Eigen::Matrix<double, 8, 8>;
+using V8 = Eigen::Matrix<double, 8, 1>;
+
+// Point mass m at body position pc with flap/pitch partials c1, c2 of its velocity; a0 its
+// acceleration at u' = 0; f an applied force (gravity) at the point.
+inline void add_point_mass(M8& M, V8& h, V8& G, double m, const V3& pc, const V3& c1, const V3& c2,
+                           const V3& a0, const V3& f) {
+  const double pp = pc.squaredNorm();
+  M.block<3, 3>(0, 0).diagonal().array() += m;
+  M3 px;
+  px << 0, -pc.z(), pc.y(), pc.z(), 0, -pc.x(), -pc.y(), pc.x(), 0;
+  M.block<3, 3>(0, 3) -= m * px;
+  M.block<3, 3>(3, 0) += m * px;
+  M.block<3, 3>(3, 3) += m * (pp * M3::Identity() - pc * pc.transpose());
+  const V3 pc1 = pc.cross(c1), pc2 = pc.cross(c2);
+  M.block<3, 1>(0, 6) += m * c1; M.block<1, 3>(6, 0) += m * c1.transpose();
+  M.block<3, 1>(0, 7) += m * c2; M.block<1, 3>(7, 0) += m * c2.transpose();
+  M.block<3, 1>(3, 6) += m * pc1; M.block<1, 3>(6, 3) += m * pc1.transpose();
+  M.block<3, 1>(3, 7) += m * pc2; M.block<1, 3>(7, 3) += m * pc2.transpose();
+  M(6, 6) += m * c1.dot(c1);
+  M(6, 7) += m * c1.dot(c2); M(7, 6) += m * c1.dot(c2);
+  M(7, 7) += m * c2.dot(c2);
+  const V3 ma0 = m * a0;
+  h.segment<3>(0) += ma0; h.segment<3>(3) += pc.cross(ma0); h(6) += c1.dot(ma0); h(7) += c2.dot(ma0);
+  G.segment<3>(0) += f; G.segment<3>(3) += pc.cross(f); G(6) += c1.dot(f); G(7) += c2.dot(f);
+}
+
+// Rotational inertia I (about the part's CoM, body axes) with angular partials [I3, a, b]; tau0 =
+// I alpha0 + omega_part x I omega_part.
+inline void add_rotational_inertia(M8& M, V8& h, const M3& I, const V3& a, const V3& b, const V3& tau0) {
+  const V3 Ia = I * a, Ib = I * b;
+  M.block<3, 3>(3, 3) += I;
+  M.block<3, 1>(3, 6) += Ia; M.block<1, 3>(6, 3) += Ia.transpose();
+  M.block<3, 1>(3, 7) += Ib; M.block<1, 3>(7, 3) += Ib.transpose();
+  M(6, 6) += a.dot(Ia);
+  M(6, 7) += a.dot(Ib); M(7, 6) += a.dot(Ib);
+  M(7, 7) += b.dot(Ib);
+  h.segment<3>(3) += tau0; h(6) += a.dot(tau0); h(7) += b.dot(tau0);
+}
+
+// Adds a wing's local 8x8 block to the 10-DOF system (rows 0..5 and 6+2i, 7+2i).
+inline void scatter8(M10& M, V10& h, V10& G, const M8& m8, const V8& h8, const V8& g8, int i) {
+  const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
+  for (int r = 0; r < 8; ++r) {
+    h(idx[r]) += h8(r);
+    G(idx[r]) += g8(r);
+    for (int c = 0; c < 8; ++c) M(idx[r], idx[c]) += m8(r, c);
+  }
+}
+
+// Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
 void assemble_rigid(const VehicleParams& p, const Kin& k, M10& M, V10& h, V10& G) {
   M.setZero();
   h.setZero();
   G.setZero();
   const V3& v = k.v;
   const V3& om = k.om;
+  const V3 zero = V3::Zero();
   // core body (with dampers folded in by the Python layer)
   {
+    M8 m8 = M8::Zero();
+    V8 h8 = V8::Zero(), g8 = V8::Zero();
     const V3 pb(p.body_com[0], p.body_com[1], p.body_com[2]);
-    J310 Jv = point_jacobian(k.w[0], 0, pb, false);
     const M3 I = sym3(p.body_inertia);
-    M.noalias() += p.body_mass * Jv.transpose() * Jv;
-    M.block<3, 3>(3, 3) += I;
-    const V3 a0 = om.cross(v) + om.cross(om.cross(pb));
-    h.noalias() += p.body_mass * Jv.transpose() * a0;
-    h.segment<3>(3) += om.cross(I * om);
-    G.noalias() += Jv.transpose() * (p.body_mass * k.gB);
+    add_point_mass(m8, h8, g8, p.body_mass, pb, zero, zero, om.cross(v) + om.cross(om.cross(pb)), p.body_mass * k.gB);
+    add_rotational_inertia(m8, h8, I, zero, zero, om.cross(I * om));
+    M.block<6, 6>(0, 0) += m8.block<6, 6>(0, 0);
+    h.segment<6>(0) += h8.segment<6>(0);
+    G.segment<6>(0) += g8.segment<6>(0);
   }
   for (int i = 0; i < 2; ++i) {
     const WingFrame& w = k.w[i];
     const V3 Om = k.thd[i] * w.a + k.phd[i] * w.b;
     const V3 Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
     const bool proof = p.wing_model[i] == static_cast<int>(WingModel::ProofMass);
+    M8 m8 = M8::Zero();
+    V8 h8 = V8::Zero(), g8 = V8::Zero();
     // hub: flap-only inertia about the shaft axis (plus the proof mass in that mode)
     const double Jh = p.hub_inertia + (proof ? p.proof_mass_inertia : 0.0);
     if (Jh > 0) {
-      Eigen::Matrix<double, 3, 10> Jw = Eigen::Matrix<double, 3, 10>::Zero();
-      Jw.block<3, 3>(0, 3).setIdentity();
-      Jw.col(6 + 2 * i) = w.a;
       const M3 I = Jh * w.a * w.a.transpose();
       const V3 omh = om + k.thd[i] * w.a;
-      const V3 al0 = om.cross(k.thd[i] * w.a);
-      M.noalias() += Jw.transpose() * I * Jw;
-      h.noalias() += Jw.transpose() * (I * al0 + omh.cross(I * omh));
+      add_rotational_inertia(m8, h8, I, w.a, zero, I * om.cross(k.thd[i] * w.a) + omh.cross(I * omh));
     }
     // reflected rotor inertia (eq. 2.4), through the same (possibly worn) gearbox as the torque
-    M(6 + 2 * i, 6 + 2 * i) += gearbox_efficiency(p) * p.gear_ratio * p.gear_ratio * p.J_m;
-    if (proof || p.wing_mass <= 0) continue;
-    // wing plate
-    const V3 d = w.R * V3(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
-    const V3 pc = w.h + d;
-    const J310 Jv = point_jacobian(w, i, pc, true);
-    Eigen::Matrix<double, 3, 10> Jw = Eigen::Matrix<double, 3, 10>::Zero();
-    Jw.block<3, 3>(0, 3).setIdentity();
-    Jw.col(6 + 2 * i) = w.a;
-    Jw.col(7 + 2 * i) = w.b;
-    const M3 I = w.R * sym3(p.wing_inertia) * w.R.transpose();
-    const V3 omw = om + Om;
-    const V3 a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
-                  Omd0.cross(d) + Om.cross(Om.cross(d));
-    const V3 al0 = Omd0 + om.cross(Om);
-    M.noalias() += p.wing_mass * Jv.transpose() * Jv + Jw.transpose() * I * Jw;
-    h.noalias() += p.wing_mass * Jv.transpose() * a0 + Jw.transpose() * (I * al0 + omw.cross(I * omw));
-    G.noalias() += Jv.transpose() * (p.wing_mass * k.gB);
+    m8(6, 6) += gearbox_efficiency(p) * p.gear_ratio * p.gear_ratio * p.J_m;
+    if (!proof && p.wing_mass > 0) {
+      // wing plate
+      const V3 d = w.R * V3(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
+      const V3 pc = w.h + d;
+      const M3 I = w.R * sym3(p.wing_inertia) * w.R.transpose();
+      const V3 omw = om + Om;
+      const V3 a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
+                    Omd0.cross(d) + Om.cross(Om.cross(d));
+      const V3 al0 = Omd0 + om.cross(Om);
+      add_point_mass(m8, h8, g8, p.wing_mass, pc, w.a.cross(d), w.b.cross(d), a0, p.wing_mass * k.gB);
+      add_rotational_inertia(m8, h8, I, w.a, w.b, I * al0 + omw.cross(I * omw));
+    }
+    scatter8(M, h, G, m8, h8, g8, i);
   }
 }
 
@@ -468,7 +515,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   if (free) {
     for (int j = 0; j < 10; ++j)
       if (locked[j]) { M.row(j).setZero(); M.col(j).setZero(); M(j, j) = 1.0; rhs(j) = 0.0; }
-    ud = M.ldlt().solve(rhs);
+    ud = M.llt().solve(rhs);  // M is symmetric positive definite
   } else if (presc) {
     ud(6) = thdd_p[0]; ud(7) = phdd_p[0]; ud(8) = thdd_p[1]; ud(9) = phdd_p[1];
   } else {
@@ -476,7 +523,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
     Eigen::Vector4d rw = rhs.segment<4>(6);
     for (int j = 6; j < 10; ++j)
       if (locked[j]) { Mw.row(j - 6).setZero(); Mw.col(j - 6).setZero(); Mw(j - 6, j - 6) = 1.0; rw(j - 6) = 0.0; }
-    ud.segment<4>(6) = Mw.ldlt().solve(rw);
+    ud.segment<4>(6) = Mw.llt().solve(rw);
   }
 
   // ---- load cell (clamped modes): wrench the vehicle applies to the clamp, gravity tared
