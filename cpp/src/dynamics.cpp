@@ -376,7 +376,10 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
         if (Ut > 1e-12) {
           const double vn = w.n.dot(vt), vc = w.c.dot(vt);
           const double alpha = std::atan2(std::abs(vn), std::abs(vc));
-          const double CL = Lf * lift_coefficient(alpha), CD = Df * drag_coefficient(alpha);
+          double CL, CD;
+          lift_drag_coefficients(alpha, CL, CD);
+          CL *= Lf;
+          CD *= Df;
           const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
           const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * wake;
           const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10

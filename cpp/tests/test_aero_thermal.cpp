@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "fwmav/aero.hpp"
@@ -16,6 +17,17 @@ TEST_CASE("Dickinson coefficients at fixed angles") {
   CHECK(drag_coefficient(0.0) == doctest::Approx(1.92 - 1.55 * std::cos(-9.82 * kDeg)));
   CHECK(rotational_coefficient(0.0) == doctest::Approx(0.75 * kPi));
   CHECK(rotational_coefficient(0.15) == doctest::Approx(0.60 * kPi));
+}
+
+TEST_CASE("fast Chebyshev coefficients equal the Dickinson formulas on [0, 90 deg]") {
+  double worst = 0.0;
+  for (int j = 0; j <= 9000; ++j) {
+    const double a = 0.5 * kPi * j / 9000.0;
+    double CL, CD;
+    lift_drag_coefficients(a, CL, CD);
+    worst = std::max(worst, std::max(std::abs(CL - lift_coefficient(a)), std::abs(CD - drag_coefficient(a))));
+  }
+  CHECK(worst < 2e-14);
 }
 
 TEST_CASE("thermal rates vanish at the analytic steady state of the linear circuit") {
