@@ -340,7 +340,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   // hinge; the added mass (eq. 2.11) is affine in the strip position, so it enters the mass matrix
   // through a 3x3 moment matrix of the strips (docs/model.md, "Added mass").
   V3 wingF[2] = {V3::Zero(), V3::Zero()};
-  Eigen::Matrix<double, 10, 3> addB[2];
+  Eigen::Matrix<double, 8, 3> addB[2];  // over the wing's local speeds [v, omega, thetadot_i, phidot_i]
   Eigen::Vector3d addE[2], addW1[2];
   bool add_on[2] = {false, false};
   if (p.aero_on) {
@@ -400,14 +400,14 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       Q(7 + 2 * i) += w.b.dot(Mh);
       wingF[i] = Ftot;
       // added mass: row R_j = A0 + r_j A1 + z_j A2 of the normal velocity at the mid-chord point
-      Eigen::Matrix<double, 10, 3> B = Eigen::Matrix<double, 10, 3>::Zero();
+      Eigen::Matrix<double, 8, 3> B = Eigen::Matrix<double, 8, 3>::Zero();
       B.block<3, 1>(0, 0) = w.n;
       B.block<3, 1>(3, 0) = w.h.cross(w.n);
       B.block<3, 1>(3, 1) = -w.sigma * w.c;
-      B(6 + 2 * i, 1) = w.n.dot(w.t);
+      B(6, 1) = w.n.dot(w.t);
       B.block<3, 1>(3, 2) = w.b;
-      B(6 + 2 * i, 2) = w.n.dot(w.a.cross(w.c));
-      B(7 + 2 * i, 2) = 1.0;
+      B(6, 2) = w.n.dot(w.a.cross(w.c));
+      B(7, 2) = 1.0;
       // velocity part of the normal acceleration, affine in the point offset d: e0 + r e1 + z e2
       auto an0 = [&](const V3& dd) {
         const V3 pp = w.h + dd;
@@ -420,8 +420,14 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       const Eigen::Vector3d E(e0, an0(w.s) - e0, an0(w.c) - e0);
       Eigen::Matrix3d W;
       W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
-      M.noalias() += B * W * B.transpose();
-      h.noalias() += B * (W * E);
+      const Eigen::Matrix<double, 8, 3> BW = B * W;
+      const M8 m8 = BW * B.transpose();
+      const V8 h8 = BW * E;
+      const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
+      for (int r = 0; r < 8; ++r) {
+        h(idx[r]) += h8(r);
+        for (int c = 0; c < 8; ++c) M(idx[r], idx[c]) += m8(r, c);
+      }
       addB[i] = B;
       addE[i] = E;
       addW1[i] = W.col(0);  // sum of m_j e_j
@@ -538,7 +544,11 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   }
   // aerodynamic force per wing including the added-mass force -sum m_j a_n,j n (eq. 2.11)
   for (int i = 0; i < 2; ++i)
-    if (add_on[i]) wingF[i] -= addW1[i].dot(addB[i].transpose() * ud + addE[i]) * k.w[i].n;
+    if (add_on[i]) {
+      V8 ul;
+      ul << ud.segment<6>(0), ud(6 + 2 * i), ud(7 + 2 * i);
+      wingF[i] -= addW1[i].dot(addB[i].transpose() * ul + addE[i]) * k.w[i].n;
+    }
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 3; ++j) out.wing_force[3 * i + j] = wingF[i](j);
 
