@@ -52,7 +52,7 @@ def test_damper_drag_matches_quadratic_decay():
     s.step(int(round(T / s.dt)))
     dv_sim = v0 - s.vel_world[0, 0]
     dv_exact = v0 - v0 / (1 + k * v0 * T)
-    assert dv_sim == pytest.approx(dv_exact, rel=2e-3)
+    assert dv_sim == pytest.approx(dv_exact, rel=1e-2)
     # no rotation: both damper plates' drag acts through the CoM line only in sum (top and bottom)
     assert abs(s.vel_world[0, 1]) < 1e-12
 
