@@ -34,6 +34,8 @@ if(FWMAV_BUILD_PYTHON AND SKBUILD)
   pybind11_add_module(_engine cpp/bindings/module.cpp)
   target_link_libraries(_engine PRIVATE fwmav_core)
   install(TARGETS _engine DESTINATION fwmav_swarm)
+  # the shipped scenarios (scenarios/*.yaml), so that `fwmav-swarm run pollination` works from any directory
+  install(DIRECTORY scenarios/ DESTINATION fwmav_swarm/scenarios FILES_MATCHING PATTERN "*.yaml")
 endif()
 
 option(FWMAV_BUILD_TESTS "Build the C++ tests (needs doctest)" OFF)
