@@ -1,0 +1,486 @@
+"""The pollination task, vectorised over vehicles and flowers (no Python loop over vehicles per step).
+
+    flowers = generate_flowers(scn)                      # FlowerField, seeded by simulation.seed
+    task = TaskModel.from_scenario(scn, flowers)
+    res = task.step(pos, vel_world, T_case, events, dt, p_elec)   # plain arrays, no controller needed
+    res.reward, res.terms["pollination"], res.terminated, task.status
+
+Rules (docs/scenarios.md, "Task rules"):
+- A vehicle is *at* a flower when its CoM is within the flower's `radius_m` horizontally and within
+  `task.vertical_tolerance_m` of `flower height + task.hover_height_m` vertically (the nearest such
+  flower counts). While at the same flower with speed <= `task.visit_speed_max_mps` its dwell timer
+  runs; moving faster resets it; moving to another flower or away restarts it. When it reaches the
+  flower's `dwell_s` the visit is complete (once: the vehicle must leave the flower before it can
+  visit it again). A complete visit first *delivers*: pollen of the flower's species carried from
+  ANOTHER flower (`deliver_units`, at most what is carried) lands on it; a flower that has received
+  `pollen_needed` is pollinated. It then *picks up* `pickup_units` of the flower's own pollen (at
+  most what the flower has left and what the vehicle can still carry, `vehicle_pollen_capacity`).
+  Loads are tagged by species and by the flower they came from (a load picked up at two or more
+  flowers counts as foreign everywhere); pollen of one species never pollinates another.
+- Collisions: two live vehicles closer than 2 x `collision_radius_m` (bounding spheres of the wing
+  span) are in contact; each new contact counts once for both (optionally ending both).
+- Ground impact: the engine's `crashed` event (approach speed above the crash speed at contact,
+  checked every substep), or a sample at contact height falling faster than `impact_speed_mps`.
+  Engine divergence (`diverged`) also ends a vehicle (counted as a crash, status DIVERGED).
+- Burn-out: a motor case at or above `burnout_case_c`, or (optionally) the engine's `winding_limit`.
+- Crashed, diverged and burnt-out vehicles are out: no more visits, contacts or rewards.
+- A live vehicle resting (engine `landed` event, or at contact height slower than `landed_speed_mps`)
+  within a hive pad is ON_HIVE (cooling: the thermal model keeps running); resting elsewhere ON_GROUND.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .scenario import Scenario, ScenarioError, Task, hex_spots
+from .swarm import EVENT_BITS
+
+REWARD_TERMS = ("pollination", "delivery", "pickup", "visit", "collision", "crash", "burnout", "energy", "thermal", "alive")
+
+
+class Status(IntEnum):
+    AIRBORNE = 0
+    ON_HIVE = 1
+    ON_GROUND = 2
+    CRASHED = 3
+    BURNT_OUT = 4
+    DIVERGED = 5
+
+
+ALIVE = (Status.AIRBORNE, Status.ON_HIVE, Status.ON_GROUND)
+
+
+# ---------------------------------------------------------------------------------------------------- flowers
+@dataclass
+class FlowerField:
+    """F flowers as arrays. pos (F, 3) [m]: x, y and the flower's height above the ground."""
+    pos: np.ndarray
+    species: np.ndarray            # (F,) index into species_names
+    radius: np.ndarray             # (F,) [m]
+    dwell: np.ndarray              # (F,) [s]
+    capacity: np.ndarray           # (F,) [pollen units] the flower can give away in total
+    needed: np.ndarray             # (F,) [pollen units] to be pollinated
+    species_names: tuple[str, ...] = ()
+
+    @property
+    def n(self) -> int:
+        return len(self.pos)
+
+    @classmethod
+    def from_arrays(cls, pos, species, species_names, radius=0.15, dwell=2.0, capacity=3.0, needed=1.0) -> "FlowerField":
+        pos = np.asarray(pos, float).reshape(-1, 3)
+        F = len(pos)
+        b = lambda x: np.broadcast_to(np.asarray(x, float), (F,)).copy()  # noqa: E731
+        return cls(pos, np.broadcast_to(np.asarray(species, int), (F,)).copy(), b(radius), b(dwell), b(capacity),
+                   b(needed), tuple(species_names))
+
+
+def _disc(rng, n, r):
+    rad = r * np.sqrt(rng.uniform(0, 1, n))
+    ang = rng.uniform(0, 2 * np.pi, n)
+    return np.stack([rad * np.cos(ang), rad * np.sin(ang)], 1)
+
+
+def _rot(xy, deg):
+    a = math.radians(deg)
+    c, s = math.cos(a), math.sin(a)
+    return xy @ np.array([[c, s], [-s, c]])
+
+
+def generate_flowers(scn: Scenario, seed: int | None = None) -> FlowerField:
+    """The scenario's flowers: the explicit ones, then each patch (seeded: simulation.seed unless
+    `seed`). Candidates outside the field or closer than the patch's min_spacing_m to an accepted
+    flower of the same patch are redrawn; ScenarioError if a patch cannot be filled."""
+    fl = scn.flowers
+    names = tuple(sp.name for sp in fl.species)
+    idx = {n: i for i, n in enumerate(names)}
+    X, Y = scn.world.field_size_m
+    rng = np.random.default_rng([int(scn.simulation.seed if seed is None else seed), 0x464C4F57])  # "FLOW"
+    pos, spc = [], []
+    for f in fl.explicit:
+        pos.append([f.position_m[0], f.position_m[1], f.height_m])
+        spc.append(idx[f.species] if f.species is not None else 0)
+    for pi, p in enumerate(fl.patches):
+        key = f"flowers.patches.{pi}"
+        sp_list = [idx[s] for s in p.species] if p.species else list(range(len(names)))
+        frac = np.asarray(p.fractions if p.fractions else [1.0] * len(sp_list), float)
+        frac = frac / frac.sum()
+        c = np.asarray(p.center_m, float)
+        if p.shape == "rows":
+            rows = (np.arange(p.n_rows) - (p.n_rows - 1) / 2) * p.row_spacing_m
+            along = (np.arange(p.plants_per_row) - (p.plants_per_row - 1) / 2) * p.plant_spacing_m
+            A, R = np.meshgrid(along, rows)
+            plants = c + _rot(np.stack([A.ravel(), R.ravel()], 1), p.angle_deg)
+            row_of = np.repeat(np.arange(p.n_rows), p.plants_per_row)
+            if np.any((plants[:, 0] < 0) | (plants[:, 0] > X) | (plants[:, 1] < 0) | (plants[:, 1] > Y)):
+                raise ScenarioError(scn.source_path, [(key, f"some plants of the rows lie outside the field "
+                                                            f"(world.field_size_m = {list(scn.world.field_size_m)})")])
+            anchors = np.repeat(plants, p.flowers_per_plant, axis=0)
+            radius = p.canopy_radius_m
+            if p.species_by_row:
+                sp_of = np.repeat(np.asarray(sp_list)[row_of % len(sp_list)], p.flowers_per_plant)
+            else:
+                sp_of = rng.choice(sp_list, size=len(anchors), p=frac)
+        else:
+            anchors = np.repeat(c[None], p.count, axis=0)
+            radius = p.radius_m
+            sp_of = rng.choice(sp_list, size=p.count, p=frac)
+        accepted: list[np.ndarray] = []
+        for a in anchors:
+            for _ in range(1000):
+                if p.shape == "rect":
+                    off = _rot(rng.uniform(-0.5, 0.5, 2) * np.asarray(p.size_m), p.angle_deg)
+                else:
+                    off = _disc(rng, 1, radius)[0]
+                q = a + off
+                if not (0 <= q[0] <= X and 0 <= q[1] <= Y):
+                    continue
+                if p.min_spacing_m > 0 and accepted:
+                    if np.min(np.hypot(*(np.asarray(accepted) - q).T)) < p.min_spacing_m:
+                        continue
+                accepted.append(q)
+                break
+            else:
+                raise ScenarioError(scn.source_path, [(f"{key}.min_spacing_m",
+                                                       f"cannot place the patch's flowers {p.min_spacing_m:g} m apart "
+                                                       f"inside the field; enlarge the patch or lower min_spacing_m / count")])
+        h = rng.uniform(p.height_m[0], p.height_m[1], len(accepted))
+        pos += [[q[0], q[1], hh] for q, hh in zip(accepted, h)]
+        spc += list(sp_of)
+    species = np.asarray(spc, int)
+    S = fl.species
+    get = lambda attr: np.asarray([getattr(S[i], attr) for i in species], float).reshape(-1)  # noqa: E731
+    return FlowerField(np.asarray(pos, float).reshape(-1, 3), species, get("radius_m"), get("dwell_s"),
+                       get("pollen_capacity"), get("pollen_needed"), names)
+
+
+# ---------------------------------------------------------------------------------------------------- set-up helpers
+def resting_height(vehicle) -> float:
+    """CoM height [m] of the vehicle resting upright on the ground (its lowest contact point at z = 0)."""
+    from .engine_params import contact_points
+    return float(-min(contact_points(vehicle)[2::3]))
+
+
+def half_span(vehicle) -> float:
+    """Half the wing span [m]: wing offset + wing length (0.105 m for the thesis vehicle)."""
+    w = vehicle.p["wing"]
+    return float(w["offset"] + w["length"])
+
+
+def initial_positions(scn: Scenario, rest_height: float, seed: int | None = None) -> np.ndarray:
+    """Start positions (N, 3) [m] of the scenario's placement; z = placement.height_m or rest_height."""
+    pl, n = scn.swarm.placement, scn.swarm.n_vehicles
+    z = rest_height if pl.height_m is None else pl.height_m
+    rng = np.random.default_rng([int(scn.simulation.seed if seed is None else seed), 0x504C4143])  # "PLAC"
+    if pl.mode == "explicit":
+        return np.asarray(pl.positions_m, float).reshape(n, 3)
+    if pl.mode == "hive":
+        spots = [np.asarray(h.position_m) + hex_spots(h.radius_m, pl.spacing_m) for h in scn.hives]
+        xy, k = [], [0] * len(spots)
+        while len(xy) < n:  # round robin over hives, nearest-the-centre spots first
+            for j, sp in enumerate(spots):
+                if len(xy) < n and k[j] < len(sp):
+                    xy.append(sp[k[j]])
+                    k[j] += 1
+        xy = np.asarray(xy)
+    elif pl.mode == "grid":
+        c = np.asarray(pl.center_m if pl.center_m is not None else scn.hives[0].position_m, float)
+        m = int(math.ceil(math.sqrt(n)))
+        g = (np.arange(m) - (m - 1) / 2) * pl.spacing_m
+        G = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+        xy = c + G[np.argsort(np.hypot(G[:, 0], G[:, 1]), kind="stable")[:n]]
+    else:  # random, at least spacing_m apart
+        X, Y = scn.world.field_size_m
+        pts: list[np.ndarray] = []
+        tries = 0
+        while len(pts) < n:
+            q = rng.uniform([0, 0], [X, Y])
+            tries += 1
+            if tries > 1000 * n:
+                raise ScenarioError(scn.source_path, [("swarm.placement.spacing_m", "cannot place the vehicles this far apart in the field")])
+            if pts and np.min(np.hypot(*(np.asarray(pts) - q).T)) < pl.spacing_m:
+                continue
+            pts.append(q)
+        xy = np.asarray(pts)
+    return np.column_stack([xy, np.full(n, z)])
+
+
+def build_swarm(scn: Scenario, vehicle=None, threads: int | None = None):
+    """The scenario's Swarm (free flight, its dt, variation seed and vehicle) at the start positions."""
+    from .swarm import Swarm
+    v = vehicle if vehicle is not None else scn.load_vehicle()
+    s = Swarm(v, n=scn.swarm.n_vehicles, mode="free", dt=scn.dt,
+              threads=scn.simulation.threads if threads is None else threads, variation_seed=scn.variation_seed)
+    s.reset(positions=initial_positions(scn, resting_height(v)))
+    return s
+
+
+# ---------------------------------------------------------------------------------------------------- task model
+@dataclass
+class StepResult:
+    reward: np.ndarray                      # (N,) this step's reward per vehicle
+    terms: dict[str, np.ndarray]            # name -> (N,) unweighted amount of each reward term this step
+    terminated: np.ndarray                  # (N,) bool: ended during this step (crashed, diverged, burnt out)
+    visits: np.ndarray                      # (N,) flower index of a visit completed this step, -1 none
+    pollinated: np.ndarray                  # (K,) flowers pollinated during this step
+
+
+@dataclass
+class TaskModel:
+    """Per-flower and per-vehicle task state, advanced by `step` from plain arrays."""
+    flowers: FlowerField
+    hives_xy: np.ndarray                    # (H, 2) [m]
+    hives_radius: np.ndarray                # (H,) [m]
+    n_vehicles: int
+    cfg: Task = field(default_factory=Task)
+    collision_radius_m: float = 0.105
+    impact_speed_mps: float = 1.0
+    burnout_case_c: float = 80.0
+    rest_height_m: float = 0.1525           # CoM height when resting on the ground [m]
+
+    def __post_init__(self):
+        F, N = self.flowers.n, int(self.n_vehicles)
+        S = max(1, len(self.flowers.species_names))
+        self.hives_xy = np.asarray(self.hives_xy, float).reshape(-1, 2)
+        self.hives_radius = np.broadcast_to(np.asarray(self.hives_radius, float), (len(self.hives_xy),)).copy()
+        self._tree = cKDTree(self.flowers.pos[:, :2]) if F else None
+        self._rmax = float(self.flowers.radius.max()) if F else 0.0
+        self._k = min(8, F)
+        # flowers
+        self.flower_visits = np.zeros(F, np.int64)
+        self.flower_received = np.zeros(F)             # [pollen units] foreign same-species pollen received
+        self.flower_pollen = self.flowers.capacity.astype(float).copy()  # [pollen units] left to give
+        self.flower_pollinated = np.zeros(F, bool)
+        self.flower_pollinated_at = np.full(F, np.nan)  # [s]
+        # vehicles
+        self.status = np.full(N, int(Status.AIRBORNE), np.int8)
+        self.load = np.zeros((N, S))                   # [pollen units] per species
+        self.load_source = np.full((N, S), -1, np.int64)
+        self.load_mixed = np.zeros((N, S), bool)
+        self.visits = np.zeros(N, np.int64)
+        self.deliveries = np.zeros(N)                  # [pollen units] delivered to other flowers
+        self.pollinations = np.zeros(N, np.int64)      # flowers this vehicle pollinated
+        self.collisions = np.zeros(N, np.int64)
+        self.energy_j = np.zeros(N)
+        self.thermal_ks = np.zeros(N)                  # [K s] above the soft limit
+        self.peak_case_c = np.full(N, -np.inf)
+        self.time_on_hive_s = np.zeros(N)
+        self.dwell_flower = np.full(N, -1, np.int64)
+        self.dwell_time = np.zeros(N)
+        self.latched = np.zeros(N, bool)
+        self.reward_total = np.zeros(N)
+        self.ended_at = np.full(N, np.nan)             # [s]
+        self.time = 0.0
+        self.n_steps = 0
+        self.collisions_total = 0
+        self._contacts = np.zeros(0, np.int64)         # pair keys i * N + j of current contacts
+
+    @classmethod
+    def from_scenario(cls, scn: Scenario, flowers: FlowerField | None = None, vehicle=None) -> "TaskModel":
+        v = vehicle if vehicle is not None else scn.load_vehicle()
+        t = scn.task
+        crash = t.impact_speed_mps if t.impact_speed_mps is not None else (
+            scn.world.ground.crash_speed_mps if scn.world.ground.crash_speed_mps is not None else v.p["ground"]["crash_speed"])
+        return cls(flowers=flowers if flowers is not None else generate_flowers(scn),
+                   hives_xy=np.asarray([h.position_m for h in scn.hives], float),
+                   hives_radius=np.asarray([h.radius_m for h in scn.hives], float),
+                   n_vehicles=scn.swarm.n_vehicles, cfg=t,
+                   collision_radius_m=t.collision_radius_m if t.collision_radius_m is not None else half_span(v),
+                   impact_speed_mps=float(crash),
+                   burnout_case_c=t.burnout_case_c if t.burnout_case_c is not None else v.p["thermal"]["case_limit"],
+                   rest_height_m=resting_height(v))
+
+    # ------------------------------------------------------------------ derived state
+    @property
+    def alive(self) -> np.ndarray:
+        return self.status <= int(Status.ON_GROUND)
+
+    @property
+    def n_pollinated(self) -> int:
+        return int(self.flower_pollinated.sum())
+
+    def counts(self) -> dict:
+        st = self.status
+        return {
+            "flowers_total": int(self.flowers.n),
+            "flowers_pollinated": self.n_pollinated,
+            "visits": int(self.visits.sum()),
+            "collisions": int(self.collisions_total),
+            "crashes": int(np.sum((st == Status.CRASHED) | (st == Status.DIVERGED))),
+            "diverged": int(np.sum(st == Status.DIVERGED)),
+            "burnt_out": int(np.sum(st == Status.BURNT_OUT)),
+            "pollen_delivered": float(self.deliveries.sum()),
+            "pollen_picked_up": float(np.sum(self.flowers.capacity - self.flower_pollen)),
+            "pollen_carried": float(self.load.sum()),
+            "energy_j": float(self.energy_j.sum()),
+            "peak_case_temp_c": float(np.max(self.peak_case_c)) if self.n_vehicles else float("nan"),
+            "reward_total": float(self.reward_total.sum()),
+            "vehicles_alive": int(self.alive.sum()),
+        }
+
+    # ------------------------------------------------------------------ one step
+    def step(self, pos, vel, T_case, events, dt: float, p_elec=None) -> StepResult:
+        """Advances the task by dt [s] given every vehicle's world position (N,3) [m], world velocity
+        (N,3) [m/s], case temperatures (N,2) [°C], engine event bits (N,) (fwmav_swarm.EVENT_BITS) and,
+        optionally, the electrical power of both motors over the step (N,2) or (N,) [W] (e.g. the
+        mean from Swarm.means()); returns this step's rewards and events."""
+        N, F = int(self.n_vehicles), self.flowers.n
+        pos = np.asarray(pos, float).reshape(N, 3)
+        vel = np.asarray(vel, float).reshape(N, 3)
+        Tc = np.asarray(T_case, float).reshape(N, -1)
+        ev = np.asarray(events).astype(np.int64).reshape(N)
+        dt = float(dt)
+        terms = {k: np.zeros(N) for k in REWARD_TERMS}
+        alive0 = self.alive.copy()
+        speed = np.linalg.norm(vel, axis=1)
+        self.time += dt
+        self.n_steps += 1
+
+        # --- energy and temperatures (live vehicles: the thermal model runs while landed)
+        if p_elec is not None:
+            pe = np.asarray(p_elec, float).reshape(N, -1).sum(axis=1)
+            e = np.where(alive0, pe * dt, 0.0)
+            self.energy_j += e
+            terms["energy"] = e
+        tmax = Tc.max(axis=1)
+        self.peak_case_c = np.where(alive0, np.maximum(self.peak_case_c, tmax), self.peak_case_c)
+        over = np.where(alive0, np.maximum(0.0, tmax - self.cfg.reward.thermal_soft_c) * dt, 0.0)
+        self.thermal_ks += over
+        terms["thermal"] = over
+        terms["alive"] = np.where(alive0, dt, 0.0)
+
+        # --- collisions between live vehicles (bounding spheres)
+        idx_alive = np.flatnonzero(alive0)
+        new_pairs = np.zeros((0, 2), np.int64)
+        if idx_alive.size > 1:
+            pairs = cKDTree(pos[idx_alive]).query_pairs(2.0 * self.collision_radius_m, output_type="ndarray")
+            pairs = idx_alive[pairs] if len(pairs) else np.zeros((0, 2), np.int64)
+            keys = pairs[:, 0] * N + pairs[:, 1] if len(pairs) else np.zeros(0, np.int64)
+            is_new = ~np.isin(keys, self._contacts)
+            new_pairs = pairs[is_new]
+            self._contacts = keys
+        else:
+            self._contacts = np.zeros(0, np.int64)
+        if len(new_pairs):
+            hits = np.bincount(new_pairs.ravel(), minlength=N)
+            self.collisions += hits
+            self.collisions_total += len(new_pairs)
+            terms["collision"] = hits.astype(float)
+
+        # --- terminations
+        diverged = alive0 & ((ev & EVENT_BITS["diverged"]) != 0)
+        impact = (pos[:, 2] <= self.rest_height_m + 0.01) & (-vel[:, 2] > self.impact_speed_mps)
+        crashed = alive0 & ~diverged & (((ev & EVENT_BITS["crashed"]) != 0) | impact)
+        if self.cfg.collision_ends_vehicle and len(new_pairs):
+            crashed |= alive0 & ~diverged & (np.bincount(new_pairs.ravel(), minlength=N) > 0)
+        burnt = tmax >= self.burnout_case_c
+        if self.cfg.burnout_on_winding_limit:
+            burnt |= (ev & EVENT_BITS["winding_limit"]) != 0
+        burnt &= alive0 & ~diverged & ~crashed
+        self.status[diverged] = Status.DIVERGED
+        self.status[crashed] = Status.CRASHED
+        self.status[burnt] = Status.BURNT_OUT
+        ended = diverged | crashed | burnt
+        self.ended_at[ended] = self.time
+        terms["crash"] = (diverged | crashed).astype(float)
+        terms["burnout"] = burnt.astype(float)
+        alive = alive0 & ~ended
+
+        # --- resting on a hive or on the ground
+        resting = ((ev & EVENT_BITS["landed"]) != 0) | (
+            (pos[:, 2] <= self.rest_height_m + 0.03) & (speed < self.cfg.landed_speed_mps))
+        if len(self.hives_xy):
+            d = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1])
+            on_pad = np.any(d <= self.hives_radius[None, :], axis=1)
+        else:
+            on_pad = np.zeros(N, bool)
+        st = np.where(resting, np.where(on_pad, int(Status.ON_HIVE), int(Status.ON_GROUND)), int(Status.AIRBORNE))
+        self.status[alive] = st[alive]
+        self.time_on_hive_s += np.where(alive & (st == Status.ON_HIVE), dt, 0.0)
+
+        # --- which flower each live airborne vehicle is at
+        at = np.full(N, -1, np.int64)
+        cand_v = np.flatnonzero(alive & (st == Status.AIRBORNE))
+        if F and cand_v.size:
+            dist, fi = self._tree.query(pos[cand_v, :2], k=self._k, distance_upper_bound=self._rmax + 1e-9)
+            dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
+            ok = np.isfinite(dist)
+            fi_c = np.where(ok, fi, 0)
+            ok &= dist <= self.flowers.radius[fi_c]
+            ok &= np.abs(pos[cand_v, 2:3] - (self.flowers.pos[fi_c, 2] + self.cfg.hover_height_m)) <= self.cfg.vertical_tolerance_m
+            first = np.argmax(ok, axis=1)
+            has = ok[np.arange(len(cand_v)), first]
+            at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has]
+
+        # --- dwell timers
+        slow = speed <= self.cfg.visit_speed_max_mps
+        same = (at >= 0) & (at == self.dwell_flower)
+        changed = at != self.dwell_flower
+        self.latched[changed] = False
+        self.dwell_flower = at
+        self.dwell_time = np.where((at >= 0) & slow, np.where(same, self.dwell_time, 0.0) + dt, 0.0)
+        dwell_need = np.where(at >= 0, self.flowers.dwell[np.maximum(at, 0)], np.inf)
+        done = (at >= 0) & ~self.latched & slow & (self.dwell_time >= dwell_need - 1e-9)
+        self.latched |= done
+        visit_of = np.where(done, at, -1)
+        newly_pollinated = np.zeros(0, np.int64)
+
+        vi = np.flatnonzero(done)
+        if vi.size:
+            fj = at[vi]
+            order = np.lexsort((vi, fj))  # group by flower, then vehicle index
+            vi, fj = vi[order], fj[order]
+            s = self.flowers.species[fj]
+            np.add.at(self.flower_visits, fj, 1)
+            self.visits[vi] += 1
+            terms["visit"][vi] = 1.0
+            # delivery of foreign same-species pollen
+            foreign = (self.load[vi, s] > 0) & (self.load_mixed[vi, s] | (self.load_source[vi, s] != fj))
+            give = np.where(foreign, np.minimum(self.cfg.deliver_units, self.load[vi, s]), 0.0)
+            before = self.flower_received[fj] + _group_cumsum_before(fj, give)
+            useful = np.where(before < self.flowers.needed[fj], give, 0.0)   # reward only until pollinated
+            crosses = (give > 0) & (before < self.flowers.needed[fj]) & (before + give >= self.flowers.needed[fj] - 1e-12)
+            np.add.at(self.flower_received, fj, give)
+            self.load[vi, s] -= give
+            self.deliveries[vi] += give
+            terms["delivery"][vi] = useful
+            if np.any(crosses):
+                pv, pf = vi[crosses], fj[crosses]
+                self.flower_pollinated[pf] = True
+                self.flower_pollinated_at[pf] = self.time
+                self.pollinations[pv] += 1
+                terms["pollination"][pv] = 1.0
+                newly_pollinated = pf
+            # pickup of this flower's pollen (shared fairly in vehicle order when several finish at once)
+            free = np.maximum(0.0, self.cfg.vehicle_pollen_capacity - self.load[vi].sum(axis=1))
+            want = np.minimum(self.cfg.pickup_units, free)
+            prior = _group_cumsum_before(fj, want)
+            got = np.clip(self.flower_pollen[fj] - prior, 0.0, want)
+            np.subtract.at(self.flower_pollen, fj, got)
+            had = self.load[vi, s] > 1e-12
+            picked = got > 0
+            self.load_mixed[vi, s] = np.where(picked & had & (self.load_source[vi, s] != fj), True,
+                                              np.where(picked & ~had, False, self.load_mixed[vi, s]))
+            self.load_source[vi, s] = np.where(picked & ~had, fj, self.load_source[vi, s])
+            self.load[vi, s] += got
+            terms["pickup"][vi] = got
+
+        w = self.cfg.reward
+        reward = sum(getattr(w, k) * terms[k] for k in REWARD_TERMS)
+        reward = np.where(alive0, reward, 0.0)
+        self.reward_total += reward
+        return StepResult(reward=reward, terms=terms, terminated=ended, visits=visit_of, pollinated=newly_pollinated)
+
+
+def _group_cumsum_before(groups: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """For x sorted by group: the sum of x over the earlier members of the same group."""
+    if x.size == 0:
+        return x
+    cs = np.cumsum(x) - x
+    start = np.r_[True, groups[1:] != groups[:-1]]
+    base = np.maximum.accumulate(np.where(start, np.arange(len(x)), 0))
+    return cs - cs[base]

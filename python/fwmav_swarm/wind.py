@@ -1,0 +1,101 @@
+"""Wind over the field: steady + discrete 1-cosine gusts + random-Fourier-mode turbulence.
+
+    w = WindField(scn.world.wind, seed=scn.simulation.seed, duration_s=scn.simulation.duration_s)
+    swarm.set_wind(w.at(swarm.pos, t))          # (N, 3) [m/s], one uniform wind per vehicle
+
+The model (docs/scenarios.md, "Wind model"):
+
+- steady: the constant vector `steady_mps`.
+- gusts: Poisson arrivals at `rate_hz`. Each gust has a peak `A ~ U[0.5, 1] speed_mps`, a heading
+  `mean +- U(direction_spread_deg)` (mean: `direction_deg`, or the steady wind's heading), a vertical
+  component `+-vertical_fraction A`, and the 1-cosine shape of the aviation discrete gust,
+  `g(tau) = A/2 (1 - cos(2 pi tau / duration_s))` for `0 <= tau <= duration_s`. The gust front is
+  carried downwind with the steady horizontal wind (frozen flow): a vehicle at distance `s` downwind
+  of the field centre sees it `s / |U|` later (no delay when |U| < 0.05 m/s).
+- turbulence: `n_modes` Fourier modes, `u(p, t) = sigma sqrt(6/M) sum_m a_m cos(k_m (p - U t) + w_m t + phi_m)`,
+  wave vectors with uniform random direction and magnitude `exp(N(0, 0.5)) / length_scale_m`,
+  amplitude directions `a_m` unit and perpendicular to `k_m` (divergence-free), angular frequencies
+  `w_m ~ N(0, 1/time_scale_s)`, phases uniform. Each component then has RMS `intensity_mps`; the
+  field is correlated over ~length_scale_m in space and ~time_scale_s in time and advected by U.
+
+All draws come from `numpy.random.default_rng(seed)`; the same seed gives the same wind.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .scenario import Wind
+
+
+class WindField:
+    def __init__(self, cfg: Wind, seed: int = 0, duration_s: float = 600.0, field_size_m=(20.0, 20.0)):
+        self.cfg = cfg
+        rng = np.random.default_rng([int(seed), 0x57494E44])  # "WIND": independent of the other streams
+        self.steady = np.asarray(cfg.steady_mps, float)
+        U = self.steady[:2]
+        self.U_h = float(np.hypot(*U))
+        self.adv_dir = U / self.U_h if self.U_h >= 0.05 else np.zeros(2)
+        self.center = 0.5 * np.asarray(field_size_m, float)
+        g = cfg.gusts
+        # gusts
+        self.g_t0 = np.zeros(0)
+        if g.enabled and g.rate_hz > 0 and g.speed_mps > 0:
+            half_cross = 0.5 * float(np.hypot(*field_size_m)) / self.U_h if self.U_h >= 0.05 else 0.0
+            t_lo, t_hi = -half_cross - g.duration_s, duration_s + half_cross
+            n = rng.poisson(g.rate_hz * (t_hi - t_lo))
+            self.g_t0 = np.sort(rng.uniform(t_lo, t_hi, n))
+            amp = rng.uniform(0.5, 1.0, n) * g.speed_mps
+            if g.direction_deg is not None:
+                mean = math.radians(g.direction_deg)
+            else:
+                mean = math.atan2(U[1], U[0]) if self.U_h > 1e-9 else 0.0
+            head = mean + np.radians(rng.uniform(-g.direction_spread_deg, g.direction_spread_deg, n))
+            vz = g.vertical_fraction * amp * rng.choice([-1.0, 1.0], n)
+            self.g_vec = np.stack([amp * np.cos(head), amp * np.sin(head), vz], 1)  # peak vectors (n, 3)
+            self.g_T = float(g.duration_s)
+            self.g_half_cross = half_cross
+        # turbulence
+        tb = cfg.turbulence
+        self.t_on = bool(tb.enabled and tb.intensity_mps > 0)
+        if self.t_on:
+            M = int(tb.n_modes)
+            d = rng.normal(size=(M, 3))
+            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            kmag = np.exp(rng.normal(0.0, 0.5, M)) / tb.length_scale_m
+            self.k = d * kmag[:, None]
+            r = rng.normal(size=(M, 3))
+            a = np.cross(d, r)
+            self.a = a / np.linalg.norm(a, axis=1, keepdims=True)
+            self.w = rng.normal(0.0, 1.0 / tb.time_scale_s, M)
+            self.phase = rng.uniform(0, 2 * np.pi, M)
+            self.t_scale = tb.intensity_mps * math.sqrt(6.0 / M)
+
+    def gust(self, pos: np.ndarray, t: float) -> np.ndarray:
+        pos = np.asarray(pos, float).reshape(-1, 3)
+        out = np.zeros((len(pos), 3))
+        if self.g_t0.size == 0:
+            return out
+        s = (pos[:, :2] - self.center) @ self.adv_dir  # distance downwind of the centre [m]
+        delay = s / self.U_h if self.U_h >= 0.05 else np.zeros(len(pos))
+        # gusts that can be active anywhere in the field now
+        lo = np.searchsorted(self.g_t0, t - self.g_T - self.g_half_cross - 1e-9)
+        hi = np.searchsorted(self.g_t0, t + self.g_half_cross + 1e-9, side="right")
+        if hi <= lo:
+            return out
+        tau = (t - delay)[:, None] - self.g_t0[None, lo:hi]
+        shape = np.where((tau >= 0) & (tau <= self.g_T), 0.5 * (1 - np.cos(2 * np.pi * tau / self.g_T)), 0.0)
+        return shape @ self.g_vec[lo:hi]
+
+    def turbulence(self, pos: np.ndarray, t: float) -> np.ndarray:
+        pos = np.asarray(pos, float).reshape(-1, 3)
+        if not self.t_on:
+            return np.zeros((len(pos), 3))
+        arg = (pos - self.steady * t) @ self.k.T + self.w * t + self.phase  # (N, M)
+        return self.t_scale * np.cos(arg) @ self.a
+
+    def at(self, pos: np.ndarray, t: float) -> np.ndarray:
+        """Wind [m/s] at positions (N, 3) [m] and time t [s], (N, 3)."""
+        pos = np.asarray(pos, float).reshape(-1, 3)
+        return self.steady + self.gust(pos, t) + self.turbulence(pos, t)
