@@ -1,0 +1,486 @@
+"""Recording of a run (HDF5), summary.json and plots.
+
+    with Recorder(out / "recording.h5", scn, task.flowers) as rec:   # temp file, renamed on success
+        ... rec.record(t, swarm, task) every scn.record_every control periods ...
+    r = load_recording(out / "recording.h5")          # arrays, units, the embedded Scenario
+    write_summary(out / "summary.json", make_summary(scn, task, sim_seconds, wall_seconds))
+    plot_trajectories(r, out / "trajectories.png"); plot_temperatures(r, out / "temperatures.png")
+
+File layout (docs/scenarios.md, "Recording"): root attributes (format, version, scenario name, seed,
+rates, the scenario as YAML twice: `scenario_yaml` with every default filled in, `scenario_source`
+as written); `/vehicles/<name>` frames (T, N, ...), `/flowers/<name>` static (F, ...) and frames
+(T, F), `/hives/<name>`; every dataset has `unit` and `description` attributes. Frames are appended
+as they come (chunked, resizable) into `<name>.tmp-<pid>` beside the target, which is renamed onto
+the target only when the recorder closes without error: a failed run leaves no half-written file
+(and an older file of the same name untouched).
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .scenario import Scenario, scenario_from_dict
+
+FORMAT = "fwmav-swarm recording"
+VERSION = 1
+
+# name: (unit, description, per-vehicle trailing shape key, dtype)
+VEHICLE_FIELDS: dict[str, tuple[str, str, tuple, str]] = {
+    "pos": ("m", "world position of the CoM (x, y, z up)", (3,), "f8"),
+    "quat": ("-", "attitude quaternion w, x, y, z, body -> world", (4,), "f8"),
+    "vel": ("m/s", "world-frame velocity of the CoM", (3,), "f8"),
+    "omega": ("rad/s", "angular velocity, body frame", (3,), "f8"),
+    "theta": ("rad", "flap angle left, right (positive = forward)", (2,), "f4"),
+    "phi": ("rad", "pitch angle left, right (positive = trailing edge back)", (2,), "f4"),
+    "theta_dot": ("rad/s", "flap rate left, right", (2,), "f4"),
+    "phi_dot": ("rad/s", "pitch rate left, right", (2,), "f4"),
+    "T_case": ("degC", "motor case temperature left, right", (2,), "f4"),
+    "T_winding": ("degC", "motor winding temperature left, right", (2,), "f4"),
+    "current": ("A", "motor current left, right", (2,), "f4"),
+    "voltage": ("V", "motor terminal voltage left, right", (2,), "f4"),
+    "events": ("bits", "engine event bits (fwmav_swarm.EVENT_BITS, attribute event_bits)", (), "u4"),
+    "status": ("enum", "task status (fwmav_swarm.task.Status, attribute status_names)", (), "i1"),
+    "pollen_load": ("pollen units", "pollen carried per species (attribute species)", ("S",), "f4"),
+    "visits": ("count", "completed flower visits so far", (), "i4"),
+    "energy": ("J", "electrical energy drawn so far (both motors)", (), "f8"),
+}
+WING_FIELDS = ("theta", "phi", "theta_dot", "phi_dot")
+FLOWER_FRAME_FIELDS: dict[str, tuple[str, str, str]] = {
+    "pollinated": ("bool", "flower pollinated", "u1"),
+    "pollen_received": ("pollen units", "foreign same-species pollen received", "f4"),
+    "pollen_left": ("pollen units", "pollen the flower can still give", "f4"),
+    "visits": ("count", "completed visits so far", "i4"),
+}
+FLOWER_STATIC: dict[str, tuple[str, str]] = {
+    "pos": ("m", "x, y and height above the ground"),
+    "species": ("index", "species index (attribute species)"),
+    "radius": ("m", "visit radius"),
+    "dwell": ("s", "dwell time of a visit"),
+    "capacity": ("pollen units", "pollen the flower can give in total"),
+    "needed": ("pollen units", "pollen that pollinates it"),
+}
+
+
+def _utc_now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+class Recorder:
+    """Writes frames of every vehicle and flower to HDF5, atomically (see module docstring)."""
+
+    def __init__(self, path: str | Path, scenario: Scenario, flowers, n_vehicles: int | None = None,
+                 record_wings: bool | None = None, compression: str | None = None, chunk_frames: int = 64):
+        import h5py
+
+        self.path = Path(path)
+        self.scenario = scenario
+        self.n = int(n_vehicles if n_vehicles is not None else scenario.swarm.n_vehicles)
+        self.F = int(flowers.n)
+        self.S = max(1, len(flowers.species_names))
+        self.wings = scenario.output.record_wings if record_wings is None else bool(record_wings)
+        comp = scenario.output.compression if compression is None else compression
+        self._comp = None if comp == "none" else comp
+        self.frames = 0
+        self._closed = False
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
+        self.f = h5py.File(self.tmp, "w")
+        try:
+            self._init_file(flowers, chunk_frames)
+        except BaseException:
+            self.abort()
+            raise
+
+    def _init_file(self, flowers, chunk_frames: int) -> None:
+        from .swarm import EVENT_BITS
+        from .task import Status
+
+        f, scn = self.f, self.scenario
+        a = f.attrs
+        a["format"], a["version"], a["fwmav_swarm_version"] = FORMAT, VERSION, __version__
+        a["created_utc"] = _utc_now()
+        a["scenario_name"] = scn.name
+        a["seed"] = int(scn.simulation.seed)
+        a["n_vehicles"], a["n_flowers"] = self.n, self.F
+        a["dt_s"], a["control_dt_s"] = scn.dt, scn.control_dt
+        a["recording_period_s"] = scn.record_every * scn.control_dt
+        a["recording_rate_hz"] = 1.0 / (scn.record_every * scn.control_dt)
+        a["field_size_m"] = np.asarray(scn.world.field_size_m, float)
+        a["scenario_yaml"] = scn.to_yaml()
+        a["scenario_source"] = scn.source_text
+        a["scenario_path"] = scn.source_path
+        a["units_note"] = "SI units; temperatures in degC; every dataset has a 'unit' attribute"
+        v = f.create_group("vehicles")
+        v.attrs["event_bits"] = json.dumps(EVENT_BITS)
+        v.attrs["status_names"] = json.dumps({s.name: int(s) for s in Status})
+        v.attrs["species"] = json.dumps(list(flowers.species_names))
+        kw = dict(compression=self._comp) if self._comp else {}
+        ch = max(1, int(chunk_frames))
+        t = v.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(ch,), **kw)
+        t.attrs["unit"], t.attrs["description"] = "s", "simulated time of the frame"
+        for name, (unit, desc, shp, dt) in self._vehicle_fields().items():
+            tail = tuple(self.S if s == "S" else s for s in shp)
+            d = v.create_dataset(name, shape=(0, self.n) + tail, maxshape=(None, self.n) + tail, dtype=dt,
+                                 chunks=(ch, self.n) + tail, **kw)
+            d.attrs["unit"], d.attrs["description"] = unit, desc
+        fl = f.create_group("flowers")
+        fl.attrs["species"] = json.dumps(list(flowers.species_names))
+        for name, (unit, desc) in FLOWER_STATIC.items():
+            d = fl.create_dataset(name, data=np.asarray(getattr(flowers, name)))
+            d.attrs["unit"], d.attrs["description"] = unit, desc
+        for name, (unit, desc, dt) in FLOWER_FRAME_FIELDS.items():
+            d = fl.create_dataset(f"frame_{name}", shape=(0, self.F), maxshape=(None, self.F), dtype=dt,
+                                  chunks=(ch, max(1, self.F)), **kw)
+            d.attrs["unit"], d.attrs["description"] = unit, desc + " (per frame)"
+        h = f.create_group("hives")
+        d = h.create_dataset("pos", data=np.asarray([list(x.position_m) + [0.0] for x in scn.hives], float))
+        d.attrs["unit"], d.attrs["description"] = "m", "pad centre (on the ground)"
+        d = h.create_dataset("radius", data=np.asarray([x.radius_m for x in scn.hives], float))
+        d.attrs["unit"], d.attrs["description"] = "m", "pad radius"
+        h.attrs["names"] = json.dumps([x.name for x in scn.hives])
+
+    def _vehicle_fields(self) -> dict:
+        return {k: v for k, v in VEHICLE_FIELDS.items() if self.wings or k not in WING_FIELDS}
+
+    # ------------------------------------------------------------------ frames
+    def record(self, t: float, swarm, task=None) -> None:
+        """One frame from a Swarm (and the TaskModel, if given)."""
+        vals: dict[str, Any] = {
+            "pos": swarm.pos, "quat": swarm.quat, "vel": swarm.vel_world, "omega": swarm.omega,
+            "T_case": swarm.T_case, "T_winding": swarm.T_winding, "current": swarm.current,
+            "voltage": swarm.voltage, "events": swarm.events,
+        }
+        if self.wings:
+            vals.update(theta=swarm.theta, phi=swarm.phi, theta_dot=swarm.theta_dot, phi_dot=swarm.phi_dot)
+        if task is not None:
+            vals.update(status=task.status, pollen_load=task.load, visits=task.visits, energy=task.energy_j,
+                        pollinated=task.flower_pollinated, pollen_received=task.flower_received,
+                        pollen_left=task.flower_pollen, flower_visits=task.flower_visits)
+        self.record_arrays(t, **vals)
+
+    def record_arrays(self, t: float, **arrays) -> None:
+        """One frame from plain arrays named as in VEHICLE_FIELDS (vehicles) and FLOWER_FRAME_FIELDS
+        (flowers; `flower_visits` for the flowers' visit counts). Missing ones are written as zeros."""
+        if self._closed:
+            raise RuntimeError("recorder is closed")
+        try:
+            k = self.frames
+            v = self.f["vehicles"]
+            v["time"].resize((k + 1,))
+            v["time"][k] = float(t)
+            for name in self._vehicle_fields():
+                d = v[name]
+                d.resize((k + 1,) + d.shape[1:])
+                if name in arrays and arrays[name] is not None:
+                    d[k] = np.asarray(arrays[name]).reshape(d.shape[1:])
+            fl = self.f["flowers"]
+            for name in FLOWER_FRAME_FIELDS:
+                d = fl[f"frame_{name}"]
+                d.resize((k + 1, self.F))
+                src = arrays.get("flower_visits" if name == "visits" else name)
+                if src is not None:
+                    d[k] = np.asarray(src).reshape(self.F)
+            self.frames = k + 1
+        except BaseException:
+            self.abort()
+            raise
+
+    # ------------------------------------------------------------------ finishing
+    def close(self) -> Path:
+        """Finishes the file and renames it onto the target path."""
+        if self._closed:
+            return self.path
+        self.f.attrs["n_frames"] = self.frames
+        self.f.attrs["closed_utc"] = _utc_now()
+        self.f.close()
+        self._closed = True
+        os.replace(self.tmp, self.path)
+        return self.path
+
+    def abort(self) -> None:
+        """Drops the temp file; the target path is not touched."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.f.close()
+        except Exception:  # noqa: BLE001
+            pass
+        try:
+            os.unlink(self.tmp)
+        except FileNotFoundError:
+            pass
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+        return False
+
+
+@dataclass
+class Recording:
+    """A recording loaded back: arrays, their units and descriptions, attributes, the Scenario."""
+    path: str
+    attrs: dict
+    time: np.ndarray
+    vehicles: dict[str, np.ndarray]
+    flowers: dict[str, np.ndarray]
+    hives: dict[str, np.ndarray]
+    units: dict[str, str] = field(default_factory=dict)         # "vehicles/pos" -> "m"
+    descriptions: dict[str, str] = field(default_factory=dict)
+    species: list[str] = field(default_factory=list)
+    event_bits: dict[str, int] = field(default_factory=dict)
+    status_names: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def scenario(self) -> Scenario:
+        import yaml
+        return scenario_from_dict(yaml.safe_load(self.attrs["scenario_yaml"]), source_path=f"{self.path}:scenario_yaml",
+                                  source_text=str(self.attrs.get("scenario_source", "")))
+
+
+def load_recording(path: str | Path) -> Recording:
+    import h5py
+
+    path = Path(path)
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != FORMAT:
+            raise ValueError(f"{path}: not a {FORMAT} file (format attribute {f.attrs.get('format')!r})")
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        units, desc = {}, {}
+        out = {}
+        for g in ("vehicles", "flowers", "hives"):
+            out[g] = {}
+            for key, d in f[g].items():  # flowers: static arrays, and frame_<name> (T, F) per frame
+                out[g][key] = d[()]
+                units[f"{g}/{key}"] = str(d.attrs.get("unit", ""))
+                desc[f"{g}/{key}"] = str(d.attrs.get("description", ""))
+        v = f["vehicles"]
+        rec = Recording(path=str(path), attrs=attrs, time=out["vehicles"].pop("time"), vehicles=out["vehicles"],
+                        flowers=out["flowers"], hives=out["hives"], units=units, descriptions=desc,
+                        species=json.loads(v.attrs["species"]), event_bits=json.loads(v.attrs["event_bits"]),
+                        status_names=json.loads(v.attrs["status_names"]))
+        rec.hives["names"] = np.asarray(json.loads(f["hives"].attrs["names"]))
+    return rec
+
+
+# ---------------------------------------------------------------------------------------------------- summary
+SUMMARY_KEYS: dict[str, str] = {
+    "scenario": "scenario name",
+    "seed": "simulation.seed",
+    "n_vehicles": "number of vehicles",
+    "sim_seconds": "simulated time [s]",
+    "wall_seconds": "wall-clock time of the run [s]",
+    "realtime_factor": "sim_seconds / wall_seconds",
+    "flowers_total": "number of flowers",
+    "flowers_pollinated": "flowers pollinated",
+    "flowers_pollinated_fraction": "flowers_pollinated / flowers_total",
+    "flowers_pollinated_per_min": "flowers pollinated per simulated minute",
+    "visits": "completed flower visits, all vehicles",
+    "collisions": "new vehicle-vehicle contacts",
+    "crashes": "vehicles ended by a ground impact, a collision (if it ends vehicles) or divergence",
+    "diverged": "of the crashes: engine divergence",
+    "burnt_out": "vehicles ended by a motor over its thermal limit",
+    "vehicles_alive": "vehicles still in the game at the end",
+    "peak_case_temp_c": "highest motor case temperature of any vehicle [°C]",
+    "energy_j": "electrical energy drawn by all motors [J]",
+    "pollen_delivered": "foreign same-species pollen delivered [pollen units]",
+    "pollen_picked_up": "pollen picked up from flowers [pollen units]",
+    "pollen_carried": "pollen still carried at the end [pollen units]",
+    "reward_total": "sum of all rewards",
+    "fwmav_swarm_version": "package version",
+    "created_utc": "when the summary was written",
+}
+
+
+def make_summary(scenario: Scenario, task, sim_seconds: float, wall_seconds: float, extra: dict | None = None) -> dict:
+    """summary.json contents from the scenario and the TaskModel at the end of a run (SUMMARY_KEYS)."""
+    c = task.counts()
+    sim, wall = float(sim_seconds), float(wall_seconds)
+    F = c["flowers_total"]
+    out = {
+        "scenario": scenario.name,
+        "seed": int(scenario.simulation.seed),
+        "n_vehicles": int(task.n_vehicles),
+        "sim_seconds": sim,
+        "wall_seconds": wall,
+        "realtime_factor": sim / wall if wall > 0 else float("inf"),
+        "flowers_total": F,
+        "flowers_pollinated": c["flowers_pollinated"],
+        "flowers_pollinated_fraction": c["flowers_pollinated"] / F if F else 0.0,
+        "flowers_pollinated_per_min": c["flowers_pollinated"] / (sim / 60.0) if sim > 0 else 0.0,
+        "visits": c["visits"],
+        "collisions": c["collisions"],
+        "crashes": c["crashes"],
+        "diverged": c["diverged"],
+        "burnt_out": c["burnt_out"],
+        "vehicles_alive": c["vehicles_alive"],
+        "peak_case_temp_c": c["peak_case_temp_c"],
+        "energy_j": c["energy_j"],
+        "pollen_delivered": c["pollen_delivered"],
+        "pollen_picked_up": c["pollen_picked_up"],
+        "pollen_carried": c["pollen_carried"],
+        "reward_total": c["reward_total"],
+        "fwmav_swarm_version": __version__,
+        "created_utc": _utc_now(),
+    }
+    if extra:
+        out.update(extra)
+    return out
+
+
+def _json_safe(x):
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.floating, float)):
+        x = float(x)
+        return x if math.isfinite(x) else None
+    if isinstance(x, np.ndarray):
+        return _json_safe(x.tolist())
+    return x
+
+
+def write_summary(path: str | Path, summary: dict) -> Path:
+    """Writes summary.json atomically (temp file + rename); non-finite numbers become null."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "w") as f:
+            json.dump(_json_safe(summary), f, indent=2)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def read_summary(path: str | Path) -> dict:
+    with open(path) as f:
+        return json.load(f)
+
+
+def format_summary(s: dict) -> str:
+    """The readable end-of-run summary."""
+    lines = [
+        f"scenario {s['scenario']} (seed {s['seed']}), {s['n_vehicles']} vehicles, "
+        f"{s['sim_seconds']:.1f} s simulated in {s['wall_seconds']:.1f} s (real-time factor {s['realtime_factor']:.3g})",
+        f"flowers pollinated   {s['flowers_pollinated']} / {s['flowers_total']} "
+        f"({100 * s.get('flowers_pollinated_fraction', 0):.0f} %, {s.get('flowers_pollinated_per_min', 0):.2f} per min)",
+        f"visits               {s['visits']}",
+        f"collisions           {s['collisions']}",
+        f"crashes              {s['crashes']}",
+        f"thermal cut-offs     {s['burnt_out']}",
+        f"peak case temp       {s['peak_case_temp_c']:.1f} °C",
+        f"energy used          {s['energy_j']:.1f} J",
+    ]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------------- plots
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def plot_trajectories(rec: Recording, path: str | Path, max_vehicles: int = 400) -> Path:
+    """Top view of the field: flowers by species (filled when pollinated at the end), hive pads,
+    every vehicle's path (start o, end x)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 7))
+    try:
+        X, Y = (rec.attrs.get("field_size_m") if "field_size_m" in rec.attrs else (None, None))
+        fl = rec.flowers
+        cmap = plt.get_cmap("tab10")
+        pol = fl["frame_pollinated"][-1].astype(bool) if len(fl.get("frame_pollinated", [])) else np.zeros(len(fl["pos"]), bool)
+        for si, name in enumerate(rec.species):
+            m = fl["species"] == si
+            if not np.any(m):
+                continue
+            ax.scatter(fl["pos"][m & ~pol, 0], fl["pos"][m & ~pol, 1], s=14, facecolors="none",
+                       edgecolors=cmap(si % 10), label=f"{name} ({int(np.sum(m & pol))}/{int(np.sum(m))} pollinated)")
+            ax.scatter(fl["pos"][m & pol, 0], fl["pos"][m & pol, 1], s=14, color=cmap(si % 10))
+        for (hx, hy, _), r in zip(rec.hives["pos"], rec.hives["radius"]):
+            ax.add_patch(plt.Circle((hx, hy), r, color="0.5", alpha=0.3))
+        pos = rec.vehicles["pos"]
+        for i in range(min(pos.shape[1], max_vehicles)):
+            ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.6, alpha=0.7)
+        if len(pos):
+            ax.plot(pos[0, :, 0], pos[0, :, 1], "o", ms=2, color="k")
+            ax.plot(pos[-1, :, 0], pos[-1, :, 1], "x", ms=3, color="k")
+        if X is not None:
+            ax.set_xlim(0, X)
+            ax.set_ylim(0, Y)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"{rec.attrs.get('scenario_name', '')}: trajectories (o start, x end)")
+        ax.legend(loc="upper right", fontsize=7)
+        return _save(fig, path)
+    finally:
+        plt.close(fig)
+
+
+def plot_temperatures(rec: Recording, path: str | Path, limit_c: float | None = None) -> Path:
+    """Motor case temperatures over time: every motor thin, the hottest per frame thick."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    try:
+        t = rec.time
+        Tc = rec.vehicles["T_case"]
+        if len(t):
+            flat = Tc.reshape(len(t), -1)
+            if flat.shape[1] <= 200:
+                ax.plot(t, flat, lw=0.5, alpha=0.5)
+            ax.plot(t, flat.max(axis=1), lw=2, color="k", label="hottest case")
+            ax.plot(t, flat.mean(axis=1), lw=1.5, color="tab:blue", label="mean case")
+        if limit_c is None:
+            try:
+                limit_c = rec.scenario.task.burnout_case_c or 80.0
+            except Exception:  # noqa: BLE001
+                limit_c = 80.0
+        ax.axhline(limit_c, color="r", ls="--", label=f"limit {limit_c:g} °C")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("motor case temperature [°C]")
+        ax.set_title(f"{rec.attrs.get('scenario_name', '')}: motor temperatures")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        return _save(fig, path)
+    finally:
+        plt.close(fig)
