@@ -168,7 +168,7 @@ class Flowers:
 class Hive:
     name: str = _f("hive", "-", "name")
     position_m: tuple[float, float] = _f((10.0, 10.0), "m", "pad centre x, y (pads lie on the ground, z = 0)", -1.0e5, 1.0e5)
-    radius_m: float = _f(0.75, "m", "pad radius: a vehicle resting within it is landed on the hive (cooling)", 0.1, 100.0)
+    radius_m: float = _f(1.0, "m", "pad radius: a vehicle resting within it is landed on the hive (cooling)", 0.1, 100.0)
 
 
 def _default_hives() -> tuple[Hive, ...]:
@@ -341,8 +341,9 @@ class Scenario:
         v.p["environment"]["air_density"] = self.world.air_density_kg_m3
         v.p["environment"]["ambient_temperature"] = self.world.ambient_temperature_c
         v.p["thermal"]["heatsink"] = bool(self.swarm.heatsink)
-        if self.world.ground.crash_speed_mps is not None:
-            v.p["ground"]["crash_speed"] = self.world.ground.crash_speed_mps
+        crash = self.task.impact_speed_mps if self.task.impact_speed_mps is not None else self.world.ground.crash_speed_mps
+        if crash is not None:  # the engine's `crashed` event then uses the task's impact speed
+            v.p["ground"]["crash_speed"] = crash
         if self.world.ground.friction is not None:
             v.p["ground"]["friction"] = self.world.ground.friction
         v.validate()
@@ -737,9 +738,7 @@ def scenario_from_dict(raw: dict, overrides: dict[str, Any] | None = None, sourc
     if overrides:
         if not isinstance(overrides, dict):
             raise ScenarioError(source_path, [("", f"overrides must be a mapping of dotted key -> value, got {_show(overrides)}")])
-        _apply_overrides(raw, overrides, ctx)
-    if ctx.errors:
-        raise ScenarioError(source_path, ctx.errors)
+        _apply_overrides(raw, overrides, ctx)  # path errors are collected with the validation errors
     raw.setdefault("name", default_name)
     scn = _build(Scenario, raw, "", ctx)
     if ctx.errors:
@@ -781,8 +780,10 @@ def schema_rows(cls=Scenario, prefix: str = "") -> list[tuple[str, str, str, str
 
 def schema_markdown() -> str:
     out = ["| key | type | unit | default | allowed | meaning |", "|---|---|---|---|---|---|"]
+    esc = lambda x: str(x).replace("|", "\\|")  # noqa: E731
     for k, t, u, d, a, doc in schema_rows():
-        out.append(f"| `{k}` | {t} | {u} | `{d}` | {a} | {doc} |".replace("`` ", "").replace("``", ""))
+        dd = f"`{esc(d)}`" if d else ""
+        out.append(f"| `{k}` | {esc(t)} | {esc(u)} | {dd} | {esc(a)} | {esc(doc)} |")
     return "\n".join(out)
 
 

@@ -249,7 +249,10 @@ class TaskModel:
         self.hives_radius = np.broadcast_to(np.asarray(self.hives_radius, float), (len(self.hives_xy),)).copy()
         self._tree = cKDTree(self.flowers.pos[:, :2]) if F else None
         self._rmax = float(self.flowers.radius.max()) if F else 0.0
-        self._k = min(8, F)
+        # enough neighbours to be exact: every flower whose zone holds a vehicle lies within 2 rmax
+        # of any other such flower, so no ball of radius rmax holds more than this many flowers
+        self._k = int(min(F, self._tree.query_ball_point(self.flowers.pos[:, :2], 2 * self._rmax + 1e-9,
+                                                          return_length=True).max())) if F else 0
         # flowers
         self.flower_visits = np.zeros(F, np.int64)
         self.flower_received = np.zeros(F)             # [pollen units] foreign same-species pollen received
@@ -321,6 +324,25 @@ class TaskModel:
             "reward_total": float(self.reward_total.sum()),
             "vehicles_alive": int(self.alive.sum()),
         }
+
+    def flowers_at(self, pos, mask=None) -> np.ndarray:
+        """(N,) index of the flower each vehicle is at (nearest horizontally among those whose visit
+        zone contains it), -1 for none or where mask is False."""
+        pos = np.asarray(pos, float).reshape(-1, 3)
+        at = np.full(len(pos), -1, np.int64)
+        cand_v = np.flatnonzero(np.ones(len(pos), bool) if mask is None else mask)
+        if self.flowers.n == 0 or cand_v.size == 0:
+            return at
+        dist, fi = self._tree.query(pos[cand_v, :2], k=self._k, distance_upper_bound=self._rmax + 1e-9)
+        dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
+        ok = np.isfinite(dist)
+        fi_c = np.where(ok, fi, 0)
+        ok &= dist <= self.flowers.radius[fi_c]
+        ok &= np.abs(pos[cand_v, 2:3] - (self.flowers.pos[fi_c, 2] + self.cfg.hover_height_m)) <= self.cfg.vertical_tolerance_m
+        first = np.argmax(ok, axis=1)
+        has = ok[np.arange(len(cand_v)), first]
+        at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has]
+        return at
 
     # ------------------------------------------------------------------ one step
     def step(self, pos, vel, T_case, events, dt: float, p_elec=None) -> StepResult:
@@ -403,18 +425,7 @@ class TaskModel:
         self.time_on_hive_s += np.where(alive & (st == Status.ON_HIVE), dt, 0.0)
 
         # --- which flower each live airborne vehicle is at
-        at = np.full(N, -1, np.int64)
-        cand_v = np.flatnonzero(alive & (st == Status.AIRBORNE))
-        if F and cand_v.size:
-            dist, fi = self._tree.query(pos[cand_v, :2], k=self._k, distance_upper_bound=self._rmax + 1e-9)
-            dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
-            ok = np.isfinite(dist)
-            fi_c = np.where(ok, fi, 0)
-            ok &= dist <= self.flowers.radius[fi_c]
-            ok &= np.abs(pos[cand_v, 2:3] - (self.flowers.pos[fi_c, 2] + self.cfg.hover_height_m)) <= self.cfg.vertical_tolerance_m
-            first = np.argmax(ok, axis=1)
-            has = ok[np.arange(len(cand_v)), first]
-            at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has]
+        at = self.flowers_at(pos, alive & (st == Status.AIRBORNE))
 
         # --- dwell timers
         slow = speed <= self.cfg.visit_speed_max_mps

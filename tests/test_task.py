@@ -1,0 +1,296 @@
+"""Task model: visits, dwell, speed threshold, cross-pollination, capacity, collisions, impacts,
+burn-out, hive landing, rewards; flower-field generation, placement and the wind model."""
+import time
+
+import numpy as np
+import pytest
+
+from fwmav_swarm import EVENT_BITS
+from fwmav_swarm.scenario import Reward, Task, load_scenario
+from fwmav_swarm.task import FlowerField, Status, TaskModel, generate_flowers, initial_positions
+from fwmav_swarm.wind import WindField
+
+DT = 0.05
+HOVER = 0.2  # Task().hover_height_m
+
+
+def model(flowers, n=1, hives=((0.0, 0.0),), hive_r=0.5, **task_kw):
+    return TaskModel(flowers=flowers, hives_xy=np.asarray(hives, float), hives_radius=hive_r, n_vehicles=n,
+                     cfg=Task(**task_kw), collision_radius_m=0.105, impact_speed_mps=1.0, burnout_case_c=80.0,
+                     rest_height_m=0.1525)
+
+
+def three_flowers(**kw):
+    # A, B of species 0, C of species 1, 1 m apart, 0.5 m tall, dwell 1 s
+    return FlowerField.from_arrays([[2, 0, 0.5], [3, 0, 0.5], [4, 0, 0.5]], [0, 0, 1], ("rose", "tulip"),
+                                   radius=0.15, dwell=1.0, **kw)
+
+
+def above(f, j, n=1, dz=HOVER):
+    return np.tile(f.pos[j] + [0, 0, dz], (n, 1))
+
+
+class Runner:
+    """Feeds a TaskModel one vehicle state at a time."""
+
+    def __init__(self, tm):
+        self.tm = tm
+        self.n = tm.n_vehicles
+
+    def hold(self, pos, seconds, vel=None, T=30.0, ev=0, p=None):
+        res = []
+        for _ in range(int(round(seconds / DT))):
+            v = np.zeros((self.n, 3)) if vel is None else np.broadcast_to(vel, (self.n, 3))
+            res.append(self.tm.step(np.broadcast_to(pos, (self.n, 3)), v, np.full((self.n, 2), T),
+                                    np.full(self.n, ev), DT, p))
+        return res
+
+
+def test_dwell_time_needed_before_a_visit_counts():
+    f = three_flowers()
+    tm = model(f)
+    r = Runner(tm)
+    r.hold(above(f, 0), 0.95)
+    assert tm.visits[0] == 0 and tm.flower_visits[0] == 0 and tm.load.sum() == 0
+    res = r.hold(above(f, 0), 0.05)
+    assert tm.visits[0] == 1 and tm.flower_visits[0] == 1 and res[-1].visits[0] == 0
+    assert tm.load[0, 0] == 1.0 and tm.flower_pollen[0] == 2.0     # picked up A's pollen
+    # staying longer: no second visit until it leaves
+    r.hold(above(f, 0), 3.0)
+    assert tm.visits[0] == 1
+    r.hold(above(f, 0) + [0.5, 0, 0], 0.1)
+    r.hold(above(f, 0), 1.0)
+    assert tm.visits[0] == 2
+
+
+def test_speed_threshold_and_zone():
+    f = three_flowers()
+    tm = model(f, visit_speed_max_mps=0.15)
+    r = Runner(tm)
+    r.hold(above(f, 0), 3.0, vel=[0.2, 0, 0])                      # too fast the whole time
+    assert tm.visits[0] == 0
+    r.hold(above(f, 0), 0.6)                                        # slow for 0.6 s ...
+    r.hold(above(f, 0), 0.05, vel=[0.3, 0, 0])                      # ... a fast moment resets the timer
+    r.hold(above(f, 0), 0.6)
+    assert tm.visits[0] == 0
+    r.hold(above(f, 0), 0.4)
+    assert tm.visits[0] == 1
+    tm2 = model(f)
+    r2 = Runner(tm2)
+    r2.hold(above(f, 0, dz=HOVER + 0.2), 2.0)                       # above the vertical tolerance
+    r2.hold(above(f, 0) + [0.16, 0, 0], 2.0)                       # outside the radius
+    assert tm2.visits[0] == 0
+    r2.hold(above(f, 0) + [0.1, 0.1, 0.1], 1.0)                    # inside the zone, off-centre
+    assert tm2.visits[0] == 1
+
+
+def test_cross_pollination_same_species_other_flower_only():
+    f = three_flowers()
+    tm = model(f)
+    r = Runner(tm)
+    r.hold(above(f, 0), 1.0)                                        # pick up at A (rose)
+    r.hold(above(f, 0) + [0, 0.5, 0], 0.1)
+    r.hold(above(f, 0), 1.0)                                        # A again: own pollen does not count
+    assert not tm.flower_pollinated[0] and tm.flower_received[0] == 0
+    assert tm.load[0, 0] == 2.0
+    res = r.hold(above(f, 2), 1.0)                                  # C (tulip): wrong species
+    assert not tm.flower_pollinated[2] and tm.flower_received[2] == 0
+    assert tm.load[0, 0] == 2.0 and tm.load[0, 1] == 1.0             # picked up tulip pollen
+    res = r.hold(above(f, 1), 1.0)                                  # B (rose): pollinated by A's pollen
+    assert tm.flower_pollinated[1] and tm.flower_received[1] == 1.0
+    assert tm.pollinations[0] == 1
+    assert res[-1].terms["pollination"][0] == 1.0 and list(res[-1].pollinated) == [1]
+    assert tm.load[0, 0] == 2.0                                     # delivered 1, picked up 1 of B
+    assert tm.flower_pollinated.sum() == 1
+
+
+def test_mixed_load_counts_as_foreign_everywhere():
+    f = three_flowers()
+    tm = model(f)
+    r = Runner(tm)
+    r.hold(above(f, 0), 1.0)                                        # 2 units of pollen from A
+    r.hold(above(f, 0) + [0, 0.5, 0], 0.1)
+    r.hold(above(f, 0), 1.0)
+    assert tm.load[0, 0] == 2.0 and not tm.load_mixed[0, 0] and tm.load_source[0, 0] == 0
+    r.hold(above(f, 1), 1.0)                                        # B pollinated, now carries A + B
+    assert tm.load_mixed[0, 0] and tm.load[0, 0] == 2.0
+    r.hold(above(f, 1) + [0, 0.5, 0], 0.1)
+    r.hold(above(f, 0), 1.0)                                        # back at A: B's pollen pollinates A
+    assert tm.flower_pollinated[0]
+
+
+def test_capacities_vehicle_and_flower():
+    f = FlowerField.from_arrays([[x, 0, 0.5] for x in (2, 3, 4, 5)], 0, ("rose",), dwell=0.5, capacity=[1, 5, 5, 5])
+    tm = model(f, vehicle_pollen_capacity=2.0, pickup_units=1.5, deliver_units=0.5)
+    r = Runner(tm)
+    for j in range(4):
+        r.hold(above(f, j), 0.5)
+        assert tm.load[0].sum() <= 2.0 + 1e-12
+    assert tm.flower_pollen[0] == 0.0                               # gave its only unit
+    assert np.isclose(tm.load[0].sum(), 2.0)
+    # two vehicles finishing at the same flower in the same step share its last unit
+    f2 = FlowerField.from_arrays([[2, 0, 0.5]], 0, ("rose",), dwell=0.5, capacity=1.0)
+    tm2 = model(f2, n=2)
+    r2 = Runner(tm2)
+    r2.hold(above(f2, 0, n=2), 0.5)
+    assert tm2.visits.tolist() == [1, 1]
+    assert np.isclose(tm2.load.sum(), 1.0) and tm2.flower_pollen[0] == 0.0
+
+
+def test_collisions_counted_once_per_contact():
+    f = three_flowers()
+    tm = model(f, n=3)
+    pos = np.array([[5, 5, 1], [5.2, 5, 1], [7, 5, 1]], float)       # 0.2 m < 2 x 0.105 m
+    zeros = np.zeros((3, 3))
+    T = np.full((3, 2), 30.0)
+    ev = np.zeros(3, int)
+    res = tm.step(pos, zeros, T, ev, DT)
+    assert tm.collisions.tolist() == [1, 1, 0] and tm.collisions_total == 1
+    assert res.terms["collision"].tolist() == [1, 1, 0] and res.reward[0] < 0
+    tm.step(pos, zeros, T, ev, DT)                                  # still touching: not a new one
+    assert tm.collisions_total == 1
+    pos2 = pos.copy()
+    pos2[1, 0] = 5.25                                               # apart (0.25 m)
+    tm.step(pos2, zeros, T, ev, DT)
+    tm.step(pos, zeros, T, ev, DT)                                  # touch again
+    assert tm.collisions_total == 2 and tm.status.tolist() == [0, 0, 0]
+    tm3 = model(f, n=3, collision_ends_vehicle=True)
+    res = tm3.step(pos, zeros, T, ev, DT)
+    assert tm3.status.tolist() == [Status.CRASHED, Status.CRASHED, Status.AIRBORNE]
+    assert res.terminated.tolist() == [True, True, False]
+
+
+def test_ground_impact_and_engine_events_end_vehicles():
+    f = three_flowers()
+    tm = model(f, n=4)
+    pos = np.array([[5, 5, 0.16], [6, 5, 0.16], [7, 5, 1], [8, 5, 1]], float)
+    vel = np.array([[0, 0, -1.5], [0, 0, -0.5], [0, 0, 0], [0, 0, 0]], float)
+    ev = np.array([0, 0, EVENT_BITS["crashed"], EVENT_BITS["diverged"]])
+    res = tm.step(pos, vel, np.full((4, 2), 30.0), ev, DT)
+    assert tm.status.tolist() == [Status.CRASHED, Status.AIRBORNE, Status.CRASHED, Status.DIVERGED]
+    assert res.terminated.tolist() == [True, False, True, True]
+    assert res.terms["crash"].tolist() == [1, 0, 1, 1]
+    assert np.isclose(res.reward[0], Reward().crash, atol=0.01)
+    c = tm.counts()
+    assert c["crashes"] == 3 and c["diverged"] == 1 and c["vehicles_alive"] == 1
+    # ended vehicles stay ended, get no reward and no visits
+    res = tm.step(above(f, 0, n=4), np.zeros((4, 3)), np.full((4, 2), 30.0), np.zeros(4), 1.0)
+    assert res.reward[[0, 2, 3]].tolist() == [0, 0, 0] and tm.visits[[0, 2, 3]].tolist() == [0, 0, 0]
+    assert tm.visits[1] == 1
+
+
+def test_burn_out_case_and_winding():
+    f = three_flowers()
+    tm = model(f, n=3)
+    T = np.array([[79.0, 80.5], [60.0, 60.0], [60.0, 60.0]])
+    ev = np.array([0, EVENT_BITS["winding_limit"], EVENT_BITS["case_limit"]])
+    res = tm.step(np.array([[5, 5, 1], [6, 5, 1], [7, 5, 1]], float), np.zeros((3, 3)), T, ev, DT)
+    assert tm.status.tolist() == [Status.BURNT_OUT, Status.BURNT_OUT, Status.AIRBORNE]
+    assert res.terms["burnout"].tolist() == [1, 1, 0]
+    assert tm.counts()["burnt_out"] == 2 and tm.counts()["peak_case_temp_c"] == 80.5
+    tm2 = model(f, n=1, burnout_on_winding_limit=False)
+    tm2.step([[6, 5, 1]], np.zeros((1, 3)), [[60, 60]], [EVENT_BITS["winding_limit"]], DT)
+    assert tm2.status[0] == Status.AIRBORNE
+
+
+def test_landing_on_the_hive_and_on_the_ground():
+    f = three_flowers()
+    tm = model(f, n=3, hives=((0.0, 0.0),), hive_r=0.5)
+    pos = np.array([[0.3, 0, 0.1525], [3, 3, 0.1525], [0.1, 0, 1.0]])
+    ev = np.array([EVENT_BITS["landed"], 0, 0])
+    for _ in range(10):
+        tm.step(pos, np.zeros((3, 3)), np.full((3, 2), 50.0), ev, 0.1)
+    assert tm.status.tolist() == [Status.ON_HIVE, Status.ON_GROUND, Status.AIRBORNE]
+    assert np.isclose(tm.time_on_hive_s[0], 1.0) and tm.time_on_hive_s[1] == 0
+
+
+def test_reward_terms_weighted_and_summed():
+    f = three_flowers()
+    tm = model(f, reward=Reward(energy=-2.0, thermal=-1.0, thermal_soft_c=70.0, alive=0.5))
+    res = tm.step([[9, 9, 1]], np.zeros((1, 3)), [[75.0, 60.0]], [0], 0.1, [[0.4, 0.6]])
+    assert np.isclose(res.terms["energy"][0], 0.1) and np.isclose(res.terms["thermal"][0], 0.5)
+    assert np.isclose(res.reward[0], -2.0 * 0.1 - 1.0 * 0.5 + 0.5 * 0.1)
+    assert np.isclose(tm.energy_j[0], 0.1) and np.isclose(tm.reward_total[0], res.reward[0])
+
+
+def test_flowers_at_matches_brute_force_and_is_vectorised():
+    rng = np.random.default_rng(5)
+    F, N = 4000, 3000
+    pos_f = np.column_stack([rng.uniform(0, 30, (F, 2)), rng.uniform(0.2, 0.8, F)])
+    f = FlowerField.from_arrays(pos_f, rng.integers(0, 3, F), ("a", "b", "c"), radius=rng.uniform(0.05, 0.3, F))
+    tm = model(f, n=N)
+    j = rng.integers(0, F, N)
+    pv = pos_f[j] + np.column_stack([rng.normal(0, 0.15, (N, 2)), HOVER + rng.normal(0, 0.1, N)])
+    at = tm.flowers_at(pv)
+    dh = np.hypot(pv[:, None, 0] - pos_f[None, :, 0], pv[:, None, 1] - pos_f[None, :, 1])
+    ok = (dh <= f.radius[None]) & (np.abs(pv[:, None, 2] - pos_f[None, :, 2] - HOVER) <= 0.15)
+    brute = np.where(ok.any(1), np.argmin(np.where(ok, dh, np.inf), 1), -1)
+    assert np.array_equal(at, brute) and (at >= 0).sum() > N // 3
+    t0 = time.perf_counter()
+    for _ in range(5):
+        tm.step(pv, np.zeros((N, 3)), np.full((N, 2), 30.0), np.zeros(N), DT)
+    assert (time.perf_counter() - t0) / 5 < 0.2                     # 3000 vehicles x 4000 flowers per step
+
+
+# ---------------------------------------------------------------------------------------------- field and wind
+def test_flower_generation_seeded_in_field_and_spaced():
+    s = load_scenario("pollination")
+    a, b = generate_flowers(s), generate_flowers(s)
+    assert np.array_equal(a.pos, b.pos) and np.array_equal(a.species, b.species)
+    c = generate_flowers(s, seed=99)
+    assert not np.array_equal(a.pos, c.pos)
+    X, Y = s.world.field_size_m
+    assert np.all((a.pos[:, 0] >= 0) & (a.pos[:, 0] <= X) & (a.pos[:, 1] >= 0) & (a.pos[:, 1] <= Y))
+    first = a.pos[:30, :2]                                          # patch 0, min_spacing 0.3 m
+    d = np.hypot(*(first[:, None] - first[None]).transpose(2, 0, 1)) + np.eye(30) * 9
+    assert d.min() >= 0.3
+    lo, hi = s.flowers.patches[0].height_m
+    assert np.all((a.pos[:30, 2] >= lo) & (a.pos[:30, 2] <= hi))
+    assert np.all(a.radius == 0.15) and set(a.species_names) == {"clover", "phacelia"}
+
+
+def test_orchard_rows_species_by_row():
+    s = load_scenario("orchard_wind")
+    f = generate_flowers(s)
+    p = s.flowers.patches[0]
+    per_row = p.plants_per_row * p.flowers_per_plant
+    sp = f.species.reshape(p.n_rows, per_row)
+    assert np.all(sp == sp[:, :1])                                  # one species per row
+    names = [f.species_names[i] for i in sp[:, 0]]
+    assert names == ["apple", "apple", "crab_apple"] * 2
+
+
+def test_initial_positions_on_the_pads_and_apart():
+    s = load_scenario("large_field")
+    p = initial_positions(s, 0.1525)
+    d = np.hypot(*(p[:, None, :2] - p[None, :, :2]).transpose(2, 0, 1)) + np.eye(len(p)) * 9
+    assert d.min() >= s.swarm.placement.spacing_m - 1e-9
+    hub = np.asarray([h.position_m for h in s.hives])
+    dist = np.hypot(p[:, None, 0] - hub[None, :, 0], p[:, None, 1] - hub[None, :, 1]).min(1)
+    assert np.all(dist <= 1.4 + 1e-9) and np.allclose(p[:, 2], 0.1525)
+    counts = np.bincount(np.hypot(p[:, None, 0] - hub[None, :, 0], p[:, None, 1] - hub[None, :, 1]).argmin(1))
+    assert counts.tolist() == [60, 60, 60, 60]
+
+
+def test_wind_model():
+    s = load_scenario("orchard_wind")
+    w1 = WindField(s.world.wind, seed=4, duration_s=200, field_size_m=s.world.field_size_m)
+    w2 = WindField(s.world.wind, seed=4, duration_s=200, field_size_m=s.world.field_size_m)
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(0, 24, (200, 2)), rng.uniform(0.5, 3, 200)])
+    assert np.array_equal(w1.at(pts, 17.3), w2.at(pts, 17.3))
+    # turbulence RMS per component ~ intensity (statistics over space and time)
+    tu = np.concatenate([w1.turbulence(pts, t) for t in np.arange(0, 200, 2.0)])
+    assert np.allclose(tu.std(0), s.world.wind.turbulence.intensity_mps, rtol=0.3)
+    # gusts: 1-cosine, within the peak, carried downwind at the steady speed
+    g = s.world.wind.gusts
+    ts = np.arange(0, 200, 0.05)
+    p0 = np.array([[12.0, 12.0, 1.0]])
+    p1 = p0 + [2.0, 0, 0]                                           # 2 m downwind of the centre
+    g0 = np.array([w1.gust(p0, t)[0] for t in ts])
+    g1 = np.array([w1.gust(p1, t)[0] for t in ts])
+    assert np.abs(g0[:, :2]).max() > 0.1 and np.linalg.norm(g0, axis=1).max() <= 2 * g.speed_mps * (1 + g.vertical_fraction)
+    lag = np.argmax([np.dot(g0[:len(ts) - k, 0], g1[k:, 0]) for k in range(0, 400)]) * 0.05
+    assert abs(lag - 2.0 / 0.2) < 0.2
+    calm = WindField(load_scenario("hover").world.wind, seed=1, duration_s=10)
+    assert np.all(calm.at(pts, 3.0) == 0.0)
