@@ -26,8 +26,14 @@ RESULTS = {
                             "table3.2_amplitude_ratio", "table3.2_efficiency_ratio"],
     "thermal_case_80C": ["thermal_case_80C", "thermal_case_80C_heatsink"],
     "pitch_oscillation": ["pitch_oscillation_no_dampers", "pitch_oscillation_damper_ratio"],
+    "flight_open_loop": ["flight_open_loop_fall_time"],
+    "flight_hover": ["flight_hover_position_rms", "flight_hover_attitude_rms"],
+    "flight_waypoints": ["flight_waypoints_and_landing"],
+    "flight_gust": ["flight_gust_0.5mps_error_after_2s"],
+    "flight_thermal": ["flight_thermal_case_80C_vs_model"],
 }
-SLOW = {"resonance_sweep", "table3.2_proof_mass", "pitch_oscillation"}  # a few seconds each
+SLOW = {"resonance_sweep", "table3.2_proof_mass", "pitch_oscillation",  # a few seconds each
+        "flight_open_loop", "flight_hover", "flight_waypoints", "flight_gust", "flight_thermal"}
 
 KNOWN_FAILURES = {
     "resonance_amplitude_peak":
@@ -36,6 +42,10 @@ KNOWN_FAILURES = {
     "table3.2_amplitude_gm15":
         "Table 3.2 is not consistent with one proof mass: the fit follows the tighter resonant column and the "
         "GM15-alone amplitude comes out near 52 deg instead of 100 deg",
+    "flight_gust_0.5mps_error_after_2s":
+        "a 0.5 m/s wind step is rejected (no crash, back within about 60 mm), but most seeds are not within "
+        "20 mm 2 s after it: the flapping counter-force drag (about 19 mN/(m/s) along the stroke) is 30-40 % "
+        "of the weight at 0.5 m/s and the 23 Hz loop cannot cancel it faster",
 }
 
 _cache: dict = {}

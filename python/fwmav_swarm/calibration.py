@@ -127,7 +127,7 @@ class Calibration:
     points: np.ndarray            # (N, 2, P, 3) measured wrench of the swept wing, reference subtracted
     reference: np.ndarray         # (N, 2, 3) wrench of the other wing alone at trim (subtracted from wing w's points)
     extrapolate_vpp: float = 0.35  # [V] commands may extrapolate this far beyond the calibrated V_pp range
-    extrapolate_vb: float = 0.1    # [V] ... and V_b range
+    extrapolate_vb: float = 0.3    # [V] ... and V_b range (tau_y is about linear in V_b, sec. 6.2)
     meta: dict = field(default_factory=dict)
 
     @property
@@ -288,7 +288,7 @@ class Calibration:
         return cls(vehicle=d["vehicle"], vehicle_path=d.get("vehicle_path", ""), variation_seed=d.get("variation_seed"),
                    weight=d["weight_N"], procedure=proc, v_trim=v_trim, coef=coef, rms=rms, points_vpp=pv,
                    points_vb=pb, points=pts, reference=ref, extrapolate_vpp=ex.get("vpp", 0.35),
-                   extrapolate_vb=ex.get("vb", 0.1), meta=d.get("meta", {}))
+                   extrapolate_vb=ex.get("vb", 0.3), meta=d.get("meta", {}))
 
 
 # ---------------------------------------------------------------------------- running it

@@ -595,7 +595,18 @@ CHECKS: list[tuple[str, Callable[[], list[CheckResult]]]] = [
     ("table3.2_proof_mass", check_table3_2),
     ("thermal_case_80C", check_thermal),
     ("pitch_oscillation", check_pitch_oscillation),
+    # flight control of chapter 6 (python/fwmav_swarm/flight_checks.py)
+    ("flight_open_loop", lambda: _flight_check("flight_open_loop")),
+    ("flight_hover", lambda: _flight_check("flight_hover")),
+    ("flight_waypoints", lambda: _flight_check("flight_waypoints")),
+    ("flight_gust", lambda: _flight_check("flight_gust")),
+    ("flight_thermal", lambda: _flight_check("flight_thermal")),
 ]
+
+
+def _flight_check(name: str) -> list[CheckResult]:
+    from .flight_checks import FLIGHT_CHECKS  # imported late: it builds on CheckResult
+    return dict(FLIGHT_CHECKS)[name]()
 
 
 def run_checks(names: list[str] | None = None,

@@ -1,0 +1,135 @@
+"""Sensing as on the testbed (sec. 6.3): motion capture at 120 Hz with latency and noise, an optional
+IMU, and the motor electronics (case temperature and current). Controllers see only these.
+
+All arrays are over agents (first axis N); nothing loops over agents.
+
+    sens = Sensors(n, MocapConfig(latency=0.01), seed=1)
+    sens.sample(swarm)            # the runner calls this at every mocap frame (120 Hz)
+    m = sens.read(t)              # what the controller knows at time t: a Measurement
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from .swarm import euler_zyx
+
+
+@dataclass
+class MocapConfig:
+    """Motion capture (Vicon Bonita, 6 cameras, sec. 6.3). Noise and latency are estimates: the thesis
+    gives only the rate."""
+    rate: float = 120.0          # [Hz] frame rate (sec. 6.3)
+    latency: float = 0.010       # [s] frame time to delivery (estimate: camera exposure, processing, Ethernet)
+    pos_noise: float = 0.2e-3    # [m] 1-sigma per axis, white (estimate for 6.5 mm markers)
+    att_noise: float = 0.2 * np.pi / 180  # [rad] 1-sigma per axis, small rotation noise (estimate)
+    fit_window: float = 0.045    # [s] the estimator fits position and velocity over this many seconds of frames
+
+
+@dataclass
+class ImuConfig:
+    """Optional body-rate gyro (the thesis vehicle has none; for experiments)."""
+    enabled: bool = False
+    gyro_noise: float = 0.02     # [rad/s] 1-sigma white noise per sample
+    gyro_bias: float = 0.005     # [rad/s] 1-sigma constant bias per agent and axis
+
+
+@dataclass
+class Measurement:
+    """What a controller knows at time t (all (N, ...) arrays, world frame unless noted)."""
+    t: float
+    frame_time: float            # [s] time of the newest delivered mocap frame
+    pos: np.ndarray              # (N, 3) [m] position (fitted over the window, at frame_time)
+    vel: np.ndarray              # (N, 3) [m/s] velocity (slope of the fit)
+    euler: np.ndarray            # (N, 3) [rad] roll, pitch, yaw (Z-Y-X, eq. 6.4), fitted
+    euler_rate: np.ndarray       # (N, 3) [rad/s] their rates (or body rates from the IMU if enabled)
+    T_case: np.ndarray           # (N, 2) [°C] motor case temperature (thermistor on the electronics)
+    current: np.ndarray          # (N, 2) [A] motor current (current sensor, ACS714)
+    valid: bool = True           # False until enough frames have arrived
+
+
+def _small_rotation_quat(rv: np.ndarray) -> np.ndarray:
+    """(N, 3) rotation vectors -> (N, 4) quaternions."""
+    ang = np.linalg.norm(rv, axis=1)
+    half = 0.5 * ang
+    s = np.where(ang > 1e-12, np.sin(half) / np.maximum(ang, 1e-12), 0.5)
+    return np.concatenate([np.cos(half)[:, None], rv * s[:, None]], 1)
+
+
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a.T
+    w2, x2, y2, z2 = b.T
+    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], -1)
+
+
+class Sensors:
+    """Motion capture frames with latency and noise, an estimator over the delivered frames, an optional
+    IMU, and the motor electronics."""
+
+    def __init__(self, n: int, mocap: MocapConfig | None = None, imu: ImuConfig | None = None,
+                 seed: int | None = None):
+        self.n = int(n)
+        self.mocap = mocap or MocapConfig()
+        self.imu = imu or ImuConfig()
+        self.rng = np.random.default_rng(seed)
+        self.frames: deque = deque()   # (t, pos (N,3), euler (N,3)), oldest first
+        self._bias = self.rng.normal(0.0, self.imu.gyro_bias, (self.n, 3))
+        self._yaw_offset = np.zeros(self.n)  # unwrapping of yaw across frames
+        self._last_yaw = None
+        self._gyro = np.zeros((self.n, 3))
+        self._T_case = np.zeros((self.n, 2))
+        self._current = np.zeros((self.n, 2))
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.mocap.rate
+
+    def sample(self, swarm) -> None:
+        """Takes one mocap frame of the true state now (and the electronics' readings)."""
+        t = float(swarm.time.max())
+        c = self.mocap
+        pos = swarm.pos + self.rng.normal(0.0, c.pos_noise, (self.n, 3))
+        q = _qmul(swarm.quat, _small_rotation_quat(self.rng.normal(0.0, c.att_noise, (self.n, 3))))
+        e = euler_zyx(q)
+        if self._last_yaw is not None:  # unwrap yaw so that fits and differences are continuous
+            d = e[:, 2] + self._yaw_offset - self._last_yaw
+            self._yaw_offset -= 2 * np.pi * np.round(d / (2 * np.pi))
+        e[:, 2] += self._yaw_offset
+        self._last_yaw = e[:, 2].copy()
+        self.frames.append((t, pos, e))
+        keep = c.latency + c.fit_window + 2.0 / c.rate
+        while self.frames and self.frames[0][0] < t - keep:
+            self.frames.popleft()
+        if self.imu.enabled:
+            self._gyro = swarm.omega + self._bias + self.rng.normal(0.0, self.imu.gyro_noise, (self.n, 3))
+        self._T_case = swarm.T_case.copy()
+        self._current = swarm.current.copy()
+
+    def read(self, t: float) -> Measurement:
+        """Delivered frames (taken at least `latency` before t), fitted over `fit_window`: a straight
+        line per coordinate by least squares, evaluated at the newest frame."""
+        c = self.mocap
+        fr = [f for f in self.frames if f[0] <= t - c.latency + 1e-9]
+        if len(fr) < 2:
+            z = np.zeros((self.n, 3))
+            last = fr[-1] if fr else None
+            return Measurement(t, last[0] if last else -np.inf, last[1] if last else z, z,
+                               last[2] if last else z, z, self._T_case, self._current, valid=False)
+        t_new = fr[-1][0]
+        fr = [f for f in fr if f[0] >= t_new - c.fit_window - 1e-9]
+        if len(fr) < 2:
+            fr = [f for f in self.frames if f[0] <= t_new][-2:]
+        ts = np.array([f[0] for f in fr]) - t_new
+        P = np.stack([f[1] for f in fr])  # (K, N, 3)
+        E = np.stack([f[2] for f in fr])
+        tm = ts.mean()
+        w = (ts - tm) / np.sum((ts - tm) ** 2)
+        vp = np.einsum("k,knj->nj", w, P)
+        ve = np.einsum("k,knj->nj", w, E)
+        p0 = P.mean(0) - vp * tm
+        e0 = E.mean(0) - ve * tm
+        rate = self._gyro.copy() if self.imu.enabled else ve
+        return Measurement(t, t_new, p0, vp, e0, rate, self._T_case, self._current, valid=True)

@@ -1,0 +1,71 @@
+"""Flight scenarios of issue 3 with 20 seeds each, batched (python/fwmav_swarm/missions.py).
+
+The long scenarios run once, in module-scoped fixtures, every seed an agent of one Swarm (each with
+its own motors, calibration, initial attitude and sensor noise). Numbers are printed with -s."""
+import numpy as np
+import pytest
+
+from fwmav_swarm import flight_checks as F
+from fwmav_swarm import missions as M
+
+N_SEEDS = F.N_SEEDS
+
+
+@pytest.fixture(scope="module")
+def st():
+    return F._setup()  # 20 vehicles, each calibrated; shared with `validate`'s flight checks
+
+
+@pytest.fixture(scope="module")
+def hover(st):
+    return F.scenario("hover")
+
+
+def test_open_loop_falls_within_a_few_seconds(st):
+    r = F.scenario("open_loop")
+    print(f"\nopen loop: fall time {r['mean']:.2f} +- {r['std']:.2f} s over {st.n} seeds "
+          f"(thesis Table 6.3: 2.78 +- 0.48 s); tilt > 45 deg after {r['mean_tilt']:.2f} s")
+    assert r["fallen"].all()
+    assert 0.5 < r["mean"] < 5.0
+    assert np.all(r["t_tilt"] < 6.0)
+
+
+def test_closed_loop_hover_30s_under_sensor_noise(hover):
+    print(f"\nhover 30 s: position RMS mean {hover['pos_rms'].mean() * 1e3:.1f} mm, max {hover['pos_rms'].max() * 1e3:.1f} mm; "
+          f"attitude RMS mean {hover['att_rms'].mean():.2f} deg, max {hover['att_rms'].max():.2f} deg; "
+          f"case max {hover['T_case_max']:.1f} degC")
+    assert np.all(hover["pos_rms"] <= 0.020)
+    assert np.all(hover["att_rms"] <= 5.0)
+    assert not np.any(hover["events"] & (M.EVENT_BITS["crashed"] | M.EVENT_BITS["diverged"] | M.EVENT_BITS["case_limit"]))
+
+
+def test_waypoints_and_landing_every_seed(st):
+    r = F.scenario("waypoints")
+    print(f"\nwaypoints: {int(r['success'].sum())}/{st.n} succeeded, done after {np.nanmean(r['t_done']):.1f} s "
+          f"(max {np.nanmax(r['t_done']):.1f} s)")
+    assert r["success"].all()
+    # landed below the last waypoint
+    assert np.all(np.linalg.norm(r["final_pos"][:, :2] - M.WAYPOINTS[-1, :2], axis=1) < 0.1)
+
+
+def test_gust_rejection_with_imu(st):
+    """0.5 m/s wind step (x for even seeds, y for odd ones), IMU gains. Rejected (no crash, back near the
+    set point), but not within 20 mm after 2 s for most seeds: the validate check reports that
+    (known failure, see test_validation.py)."""
+    r = F.scenario("gust")
+    a2 = r["gust_after_2s"]
+    print(f"\ngust 0.5 m/s (IMU gains): peak {r['gust_peak'].mean() * 1e3:.0f} mm (max {r['gust_peak'].max() * 1e3:.0f}), "
+          f"worst error from 2 s on {a2.mean() * 1e3:.1f} mm (max {a2.max() * 1e3:.1f}); "
+          f"{int((a2 <= 0.02).sum())}/{st.n} within 20 mm")
+    assert not np.any(r["events"] & (M.EVENT_BITS["crashed"] | M.EVENT_BITS["diverged"]))
+    assert np.all(a2 < 0.1)           # rejected: back near the set point after 2 s
+    assert np.median(a2) < 0.05
+
+
+def test_thermal_limit_of_a_long_hover_matches_the_thermal_model():
+    r = F.scenario("thermal")
+    print(f"\nthermal: case 80 degC after {np.round(r['t_hit'], 1)} s, thermal model predicts {np.round(r['predicted'], 1)} s "
+          f"at hover currents {np.round(r['i_rms'].max(1), 3)} A")
+    assert np.all(np.isfinite(r["t_hit"]))
+    assert np.allclose(r["t_hit"], r["predicted"], rtol=0.05)
+    assert np.all(r["phase"] >= 2)  # the controller read the temperature and went to landing

@@ -1,0 +1,139 @@
+"""Sensing, controller and mission logic on synthetic inputs (fast; the flights are in test_control_flight.py)."""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from fwmav_swarm import calibration as cal
+from fwmav_swarm import control as C
+from fwmav_swarm import sensing as S
+
+
+def synthetic_calibration(n=3):
+    """Per wing: F_z = 0.02 vpp, tau_x = +-0.078 F_z, tau_y = 5e-4 (vb - 2.5); weight 31.4 mN."""
+    coef = np.zeros((n, 2, 3, 6))
+    coef[:, :, 0, 1] = 0.02
+    coef[:, 0, 1, 1], coef[:, 1, 1, 1] = 0.078 * 0.02, -0.078 * 0.02
+    coef[:, :, 2, 2] = 5e-4
+    P = 12
+    vpp = np.tile(np.repeat(0.785 + np.array([0, .15, .3, .45]), 1), 3)
+    vb = np.repeat([2.4, 2.5, 2.6], 4)
+    pv = np.broadcast_to(vpp, (n, 2, P)).copy()
+    pb = np.broadcast_to(vb, (n, 2, P)).copy()
+    return cal.Calibration("synthetic", "", None, 0.0314, cal.Procedure(), np.full((n, 2), 0.785), coef,
+                           np.zeros((n, 2, 3)), pv, pb, np.zeros((n, 2, P, 3)), np.zeros((n, 2, 3)))
+
+
+def meas(n, pos=None, vel=None, euler=None, rate=None, t=1.0):
+    z = np.zeros((n, 3))
+    return S.Measurement(t, t - 0.01, z if pos is None else pos, z if vel is None else vel,
+                         z if euler is None else euler, z if rate is None else rate,
+                         np.full((n, 2), 30.0), np.zeros((n, 2)))
+
+
+def test_controller_is_vectorised_and_signs_are_right():
+    c = synthetic_calibration(4)
+    ctl = C.Controller(c, setpoint=[0, 0, 1.0])
+    ctl.update(meas(4, pos=np.tile([0, 0, 1.0], (4, 1)), t=0.0))
+    eul = np.zeros((4, 3))
+    eul[1, 0] = 0.05   # rolled right -> needs negative roll torque: left wing weaker
+    eul[2, 1] = 0.05   # pitched forward -> negative pitch torque: V_b below 2.5
+    pos = np.tile([0, 0, 1.0], (4, 1))
+    pos[3, 2] = 0.9    # too low -> more lift
+    vpp, vb = ctl.update(meas(4, pos=pos, euler=eul, t=1 / 23))
+    assert vpp.shape == (4, 2) and vb.shape == (4, 2)
+    assert np.allclose(vpp[0], 0.785, atol=1e-3) and np.allclose(vb[0], 2.5, atol=1e-3)
+    assert vpp[1, 0] < vpp[1, 1]
+    assert vb[2, 0] < 2.5
+    assert vpp[3].sum() > vpp[0].sum()
+
+
+def test_position_errors_are_rotated_by_the_measured_yaw():
+    c = synthetic_calibration(2)
+    ctl = C.Controller(c, setpoint=[[0.1, 0, 1.0], [0.1, 0, 1.0]])
+    eul = np.array([[0, 0, 0.0], [0, 0, np.pi / 2]])  # agent 1 faces +y: +x world is to its right
+    pos = np.tile([0, 0, 1.0], (2, 1))
+    ctl.update(meas(2, pos=pos, euler=eul, t=0.0))
+    vpp, vb = ctl.update(meas(2, pos=pos, euler=eul, t=1 / 23))
+    assert vb[0, 0] > 2.5 + 1e-3 and abs(vpp[0, 0] - vpp[0, 1]) < 1e-4   # pitch forward
+    assert abs(vb[1, 0] - 2.5) < 1e-3 and vpp[1, 0] > vpp[1, 1] + 1e-4   # roll right: left wing stronger
+
+
+def test_open_loop_agents_get_trim_and_off_agents_stop():
+    c = synthetic_calibration(2)
+    ctl = C.Controller(c, setpoint=[0, 0, 1.0], enabled=[False, True])
+    ctl.phase[1] = C.Controller.OFF
+    vpp, vb = ctl.update(meas(2, pos=np.tile([0.3, 0, 0.5], (2, 1)), t=0.0))
+    assert np.allclose(vpp[0], c.v_trim[0]) and np.allclose(vb, 2.5)
+    assert np.all(vpp[1] == 0)
+
+
+def test_mission_advances_and_lands():
+    c = synthetic_calibration(1)
+    ms = C.Mission(waypoints=np.array([[[0.0, 0.0, 1.0], [0.05, 0.0, 1.0]]]), speed=0.5, hold=0.1, tolerance=0.03)
+    ctl = C.Controller(c, setpoint=[0, 0, 1.0], mission=ms)
+    t = 0.0
+    for _ in range(40):
+        p = ctl.setpoint.copy()
+        ctl.update(meas(1, pos=p, t=t))
+        t += 1 / 23
+    assert ctl.wp_index[0] == 2 and ctl.phase[0] == C.Controller.LANDING
+    for _ in range(200):
+        p = ctl.setpoint.copy()
+        ctl.update(meas(1, pos=p, t=t))
+        t += 1 / 23
+    assert ctl.phase[0] == C.Controller.OFF
+
+
+def test_thesis_gains_reading():
+    g = C.THESIS_GAINS
+    assert (g.pitch_p, g.roll_p, g.roll_d, g.roll_i) == (0.002, 0.004, 0.002, 1e-6)
+    assert (g.z_p, g.z_d, g.z_i) == (0.01, 0.005, 4e-5)  # per mm in mN == per m in N
+
+
+class FakeSwarm:
+    def __init__(self, n):
+        self.n = n
+        self.time = np.zeros(n)
+        self.pos = np.zeros((n, 3))
+        self.quat = np.tile([1.0, 0, 0, 0], (n, 1))
+        self.omega = np.zeros((n, 3))
+        self.T_case = np.full((n, 2), 25.0)
+        self.current = np.zeros((n, 2))
+
+
+def test_mocap_latency_rate_fit_and_noise():
+    n = 2000
+    sw = FakeSwarm(n)
+    cfg = S.MocapConfig(latency=0.02, pos_noise=0.0, att_noise=0.0)
+    sens = S.Sensors(n, cfg, seed=0)
+    v = np.array([0.3, -0.1, 0.05])
+    for k in range(30):
+        t = k / 120
+        sw.time[:] = t
+        sw.pos[:] = v * t
+        sens.sample(sw)
+    t_now = 29 / 120
+    m = sens.read(t_now)
+    assert m.valid and m.frame_time <= t_now - 0.02 + 1e-12 and m.frame_time > t_now - 0.02 - 1 / 120
+    assert np.allclose(m.pos, v * m.frame_time) and np.allclose(m.vel, v)
+    # noise: single frames scatter with the configured sigma
+    sens2 = S.Sensors(n, S.MocapConfig(latency=0.0, pos_noise=1e-3, att_noise=np.radians(0.5), fit_window=0.0), seed=1)
+    sens2.sample(sw)
+    p = sens2.frames[-1][1] - sw.pos
+    assert np.std(p) == pytest.approx(1e-3, rel=0.05)
+    e = sens2.frames[-1][2]
+    assert np.std(e[:, 0]) == pytest.approx(np.radians(0.5), rel=0.1)
+
+
+def test_imu_gives_body_rates_with_noise_and_bias():
+    n = 500
+    sw = FakeSwarm(n)
+    sw.omega[:] = [0.1, -0.2, 0.3]
+    sens = S.Sensors(n, S.MocapConfig(latency=0.0), S.ImuConfig(enabled=True, gyro_noise=0.01, gyro_bias=0.0), seed=2)
+    for k in range(3):
+        sw.time[:] = k / 120
+        sens.sample(sw)
+    m = sens.read(2 / 120)
+    assert np.allclose(m.euler_rate.mean(0), [0.1, -0.2, 0.3], atol=3e-3)
+    assert np.std(m.euler_rate[:, 0]) == pytest.approx(0.01, rel=0.15)
