@@ -138,6 +138,10 @@ def make(case: str):
         s = fs.Swarm(heatsink(v), mode="bench", **kw)
     elif case == "bench_raw_voltage":
         s = fs.Swarm(v, mode="bench", **kw)
+    elif case == "bench_current_loop":
+        s = fs.Swarm(v, mode="bench", **kw)
+    elif case == "free_current_loop":
+        s = fs.Swarm(v, mode="free", **kw)
     elif case == "prescribed":
         s = fs.Swarm(v, mode="prescribed", **kw)
     elif case == "proof_mass_bench":
@@ -157,6 +161,9 @@ def make(case: str):
         raise KeyError(case)
     s.reset(positions=np.tile([0.0, 0.0, 1.0], (s.n, 1)))  # 1 m up: no ground contact
     drive(s)
+    if case in ("bench_current_loop", "free_current_loop"):
+        s.set_drive(current_loop=[True, True, False])  # vehicle 2 stays on the open-loop sine
+        s.step(7)  # start from a running loop (non-zero integral and held voltage)
     if case == "bench_raw_voltage":
         s.set_voltage([[6.0, -4.0], [3.0, 3.0], [20.0, -20.0]])  # the last one saturates at the supply
     if wind is not None:
@@ -171,6 +178,7 @@ def make(case: str):
 
 
 CASES = ["free", "free_one_diverges", "free_wind_attitude", "free_no_dampers", "bench", "bench_heatsink", "bench_raw_voltage",
+         "bench_current_loop", "free_current_loop",
          "prescribed", "proof_mass_bench", "proof_mass_free", "all_effects_bench", "all_effects_free",
          "mixed_modes"]
 
@@ -305,3 +313,14 @@ def test_single_derivative_matches_reference_at_random_states(mode, wing_model, 
 def test_reference_rejects_bad_dt():
     with pytest.raises(ValueError, match="dt"):
         ReferenceSwarm([to_engine_params(fs.Vehicle.load())], 0.5)
+
+
+def test_current_loop_state_matches_reference():
+    """The discrete PI of the current loop (sec. 6.2) in C++ and in the reference, over one beat."""
+    for case in ("bench_current_loop", "free_current_loop"):
+        s, ref = make(case)
+        assert np.any(s.cl_integral[:2] != 0) and np.all(s.cl_integral[2] == 0)
+        run_pair(s, ref)
+        for k in ("cl_integral", "cl_voltage", "cl_i_ref", "cl_i_meas"):
+            a, b = np.asarray(getattr(s, k)), getattr(ref, k)
+            assert np.max(np.abs(a - b)) <= TOL * max(np.max(np.abs(b)), 1e-12), (case, k)

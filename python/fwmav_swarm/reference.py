@@ -148,7 +148,7 @@ def params_to_arrays(params) -> dict:
     A: dict[str, np.ndarray] = {}
     scalars = ["mode", "aero_on", "motor_connected", "gravity_on", "stoppers_on", "rho", "g", "T_amb",
                "body_mass", "x0_hat", "cop_hat", "wing_mass", "hub_inertia", "proof_mass_inertia",
-               "pitch_inertia", "gear_ratio", "gear_eff", "R0", "T0", "J_m", "K_s", "V_supply", "K_w",
+               "pitch_inertia", "gear_ratio", "gear_eff", "R0", "T0", "J_m", "K_s", "V_supply", "cl_kp", "cl_ki", "K_w",
                "b_w", "phi_stop", "k_stop", "e_stop", "C1", "C23", "C23_heatsink", "R12_0", "R12_min",
                "R4", "R_fin", "heatsink", "omega_filter_tau", "case_limit_c", "winding_limit_c",
                "damper_cd", "ground_k", "ground_c", "ground_mu", "crash_speed", "pk_freq",
@@ -236,6 +236,11 @@ class ReferenceSwarm:
         self.phase = np.zeros((n, 2))
         self.v_raw = np.zeros((n, 2))
         self.wind = np.zeros((n, 3))
+        # discrete current loop (drive raw = 2, sec. 6.2), as Engine::cl_*
+        self.cl_integral = np.zeros((n, 2))
+        self.cl_voltage = np.zeros((n, 2))
+        self.cl_i_ref = np.zeros((n, 2))
+        self.cl_i_meas = np.zeros((n, 2))
         self.reset()
         self._outputs = self.derivative(self.time, self.state)[1]
 
@@ -266,6 +271,8 @@ class ReferenceSwarm:
             st[:, off:off + 2] = arr
         self.time[:] = e.time
         self.wake_t_rev[:] = e.wake_t_rev
+        for k in ("cl_integral", "cl_voltage", "cl_i_ref", "cl_i_meas"):
+            getattr(self, k)[:] = getattr(e, k)
         self.events[:] = e.events
         self.active[:] = e.active
         self._outputs = self.derivative(self.time, self.state)[1]
@@ -289,12 +296,16 @@ class ReferenceSwarm:
         self.state[idx] = x
         self.time[idx] = 0.0
         self.wake_t_rev[idx] = -1e9
+        for k in ("cl_integral", "cl_voltage", "cl_i_ref", "cl_i_meas"):
+            getattr(self, k)[idx] = 0.0
         self.events[idx] = 0
         self.active[idx] = 1
 
     # ------------------------------------------------------------------ commands (as swarm.Swarm)
-    def set_drive(self, vpp=None, vb=None, freq=None, phase=None) -> None:
+    def set_drive(self, vpp=None, vb=None, freq=None, phase=None, current_loop=None) -> None:
         n2 = (self.n, 2)
+        if current_loop is not None:
+            self._current_loop = np.array(np.broadcast_to(current_loop, (self.n,)), dtype=bool)
         if vpp is not None:
             self.vpp = np.array(np.broadcast_to(vpp, n2), dtype=float)
         if vb is not None:
@@ -303,7 +314,7 @@ class ReferenceSwarm:
             self.freq = np.array(np.broadcast_to(freq, n2), dtype=float)
         if phase is not None:
             self.phase = np.array(np.broadcast_to(phase, n2), dtype=float)
-        self.raw[:] = 0
+        self.raw[:] = np.where(getattr(self, "_current_loop", np.zeros(self.n, bool)), 2, 0)
 
     def set_voltage(self, volts) -> None:
         self.v_raw = np.array(np.broadcast_to(volts, (self.n, 2)), dtype=float)
@@ -327,13 +338,17 @@ class ReferenceSwarm:
         swarm's); extras: a dict that receives the mass matrix M, h, G, Q, u and u' (N,10[,10]).
         Returns (dx (N,33), outputs dict of (N,...) arrays)."""
         x = np.asarray(x, dtype=float)
+        # the current loop's held voltage reaches the motor as raw volts (as Engine::step_vehicle)
+        cl = self.raw == 2
+        raw = np.where(cl, 1, self.raw)
+        v_raw = np.where(cl[:, None], self.cl_voltage, self.v_raw)
         if idx is None:
             P = self.P
-            drv = (self.raw, self.vpp, self.vb, self.freq, self.phase, self.v_raw, self.wind)
+            drv = (raw, self.vpp, self.vb, self.freq, self.phase, v_raw, self.wind)
             trev = self.wake_t_rev if wake_t_rev is None else wake_t_rev
         else:
             P = _take(self.P, idx)
-            drv = tuple(a[idx] for a in (self.raw, self.vpp, self.vb, self.freq, self.phase, self.v_raw, self.wind))
+            drv = tuple(a[idx] for a in (raw, self.vpp, self.vb, self.freq, self.phase, v_raw, self.wind))
             trev = self.wake_t_rev[idx] if wake_t_rev is None else wake_t_rev
         t = np.broadcast_to(np.asarray(t, dtype=float), (x.shape[0],))
         return _derivative(P, drv, t, x, np.asarray(trev, dtype=float), extras)
@@ -343,9 +358,6 @@ class ReferenceSwarm:
         """Advances every active vehicle by k RK4 substeps of dt (as Engine::step_vehicle)."""
         if k < 0:
             raise ValueError("k must be >= 0")
-        if np.any(self.raw == 2):
-            raise NotImplementedError("the closed current loop (drive raw = 2, sec. 6.2) is not in the "
-                                      "reference; use the sine drive (raw = 0) or raw volts (raw = 1)")
         h = self.dt
         P = self.P
         for _ in range(int(k)):
@@ -358,6 +370,7 @@ class ReferenceSwarm:
             x = self.state if every else self.state[act]
             t = self.time if every else self.time[act]
             trev = self.wake_t_rev if every else self.wake_t_rev[act]
+            self._current_loop_update(act, x, Pa, h)
             k1, o1 = self.derivative(t, x, trev, sub)
             k2, _ = self.derivative(t + 0.5 * h, x + 0.5 * h * k1, trev, sub)
             k3, _ = self.derivative(t + 0.5 * h, x + 0.5 * h * k2, trev, sub)
@@ -411,6 +424,39 @@ class ReferenceSwarm:
                 self.wake_t_rev[act] = trev_n
                 self.events[act] = ev
         self._outputs = self.derivative(self.time, self.state)[1]
+
+    def _current_loop_update(self, act: np.ndarray, x: np.ndarray, Pa: dict, h: float) -> None:
+        """Digital PI per motor at the start of a substep (Engine::step_vehicle, current_loop_update):
+        i_ref = V_cmd/R0, e = i_ref - i_meas, V = clip(V_cmd + kp e + ki int e, +-V_supply), the
+        integral frozen while the output saturates in the direction of the error."""
+        cl = self.raw[act] == 2
+        if not cl.any():
+            return
+        rows = act[cl]
+        xc = x[cl]
+        Vs = Pa["V_supply"][cl][:, None]
+        eon, ep0 = Pa["effects_on"][cl], Pa["effects_p0"][cl]
+        Tw = xc[:, TW:TW + 2]
+        R = np.where(eon[:, E_WINDING_TEMP][:, None],
+                     Pa["R0"][cl][:, None] * (1.0 + ep0[:, E_WINDING_TEMP][:, None] * (Tw - Pa["T0"][cl][:, None])),
+                     Pa["R0"][cl][:, None])
+        V_prev = np.clip(self.cl_voltage[rows], -Vs, Vs)
+        emf = Pa["k_a"][cl] * Pa["gear_ratio"][cl][:, None] * xc[:, THETA_DOT:THETA_DOT + 2]
+        i_meas = np.where((Pa["motor_connected"][cl] != 0)[:, None], (V_prev - emf) / R, 0.0)
+        u_in = 0.5 * self.vpp[rows] * np.sin(xc[:, DRIVE_PHASE:DRIVE_PHASE + 2] + self.phase[rows]) + self.vb[rows]
+        v_cmd = np.clip((u_in - 2.5) / 2.5, -1.0, 1.0) * Vs
+        i_ref = v_cmd / Pa["R0"][cl][:, None]
+        e = i_ref - i_meas
+        integ = self.cl_integral[rows]
+        trial = integ + e * h
+        kp, ki = Pa["cl_kp"][cl][:, None], Pa["cl_ki"][cl][:, None]
+        v_trial = v_cmd + kp * e + ki * trial
+        frozen = ((v_trial > Vs) & (e > 0)) | ((v_trial < -Vs) & (e < 0))
+        V = np.where(frozen, np.clip(v_cmd + kp * e + ki * integ, -Vs, Vs), np.clip(v_trial, -Vs, Vs))
+        self.cl_integral[rows] = np.where(frozen, integ, trial)
+        self.cl_voltage[rows] = V
+        self.cl_i_ref[rows] = i_ref
+        self.cl_i_meas[rows] = i_meas
 
     def compute_outputs(self) -> dict:
         self._outputs = self.derivative(self.time, self.state)[1]
