@@ -1,7 +1,8 @@
 # One vehicle hovering over a small pad: the smallest scenario (controller checks, RL training).
 # Two flowers of one species 0.6 m from the pad let a single vehicle complete a cross-pollination
-# (pick up at one, deliver to the other). 60 s: inside the 30-80 s the vehicle hovers before a
-# motor case reaches 80 °C, so the thermal limit is approached but a plain hover does not end it.
+# (pick up at one, deliver to the other). 30 s: shorter than the 41 s in which a motor case reaches
+# 80 °C at the thesis's hover current (sec. 3.6.4; the simulated PID hover takes 144-159 s), so a
+# plain hover never ends in a burn-out, whatever the drive.
 name: hover
 description: One vehicle, one pad, two flowers; hover and short hops.
 
@@ -27,13 +28,13 @@ swarm:
   placement: {mode: hive, spacing_m: 0.3}
 
 control:
-  policy: hover          # hold the start spot at hover height (1 m above the pad: see allocator)
+  policy: hover          # take off and hold above the start spot at allocator.cruise_height_m (1 m)
   action_mode: waypoint
   allocator: {cruise_height_m: 1.0, cruise_speed_mps: 0.3}
 
 simulation:
   control_rate_hz: 23.0
-  duration_s: 60.0
+  duration_s: 30.0
   seed: 0
 
 output:

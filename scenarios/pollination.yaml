@@ -2,10 +2,12 @@
 # in four patches around it. Every key is documented in docs/scenarios.md (units in the key names).
 #
 # Why these numbers (the 3.2 g, 23 Hz vehicle of the thesis):
-# - it cruises at about 0.5 m/s and hovers only 30-80 s before a motor case reaches 80 °C
-#   (sec. 3.6, Table 6.3 trim drive), then needs ~45 s on the pad to cool (case time constant
-#   C23 x (R4 || R_fin) = 0.381 J/K x 116 K/W = 44 s). A sortie is therefore ~40 s: the patches
-#   sit 2.5-4 m from the hive (~8 s each way at 0.4 m/s), leaving ~25 s for 3-5 visits.
+# - it cruises at about 0.5 m/s and hovers only ~40 s before a motor case reaches 80 °C at the
+#   thesis's hover current (sec. 3.6.4: 41 s at 0.24 A from 25 °C; 83 s with the heatsink; the
+#   simulated PID hover draws less, 144-159 s, docs/control.md), then needs ~45 s on the pad to cool
+#   (case time constant C23 x (R4 || R_fin) = 0.381 J/K x 116 K/W = 44 s). A sortie is therefore
+#   ~40 s: the patches sit 2.5-4 m from the hive (~8 s each way at 0.4 m/s), leaving ~25 s for
+#   3-5 visits.
 # - wing span 2 x (35 + 70) mm = 0.21 m: flowers at least 0.3 m apart, so a vehicle dwelling at
 #   one flower does not overlap the next; vehicles start 0.3 m apart on the pad.
 # - 20 vehicles x ~3 cross-pollinations per sortie x ~6 sorties in 10 min >> the 60 flowers

@@ -144,7 +144,7 @@ def test_bad_yaml_and_missing_files(tmp_path):
 
 
 def test_free_form_control_blocks_are_type_checked(tmp_path):
-    ok = load_scenario(write(tmp_path, {"control": {"pid": {"z_p": 0.05, "roll_d": 1e-4}, "sensing": {"mocap_rate_hz": 100, "noise": [0.001, 0.002]}}}))
+    ok = load_scenario(write(tmp_path, {"control": {"pid": {"z_p": 0.05, "roll_d": 1e-4}, "sensing": {"mocap_rate": 100, "imu_enabled": True}}}))
     assert ok.control.pid == {"z_p": 0.05, "roll_d": 1e-4}
     with pytest.raises(ScenarioError) as e:
         load_scenario(write(tmp_path, {"control": {"pid": {"z_p": {"a": 1}, "bad name": 1}, "policy": "my.module:make_policy"}}))
@@ -199,3 +199,15 @@ def test_docs_list_every_key():
     for k, typ, unit, default, allowed, doc in S.schema_rows():
         if typ not in ("mapping", "list of mappings"):
             assert unit and doc, k                                # every key has a unit (or '-') and a meaning
+
+
+def test_controller_config_maps_names_onto_the_controllers(tmp_path):
+    pytest.importorskip("fwmav_swarm.control")
+    s = load_scenario(write(tmp_path, {"control": {"pid": {"z_p": 0.07}, "sensing": {"mocap_rate": 100.0, "imu_enabled": True}}}))
+    gains, mocap, imu = S.controller_config(s)
+    assert gains.z_p == 0.07 and mocap.rate == 100.0 and imu.enabled is True
+    bad = load_scenario(write(tmp_path, {"control": {"pid": {"zp": 1.0}, "sensing": {"gps_rate": 1.0}}}))
+    with pytest.raises(ScenarioError) as e:
+        S.controller_config(bad)
+    err = errors_of(e)
+    assert "z_p" in err["control.pid.zp"] and "control.sensing.gps_rate" in err

@@ -9,8 +9,8 @@
 File layout (docs/scenarios.md, "Recording"): root attributes (format, version, scenario name, seed,
 rates, the scenario as YAML twice: `scenario_yaml` with every default filled in, `scenario_source`
 as written); `/vehicles/<name>` frames (T, N, ...), `/flowers/<name>` static (F, ...) and frames
-(T, F), `/hives/<name>`; every dataset has `unit` and `description` attributes. Frames are appended
-as they come (chunked, resizable) into `<name>.tmp-<pid>` beside the target, which is renamed onto
+(T, F), `/hives/<name>`; every dataset has `unit` and `description` attributes. Frames are buffered
+(64 at a time) and appended to chunked, resizable datasets in `<name>.tmp-<pid>` beside the target, which is renamed onto
 the target only when the recorder closes without error: a failed run leaves no half-written file
 (and an older file of the same name untouched).
 """
@@ -89,6 +89,9 @@ class Recorder:
         comp = scenario.output.compression if compression is None else compression
         self._comp = None if comp == "none" else comp
         self.frames = 0
+        self._written = 0
+        self._buf: list[dict] = []
+        self._chunk = max(1, int(chunk_frames))
         self._closed = False
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
@@ -172,32 +175,46 @@ class Recorder:
         if self._closed:
             raise RuntimeError("recorder is closed")
         try:
-            k = self.frames
-            v = self.f["vehicles"]
-            v["time"].resize((k + 1,))
-            v["time"][k] = float(t)
-            for name in self._vehicle_fields():
-                d = v[name]
-                d.resize((k + 1,) + d.shape[1:])
-                if name in arrays and arrays[name] is not None:
-                    d[k] = np.asarray(arrays[name]).reshape(d.shape[1:])
-            fl = self.f["flowers"]
-            for name in FLOWER_FRAME_FIELDS:
-                d = fl[f"frame_{name}"]
-                d.resize((k + 1, self.F))
+            frame = {"vehicles/time": np.float64(t)}
+            for name, (_u, _d, shp, dt) in self._vehicle_fields().items():
+                shape = (self.n,) + tuple(self.S if x == "S" else x for x in shp)
+                src = arrays.get(name)
+                frame[f"vehicles/{name}"] = (np.zeros(shape, dt) if src is None
+                                             else np.array(src, dtype=dt).reshape(shape))
+            for name, (_u, _d, dt) in FLOWER_FRAME_FIELDS.items():
                 src = arrays.get("flower_visits" if name == "visits" else name)
-                if src is not None:
-                    d[k] = np.asarray(src).reshape(self.F)
-            self.frames = k + 1
+                frame[f"flowers/frame_{name}"] = (np.zeros(self.F, dt) if src is None
+                                                  else np.array(src, dtype=dt).reshape(self.F))
+            self._buf.append(frame)
+            self.frames += 1
+            if len(self._buf) >= self._chunk:
+                self._flush()
         except BaseException:
             self.abort()
             raise
+
+    def _flush(self) -> None:
+        """Appends the buffered frames to the datasets (one resize and write per dataset)."""
+        if not self._buf:
+            return
+        k0, m = self._written, len(self._buf)
+        for key in self._buf[0]:
+            d = self.f[key]
+            d.resize((k0 + m,) + d.shape[1:])
+            d[k0:k0 + m] = np.stack([fr[key] for fr in self._buf])
+        self._written += m
+        self._buf = []
 
     # ------------------------------------------------------------------ finishing
     def close(self) -> Path:
         """Finishes the file and renames it onto the target path."""
         if self._closed:
             return self.path
+        try:
+            self._flush()
+        except BaseException:
+            self.abort()
+            raise
         self.f.attrs["n_frames"] = self.frames
         self.f.attrs["closed_utc"] = _utc_now()
         self.f.close()

@@ -211,10 +211,10 @@ class Allocator:
 
 @dataclass(frozen=True)
 class Control:
-    policy: str = _f("baseline", "-", "baseline (thermal-aware allocator), hover (hold the start spot + hover_height), none (motors off), or 'module:callable' (a policy reference)")
+    policy: str = _f("baseline", "-", "baseline (thermal-aware allocator), hover (take off and hold above the start spot at allocator.cruise_height_m), none (motors off), or 'module:callable' (a policy reference)")
     action_mode: str = _f("waypoint", "-", "environment actions: waypoint (target position for the PID stack), wrench (F_z, tau_x, tau_y), drive (V_pp, V_b per wing)", choices=("waypoint", "wrench", "drive"))
     pid: FreeForm = _f(factory=dict, doc="PID gains overriding the controller's defaults (names and SI units of fwmav_swarm.control.Gains); empty = defaults")
-    sensing: FreeForm = _f(factory=dict, doc="sensing parameters overriding the defaults (fwmav_swarm.sensing: IMU and mocap noise, rates, delays); empty = defaults")
+    sensing: FreeForm = _f(factory=dict, doc="sensing parameters overriding the defaults by name: mocap_<field of fwmav_swarm.sensing.MocapConfig>, imu_<field of ImuConfig> (SI); empty = defaults")
     allocator: Allocator = _f(factory=Allocator, doc="baseline policy parameters")
 
 
@@ -348,6 +348,46 @@ class Scenario:
             v.p["ground"]["friction"] = self.world.ground.friction
         v.validate()
         return v
+
+
+def controller_config(scn: Scenario):
+    """(Gains, MocapConfig, ImuConfig) of fwmav_swarm.control / fwmav_swarm.sensing with the scenario's
+    `control.pid` and `control.sensing` applied by name: `control.pid.<field of Gains>`,
+    `control.sensing.mocap_<field of MocapConfig>`, `control.sensing.imu_<field of ImuConfig>`.
+    Unknown names raise ScenarioError listing the allowed ones (imported lazily: the controllers
+    are a separate module)."""
+    from .control import Gains
+    from .sensing import ImuConfig, MocapConfig
+
+    errors = []
+
+    def apply(cls, values: dict, key: str, prefix: str = ""):
+        names = [f.name for f in dataclasses.fields(cls)]
+        kw = {}
+        for k, v in values.items():
+            if prefix and not k.startswith(prefix):
+                continue
+            n = k[len(prefix):]
+            if n not in names:
+                errors.append((f"{key}.{k}", f"unknown name; allowed: {', '.join(prefix + x for x in names)}"))
+            else:
+                kw[n] = v
+        try:
+            return cls(**kw)
+        except (TypeError, ValueError) as e:
+            errors.append((key, str(e)))
+            return cls()
+
+    gains = apply(Gains, scn.control.pid, "control.pid")
+    mocap = apply(MocapConfig, scn.control.sensing, "control.sensing", "mocap_")
+    imu = apply(ImuConfig, scn.control.sensing, "control.sensing", "imu_")
+    for k in scn.control.sensing:
+        if not (k.startswith("mocap_") or k.startswith("imu_")):
+            errors.append((f"control.sensing.{k}", "sensing names start with mocap_ or imu_ (fields of "
+                                                   "fwmav_swarm.sensing.MocapConfig / ImuConfig)"))
+    if errors:
+        raise ScenarioError(scn.source_path, errors)
+    return gains, mocap, imu
 
 
 def _to_plain(obj):
