@@ -128,3 +128,17 @@ def test_reader_rejects_other_files(tmp_path):
         f.attrs["format"] = "something else"
     with pytest.raises(ValueError, match="not a fwmav-swarm recording"):
         load_recording(p)
+
+
+def test_a_field_without_flowers_records(tmp_path):
+    from fwmav_swarm.scenario import scenario_from_dict
+    scn = scenario_from_dict({"swarm": {"n_vehicles": 2}, "simulation": {"duration_s": 1.0}})
+    flowers = generate_flowers(scn)
+    tm = TaskModel.from_scenario(scn, flowers)
+    sw = build_swarm(scn, threads=1)
+    with Recorder(tmp_path / "r.h5", scn, flowers) as rec:
+        rec.record(0.0, sw, tm)
+        rec.record(0.1, sw, tm)
+    r = load_recording(tmp_path / "r.h5")
+    assert flowers.n == 0 and r.flowers["frame_pollinated"].shape == (2, 0) and r.vehicles["pos"].shape == (2, 2, 3)
+    assert plot_trajectories(r, tmp_path / "t.png").is_file()

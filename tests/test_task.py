@@ -294,3 +294,10 @@ def test_wind_model():
     assert abs(lag - 2.0 / 0.2) < 0.2
     calm = WindField(load_scenario("hover").world.wind, seed=1, duration_s=10)
     assert np.all(calm.at(pts, 3.0) == 0.0)
+
+
+def test_a_field_without_flowers():
+    f = FlowerField.from_arrays(np.zeros((0, 3)), 0, ("rose",))
+    tm = model(f, n=2)
+    res = tm.step(np.array([[1, 1, 1], [2, 2, 1]], float), np.zeros((2, 3)), np.full((2, 2), 30.0), np.zeros(2), DT)
+    assert res.visits.tolist() == [-1, -1] and tm.counts()["flowers_total"] == 0

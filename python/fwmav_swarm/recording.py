@@ -140,7 +140,7 @@ class Recorder:
             d = fl.create_dataset(name, data=np.asarray(getattr(flowers, name)))
             d.attrs["unit"], d.attrs["description"] = unit, desc
         for name, (unit, desc, dt) in FLOWER_FRAME_FIELDS.items():
-            d = fl.create_dataset(f"frame_{name}", shape=(0, self.F), maxshape=(None, self.F), dtype=dt,
+            d = fl.create_dataset(f"frame_{name}", shape=(0, self.F), maxshape=(None, self.F or None), dtype=dt,
                                   chunks=(ch, max(1, self.F)), **kw)
             d.attrs["unit"], d.attrs["description"] = unit, desc + " (per frame)"
         h = f.create_group("hives")
@@ -468,7 +468,8 @@ def plot_trajectories(rec: Recording, path: str | Path, max_vehicles: int = 400)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_title(f"{rec.attrs.get('scenario_name', '')}: trajectories (o start, x end)")
-        ax.legend(loc="upper right", fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize=7)
         return _save(fig, path)
     finally:
         plt.close(fig)

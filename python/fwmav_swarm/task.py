@@ -434,7 +434,8 @@ class TaskModel:
         self.latched[changed] = False
         self.dwell_flower = at
         self.dwell_time = np.where((at >= 0) & slow, np.where(same, self.dwell_time, 0.0) + dt, 0.0)
-        dwell_need = np.where(at >= 0, self.flowers.dwell[np.maximum(at, 0)], np.inf)
+        dwell_need = np.full(N, np.inf)
+        dwell_need[at >= 0] = self.flowers.dwell[at[at >= 0]]
         done = (at >= 0) & ~self.latched & slow & (self.dwell_time >= dwell_need - 1e-9)
         self.latched |= done
         visit_of = np.where(done, at, -1)
