@@ -18,6 +18,8 @@ commands:
   effects    list the library of physical effects beyond the baseline model
   vehicle    show a vehicle parameter file in SI, with the source of every value
   calibrate  load-cell calibration of the wing drive (sec. 6.2) for N vehicles -> YAML + plot
+  run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
+             summary.json, recording.h5, plots
 
 examples:
   fwmav-swarm validate
@@ -25,6 +27,7 @@ examples:
   fwmav-swarm effects --json
   fwmav-swarm vehicle thesis_3g2
   fwmav-swarm calibrate thesis_3g2 -o calib.yaml --n-vehicles 20 --seed 1
+  fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
 """
 
 
@@ -157,6 +160,42 @@ def _cmd_calibrate(args) -> int:
     return 0
 
 
+def _override(text: str) -> tuple[str, str]:
+    key, sep, val = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (a dotted scenario key), got {text!r}")
+    return key.strip(), val
+
+
+def _cmd_run(args) -> int:
+    from pathlib import Path
+
+    from .runner import prepare, run
+    from .scenario import ScenarioError
+
+    overrides = dict(args.set or [])
+    if args.seed is not None:
+        overrides["seed"] = args.seed          # strings: validated (and parsed) by the scenario schema
+    if args.duration is not None:
+        overrides["duration"] = args.duration
+    if args.threads is not None:
+        overrides["simulation.threads"] = args.threads
+    try:
+        job = prepare(args.scenario, overrides, out_dir=args.out, progress=False if args.no_progress else None)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
+        print(f"error: --out {args.out}: exists and is not a directory", file=sys.stderr)
+        return 2
+    try:
+        run(job)
+    except KeyboardInterrupt:
+        print("interrupted: no summary or recording written", file=sys.stderr)
+        return 130
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fwmav-swarm", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -201,6 +240,22 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--threads", type=int, default=0, help="engine threads (0 = all cores)")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress bar or log")
     c.set_defaults(func=_cmd_calibrate)
+    r = sub.add_parser("run", help="run a pollination scenario with the baseline policy",
+                       description="Runs a scenario file (a path, or a shipped name: pollination, hover, orchard_wind, "
+                                   "large_field) with the baseline policy: a thermal-aware flower allocator on the "
+                                   "per-vehicle PID stack, each vehicle with its own load-cell calibration (cached "
+                                   "in DIR). Writes DIR/summary.json, DIR/recording.h5, DIR/trajectories.png, "
+                                   "DIR/temperatures.png and DIR/calibration.yaml. Exit status 2 for a bad scenario "
+                                   "or option (nothing written).")
+    r.add_argument("scenario", help="scenario YAML path or shipped name")
+    r.add_argument("--out", metavar="DIR", help="output directory (default: output.out_dir, else runs/<scenario>-<UTC timestamp>)")
+    r.add_argument("--seed", metavar="S", help="simulation.seed (integer >= 0)")
+    r.add_argument("--duration", metavar="T", help="simulation.duration_s [s]")
+    r.add_argument("--threads", metavar="N", help="simulation.threads: engine threads (0 = all cores)")
+    r.add_argument("--set", action="append", type=_override, metavar="KEY=VALUE",
+                   help="override any scenario key, e.g. --set swarm.n_vehicles=4 (repeatable; values parsed as YAML)")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_run)
     return p
 
 
