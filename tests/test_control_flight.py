@@ -69,3 +69,19 @@ def test_thermal_limit_of_a_long_hover_matches_the_thermal_model():
     assert np.all(np.isfinite(r["t_hit"]))
     assert np.allclose(r["t_hit"], r["predicted"], rtol=0.05)
     assert np.all(r["phase"] >= 2)  # the controller read the temperature and went to landing
+
+
+def test_thesis_gains_under_the_documented_reading_fly_but_loosely(st):
+    """Eq. 6.19 read as N m/rad (attitude) and mN/mm (altitude) without a position loop: the vehicles
+    stay up but wander and tilt, as the thesis's flights did (Table 6.3: roll / pitch MSE 255 / 166 deg^2,
+    i.e. RMS 16 / 13 deg)."""
+    from dataclasses import replace
+
+    from fwmav_swarm.control import THESIS_GAINS as T, Gains
+    g = replace(Gains(), roll_p=T.roll_p, roll_i=T.roll_i, roll_d=T.roll_d, pitch_p=T.pitch_p, pitch_i=0.0,
+                pitch_d=0.0, z_p=T.z_p, z_i=T.z_i, z_d=T.z_d, fwd_p=0, fwd_i=0, fwd_d=0, lat_p=0, lat_i=0, lat_d=0)
+    r = M.hover(st, seconds=8.0, settle=2.0, gains=g, gust=None)
+    print(f"\nthesis gains: attitude RMS {r['att_rms'].mean():.1f} deg (thesis 13-16), position RMS "
+          f"{r['pos_rms'].mean():.2f} m over 8 s")
+    assert not np.any(r["events"] & (M.EVENT_BITS["crashed"] | M.EVENT_BITS["ground_contact"]))
+    assert np.all(r["att_rms"] > 5.0) and np.all(r["att_rms"] < 30.0)
