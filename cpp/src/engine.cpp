@@ -281,7 +281,9 @@ static int resolve_threads(int n_threads) {
 void Engine::step(int k, int n_threads) {
   if (k < 0) throw std::invalid_argument("number of substeps must be >= 0");
   const int nt = resolve_threads(n_threads);
-#pragma omp parallel for schedule(static) num_threads(nt)
+  // small calls (few vehicles or few substeps) stay on one thread: waking the team costs more
+  const bool parallel = nt > 1 && (long)n_ * (long)k >= 2000;
+#pragma omp parallel for schedule(static) num_threads(nt) if (parallel)
   for (int i = 0; i < n_; ++i) step_vehicle(i, k);
   (void)nt;
   compute_outputs(n_threads);
@@ -289,7 +291,7 @@ void Engine::step(int k, int n_threads) {
 
 void Engine::compute_outputs(int n_threads) {
   const int nt = resolve_threads(n_threads);
-#pragma omp parallel for schedule(static) num_threads(nt)
+#pragma omp parallel for schedule(static) num_threads(nt) if (n_ >= 64)
   for (int i = 0; i < n_; ++i) outputs_vehicle(i);
   (void)nt;
 }

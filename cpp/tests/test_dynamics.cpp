@@ -63,8 +63,8 @@ TEST_CASE("stepping is identical on 1 and 2 threads") {
       e->pos[3 * i + 2] = 1.0;
       e->drive(i).vpp[0] = e->drive(i).vpp[1] = 2.0 + 0.1 * i;
     }
-  a.step(300, 1);
-  b.step(300, 2);
+  a.step(600, 1);  // 6 x 600 vehicle-substeps: above the engine's threshold for using threads
+  b.step(600, 2);
   CHECK(a.theta == b.theta);
   CHECK(a.pos == b.pos);
   CHECK(a.T_w == b.T_w);
