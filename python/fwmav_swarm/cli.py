@@ -75,13 +75,20 @@ def _cmd_effects(args) -> int:
     return 0
 
 
-def _cmd_vehicle(args) -> int:
+def _load_vehicle(path):
+    """The vehicle file, or None after printing the loader's error (which names file and key)."""
     from .vehicle import Vehicle, VehicleFileError
 
     try:
-        v = Vehicle.load(args.file)
+        return Vehicle.load(path)
     except VehicleFileError as e:
         print(f"error: {e}", file=sys.stderr)
+        return None
+
+
+def _cmd_vehicle(args) -> int:
+    v = _load_vehicle(args.file)
+    if v is None:
         return 2
     print(f"{v.name}: {v.description}\n  file: {v.path}\n  flight mass {v.flight_mass() * 1e3:.3f} g, "
           f"resonance (eq. 2.6) {v.resonance_frequency():.2f} Hz")
@@ -111,12 +118,9 @@ def _cmd_calibrate(args) -> int:
     import numpy as np
 
     from . import calibration as cal
-    from .vehicle import Vehicle, VehicleFileError
 
-    try:
-        v = Vehicle.load(args.file)
-    except VehicleFileError as e:
-        print(f"error: {e}", file=sys.stderr)
+    v = _load_vehicle(args.file)
+    if v is None:
         return 2
     if args.n_vehicles < 1:
         print("error: --n-vehicles must be >= 1", file=sys.stderr)

@@ -46,6 +46,8 @@ import math
 
 import numpy as np
 
+from .swarm import rotation_matrices  # plain quaternion algebra, shared with the Swarm API
+
 # index layout of the state vector (engine namespace sx)
 POS, QUAT, VEL, OMEGA = 0, 3, 7, 10
 THETA, PHI, THETA_DOT, PHI_DOT = 13, 15, 17, 19
@@ -96,16 +98,6 @@ def _sym3(I6: np.ndarray) -> np.ndarray:
     """(…,6) xx yy zz xy xz yz -> (…,3,3)."""
     xx, yy, zz, xy, xz, yz = (I6[..., k] for k in range(6))
     return np.stack((np.stack((xx, xy, xz), -1), np.stack((xy, yy, yz), -1), np.stack((xz, yz, zz), -1)), -2)
-
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """(N,4) w,x,y,z -> (N,3,3) body->world (the unit-quaternion formula, as the engine)."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
 
 
 # ----------------------------------------------------------------------------- model pieces
@@ -552,7 +544,7 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
             arr[presc] = val[:, None]
     v = np.where(free[:, None], x[:, VEL:VEL + 3], 0.0)
     om = np.where(free[:, None], x[:, OMEGA:OMEGA + 3], 0.0)
-    Rq = quat_to_matrix(x[:, QUAT:QUAT + 4])
+    Rq = rotation_matrices(x[:, QUAT:QUAT + 4])
     RqT = np.swapaxes(Rq, 1, 2)
     gB = _matvec(RqT, np.array([0.0, 0.0, -1.0])) * (P["g"] * P["gravity_on"])[:, None]
     windB = _matvec(RqT, wind)
