@@ -49,17 +49,16 @@ def test_waypoints_and_landing_every_seed(st):
 
 
 def test_gust_rejection_with_imu(st):
-    """0.5 m/s wind step (x for even seeds, y for odd ones), IMU gains. Rejected (no crash, back near the
-    set point), but not within 20 mm after 2 s for most seeds: the validate check reports that
-    (known failure, see test_validation.py)."""
+    """0.5 m/s wind step (x for even seeds, y for odd ones), IMU gains: back within 20 mm of the set point
+    2 s after the step, and staying there (the largest error from 2 s to 4 s), for every seed."""
     r = F.scenario("gust")
     a2 = r["gust_after_2s"]
     print(f"\ngust 0.5 m/s (IMU gains): peak {r['gust_peak'].mean() * 1e3:.0f} mm (max {r['gust_peak'].max() * 1e3:.0f}), "
           f"worst error from 2 s on {a2.mean() * 1e3:.1f} mm (max {a2.max() * 1e3:.1f}); "
           f"{int((a2 <= 0.02).sum())}/{st.n} within 20 mm")
     assert not np.any(r["events"] & (M.EVENT_BITS["crashed"] | M.EVENT_BITS["diverged"]))
-    assert np.all(a2 < 0.1)           # rejected: back near the set point after 2 s
-    assert np.median(a2) < 0.05
+    assert r["gust_peak"].min() > 0.03   # the step is a real disturbance: every vehicle is pushed > 30 mm
+    assert np.all(a2 <= 0.02)
 
 
 def test_thermal_limit_of_a_long_hover_matches_the_thermal_model():

@@ -42,10 +42,6 @@ KNOWN_FAILURES = {
     "table3.2_amplitude_gm15":
         "Table 3.2 is not consistent with one proof mass: the fit follows the tighter resonant column and the "
         "GM15-alone amplitude comes out near 52 deg instead of 100 deg",
-    "flight_gust_0.5mps_error_after_2s":
-        "a 0.5 m/s wind step is rejected (no crash, back within about 60 mm), but most seeds are not within "
-        "20 mm 2 s after it: the flapping counter-force drag (about 19 mN/(m/s) along the stroke) is 30-40 % "
-        "of the weight at 0.5 m/s and the 23 Hz loop cannot cancel it faster",
 }
 
 _cache: dict = {}

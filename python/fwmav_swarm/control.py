@@ -65,8 +65,11 @@ class Gains:
 
 # Stiffer gains for agents with the optional IMU (body rates from the gyro, no differentiation lag):
 # used for gust rejection. With mocap-only rates these are unstable; the defaults are not.
-IMU_GAINS = Gains(roll_p=4e-3, pitch_p=4e-3, roll_d=4.5e-4, pitch_d=4.5e-4, fwd_p=16.0, fwd_i=30.0, fwd_d=2.0,
-                  lat_p=20.0, lat_i=30.0, lat_d=8.0, max_torque=1e-3, max_tilt=0.5)
+# Forward loop: poles near (s + 3)^3 with the flapping counter-force's own damping (c/m ~ 5.8 1/s);
+# altitude about twice as stiff as the default, so that the lift change in the wind is trimmed
+# within a second (tuned over 20 seeds, docs/control.md "Gust rejection").
+IMU_GAINS = Gains(roll_p=4e-3, pitch_p=4e-3, roll_d=4.5e-4, pitch_d=4.5e-4, fwd_p=32.0, fwd_i=35.0, fwd_d=3.6,
+                  lat_p=20.0, lat_i=35.0, lat_d=8.0, z_p=0.12, z_i=0.25, z_d=0.04, max_torque=1e-3, max_tilt=0.5)
 
 # eq. 6.19 (final gains) in SI under the reading stated in the module docstring
 THESIS_GAINS = Gains(roll_p=0.004, roll_i=1e-6, roll_d=0.002, pitch_p=0.002, pitch_i=0.0, pitch_d=0.0,
@@ -127,7 +130,7 @@ class Controller:
         self.wp_timer = np.zeros(self.n)
         self.int_att = np.zeros((self.n, 2))
         self.int_z = np.zeros(self.n)
-        self.int_xy = np.zeros((self.n, 2))
+        self.int_xy = np.zeros((self.n, 2))    # world frame [m/s^2]
         self.att_offset = np.zeros((self.n, 2))  # [rad] added to the desired roll, pitch (scripted tests)
         self.t_last = None
         self.last_inversion = None
@@ -186,10 +189,15 @@ class Controller:
         # world -> heading frame (rotate by the measured yaw: yaw is not actuated)
         e_h = np.stack([c * e_w[:, 0] + s * e_w[:, 1], -s * e_w[:, 0] + c * e_w[:, 1]], -1)
         ev_h = np.stack([c * ev_w[:, 0] + s * ev_w[:, 1], -s * ev_w[:, 0] + c * ev_w[:, 1]], -1)
+        # the integrator is kept in the world frame (the wind and other disturbances it cancels are world-
+        # fixed while the unactuated yaw drifts), with the heading frame's per-axis gains
         ki = np.stack([g.fwd_i, g.lat_i], -1)
-        self.int_xy = np.clip(self.int_xy + ki * e_h * dt, -g.i_limit_xy[:, None], g.i_limit_xy[:, None])
-        a_fwd = g.fwd_p * e_h[:, 0] + g.fwd_d * ev_h[:, 0] + self.int_xy[:, 0]
-        a_left = g.lat_p * e_h[:, 1] + g.lat_d * ev_h[:, 1] + self.int_xy[:, 1]
+        di_h = ki * e_h * dt
+        self.int_xy = np.clip(self.int_xy + np.stack([c * di_h[:, 0] - s * di_h[:, 1], s * di_h[:, 0] + c * di_h[:, 1]], -1),
+                              -g.i_limit_xy[:, None], g.i_limit_xy[:, None])
+        i_h = np.stack([c * self.int_xy[:, 0] + s * self.int_xy[:, 1], -s * self.int_xy[:, 0] + c * self.int_xy[:, 1]], -1)
+        a_fwd = g.fwd_p * e_h[:, 0] + g.fwd_d * ev_h[:, 0] + i_h[:, 0]
+        a_left = g.lat_p * e_h[:, 1] + g.lat_d * ev_h[:, 1] + i_h[:, 1]
         pitch_des = np.clip(a_fwd / G, -g.max_tilt, g.max_tilt) + self.att_offset[:, 1]   # +pitch tilts the thrust forward
         roll_des = np.clip(-a_left / G, -g.max_tilt, g.max_tilt) + self.att_offset[:, 0]  # +roll tilts it to the right (-y)
         # attitude PIDs -> torques

@@ -78,9 +78,9 @@ def check_gust() -> list[CheckResult]:
     return [CheckResult("flight_gust_0.5mps_error_after_2s", float(a2.max()), 20.0, "max over seeds ≤ 20", "mm",
                         bool(a2.max() <= 20.0),
                         f"0.5 m/s wind step (x or y), IMU gains; largest error from 2 s to 4 s after the step: mean "
-                        f"{a2.mean():.1f} mm, {k}/{N_SEEDS} seeds within 20 mm; peak {r['gust_peak'].mean() * 1e3:.0f} mm. "
-                        f"The model's flapping counter-force makes the gust drag large (about 19 mN/(m/s) along the "
-                        f"stroke vs the thesis's X = 3.0), and the 23 Hz loop with its delays cannot reject it faster")]
+                        f"{a2.mean():.1f} mm, {k}/{N_SEEDS} seeds within 20 mm; peak {r['gust_peak'].mean() * 1e3:.0f} mm "
+                        f"(max {r['gust_peak'].max() * 1e3:.0f}). From 1.5 s on the error is at the noise floor of hover "
+                        f"in the wind (still-air hover with these gains: largest error over 2 s about 15 mm)")]
 
 
 def check_thermal_flight() -> list[CheckResult]:
