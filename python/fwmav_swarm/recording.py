@@ -13,6 +13,12 @@ as written); `/vehicles/<name>` frames (T, N, ...), `/flowers/<name>` static (F,
 (64 at a time) and appended to chunked, resizable datasets in `<name>.tmp-<pid>` beside the target, which is renamed onto
 the target only when the recorder closes without error: a failed run leaves no half-written file
 (and an older file of the same name untouched).
+
+Wing samples for slowed playback (`fwmav_swarm.viz`): the frames above come at most once per control
+period (one wing beat at 23 Hz), which aliases the wing motion. With `record_wings`, the recorder also
+keeps `/wings/time`, `/wings/theta` and `/wings/phi` at `wing_rate_hz` (default WING_SAMPLES_PER_BEAT
+samples per control period); the caller feeds them with `sample_wings(t, swarm)` whenever
+`t >= rec.next_wing_s` (the runner splits its engine calls at those times).
 """
 from __future__ import annotations
 
@@ -53,6 +59,11 @@ VEHICLE_FIELDS: dict[str, tuple[str, str, tuple, str]] = {
     "energy": ("J", "electrical energy drawn so far (both motors)", (), "f8"),
 }
 WING_FIELDS = ("theta", "phi", "theta_dot", "phi_dot")
+WING_SAMPLES_PER_BEAT = 10           # default wing samples per control period (230 Hz at 23 Hz control)
+WING_SAMPLE_FIELDS: dict[str, tuple[str, str]] = {
+    "theta": ("rad", "flap angle left, right, at the wing sample rate (attribute rate_hz)"),
+    "phi": ("rad", "pitch angle left, right, at the wing sample rate (attribute rate_hz)"),
+}
 FLOWER_FRAME_FIELDS: dict[str, tuple[str, str, str]] = {
     "pollinated": ("bool", "flower pollinated", "u1"),
     "pollen_received": ("pollen units", "foreign same-species pollen received", "f4"),
@@ -77,7 +88,10 @@ class Recorder:
     """Writes frames of every vehicle and flower to HDF5, atomically (see module docstring)."""
 
     def __init__(self, path: str | Path, scenario: Scenario, flowers, n_vehicles: int | None = None,
-                 record_wings: bool | None = None, compression: str | None = None, chunk_frames: int = 64):
+                 record_wings: bool | None = None, compression: str | None = None, chunk_frames: int = 64,
+                 wing_rate_hz: float | None = None):
+        """wing_rate_hz [Hz]: rate of the /wings samples (only with record_wings); None = WING_SAMPLES_PER_BEAT
+        per control period; 0 = no wing samples."""
         import h5py
 
         self.path = Path(path)
@@ -93,6 +107,15 @@ class Recorder:
         self._buf: list[dict] = []
         self._chunk = max(1, int(chunk_frames))
         self._closed = False
+        if wing_rate_hz is None:
+            wing_rate_hz = WING_SAMPLES_PER_BEAT / scenario.control_dt
+        if not (isinstance(wing_rate_hz, (int, float)) and math.isfinite(wing_rate_hz) and wing_rate_hz >= 0):
+            raise ValueError(f"wing_rate_hz: expected a rate >= 0 Hz (0 = no wing samples), got {wing_rate_hz!r}")
+        self.wing_rate_hz = float(wing_rate_hz) if self.wings else 0.0
+        self.next_wing_s = 0.0 if self.wing_rate_hz > 0 else math.inf   # [s] simulated time of the next wing sample
+        self.wing_samples = 0
+        self._wbuf: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._wwritten = 0
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
         self.f = h5py.File(self.tmp, "w")
@@ -149,6 +172,16 @@ class Recorder:
         d = h.create_dataset("radius", data=np.asarray([x.radius_m for x in scn.hives], float))
         d.attrs["unit"], d.attrs["description"] = "m", "pad radius"
         h.attrs["names"] = json.dumps([x.name for x in scn.hives])
+        if self.wing_rate_hz > 0:
+            w = f.create_group("wings")
+            w.attrs["rate_hz"] = self.wing_rate_hz
+            wch = max(1, 4 * ch)
+            d = w.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=(wch,), **kw)
+            d.attrs["unit"], d.attrs["description"] = "s", "simulated time of the wing sample"
+            for name, (unit, desc) in WING_SAMPLE_FIELDS.items():
+                d = w.create_dataset(name, shape=(0, self.n, 2), maxshape=(None, self.n, 2), dtype="f4",
+                                     chunks=(wch, self.n, 2), shuffle=bool(kw), **kw)
+                d.attrs["unit"], d.attrs["description"] = unit, desc
 
     def _vehicle_fields(self) -> dict:
         return {k: v for k, v in VEHICLE_FIELDS.items() if self.wings or k not in WING_FIELDS}
@@ -193,6 +226,38 @@ class Recorder:
             self.abort()
             raise
 
+    def sample_wings(self, t: float, swarm) -> None:
+        """One wing sample (flap and pitch angles of every vehicle) at simulated time t [s]; sets
+        next_wing_s to the following sample time. Ignored when the recorder keeps no wing samples."""
+        if self.wing_rate_hz <= 0:
+            return
+        if self._closed:
+            raise RuntimeError("recorder is closed")
+        try:
+            self._wbuf.append((float(t), np.array(swarm.theta, np.float32).reshape(self.n, 2),
+                               np.array(swarm.phi, np.float32).reshape(self.n, 2)))
+            self.wing_samples += 1
+            period = 1.0 / self.wing_rate_hz
+            self.next_wing_s = (math.floor(t / period + 1e-6) + 1) * period
+            if len(self._wbuf) >= 4 * self._chunk:
+                self._flush_wings()
+        except BaseException:
+            self.abort()
+            raise
+
+    def _flush_wings(self) -> None:
+        if not self._wbuf:
+            return
+        k0, m = self._wwritten, len(self._wbuf)
+        cols = {"time": np.array([b[0] for b in self._wbuf]), "theta": np.stack([b[1] for b in self._wbuf]),
+                "phi": np.stack([b[2] for b in self._wbuf])}
+        for key, arr in cols.items():
+            d = self.f[f"wings/{key}"]
+            d.resize((k0 + m,) + d.shape[1:])
+            d[k0:k0 + m] = arr
+        self._wwritten += m
+        self._wbuf = []
+
     def _flush(self) -> None:
         """Appends the buffered frames to the datasets (one resize and write per dataset)."""
         if not self._buf:
@@ -212,10 +277,12 @@ class Recorder:
             return self.path
         try:
             self._flush()
+            self._flush_wings()
         except BaseException:
             self.abort()
             raise
         self.f.attrs["n_frames"] = self.frames
+        self.f.attrs["n_wing_samples"] = self.wing_samples
         self.f.attrs["closed_utc"] = _utc_now()
         self.f.close()
         self._closed = True
@@ -261,6 +328,8 @@ class Recording:
     species: list[str] = field(default_factory=list)
     event_bits: dict[str, int] = field(default_factory=dict)
     status_names: dict[str, int] = field(default_factory=dict)
+    wings: dict[str, np.ndarray] = field(default_factory=dict)   # /wings samples: time, theta, phi (may be empty)
+    wing_rate_hz: float = 0.0
 
     @property
     def scenario(self) -> Scenario:
@@ -291,6 +360,12 @@ def load_recording(path: str | Path) -> Recording:
                         species=json.loads(v.attrs["species"]), event_bits=json.loads(v.attrs["event_bits"]),
                         status_names=json.loads(v.attrs["status_names"]))
         rec.hives["names"] = np.asarray(json.loads(f["hives"].attrs["names"]))
+        if "wings" in f:
+            for key, d in f["wings"].items():
+                rec.wings[key] = d[()]
+                units[f"wings/{key}"] = str(d.attrs.get("unit", ""))
+                desc[f"wings/{key}"] = str(d.attrs.get("description", ""))
+            rec.wing_rate_hz = float(f["wings"].attrs.get("rate_hz", 0.0))
     return rec
 
 

@@ -113,8 +113,10 @@ def _save_calibration(c, path: Path) -> None:
 
 
 # ---------------------------------------------------------------------------------------------------- the run
-def run(job: Job) -> dict:
-    """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json)."""
+def run(job: Job, view=None) -> dict:
+    """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json).
+    view: optional live view (fwmav_swarm.viz.LiveView or anything with update(t, swarm, task)),
+    updated after every control period."""
     from .allocator import AllocatorParams, BaselineAllocator
     from .control import Controller
     from .recording import (Recorder, format_summary, load_recording, make_summary, plot_temperatures,
@@ -167,6 +169,7 @@ def run(job: Job) -> dict:
     try:
         if rec is not None:
             rec.record(0.0, swarm, task)
+            rec.sample_wings(0.0, swarm)
         for k in range(n_ctrl):
             t = k_sub * dt
             swarm.set_wind(wind.at(swarm.pos, t))
@@ -185,10 +188,14 @@ def run(job: Job) -> dict:
                     sensors.sample(swarm)
                     next_frame += frame_dt
                 k_next = min(end, max(k_sub + 1, int(np.ceil(next_frame / dt - 1e-9))))
+                if rec is not None and rec.next_wing_s < np.inf:   # wing samples for slowed playback
+                    k_next = min(k_next, max(k_sub + 1, int(np.ceil(rec.next_wing_s / dt - 1e-9))))
                 te = time.perf_counter()
                 swarm.step(k_next - k_sub)
                 engine_s += time.perf_counter() - te
                 k_sub = k_next
+                if rec is not None and k_sub * dt >= rec.next_wing_s - 1e-12:
+                    rec.sample_wings(k_sub * dt, swarm)
             # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
             # periodic wing-beat velocity (0.1-0.3 m/s, docs/control.md) is not movement over the flower
             v_mean = (swarm.pos - p_start) / cdt
@@ -196,6 +203,8 @@ def run(job: Job) -> dict:
             alloc.notify(res.visits)
             if rec is not None and (k + 1) % scn.record_every == 0:
                 rec.record((k + 1) * cdt, swarm, task)
+            if view is not None:
+                view.update((k + 1) * cdt, swarm, task)
             if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl):
                 wall = time.perf_counter() - t_loop0
                 bar.n = round((k + 1) * cdt, 3)

@@ -1,0 +1,300 @@
+"""The meshcat scene of a pollination run: geometry, colours and the (lowered) meshcat commands.
+
+Every function here returns plain meshcat commands (the dicts meshcat's Python API sends, see
+`meshcat.commands`): the live view sends them to a meshcat server, the HTML export stores them in a
+self-contained file. Scene tree (world frame: x, y on the ground, z up, metres):
+
+    /meshcat/fwmav/field                 the field (green plate, top at z = 0)
+    /meshcat/fwmav/hives/h<k>            hive pads
+    /meshcat/fwmav/flowers/f<i>          one node per flower: stem and head (head coloured by species and state)
+    /meshcat/fwmav/vehicles/v<j>         one node per vehicle (its pose): body, dampers and two wing nodes
+    /meshcat/fwmav/vehicles/v<j>/v<j>_wl, v<j>_wr   the wings, at their hinges (flap and pitch rotation)
+    /meshcat/fwmav/trails                one line-segments object with every vehicle's trail (optional)
+
+Motion of all vehicles (and flower colours, case-temperature colours) is carried by ONE meshcat
+`set_animation` command whose single clip targets /meshcat/fwmav; its keyframe tracks address the
+nodes by their unique names (three.js property bindings, e.g. `v0003.position`,
+`v0003_wl.quaternion`, `f0012_head.material.color`) and hold flat Float32 arrays. That is one message
+per frame for the live view and one message for a whole playback, whatever the number of vehicles.
+"""
+from __future__ import annotations
+
+import numpy as np
+import umsgpack
+from meshcat import geometry as g
+
+ROOT = "/meshcat/fwmav"
+# the animation is stored at its own node, inserted after every object: a meshcat server replays its
+# scene tree depth first in insertion order, so a browser connecting later gets the objects first
+ANIMATION_PATH = "/meshcat/zz_fwmav_animation"
+
+# ---------------------------------------------------------------------------------------------------- vehicle geometry
+# thesis vehicle (Table 6.1, sec. 5.4; docs/model.md "Frames and coordinates"), metres, body frame x fwd, y left, z up
+BODY_SIZE_M = (0.016, 0.024, 0.040)     # core: two GM15 gearmotors side by side, electronics (drawn as a box)
+HINGE_M = (0.0, 0.004, 0.010)           # left wing hinge (right: y mirrored)
+WING_OFFSET_M, WING_LENGTH_M, WING_CHORD_M = 0.035, 0.070, 0.0205
+DAMPER_SIDE_M, DAMPER_Z_M = 0.095, (0.065, -0.105)   # two crossed square plates, centred at these heights
+
+VEHICLE_RGB = (1.0, 0.45, 0.0)          # orange: body and dampers (unless coloured by case temperature)
+WING_RGB = (0.92, 0.96, 1.0)
+FIELD_RGB = (0.30, 0.55, 0.22)
+HIVE_RGB = (0.85, 0.65, 0.15)
+STEM_RGB = (0.15, 0.45, 0.10)
+TRAIL_RGB = (1.0, 1.0, 1.0)
+SPECIES_RGB = ((0.90, 0.10, 0.75), (0.20, 0.35, 0.95), (0.95, 0.85, 0.10), (0.10, 0.85, 0.85),
+               (0.95, 0.35, 0.10), (0.55, 0.15, 0.85))
+FLOWER_HEAD_RADIUS_M = 0.05
+# flower state -> share of white mixed into the species colour
+FLOWER_STATES = ("unvisited", "pollen_received", "pollinated")
+FLOWER_WHITE = (0.70, 0.35, 0.0)
+TEMP_RANGE_C = (25.0, 80.0)             # case-temperature colour scale: blue at ambient .. red at the limit
+
+
+def _hex(rgb) -> int:
+    r, gg, b = (int(round(255 * min(1.0, max(0.0, float(c))))) for c in rgb)
+    return (r << 16) | (gg << 8) | b
+
+
+def species_rgb(species: int) -> tuple[float, float, float]:
+    return SPECIES_RGB[int(species) % len(SPECIES_RGB)]
+
+
+def flower_rgb(species, state) -> np.ndarray:
+    """(..., 3) RGB in [0, 1] of flowers by species index and state (0 unvisited, 1 pollen received,
+    2 pollinated): the species colour, paler the less pollinated."""
+    base = np.asarray(SPECIES_RGB, float)[np.asarray(species, int) % len(SPECIES_RGB)]
+    w = np.asarray(FLOWER_WHITE, float)[np.asarray(state, int)][..., None]
+    return (1.0 - w) * base + w
+
+
+def flower_state(pollinated, received) -> np.ndarray:
+    """State index per flower (FLOWER_STATES) from the pollinated flags and the pollen received."""
+    pol = np.asarray(pollinated, bool)
+    return np.where(pol, 2, np.where(np.asarray(received, float) > 0, 1, 0)).astype(np.int8)
+
+
+def temperature_rgb(T_c, lo_c: float = TEMP_RANGE_C[0], hi_c: float = TEMP_RANGE_C[1]) -> np.ndarray:
+    """(..., 3) RGB of case temperatures [°C]: blue (lo) -> green -> yellow -> red (hi and above)."""
+    x = np.clip((np.asarray(T_c, float) - lo_c) / max(hi_c - lo_c, 1e-9), 0.0, 1.0)[..., None]
+    stops = np.array([[0.15, 0.35, 1.0], [0.1, 0.85, 0.3], [1.0, 0.9, 0.1], [1.0, 0.1, 0.05]])
+    k = np.minimum((x * 3).astype(int), 2)
+    f = x * 3 - k
+    return (1 - f) * stops[k[..., 0]] + f * stops[k[..., 0] + 1]
+
+
+def _boxes(centres, sizes):
+    """Vertices and triangles of axis-aligned boxes."""
+    corners = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (-.5, .5)])
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    tris = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    V, F = [], []
+    for k, (c, s) in enumerate(zip(centres, sizes)):
+        V.append(np.asarray(c) + corners * np.asarray(s))
+        F.append(tris + 8 * k)
+    return np.concatenate(V), np.concatenate(F)
+
+
+def _mesh(name: str, vertices, faces, rgb, opacity: float = 1.0, matrix=None) -> dict:
+    geom = g.TriangularMeshGeometry(vertices, faces)
+    mat = g.MeshLambertMaterial(color=_hex(rgb), opacity=opacity)
+    obj = g.Mesh(geom, mat).lower()
+    obj["object"]["name"] = name
+    if matrix is not None:
+        obj["object"]["matrix"] = list(np.asarray(matrix, float).T.flatten())
+    return obj
+
+
+def _primitive(name: str, geometry, rgb, opacity: float = 1.0, matrix=None) -> dict:
+    obj = g.Mesh(geometry, g.MeshLambertMaterial(color=_hex(rgb), opacity=opacity)).lower()
+    obj["object"]["name"] = name
+    if matrix is not None:
+        obj["object"]["matrix"] = list(np.asarray(matrix, float).T.flatten())
+    return obj
+
+
+def set_object(path: str, obj: dict) -> dict:
+    return {"type": "set_object", "object": obj, "path": path}
+
+
+def set_transform(path: str, matrix) -> dict:
+    return {"type": "set_transform", "path": path, "matrix": [float(x) for x in np.asarray(matrix, float).T.flatten()]}
+
+
+def set_property(path: str, key: str, value) -> dict:
+    return {"type": "set_property", "path": path, "property": key, "value": value}
+
+
+def translation(x, y, z) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def vehicle_name(j: int) -> str:
+    return f"v{j:04d}"
+
+
+def flower_name(i: int) -> str:
+    return f"f{i:04d}"
+
+
+def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
+    """The objects of vehicle j (body, dampers, wings at their hinges), in the vehicle's body frame."""
+    v = vehicle_name(j)
+    p = f"{ROOT}/vehicles/{v}"
+    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes([(0, 0, 0)], [BODY_SIZE_M]), body_rgb))]
+    s, t = DAMPER_SIDE_M, 0.0015
+    cen = [(0, 0, z) for z in DAMPER_Z_M for _ in (0, 1)]
+    siz = [(s, t, s), (t, s, s)] * len(DAMPER_Z_M)
+    cmds.append(set_object(f"{p}/dampers", _mesh(f"{v}_dampers", *_boxes(cen, siz), body_rgb)))
+    r0, r1, c = WING_OFFSET_M, WING_OFFSET_M + WING_LENGTH_M, WING_CHORD_M
+    for side, sgn in (("wl", 1.0), ("wr", -1.0)):
+        # wing frame at the hinge: span along +-y, chord down (-z) at zero flap and pitch; the
+        # leading-edge spar runs from the shaft (r = 0) to the tip
+        quad = np.array([[0, sgn * r0, 0], [0, sgn * r1, 0], [0, sgn * r1, -c], [0, sgn * r0, -c]])
+        spar_v, spar_f = _boxes([(0, sgn * r1 / 2, 0)], [(0.002, r1, 0.002)])
+        V = np.concatenate([quad, spar_v])
+        Fc = np.concatenate([np.array([[0, 1, 2], [0, 2, 3]]), spar_f + 4])
+        wp = f"{p}/{v}_{side}"
+        cmds.append(set_transform(wp, translation(HINGE_M[0], sgn * HINGE_M[1], HINGE_M[2])))
+        cmds.append(set_object(wp, _mesh(f"{v}_{side}_plate", V, Fc, WING_RGB, opacity=0.8)))
+    return cmds
+
+
+def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True) -> list[dict]:
+    """Field, hives, flowers (unvisited), the vehicles' objects and the camera; meshcat's own grid and
+    axes hidden."""
+    X, Y = (float(x) for x in scenario.world.field_size_m)
+    cmds = [set_property("/Grid", "visible", False), set_property("/Axes", "visible", False)]
+    cmds.append(set_object(f"{ROOT}/field", _primitive("field", g.Box([X, Y, 0.01]), FIELD_RGB,
+                                                      matrix=translation(X / 2, Y / 2, -0.005))))
+    rot_x = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1.0]])   # cylinder axis y -> z
+    for k, h in enumerate(scenario.hives):
+        m = translation(h.position_m[0], h.position_m[1], 0.01) @ rot_x
+        cmds.append(set_object(f"{ROOT}/hives/h{k}", _primitive(f"hive{k}", g.Cylinder(0.02, h.radius_m), HIVE_RGB, matrix=m)))
+    state0 = np.zeros(flowers.n, int)
+    rgb = flower_rgb(flowers.species, state0)
+    for i in range(flowers.n):
+        x, y, z = (float(a) for a in flowers.pos[i])
+        f = flower_name(i)
+        p = f"{ROOT}/flowers/{f}"
+        cmds.append(set_transform(p, translation(x, y, 0.0)))
+        if z > 0:
+            stem = translation(0, 0, z / 2) @ rot_x
+            cmds.append(set_object(f"{p}/stem", _primitive(f"{f}_stem", g.Cylinder(z, 0.006), STEM_RGB, matrix=stem)))
+        cmds.append(set_object(f"{p}/head", flower_head(i, rgb[i], z)))
+    for j in range(int(n_vehicles)):
+        cmds += vehicle_commands(j)
+    if camera:
+        cmds += camera_commands(X, Y)
+    return cmds
+
+
+def flower_head(i: int, rgb, height_m: float) -> dict:
+    return _primitive(f"{flower_name(i)}_head", g.Sphere(FLOWER_HEAD_RADIUS_M), rgb,
+                      matrix=translation(0, 0, height_m))
+
+
+def camera_commands(X: float, Y: float) -> list[dict]:
+    """Orbit target at the field centre, camera south of it and above, seeing the whole field."""
+    L = max(X, Y)
+    return [set_transform("/Cameras/default", translation(X / 2, Y / 2, 0.0)),
+            # the camera node is in meshcat's y-up frame below /Cameras/default/rotated: (x, z, -y)
+            set_property("/Cameras/default/rotated/<object>", "position", [0.0, 0.55 * L, 0.85 * L]),
+            set_property("/Cameras/default/rotated/<object>", "far", float(20 * L + 100))]
+
+
+# ---------------------------------------------------------------------------------------------------- motion
+def body_quat_xyzw(quat_wxyz) -> np.ndarray:
+    """(..., 4) three.js quaternions (x, y, z, w) from the simulator's (w, x, y, z)."""
+    q = np.asarray(quat_wxyz, float)
+    return np.concatenate([q[..., 1:4], q[..., :1]], axis=-1)
+
+
+def wing_quats_xyzw(theta, phi) -> tuple[np.ndarray, np.ndarray]:
+    """Wing rotations in the body frame, three.js (x, y, z, w), from flap theta and pitch phi [rad]
+    (..., 2) left/right: left = Rz(-theta) Ry(phi), right = Rz(theta) Ry(phi) (docs/model.md: flap
+    axis -+z, pitch about the spar, positive theta forward, positive phi trailing edge back)."""
+    th, ph = np.asarray(theta, float), np.asarray(phi, float)
+    out = []
+    for k, sgn in ((0, -1.0), (1, 1.0)):
+        w1, z1 = np.cos(sgn * th[..., k] / 2), np.sin(sgn * th[..., k] / 2)
+        w2, y2 = np.cos(ph[..., k] / 2), np.sin(ph[..., k] / 2)
+        out.append(np.stack([-z1 * y2, w1 * y2, w2 * z1, w1 * w2], axis=-1))
+    return out[0], out[1]
+
+
+def _f32(a) -> umsgpack.Ext:
+    return umsgpack.Ext(0x17, np.ascontiguousarray(a, dtype=np.float32).tobytes())
+
+
+def track(name: str, kind: str, times, values, discrete: bool = False) -> dict:
+    """A three.js keyframe track (JSON form with flat times/values, Float32 arrays)."""
+    tr = {"name": name, "type": kind, "times": _f32(times), "values": _f32(np.asarray(values).reshape(-1))}
+    if discrete:
+        tr["interpolation"] = 2300      # THREE.InterpolateDiscrete
+    return tr
+
+
+def animation_command(tracks: list[dict], *, play: bool = True, repetitions: int = 1) -> dict:
+    """One set_animation command: a single clip on ROOT holding all tracks (times in seconds, fps 1)."""
+    return {"type": "set_animation", "path": ANIMATION_PATH,
+            "animations": [{"path": ROOT, "clip": {"fps": 1.0, "name": "default", "tracks": tracks}}],
+            "options": {"play": bool(play), "repetitions": int(repetitions)}}
+
+
+def vehicle_tracks(times, pos, quat_wxyz, wing_times=None, theta=None, phi=None, body_rgb=None,
+                   vehicles=None) -> list[dict]:
+    """Tracks for vehicles: pos (T, N, 3) [m], quat (T, N, 4) w,x,y,z; wings theta, phi (Tw, N, 2) [rad]
+    at wing_times; body_rgb (T, N, 3) colours of body and dampers (e.g. case temperature)."""
+    pos = np.asarray(pos, float)
+    q = body_quat_xyzw(quat_wxyz)
+    N = pos.shape[1]
+    idx = range(N) if vehicles is None else vehicles
+    out = []
+    wl = wr = None
+    if theta is not None:
+        wl, wr = wing_quats_xyzw(theta, phi)
+    for j in idx:
+        v = vehicle_name(j)
+        out.append(track(f"{v}.position", "vector3", times, pos[:, j]))
+        out.append(track(f"{v}.quaternion", "quaternion", times, q[:, j]))
+        if wl is not None:
+            out.append(track(f"{v}_wl.quaternion", "quaternion", wing_times, wl[:, j]))
+            out.append(track(f"{v}_wr.quaternion", "quaternion", wing_times, wr[:, j]))
+        if body_rgb is not None:
+            out.append(track(f"{v}_body.material.color", "color", times, body_rgb[:, j]))
+            out.append(track(f"{v}_dampers.material.color", "color", times, body_rgb[:, j]))
+    return out
+
+
+def flower_tracks(times, species, states) -> list[dict]:
+    """Discrete colour tracks for flowers whose state changes: states (T, F) FLOWER_STATES indices."""
+    states = np.asarray(states)
+    out = []
+    if states.size == 0:
+        return out
+    for i in np.flatnonzero(np.any(states != states[:1], axis=0)):
+        ch = np.concatenate([[0], np.flatnonzero(np.diff(states[:, i])) + 1])
+        out.append(track(f"{flower_name(i)}_head.material.color", "color", np.asarray(times)[ch],
+                         flower_rgb(species[i], states[ch, i]), discrete=True))
+    return out
+
+
+def trail_object(paths: list[np.ndarray], rgb=TRAIL_RGB) -> dict:
+    """One LineSegments object holding every vehicle's trail (list of (K, 3) point arrays)."""
+    segs = [np.stack([p[:-1], p[1:]], 1).reshape(-1, 3) for p in paths if len(p) >= 2]
+    pts = np.concatenate(segs) if segs else np.zeros((2, 3))
+    obj = g.LineSegments(g.PointsGeometry(pts.T.astype(np.float32)),
+                         g.LineBasicMaterial(color=_hex(rgb), opacity=0.6)).lower()
+    obj["object"]["name"] = "trails"
+    return obj
+
+
+def pack(cmd: dict) -> bytes:
+    return umsgpack.packb(cmd)
+
+
+__all__ = ["ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",
+           "animation_command", "trail_object", "temperature_rgb", "flower_rgb", "flower_state", "species_rgb",
+           "wing_quats_xyzw", "body_quat_xyzw", "pack", "set_object", "set_transform", "set_property"]
