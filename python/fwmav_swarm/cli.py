@@ -19,7 +19,9 @@ commands:
   vehicle    show a vehicle parameter file in SI, with the source of every value
   calibrate  load-cell calibration of the wing drive (sec. 6.2) for N vehicles -> YAML + plot
   run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
-             summary.json, recording.h5, plots
+             summary.json, recording.h5, plots (--view: live meshcat view in the browser)
+  view       play a recording back in meshcat (browser): play/pause, time slider, slow motion
+  export-html  a recording as one self-contained HTML file (meshcat animation, opens offline)
 
 examples:
   fwmav-swarm validate
@@ -28,6 +30,8 @@ examples:
   fwmav-swarm vehicle thesis_3g2
   fwmav-swarm calibrate thesis_3g2 -o calib.yaml --n-vehicles 20 --seed 1
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
+  fwmav-swarm view runs/p1/recording.h5 --speed 0.05 --from 30 --to 32
+  fwmav-swarm export-html runs/p1/recording.h5 -o run.html
 """
 
 
@@ -192,12 +196,77 @@ def _cmd_run(args) -> int:
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         print(f"error: --out {args.out}: exists and is not a directory", file=sys.stderr)
         return 2
+    view = None
+    if args.view:
+        from .task import generate_flowers
+        from .viz import LiveView
+        from .viz.server import MeshcatServerError
+        try:
+            view = LiveView(job.scenario, generate_flowers(job.scenario), job.scenario.swarm.n_vehicles,
+                            zmq_url=args.zmq_url, open_browser=args.open, trails=args.trails,
+                            temperature_colours=args.temperature_colours, max_fps=args.view_fps)
+        except (MeshcatServerError, OSError, ValueError) as e:
+            print(f"error: --view: could not start the meshcat live view: {e}", file=sys.stderr)
+            return 2
+        print(f"live view: open {view.url}", file=sys.stderr, flush=True)
     try:
-        run(job)
+        run(job, view=view) if view is not None else run(job)
     except KeyboardInterrupt:
         print("interrupted: no summary or recording written", file=sys.stderr)
         return 130
+    finally:
+        if view is not None:
+            s = view.stats
+            print(f"live view: {s['sent_frames']} frames sent ({s['messages']} messages, {s['bytes'] / 1e6:.1f} MB), "
+                  f"{s['seconds']:.2f} s spent in the view", file=sys.stderr)
+            view.close()
     return 0
+
+
+def _playback_kwargs(args) -> dict:
+    return dict(speed=args.speed, t_from=args.t_from, t_to=args.t_to, trails=args.trails,
+                temperature_colours=args.temperature_colours)
+
+
+def _cmd_view(args) -> int:
+    from .viz.playback import view_recording
+    from .viz.server import MeshcatServerError
+
+    try:
+        view_recording(args.recording, zmq_url=args.zmq_url, open_browser=args.open,
+                       say=lambda m: print(m, flush=True), **_playback_kwargs(args))
+    except (OSError, ValueError, KeyError) as e:
+        print(f"error: {args.recording}: {e}", file=sys.stderr)
+        return 2
+    except MeshcatServerError as e:
+        print(f"error: meshcat: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _cmd_export_html(args) -> int:
+    from .viz.playback import export_html
+
+    t0 = time.perf_counter()
+    try:
+        path, info = export_html(args.recording, args.output, **_playback_kwargs(args))
+    except (OSError, ValueError, KeyError) as e:
+        print(f"error: {args.recording}: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB) in {time.perf_counter() - t0:.1f} s: {info.describe()}")
+    return 0
+
+
+def _add_playback_args(p) -> None:
+    p.add_argument("recording", help="recording.h5 written by `fwmav-swarm run`")
+    p.add_argument("--speed", type=float, default=1.0, metavar="X",
+                   help="playback speed factor: 1 = real time, 0.05 = 20x slowed (the 23 Hz wing beats become "
+                        "visible below ~0.1); the viewer's timeScale slider changes it further")
+    p.add_argument("--from", dest="t_from", type=float, default=None, metavar="T", help="start of the window [s]")
+    p.add_argument("--to", dest="t_to", type=float, default=None, metavar="T", help="end of the window [s]")
+    p.add_argument("--trails", action="store_true", help="draw every vehicle's path over the window")
+    p.add_argument("--temperature-colours", action="store_true",
+                   help="colour each vehicle by its hotter motor case (blue = ambient .. red = burn-out limit)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -259,7 +328,35 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", type=_override, metavar="KEY=VALUE",
                    help="override any scenario key, e.g. --set swarm.n_vehicles=4 (repeatable; values parsed as YAML)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--view", action="store_true",
+                   help="live meshcat view: starts a meshcat server on localhost and prints its URL (docs/viz.md)")
+    r.add_argument("--open", action="store_true", help="with --view: open the URL in the default browser")
+    r.add_argument("--view-fps", type=float, default=20.0, metavar="F",
+                   help="with --view: at most F scene updates per wall-clock second (default 20)")
+    r.add_argument("--trails", action="store_true", help="with --view: draw the vehicles' recent paths")
+    r.add_argument("--temperature-colours", action="store_true",
+                   help="with --view: colour each vehicle by its hotter motor case")
+    r.add_argument("--zmq-url", metavar="URL", help="with --view: use a running meshcat server (e.g. tcp://127.0.0.1:6000)")
     r.set_defaults(func=_cmd_run)
+    w = sub.add_parser("view", help="play a recording back in meshcat (browser)",
+                       description="Plays a recording back in meshcat: starts a meshcat server on localhost, prints "
+                                   "its URL and serves until Ctrl-C. The run is one meshcat animation: the viewer's "
+                                   "Animations panel has play, pause, reset, a time slider and timeScale. Wing flap "
+                                   "and pitch come from the recording's 230 Hz wing samples, so --speed 0.05 shows "
+                                   "the 23 Hz wing beats. Flowers: colour = species, pale = unvisited, medium = "
+                                   "pollen received, full = pollinated; hive pads yellow.")
+    _add_playback_args(w)
+    w.add_argument("--open", action="store_true", help="open the URL in the default browser")
+    w.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server instead of starting one")
+    w.set_defaults(func=_cmd_view)
+    x = sub.add_parser("export-html", help="a recording as one self-contained HTML file",
+                       description="Writes the playback of `view` as one HTML file: the meshcat viewer (three.js "
+                                   "included) and the animation inlined, nothing fetched from the network; opens "
+                                   "offline in any browser with WebGL. Long runs are decimated to stay below ~24 MB "
+                                   "of keyframes (the summary line says how); use --from/--to for full detail.")
+    _add_playback_args(x)
+    x.add_argument("-o", "--output", required=True, metavar="FILE", help="HTML file to write (e.g. run.html)")
+    x.set_defaults(func=_cmd_export_html)
     return p
 
 

@@ -196,11 +196,12 @@ def flower_head(i: int, rgb, height_m: float) -> dict:
 
 
 def camera_commands(X: float, Y: float) -> list[dict]:
-    """Orbit target at the field centre, camera south of it and above, seeing the whole field."""
+    """The field centred on meshcat's origin (the orbit controls turn about the origin), the camera
+    south of it and above, seeing the whole field."""
     L = max(X, Y)
-    return [set_transform("/Cameras/default", translation(X / 2, Y / 2, 0.0)),
+    return [set_transform(ROOT, translation(-X / 2, -Y / 2, 0.0)),
             # the camera node is in meshcat's y-up frame below /Cameras/default/rotated: (x, z, -y)
-            set_property("/Cameras/default/rotated/<object>", "position", [0.0, 0.55 * L, 0.85 * L]),
+            set_property("/Cameras/default/rotated/<object>", "position", [0.0, 0.6 * L, 0.75 * L]),
             set_property("/Cameras/default/rotated/<object>", "far", float(20 * L + 100))]
 
 

@@ -28,7 +28,6 @@ def render_rgb(scenario, flowers, swarm, task=None, width: int = 640, height: in
     fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
-    ax.set_facecolor(scene.FIELD_RGB)
     fig.patch.set_facecolor((0.12, 0.12, 0.16))
     # keep the field's aspect ratio inside the image
     aspect = (width / height) / (X / Y)
@@ -36,7 +35,7 @@ def render_rgb(scenario, flowers, swarm, task=None, width: int = 640, height: in
     ax.set_xlim(cx - hx, cx + hx)
     ax.set_ylim(cy - hy, cy + hy)
     ax.set_axis_off()
-    ax.add_patch(plt_rect(X, Y))
+    ax.add_patch(_field(X, Y))
     for h in scenario.hives:
         ax.add_patch(Circle(tuple(h.position_m), h.radius_m, color=scene.HIVE_RGB, zorder=1))
     if flowers.n:
@@ -69,9 +68,9 @@ def render_rgb(scenario, flowers, swarm, task=None, width: int = 640, height: in
     return img
 
 
-def plt_rect(X: float, Y: float):
+def _field(X: float, Y: float):
     from matplotlib.patches import Rectangle
-    return Rectangle((0, 0), X, Y, fill=False, edgecolor=(1, 1, 1, 0.6), lw=1.0, zorder=1)
+    return Rectangle((0, 0), X, Y, facecolor=scene.FIELD_RGB, edgecolor=(1, 1, 1, 0.6), lw=1.0, zorder=0.5)
 
 
 def _rot(q) -> np.ndarray:
