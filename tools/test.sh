@@ -16,6 +16,17 @@ if [ ! -f /usr/include/doctest/doctest.h ]; then
   fi
 fi
 
+# headless browser for tests/test_viz_browser.py (Debian's chromium); the test skips, naming the reason, without it
+if ! command -v chromium >/dev/null && ! command -v chromium-browser >/dev/null; then
+  if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+    echo "== installing chromium (headless browser test of the HTML export)"
+    (apt-get install -y -qq chromium >/dev/null 2>&1) || { apt-get update -qq >/dev/null && apt-get install -y -qq chromium >/dev/null 2>&1; } \
+      || echo "warning: could not install chromium; tests/test_viz_browser.py will be skipped" >&2
+  else
+    echo "note: no chromium and no root apt-get; tests/test_viz_browser.py will be skipped" >&2
+  fi
+fi
+
 echo "== installing fwmav-swarm and the test tools"
 $PY -m pip install -q --disable-pip-version-check "cmeel-eigen>=3.4" "pybind11>=2.11" "scikit-build-core>=0.8" cmake ninja
 $PY -m pip install -q --disable-pip-version-check ".[test]"

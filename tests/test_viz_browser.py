@@ -1,0 +1,85 @@
+"""The exported HTML in a real browser: headless Chromium (Debian's `chromium`; tools/test.sh installs
+it when missing) with software WebGL, every host name unresolvable (the file must work offline).
+Checks the viewer's scene tree (one node per vehicle) and, on the frame rendered at the end of the
+animation, the vehicle and flower colours at the pixels where the viewer's camera projects them.
+The screenshot and the rendered canvas are kept in tests/artifacts/."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fwmav_swarm.viz import browser, scene
+from fwmav_swarm.viz.playback import export_html
+
+from test_viz import POS, record_bench, small_scenario
+
+ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
+EXE = browser.find_chromium()
+pytestmark = pytest.mark.skipif(EXE is None, reason="no chromium on PATH (Debian: apt-get install chromium; "
+                                                    "tools/test.sh installs it when run as root)")
+
+
+def _near(img, xy, r=5):
+    x, y = int(round(xy[0])), int(round(xy[1]))
+    H, W = img.shape[:2]
+    return img[max(0, y - r):min(H, y + r + 1), max(0, x - r):min(W, x + r + 1)].reshape(-1, 3).astype(float)
+
+
+def _hue_count(px, rgb, tol=0.12):
+    """Pixels whose chromaticity (colour with brightness divided out) matches rgb: Lambert shading
+    scales a colour, it does not change its hue."""
+    c = px / np.maximum(px.sum(axis=1, keepdims=True), 1.0)
+    ref = np.asarray(rgb, float) / np.sum(rgb)
+    return int(np.count_nonzero(np.abs(c - ref).max(axis=1) < tol * ref.max()))
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory):
+    d = tmp_path_factory.mktemp("browser")
+    scn = small_scenario()
+    record_bench(d / "recording.h5", scn)
+    html, info = export_html(d / "recording.h5", d / "run.html")
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = browser.screenshot(EXE, html, ARTIFACTS / "viz_browser_screenshot.png", 800, 600)
+    facts = browser.probe(EXE, html, 800, 600)
+    assert "error" not in facts, facts
+    img = browser.decode_png(facts.pop("png"))
+    from PIL import Image
+    Image.fromarray(img).save(ARTIFACTS / "viz_browser_canvas.png")
+    return scn, facts, img, shot
+
+
+def test_screenshot_taken(page):
+    _, _, _, shot = page
+    from PIL import Image
+    im = np.asarray(Image.open(shot).convert("RGB")).astype(float)
+    assert im.shape == (600, 800, 3)
+    assert im.std() > 10                                      # not a blank page
+
+
+def test_scene_tree_holds_one_node_per_vehicle(page):
+    scn, facts, img, _ = page
+    assert facts["vehicles"] == len(POS) == scn.swarm.n_vehicles
+    assert facts["flowers"] == 3
+    assert facts["animation_time"] == pytest.approx(facts["animation_duration"]) and facts["animation_duration"] > 0.9
+
+
+def test_vehicles_and_flowers_drawn_where_they_are(page):
+    _, facts, img, _ = page
+    H, W = img.shape[:2]
+    assert [W, H] == facts["canvas"]
+    for xy in facts["vehicle_px"]:
+        assert 0 <= xy[0] < W and 0 <= xy[1] < H
+        assert _hue_count(_near(img, xy), scene.VEHICLE_RGB) >= 5, f"no vehicle colour at {xy}"
+    f = facts["flower_px"]
+    assert _hue_count(_near(img, f[0], 4), scene.flower_rgb(0, 2)) >= 5     # clover, pollinated: magenta
+    assert _hue_count(_near(img, f[1], 4), scene.flower_rgb(1, 1)) >= 5     # vetch, pollen received: blue
+    assert _hue_count(_near(img, f[2], 4), scene.flower_rgb(0, 0)) >= 5     # clover, unvisited: pale pink
+    # and the checks can fail: the pollinated colour is not at the unvisited flower, no vehicle colour
+    # at a flower, the field colour where the field is empty
+    assert _hue_count(_near(img, f[2], 4), scene.flower_rgb(0, 2), tol=0.05) == 0
+    assert _hue_count(_near(img, f[1], 4), scene.VEHICLE_RGB) == 0
+    v = np.asarray(facts["vehicle_px"])[:, :2]
+    empty = np.array([W / 2, H * 0.8])                        # the field in front of the pad
+    assert np.min(np.hypot(*(v - empty).T)) > 40
+    assert _hue_count(_near(img, empty, 3), scene.FIELD_RGB) >= 40
