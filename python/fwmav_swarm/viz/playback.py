@@ -95,7 +95,7 @@ def playback_commands(rec, *, speed: float = 1.0, t_from: float | None = None, t
                          f"(recording period {float(rec.attrs.get('recording_period_s', 0)):g} s); widen it")
     V = rec.vehicles
     N = V["pos"].shape[1]
-    per_pose = 9 + (8 if temperature_colours else 0)      # values + times of position, quaternion (and 2 colours)
+    per_pose = 9 + (4 if temperature_colours else 0)      # values + times of position, quaternion (and colour)
     # poses get at most half the budget; wings the rest
     pose_stride = max(1, math.ceil(len(sel) * N * per_pose / (max_floats / 2)))
     sel_p = sel[::pose_stride]

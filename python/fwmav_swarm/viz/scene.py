@@ -6,8 +6,9 @@ self-contained file. Scene tree (world frame: x, y on the ground, z up, metres):
 
     /meshcat/fwmav/field                 the field (green plate, top at z = 0)
     /meshcat/fwmav/hives/h<k>            hive pads
-    /meshcat/fwmav/flowers/f<i>          one node per flower: stem and head (head coloured by species and state)
-    /meshcat/fwmav/vehicles/v<j>         one node per vehicle (its pose): body, dampers and two wing nodes
+    /meshcat/fwmav/flowers/f<i>          one node per flower: its head (coloured by species and state)
+    /meshcat/fwmav/stems                 every flower's stem, one mesh
+    /meshcat/fwmav/vehicles/v<j>         one node per vehicle (its pose): body with dampers, two wing nodes
     /meshcat/fwmav/vehicles/v<j>/v<j>_wl, v<j>_wr   the wings, at their hinges (flap and pitch rotation)
     /meshcat/fwmav/trails                one line-segments object with every vehicle's trail (optional)
 
@@ -139,14 +140,14 @@ def flower_name(i: int) -> str:
 
 
 def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
-    """The objects of vehicle j (body, dampers, wings at their hinges), in the vehicle's body frame."""
+    """The objects of vehicle j in its body frame: body and dampers (one mesh, one draw call) and the
+    two wings at their hinges."""
     v = vehicle_name(j)
     p = f"{ROOT}/vehicles/{v}"
-    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes([(0, 0, 0)], [BODY_SIZE_M]), body_rgb))]
     s, t = DAMPER_SIDE_M, 0.0015
-    cen = [(0, 0, z) for z in DAMPER_Z_M for _ in (0, 1)]
-    siz = [(s, t, s), (t, s, s)] * len(DAMPER_Z_M)
-    cmds.append(set_object(f"{p}/dampers", _mesh(f"{v}_dampers", *_boxes(cen, siz), body_rgb)))
+    cen = [(0, 0, 0)] + [(0, 0, z) for z in DAMPER_Z_M for _ in (0, 1)]
+    siz = [BODY_SIZE_M] + [(s, t, s), (t, s, s)] * len(DAMPER_Z_M)
+    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes(cen, siz), body_rgb))]
     r0, r1, c = WING_OFFSET_M, WING_OFFSET_M + WING_LENGTH_M, WING_CHORD_M
     for side, sgn in (("wl", 1.0), ("wr", -1.0)):
         # wing frame at the hinge: span along +-y, chord down (-z) at zero flap and pitch; the
@@ -176,13 +177,14 @@ def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True) 
     rgb = flower_rgb(flowers.species, state0)
     for i in range(flowers.n):
         x, y, z = (float(a) for a in flowers.pos[i])
-        f = flower_name(i)
-        p = f"{ROOT}/flowers/{f}"
+        p = f"{ROOT}/flowers/{flower_name(i)}"
         cmds.append(set_transform(p, translation(x, y, 0.0)))
-        if z > 0:
-            stem = translation(0, 0, z / 2) @ rot_x
-            cmds.append(set_object(f"{p}/stem", _primitive(f"{f}_stem", g.Cylinder(z, 0.006), STEM_RGB, matrix=stem)))
         cmds.append(set_object(f"{p}/head", flower_head(i, rgb[i], z)))
+    if flowers.n:   # every stem in one mesh (one draw call)
+        P = np.asarray(flowers.pos, float)
+        cen = np.stack([P[:, 0], P[:, 1], P[:, 2] / 2], 1)
+        siz = np.stack([np.full(len(P), 0.01), np.full(len(P), 0.01), np.maximum(P[:, 2], 1e-3)], 1)
+        cmds.append(set_object(f"{ROOT}/stems", _mesh("stems", *_boxes(cen, siz), STEM_RGB)))
     for j in range(int(n_vehicles)):
         cmds += vehicle_commands(j)
     if camera:
@@ -265,7 +267,6 @@ def vehicle_tracks(times, pos, quat_wxyz, wing_times=None, theta=None, phi=None,
             out.append(track(f"{v}_wr.quaternion", "quaternion", wing_times, wr[:, j]))
         if body_rgb is not None:
             out.append(track(f"{v}_body.material.color", "color", times, body_rgb[:, j]))
-            out.append(track(f"{v}_dampers.material.color", "color", times, body_rgb[:, j]))
     return out
 
 
