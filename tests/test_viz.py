@@ -211,16 +211,25 @@ def test_live_view_one_message_per_frame_and_no_process_left():
         for k in range(5):
             sw.step(10)
             view.update(k * 0.01, sw, task)
+            view.flush()
         assert view.stats["messages"] - m0 == 5                      # one per frame for 40 vehicles
         task.flower_pollinated[1] = True
         view.update(0.06, sw, task)
+        view.flush()
         assert view.stats["messages"] - m0 == 7                      # + one re-coloured flower
+        # the simulation's thread only copies the state: frames arriving faster than the server
+        # acknowledges replace each other instead of waiting
+        for k in range(50):
+            view.update(0.1 + k * 0.01, sw, task)
+        view.flush()
+        s = view.stats
+        assert s["frames"] == 56 and s["sent_frames"] + s["dropped_frames"] == 56 and s["sent_frames"] >= 7
         html = view.static_html()                                    # meshcat's own export, via the server
         assert "v0039_wl.quaternion" not in html and "MeshCat.Viewer" in html
         # throttling: a slow max_fps skips frames cheaply
         view.min_interval_s = 10.0
-        view.update(0.07, sw, task)
-        assert view.stats["sent_frames"] == 6 and view.stats["updates"] == 7
+        view.update(0.7, sw, task)
+        assert view.stats["frames"] == 56 and view.stats["updates"] == 57
     finally:
         view.close()
         view.close()
@@ -236,6 +245,7 @@ def test_live_view_unbatched_sends_per_object():
     with LiveView(scn, flowers, 3, max_fps=1e6, batched=False) as view:
         m0 = view.stats["messages"]
         view.update(0.0, sw, None)
+        view.flush()
         assert view.stats["messages"] - m0 == 9                      # body + 2 wings per vehicle
     assert view._server.proc.poll() is not None
 
@@ -261,3 +271,30 @@ def test_render_rgb_draws_vehicles_and_flowers_where_they_are(bench_recording):
     assert np.abs(px(0.3, 0.3) - np.array(scene.FIELD_RGB)).max() < 0.03
     with pytest.raises(ValueError, match="width"):
         render_rgb(scn, flowers, sw, task, width=3)
+
+
+def test_view_serves_the_animation_after_the_objects_and_stops(bench_recording):
+    """`fwmav-swarm view`: the server replays the scene to a browser that connects later; the
+    animation must come after every object it animates (meshcat's own export shows the order)."""
+    import base64
+    import re
+
+    import umsgpack
+
+    from fwmav_swarm.viz.playback import view_recording
+
+    _, path = bench_recording
+    srv = view_recording(path, block=False, say=lambda m: None, speed=0.5)
+    pid = srv.proc.pid
+    try:
+        html = srv.static_html()
+        tail = html.split("new MeshCat.Viewer")[-1]
+        cmds = [umsgpack.unpackb(base64.b64decode(b)) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)", tail)]
+        kinds = [c["type"] for c in cmds]
+        assert kinds.count("set_animation") == 1
+        k = kinds.index("set_animation")
+        assert not [c for c in cmds[k + 1:] if c["path"].startswith(scene.ROOT)]
+        assert sum(1 for c in cmds if c["type"] == "set_object" and c["path"].endswith("/body")) == 3
+    finally:
+        srv.close()
+    assert not _alive(pid)

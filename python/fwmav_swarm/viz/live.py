@@ -5,7 +5,11 @@
     view.update(t, swarm, task)                           # call as often as you like (throttled to max_fps)
     view.close()
 
-Each update that is not throttled sends ONE meshcat message for all vehicles: a `set_animation`
+`update` only copies the state (positions, attitudes, wing angles, case temperatures, flower states)
+into a one-frame slot; a sender thread turns it into meshcat messages and waits for the server's
+acknowledgements, so the simulation does not wait for the server (a frame still in the slot when
+the next arrives is replaced: the view drops frames rather than slowing the run). Each frame
+sends ONE meshcat message for all vehicles: a `set_animation`
 whose single clip moves every vehicle (and its wings) from the previous to the current pose over the
 wall-clock time between two updates (see `scene`). Flowers whose state changed are re-coloured (one
 `set_object` each, only on a change) and, with `trails=True`, one line-segments object holding every
@@ -14,6 +18,7 @@ and wing instead (3 N messages per update; kept to measure what batching saves).
 """
 from __future__ import annotations
 
+import threading
 import time
 import webbrowser
 
@@ -37,12 +42,21 @@ class LiveView:
         self.temperature_colours, self.batched = bool(temperature_colours), bool(batched)
         self._closed = False
         self._server = MeshcatServer(zmq_url=zmq_url)
-        self.stats = {"updates": 0, "sent_frames": 0, "messages": 0, "bytes": 0, "seconds": 0.0}
+        # seconds: time spent in update() (the simulation's thread); sender_seconds: in the sender thread
+        self.stats = {"updates": 0, "frames": 0, "sent_frames": 0, "dropped_frames": 0, "messages": 0, "bytes": 0,
+                      "seconds": 0.0, "sender_seconds": 0.0}
         self._last_wall = -np.inf
         self._last_trail = -np.inf
         self._prev: dict | None = None
         self._trail: list[np.ndarray] = []
         self._flower_state = np.zeros(flowers.n, np.int8)
+        self._lock = threading.Lock()           # guards the ZMQ socket
+        self._cv = threading.Condition()
+        self._slot: dict | None = None
+        self._stop = False
+        self._busy = False
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
         try:
             for c in scene.static_commands(scenario, flowers, self.n):
                 self._send(c)
@@ -51,6 +65,8 @@ class LiveView:
         except BaseException:
             self.close()
             raise
+        self._thread = threading.Thread(target=self._sender, name="fwmav-liveview", daemon=True)
+        self._thread.start()
         if open_browser:
             webbrowser.open(self.url, new=2)
 
@@ -64,7 +80,8 @@ class LiveView:
 
     def _send(self, cmd: dict) -> None:
         data = scene.pack(cmd)
-        self._server.send(cmd, data)
+        with self._lock:
+            self._server.send(cmd, data)
         self.stats["messages"] += 1
         self.stats["bytes"] += len(data)
 
@@ -73,18 +90,63 @@ class LiveView:
         one was less than 1 / max_fps ago."""
         if self._closed:
             return
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise RuntimeError(f"live view: sending to the meshcat server failed: {err}") from err
         self.stats["updates"] += 1
         now = time.perf_counter()
         if now - self._last_wall < self.min_interval_s:
             return
-        t0 = now
-        pose = {"pos": np.array(swarm.pos, float), "quat": np.array(swarm.quat, float),
-                "theta": np.array(swarm.theta, float), "phi": np.array(swarm.phi, float)}
+        frame = {"t": float(t), "wall": now, "pos": np.array(swarm.pos, float), "quat": np.array(swarm.quat, float),
+                 "theta": np.array(swarm.theta, float), "phi": np.array(swarm.phi, float)}
         if self.temperature_colours:
-            pose["rgb"] = scene.temperature_rgb(np.max(swarm.T_case, axis=1))
+            frame["T"] = np.max(swarm.T_case, axis=1)
+        if task is not None and self.flowers.n:
+            frame["state"] = scene.flower_state(task.flower_pollinated, task.flower_received)
+        with self._cv:
+            if self._slot is not None:
+                self.stats["dropped_frames"] += 1
+            self._slot = frame
+            self._cv.notify()
+        self._last_wall = now
+        self.stats["frames"] += 1
+        self.stats["seconds"] += time.perf_counter() - now
+
+    def _sender(self) -> None:
+        while True:
+            with self._cv:
+                while self._slot is None and not self._stop:
+                    self._cv.wait()
+                frame, self._slot = self._slot, None
+                self._busy = frame is not None
+            if frame is None:
+                return
+            t0 = time.perf_counter()
+            try:
+                self._send_frame(frame)
+            except BaseException as e:  # noqa: BLE001  (reported by the next update())
+                self._error = e
+                return
+            finally:
+                self._busy = False
+            self.stats["sender_seconds"] += time.perf_counter() - t0
+
+    def flush(self, timeout_s: float = 30.0) -> None:
+        """Waits until the last frame handed to update() has been sent."""
+        t_end = time.perf_counter() + timeout_s
+        while (self._slot is not None or self._busy) and self._thread is not None and self._thread.is_alive():
+            if time.perf_counter() > t_end:
+                raise TimeoutError(f"live view: a frame was not sent within {timeout_s:g} s")
+            time.sleep(0.002)
+
+    def _send_frame(self, frame: dict) -> None:
+        now = frame["wall"]
+        pose = frame
+        if self.temperature_colours:
+            pose["rgb"] = scene.temperature_rgb(frame["T"])
         if self.batched:
             prev = self._prev or pose
-            dt = float(np.clip(now - self._last_wall, 0.02, 0.5)) if self._prev is not None else 0.02
+            dt = float(np.clip(now - prev["wall"], 0.02, 0.5)) if self._prev is not None else 0.02
             times = np.array([0.0, dt])
             st = lambda k: np.stack([prev[k], pose[k]])   # noqa: E731
             tracks = scene.vehicle_tracks(times, st("pos"), st("quat"), times, st("theta"), st("phi"),
@@ -92,8 +154,8 @@ class LiveView:
             self._send(scene.animation_command(tracks))
         else:
             self._send_transforms(pose)
-        if task is not None and self.flowers.n:
-            state = scene.flower_state(task.flower_pollinated, task.flower_received)
+        if "state" in frame:
+            state = frame["state"]
             for i in np.flatnonzero(state != self._flower_state):
                 rgb = scene.flower_rgb(self.flowers.species[i], state[i])
                 self._send(scene.set_object(f"{scene.ROOT}/flowers/{scene.flower_name(i)}/head",
@@ -108,9 +170,7 @@ class LiveView:
                 self._send(scene.set_object(f"{scene.ROOT}/trails", scene.trail_object([P[:, j] for j in range(self.n)])))
                 self._last_trail = now
         self._prev = pose
-        self._last_wall = now
         self.stats["sent_frames"] += 1
-        self.stats["seconds"] += time.perf_counter() - t0
 
     def _send_transforms(self, pose: dict) -> None:
         from .scene import ROOT, set_transform, vehicle_name
@@ -129,13 +189,21 @@ class LiveView:
 
     def static_html(self) -> str:
         """meshcat's static export of the current scene (through the server)."""
-        return self._server.static_html()
+        self.flush()
+        with self._lock:
+            return self._server.static_html()
 
     def close(self) -> None:
-        """Stops the meshcat server (if this view started it). Idempotent."""
+        """Sends the last pending frame, stops the sender thread and the meshcat server (if this view
+        started it). Idempotent."""
         if self._closed:
             return
         self._closed = True
+        if self._thread is not None:
+            with self._cv:
+                self._stop = True
+                self._cv.notify()
+            self._thread.join(timeout=30.0)
         self._server.close()
 
     def __enter__(self) -> "LiveView":
