@@ -216,10 +216,11 @@ def _cmd_run(args) -> int:
         return 130
     finally:
         if view is not None:
-            s = view.stats
-            print(f"live view: {s['sent_frames']} frames sent ({s['messages']} messages, {s['bytes'] / 1e6:.1f} MB), "
-                  f"{s['seconds']:.2f} s spent in the view", file=sys.stderr)
             view.close()
+            s = view.stats
+            print(f"live view: {s['sent_frames']} of {s['frames']} frames sent ({s['dropped_frames']} dropped while the "
+                  f"server was busy; {s['messages']} messages, {s['bytes'] / 1e6:.1f} MB); {s['seconds']:.2f} s in the "
+                  f"simulation's thread, {s['sender_seconds']:.1f} s in the sender thread", file=sys.stderr)
     return 0
 
 

@@ -46,6 +46,13 @@ setTimeout(function () {
     out.animation_duration = viewer.animator.duration;
     var t = %(seek)s; if (t < 0) t = viewer.animator.duration;
     viewer.animator.pause(); viewer.animator.seek(t); out.animation_time = t;
+    var cam = %(camera)s;
+    if (cam) {   // field coordinates (z up) -> the camera's frame (y up, field centre at the origin)
+      var f = function (p) { return [p[0] - cam.centre[0], p[2], -(p[1] - cam.centre[1])]; };
+      var e = f(cam.eye), g = f(cam.target);
+      viewer.camera.position.set(e[0], e[1], e[2]); viewer.controls.target.set(g[0], g[1], g[2]);
+      viewer.controls.update(); viewer.camera.updateMatrixWorld(true);
+    }
     viewer.scene.updateMatrixWorld(true);
     out.window = [window.innerWidth, window.innerHeight];
     out.vehicle_px = Object.keys(vs.children).sort().map(function (k) { return px(vs.children[k].object); });
@@ -88,16 +95,18 @@ def screenshot(exe: str, html: str | Path, png: str | Path, width: int = 800, he
 
 
 def probe(exe: str, html: str | Path, width: int = 800, height: int = 600, budget_ms: int = 8000,
-          at_ms: int = 7000, seek_s: float = -1.0, timeout_s: float = 180.0) -> dict:
+          at_ms: int = 7000, seek_s: float = -1.0, camera: dict | None = None, timeout_s: float = 180.0) -> dict:
     """Scene facts of the page after at_ms of virtual time, with the animation paused at seek_s
     (negative: its end): vehicle/flower counts, their pixel positions (x, y from the top left, depth),
-    and `png`, the canvas rendered right then (a data: URL; `decode_png` turns it into an array)."""
+    and `png`, the canvas rendered right then (a data: URL; `decode_png` turns it into an array).
+    camera: {"eye": (x, y, z), "target": (x, y, z), "centre": (X/2, Y/2)} in field coordinates [m]
+    to look from elsewhere than the default view."""
     src = Path(html).read_text(encoding="utf-8")
     i = src.rfind("</body>")
     fd, tmp = tempfile.mkstemp(suffix=".html", prefix="fwmav-probe-", dir=Path(html).resolve().parent)
     os.close(fd)
     try:
-        Path(tmp).write_text(src[:i] + _PROBE % {"at_ms": at_ms, "seek": float(seek_s)} + src[i:], encoding="utf-8")
+        Path(tmp).write_text(src[:i] + _PROBE % {"at_ms": at_ms, "seek": float(seek_s), "camera": json.dumps(camera)} + src[i:], encoding="utf-8")
         r = _run(exe, [f"--window-size={width},{height}", f"--virtual-time-budget={budget_ms}", "--dump-dom",
                        Path(tmp).as_uri()], timeout_s)
     finally:
