@@ -164,7 +164,11 @@ def _limit_c(rec) -> float:
 
 def _load(recording):
     from ..recording import Recording, load_recording
-    return recording if isinstance(recording, Recording) else load_recording(recording)
+    if isinstance(recording, Recording):
+        return recording
+    if not Path(recording).is_file():
+        raise FileNotFoundError("no such file (expected a recording.h5 written by `fwmav-swarm run`)")
+    return load_recording(recording)
 
 
 def export_html(recording, out: str | Path, **kw) -> tuple[Path, PlaybackInfo]:
