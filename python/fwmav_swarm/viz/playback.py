@@ -168,7 +168,10 @@ def _load(recording):
         return recording
     if not Path(recording).is_file():
         raise FileNotFoundError("no such file (expected a recording.h5 written by `fwmav-swarm run`)")
-    return load_recording(recording)
+    try:
+        return load_recording(recording)
+    except OSError as e:
+        raise ValueError(f"not an HDF5 recording written by `fwmav-swarm run` ({e})") from e
 
 
 def export_html(recording, out: str | Path, **kw) -> tuple[Path, PlaybackInfo]:

@@ -37,7 +37,7 @@ WING_OFFSET_M, WING_LENGTH_M, WING_CHORD_M = 0.035, 0.070, 0.0205
 DAMPER_SIDE_M, DAMPER_Z_M = 0.095, (0.065, -0.105)   # two crossed square plates, centred at these heights
 
 VEHICLE_RGB = (1.0, 0.45, 0.0)          # orange: body and dampers (unless coloured by case temperature)
-WING_RGB = (0.92, 0.96, 1.0)
+WING_RGB = (0.92, 0.96, 1.0)             # opaque: a transparent double-sided mesh costs two draw calls
 FIELD_RGB = (0.30, 0.55, 0.22)
 HIVE_RGB = (0.85, 0.65, 0.15)
 STEM_RGB = (0.15, 0.45, 0.10)
@@ -158,7 +158,7 @@ def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
         Fc = np.concatenate([np.array([[0, 1, 2], [0, 2, 3]]), spar_f + 4])
         wp = f"{p}/{v}_{side}"
         cmds.append(set_transform(wp, translation(HINGE_M[0], sgn * HINGE_M[1], HINGE_M[2])))
-        cmds.append(set_object(wp, _mesh(f"{v}_{side}_plate", V, Fc, WING_RGB, opacity=0.8)))
+        cmds.append(set_object(wp, _mesh(f"{v}_{side}_plate", V, Fc, WING_RGB)))
     return cmds
 
 
