@@ -83,3 +83,37 @@ def test_vehicles_and_flowers_drawn_where_they_are(page):
     empty = np.array([W / 2, H * 0.8])                        # the field in front of the pad
     assert np.min(np.hypot(*(v - empty).T)) > 40
     assert _hue_count(_near(img, empty, 3), scene.FIELD_RGB) >= 40
+
+
+def _orange_centroid(png):
+    from PIL import Image
+    im = np.asarray(Image.open(png).convert("RGB")).astype(float)
+    c = im / np.maximum(im.sum(axis=2, keepdims=True), 1.0)
+    ref = np.asarray(scene.VEHICLE_RGB) / np.sum(scene.VEHICLE_RGB)
+    m = (np.abs(c - ref).max(axis=2) < 0.12 * ref.max()) & (im.sum(axis=2) > 150)
+    ys, xs = np.nonzero(m)
+    return len(xs), (xs.mean() if len(xs) else np.nan), (ys.mean() if len(ys) else np.nan)
+
+
+def test_live_view_reaches_the_browser():
+    """A browser connecting to the live view's server gets the scene and the latest frame; moving
+    the vehicles 0.8 m towards -x moves them left in the picture."""
+    from fwmav_swarm.swarm import Swarm
+    from fwmav_swarm.task import TaskModel, generate_flowers
+    from fwmav_swarm.viz import LiveView
+
+    scn = small_scenario()
+    flowers = generate_flowers(scn)
+    sw = Swarm(scn.load_vehicle(), n=3, mode="bench", dt=scn.dt, threads=1)
+    task = TaskModel.from_scenario(scn, flowers)
+    ARTIFACTS.mkdir(exist_ok=True)
+    shots = []
+    with LiveView(scn, flowers, 3, max_fps=1e6) as view:
+        for k, dx in enumerate((0.0, -0.8)):
+            sw.reset(positions=np.asarray(POS) + [dx, 0.0, 0.0])
+            view.update(0.1 * k, sw, task)
+            view.flush()
+            shots.append(browser.screenshot(EXE, view.url, ARTIFACTS / f"viz_live_{k}.png", 800, 600))
+    (n0, x0, y0), (n1, x1, y1) = (_orange_centroid(s) for s in shots)
+    assert n0 >= 50 and n1 >= 50, (n0, n1)
+    assert x1 < x0 - 40 and abs(y1 - y0) < 20, (x0, y0, x1, y1)

@@ -24,8 +24,8 @@ import tempfile
 from pathlib import Path
 
 FLAGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-         "--hide-scrollbars", "--mute-audio", "--no-first-run", "--disable-gpu-sandbox",
-         "--host-resolver-rules=MAP * ~NOTFOUND"]
+         "--hide-scrollbars", "--mute-audio", "--no-first-run", "--disable-gpu-sandbox"]
+OFFLINE = "--host-resolver-rules=MAP * ~NOTFOUND"      # no host name (nor IP literal) resolves
 
 _PROBE = """
 <script>
@@ -75,20 +75,23 @@ def find_chromium() -> str | None:
     return None
 
 
-def _run(exe: str, args: list[str], timeout_s: float) -> subprocess.CompletedProcess:
+def _run(exe: str, args: list[str], timeout_s: float, offline: bool = True) -> subprocess.CompletedProcess:
     with tempfile.TemporaryDirectory(prefix="fwmav-chromium-") as prof:
-        cmd = [exe, *FLAGS, f"--user-data-dir={prof}", *args]
+        cmd = [exe, *FLAGS, *([OFFLINE] if offline else []), f"--user-data-dir={prof}", *args]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
 
 
 def screenshot(exe: str, html: str | Path, png: str | Path, width: int = 800, height: int = 600,
                budget_ms: int = 8000, timeout_s: float = 180.0) -> Path:
+    """Screenshot of a file (offline: no name resolves) or of an http:// URL (e.g. a live view)."""
     png = Path(png).resolve()
+    is_url = str(html).startswith(("http://", "https://"))
     png.parent.mkdir(parents=True, exist_ok=True)
     if png.exists():
         png.unlink()
     r = _run(exe, [f"--window-size={width},{height}", f"--virtual-time-budget={budget_ms}",
-                   f"--screenshot={png}", Path(html).resolve().as_uri()], timeout_s)
+                   f"--screenshot={png}", str(html) if is_url else Path(html).resolve().as_uri()], timeout_s,
+             offline=not is_url)
     if not png.exists():
         raise RuntimeError(f"chromium wrote no screenshot (exit {r.returncode}): {r.stderr[-2000:]}")
     return png
