@@ -20,6 +20,7 @@ per frame for the live view and one message for a whole playback, whatever the n
 """
 from __future__ import annotations
 
+import msgpack
 import numpy as np
 import umsgpack
 from meshcat import geometry as g
@@ -227,8 +228,11 @@ def wing_quats_xyzw(theta, phi) -> tuple[np.ndarray, np.ndarray]:
     return out[0], out[1]
 
 
-def _f32(a) -> umsgpack.Ext:
-    return umsgpack.Ext(0x17, np.ascontiguousarray(a, dtype=np.float32).tobytes())
+F32 = 0x17          # msgpack extension type of a Float32Array (msgpack-lite in the viewer, meshcat.geometry)
+
+
+def _f32(a) -> msgpack.ExtType:
+    return msgpack.ExtType(F32, np.ascontiguousarray(a, dtype=np.float32).tobytes())
 
 
 def track(name: str, kind: str, times, values, discrete: bool = False) -> dict:
@@ -251,22 +255,27 @@ def vehicle_tracks(times, pos, quat_wxyz, wing_times=None, theta=None, phi=None,
     """Tracks for vehicles: pos (T, N, 3) [m], quat (T, N, 4) w,x,y,z; wings theta, phi (Tw, N, 2) [rad]
     at wing_times; body_rgb (T, N, 3) colours of body and dampers (e.g. case temperature)."""
     pos = np.asarray(pos, float)
-    q = body_quat_xyzw(quat_wxyz)
     N = pos.shape[1]
-    idx = range(N) if vehicles is None else vehicles
-    out = []
-    wl = wr = None
+    idx = list(range(N)) if vehicles is None else list(vehicles)
+    # every quantity converted to Float32 once, (N, T * k) rows, then cut per vehicle (large swarms)
+    t_ext = _f32(times)
+    series = [("", ".position", "vector3", t_ext, pos), ("", ".quaternion", "quaternion", t_ext, body_quat_xyzw(quat_wxyz))]
     if theta is not None:
         wl, wr = wing_quats_xyzw(theta, phi)
+        w_ext = _f32(wing_times)
+        series += [("_wl", ".quaternion", "quaternion", w_ext, wl), ("_wr", ".quaternion", "quaternion", w_ext, wr)]
+    if body_rgb is not None:
+        series.append(("_body", ".material.color", "color", t_ext, body_rgb))
+    rows = []
+    for node, prop, kind, tx, arr in series:
+        a = np.ascontiguousarray(np.swapaxes(np.asarray(arr), 0, 1), dtype=np.float32)   # (N, T, k)
+        rows.append((node, prop, kind, tx, a.tobytes(), a[0].nbytes))
+    out = []
     for j in idx:
         v = vehicle_name(j)
-        out.append(track(f"{v}.position", "vector3", times, pos[:, j]))
-        out.append(track(f"{v}.quaternion", "quaternion", times, q[:, j]))
-        if wl is not None:
-            out.append(track(f"{v}_wl.quaternion", "quaternion", wing_times, wl[:, j]))
-            out.append(track(f"{v}_wr.quaternion", "quaternion", wing_times, wr[:, j]))
-        if body_rgb is not None:
-            out.append(track(f"{v}_body.material.color", "color", times, body_rgb[:, j]))
+        for node, prop, kind, tx, buf, step in rows:
+            out.append({"name": f"{v}{node}{prop}", "type": kind, "times": tx,
+                        "values": msgpack.ExtType(F32, buf[j * step:(j + 1) * step])})
     return out
 
 
@@ -293,8 +302,16 @@ def trail_object(paths: list[np.ndarray], rgb=TRAIL_RGB) -> dict:
     return obj
 
 
+def _ext(obj):
+    if isinstance(obj, umsgpack.Ext):          # meshcat's geometry and our Float32 arrays
+        return msgpack.ExtType(obj.type, obj.data)
+    raise TypeError(f"cannot pack {type(obj).__name__} for meshcat")
+
+
 def pack(cmd: dict) -> bytes:
-    return umsgpack.packb(cmd)
+    """msgpack bytes of a command (the C msgpack packer; meshcat's own is umsgpack, pure Python,
+    ~10x slower for the thousands of tracks of a large swarm)."""
+    return msgpack.packb(cmd, default=_ext)
 
 
 __all__ = ["ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",

@@ -18,8 +18,6 @@ import subprocess
 import sys
 import time
 
-import umsgpack
-
 
 class MeshcatServerError(RuntimeError):
     pass
@@ -94,7 +92,10 @@ class MeshcatServer:
     def send(self, cmd: dict, packed: bytes | None = None, timeout_s: float = 30.0) -> None:
         """Sends one lowered command; waits for the server's acknowledgement."""
         self._ensure()
-        data = packed if packed is not None else umsgpack.packb(cmd)
+        if packed is None:
+            from .scene import pack
+            packed = pack(cmd)
+        data = packed
         self._sock.send_multipart([cmd["type"].encode(), cmd.get("path", "").encode(), data])
         if not self._sock.poll(int(timeout_s * 1000)):
             raise MeshcatServerError(f"the meshcat server at {self.zmq_url} did not acknowledge a {cmd['type']} "

@@ -15,8 +15,6 @@ import html as _html
 import os
 from pathlib import Path
 
-import umsgpack
-
 VIEWER_JS = Path(os.path.dirname(__import__("meshcat").__file__)) / "viewer" / "dist" / "main.min.js"
 
 
@@ -33,7 +31,8 @@ class SceneBuffer:
 
     def apply(self, cmd: dict, packed: bytes | None = None) -> None:
         from meshcat.servers.tree import SceneTree, find_node
-        data = packed if packed is not None else umsgpack.packb(cmd)
+        from .scene import pack
+        data = packed if packed is not None else pack(cmd)
         kind, path = cmd["type"], _split(cmd.get("path", ""))
         node = find_node(self.tree, path)
         if kind == "set_object":
