@@ -298,3 +298,11 @@ def test_view_serves_the_animation_after_the_objects_and_stops(bench_recording):
     finally:
         srv.close()
     assert not _alive(pid)
+
+
+def test_run_view_options_need_view(tmp_path, capsys):
+    from fwmav_swarm.cli import main
+    assert main(["run", "hover", "--out", str(tmp_path / "o"), "--trails"]) == 2
+    assert "--trails: only with --view" in capsys.readouterr().err
+    assert main(["run", "hover", "--out", str(tmp_path / "o"), "--view", "--view-fps", "0"]) == 2
+    assert "max_fps" in capsys.readouterr().err and not (tmp_path / "o").exists()

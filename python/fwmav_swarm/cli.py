@@ -197,6 +197,12 @@ def _cmd_run(args) -> int:
         print(f"error: --out {args.out}: exists and is not a directory", file=sys.stderr)
         return 2
     view = None
+    needs_view = [f for f, on in (("--open", args.open), ("--trails", args.trails),
+                                  ("--temperature-colours", args.temperature_colours),
+                                  ("--zmq-url", args.zmq_url is not None), ("--view-fps", args.view_fps != 20.0)) if on]
+    if needs_view and not args.view:
+        print(f"error: {', '.join(needs_view)}: only with --view (the live meshcat view)", file=sys.stderr)
+        return 2
     if args.view:
         from .task import generate_flowers
         from .viz import LiveView
