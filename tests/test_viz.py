@@ -306,3 +306,24 @@ def test_run_view_options_need_view(tmp_path, capsys):
     assert "--trails: only with --view" in capsys.readouterr().err
     assert main(["run", "hover", "--out", str(tmp_path / "o"), "--view", "--view-fps", "0"]) == 2
     assert "max_fps" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_a_killed_process_leaves_no_meshcat_server(tmp_path):
+    """SIGKILL of the process that started the server (no atexit, no close) also ends the server."""
+    import subprocess
+    import sys
+    import time
+
+    code = ("from fwmav_swarm.viz.server import MeshcatServer; import time; s = MeshcatServer(); "
+            "print(s.proc.pid, flush=True); time.sleep(60)")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        pid = int(p.stdout.readline())
+        assert _alive(pid)
+    finally:
+        p.kill()
+        p.wait()
+    t0 = time.monotonic()
+    while _alive(pid) and time.monotonic() - t0 < 10:
+        time.sleep(0.1)
+    assert not _alive(pid)

@@ -17,6 +17,7 @@ frame, wing samples are dropped when fewer than 4 per beat would remain (the win
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -205,12 +206,21 @@ def view_recording(recording, *, zmq_url: str | None = None, open_browser: bool 
         if open_browser:
             webbrowser.open(srv.web_url, new=2)
         if block:
+            import signal
             say("serving; press Ctrl-C to stop the meshcat server")
+
+            def _term(signum, frame):
+                raise KeyboardInterrupt
+            main = threading.current_thread() is threading.main_thread()
+            old = signal.signal(signal.SIGTERM, _term) if main else None
             try:
                 while srv.running or zmq_url is not None:
                     time.sleep(0.5)
             except KeyboardInterrupt:
                 pass
+            finally:
+                if main:
+                    signal.signal(signal.SIGTERM, old)
             srv.close()
     except BaseException:
         srv.close()

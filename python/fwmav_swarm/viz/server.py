@@ -8,7 +8,8 @@
 `MeshcatServer(zmq_url="tcp://127.0.0.1:6000")` joins a running server instead (not stopped by close).
 meshcat's own `Visualizer()` starts the same server but never stops it before the interpreter exits
 and reads its stderr through a pipe nobody drains; this class sends stderr to /dev/null and kills the
-process in `close()`, so tests leave no processes behind.
+process in `close()` (and at interpreter exit); on Linux the server also gets SIGKILL when the
+process that started it dies (prctl PR_SET_PDEATHSIG), so a killed run leaves no server behind.
 """
 from __future__ import annotations
 
@@ -21,6 +22,17 @@ import time
 
 class MeshcatServerError(RuntimeError):
     pass
+
+
+def _die_with_parent() -> None:
+    """In the child before exec (Linux): SIGKILL when the parent exits, however it exits (also on
+    SIGTERM/SIGKILL of the parent, where atexit does not run)."""
+    try:
+        import ctypes
+        import signal
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))   # PR_SET_PDEATHSIG
+    except Exception:  # noqa: BLE001  (not Linux: close() and atexit remain)
+        pass
 
 
 class MeshcatServer:
@@ -46,7 +58,8 @@ class MeshcatServer:
 
         env = dict(os.environ)
         proc = subprocess.Popen([sys.executable, "-u", "-m", "meshcat.servers.zmqserver"], stdout=subprocess.PIPE,
-                                stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=env, start_new_session=True)
+                                stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=env, start_new_session=True,
+                                preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
         t0 = time.monotonic()
         lines: list[str] = []
         zmq_url = web_url = None
