@@ -117,3 +117,28 @@ def test_live_view_reaches_the_browser():
     (n0, x0, y0), (n1, x1, y1) = (_orange_centroid(s) for s in shots)
     assert n0 >= 50 and n1 >= 50, (n0, n1)
     assert x1 < x0 - 40 and abs(y1 - y0) < 20, (x0, y0, x1, y1)
+
+
+def test_slowed_playback_moves_the_wings_as_recorded(tmp_path):
+    """Exported at 1/20 speed, the browser's wing rotations at two sample times half a wing beat
+    apart are the recorded flap and pitch angles (and differ: the wings beat)."""
+    from fwmav_swarm.recording import load_recording
+
+    scn = small_scenario()
+    record_bench(tmp_path / "r.h5", scn, periods=12, mark_flowers=False)
+    r = load_recording(tmp_path / "r.h5")
+    html, _ = export_html(r, tmp_path / "slow.html", speed=0.05)
+    W = r.wings
+    k0 = len(W["time"]) // 2
+    k1 = k0 + int(round(0.5 / 23.0 * r.wing_rate_hz))          # half a beat later
+    got = []
+    for k in (k0, k1):
+        f = browser.probe(EXE, html, 400, 300, seek_s=float(W["time"][k] / 0.05))
+        assert "error" not in f, f
+        ql, qr = scene.wing_quats_xyzw(W["theta"][k], W["phi"][k])
+        for j in range(3):
+            for side, q in ((0, ql[j]), (1, qr[j])):
+                b = np.asarray(f["wing_quaternions"][j][side])
+                assert min(np.abs(b - q).max(), np.abs(b + q).max()) < 2e-3, (k, j, side, b, q)
+        got.append(np.asarray(f["wing_quaternions"]))
+    assert np.abs(got[0] - got[1]).max() > 0.2
