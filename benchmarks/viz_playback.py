@@ -71,7 +71,6 @@ def synthetic_recording(path: Path, n: int, seconds: float) -> None:
     r, w0 = rng.uniform(0.5, 1.5, n), rng.uniform(0.2, 0.6, n)
     wing = _Wings(n)
     with Recorder(path, scn, flowers, n_vehicles=n) as rec:
-        fr = 1.0 / rec.wing_rate_hz
         for k in range(int(seconds * 10) + 1):
             t = k / 10
             a = w0 * t
@@ -84,7 +83,6 @@ def synthetic_recording(path: Path, n: int, seconds: float) -> None:
                 wing.theta[:] = 0.9 * math.sin(2 * math.pi * 23 * tw)
                 wing.phi[:] = 0.6 * math.cos(2 * math.pi * 23 * tw)
                 rec.sample_wings(tw, wing)
-    return None
 
 
 def main(argv=None) -> int:

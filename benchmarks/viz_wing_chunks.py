@@ -3,7 +3,12 @@ engine calls per simulated second and wall time, alternating, 3 repetitions.
 
     python benchmarks/viz_wing_chunks.py N
 """
-import math, time, numpy as np, sys
+import math
+import sys
+import time
+
+import numpy as np
+
 from fwmav_swarm.scenario import load_scenario
 from fwmav_swarm.task import build_swarm
 N = int(sys.argv[1])

@@ -327,3 +327,20 @@ def test_a_killed_process_leaves_no_meshcat_server(tmp_path):
     while _alive(pid) and time.monotonic() - t0 < 10:
         time.sleep(0.1)
     assert not _alive(pid)
+
+
+def test_live_view_failure_stops_the_view_not_the_run(capsys):
+    from fwmav_swarm.viz import LiveView
+
+    scn = small_scenario()
+    flowers = generate_flowers(scn)
+    sw = Swarm(scn.load_vehicle(), n=3, mode="bench", dt=scn.dt, threads=1)
+    view = LiveView(scn, flowers, 3, max_fps=1e6)
+    view._server.proc.kill()                  # the server dies under the view
+    view._server.proc.wait()
+    view._server.send = lambda *a, **k: (_ for _ in ()).throw(RuntimeError("server gone"))
+    view.update(0.0, sw, None)
+    view.flush()
+    view.update(0.1, sw, None)                # reports once, closes the view, does not raise
+    view.update(0.2, sw, None)
+    assert view._closed and "live view stopped" in capsys.readouterr().err

@@ -18,6 +18,7 @@ and wing instead (3 N messages per update; kept to measure what batching saves).
 """
 from __future__ import annotations
 
+import sys
 import threading
 import time
 import webbrowser
@@ -90,9 +91,12 @@ class LiveView:
         one was less than 1 / max_fps ago."""
         if self._closed:
             return
-        if self._error is not None:
+        if self._error is not None:          # the view stops, the simulation goes on
             err, self._error = self._error, None
-            raise RuntimeError(f"live view: sending to the meshcat server failed: {err}") from err
+            print(f"warning: live view stopped, sending to the meshcat server failed: {err}; the run goes on",
+                  file=sys.stderr, flush=True)
+            self.close()
+            return
         self.stats["updates"] += 1
         now = time.perf_counter()
         if now - self._last_wall < self.min_interval_s:
