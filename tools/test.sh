@@ -18,7 +18,7 @@ fi
 
 echo "== installing fwmav-swarm and the test tools"
 $PY -m pip install -q --disable-pip-version-check "cmeel-eigen>=3.4" "pybind11>=2.11" "scikit-build-core>=0.8" cmake ninja
-$PY -m pip install -q --disable-pip-version-check ".[test]"
+$PY -m pip install -q --disable-pip-version-check ".[test,distributed]"   # distributed: Ray for the sweep tests
 
 echo "== C++ tests (ctest)"
 EIGEN_PREFIX=$($PY -c "import cmeel, os; print(cmeel.__path__[0] + '.prefix')" 2>/dev/null || true)

@@ -20,6 +20,8 @@ commands:
   calibrate  load-cell calibration of the wing drive (sec. 6.2) for N vehicles -> YAML + plot
   run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
              summary.json, recording.h5, plots
+  sweep      parameter sweep of a scenario on Ray (local cores or a cluster): one task per run,
+             retries, resume -> results.parquet + sweep.png (needs pip install '.[distributed]')
 
 examples:
   fwmav-swarm validate
@@ -28,6 +30,7 @@ examples:
   fwmav-swarm vehicle thesis_3g2
   fwmav-swarm calibrate thesis_3g2 -o calib.yaml --n-vehicles 20 --seed 1
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
+  fwmav-swarm sweep scenarios/sweeps/heatsink_vs_swarm_size.yaml --out sweeps/hs --max-parallel 2
 """
 
 
@@ -200,6 +203,28 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import MissingDependency, SweepFileError, load_sweep, run_sweep, summary_text
+
+    if args.max_parallel is not None and args.max_parallel < 1:
+        print("error: --max-parallel must be an integer >= 1", file=sys.stderr)
+        return 2
+    try:
+        sweep = load_sweep(args.sweep)
+        result = run_sweep(sweep, out_dir=args.out, address=args.address, max_parallel=args.max_parallel,
+                           progress=not args.no_progress)
+    except SweepFileError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except MissingDependency as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    print(summary_text(sweep, result))
+    return 1 if result.failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fwmav-swarm", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -260,6 +285,34 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override any scenario key, e.g. --set swarm.n_vehicles=4 (repeatable; values parsed as YAML)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
+    sw = sub.add_parser("sweep", help="parameter sweep of a scenario on Ray (local or a cluster)",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Runs every combination of a sweep file (docs/sweeps.md) as Ray tasks: a base "
+                                    "scenario, parameters varied by dotted key path (grid: every combination; list: "
+                                    "explicit points; random: samples from distributions) and the seeds. Each run is "
+                                    "one task that runs the scenario and returns its summary.json. A failed or "
+                                    "crashed run is retried `retries` times (default 2), then recorded as failed "
+                                    "with its error. Re-running into the same DIR skips the runs that finished "
+                                    "(same parameters and seed), so an interrupted sweep resumes. Writes "
+                                    "DIR/results.parquet (a row per run, the varied parameters as columns), "
+                                    "DIR/sweep.png (the sweep's metrics against the varied parameters) and "
+                                    "DIR/runs/<run id>.json. Exit status 0 when every run finished, 1 when some "
+                                    "failed (or Ray is missing), 2 for a bad sweep file or option, 130 when interrupted.",
+                        epilog="examples:\n"
+                               "  fwmav-swarm sweep scenarios/sweeps/heatsink_vs_swarm_size.yaml\n"
+                               "  fwmav-swarm sweep my_sweep.yaml --out sweeps/s1 --max-parallel 2\n"
+                               "  fwmav-swarm sweep my_sweep.yaml --address head-node:6379   # an existing cluster\n"
+                               "Needs Ray and pyarrow: pip install '.[distributed]'.")
+    sw.add_argument("sweep", help="sweep YAML file (format: docs/sweeps.md)")
+    sw.add_argument("--address", metavar="ADDR",
+                    help="join this Ray cluster (as ray.init(address=ADDR), e.g. HEAD:6379 or ray://HEAD:10001); "
+                         "default: start a local Ray instance on this machine's cores")
+    sw.add_argument("--out", metavar="DIR", help="output directory (default: sweeps/<sweep name>); re-run with "
+                                                 "the same DIR to resume")
+    sw.add_argument("--max-parallel", type=int, metavar="K",
+                    help="at most K runs at a time (default: as many as the cluster's CPUs hold)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_cmd_sweep)
     return p
 
 

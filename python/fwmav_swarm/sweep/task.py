@@ -1,0 +1,50 @@
+"""What one Ray task does: run one scenario (`runner.prepare` + `runner.run`) and return its summary.json.
+
+Runs in a Ray worker process, possibly on another machine: it gets the validated Scenario (pickled),
+runs it quietly (no progress bar; the run's printout is kept and returned), and hands back the
+summary.json the run wrote. Outputs go to a temporary directory that is removed afterwards, unless
+the sweep keeps them (`keep_outputs: true`, then `run_dir` must be reachable from the worker).
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import platform
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+
+def run_scenario(scenario, run_dir: Path) -> dict:
+    """Runs one validated scenario into run_dir and returns the summary.json it wrote."""
+    from ..runner import prepare, run
+
+    job = prepare(scenario, out_dir=run_dir, progress=False)
+    job.log = lambda msg: None
+    run(job)
+    return json.loads((Path(run_dir) / "summary.json").read_text())
+
+
+def execute(scenario, run_dir: str | None, run_fn=None) -> dict:
+    """Ray task body: {summary, wall_seconds, node, log}. Exceptions propagate (the driver retries)."""
+    fn = run_fn or run_scenario
+    t0 = time.perf_counter()
+    tmp = None
+    if run_dir is None:
+        tmp = tempfile.mkdtemp(prefix="fwmav-sweep-run-")
+        out = Path(tmp) / "run"
+    else:
+        out = Path(run_dir)
+    buf = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(buf):
+            summary = fn(scenario, out)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    if tmp is not None:
+        summary["out_dir"] = None   # the temporary run directory is gone
+    return {"summary": summary, "wall_seconds": time.perf_counter() - t0, "node": platform.node(),
+            "log": buf.getvalue()[-4000:]}
