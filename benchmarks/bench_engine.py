@@ -265,8 +265,8 @@ C++ engine ≥ 20× the NumPy reference at N = 1000.
 
 {chr(10).join(verdicts(results))}
 """
-    DOC.parent.mkdir(parents=True, exist_ok=True)
-    DOC.write_text(text)
+    from doc_sections import replace_section   # benchmarks/: each benchmark rewrites only its own section
+    replace_section(DOC, "bench_engine", text)
 
 
 def main(argv=None) -> int:
