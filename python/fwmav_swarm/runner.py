@@ -112,6 +112,89 @@ def _save_calibration(c, path: Path) -> None:
             tmp.unlink()
 
 
+# ---------------------------------------------------------------------------------------------------- stepping core
+class PeriodStepper:
+    """The per-control-period loop shared by `run` and the PettingZoo environment
+    (`fwmav_swarm.envs.pollination_v0`): builds the scenario's swarm, task model, controller, sensors
+    and wind, then advances one control period at a time.
+
+        st = PeriodStepper(scn, vehicle, calib)
+        m = st.measure()               # wind at every vehicle now, the latest Measurement (sensed state)
+        vpp, vb = st.ctl.update(m)     # ... or any other drive (V_pp, V_b per wing, (N, 2) [V])
+        res = st.advance(vpp, vb)      # one period for ALL vehicles; returns the task's StepResult
+
+    `advance` runs the engine over the period's substeps in a few batched calls (one per stretch
+    between motion-capture frames, every vehicle in each call), takes the mocap frames in between,
+    and judges the period with the task model on the stroke-averaged velocity. `engine_s` sums the
+    wall time spent inside `Swarm.step`."""
+
+    def __init__(self, scn: Scenario, vehicle, calib, flowers=None, duration_s: float | None = None):
+        from .control import Controller
+        from .sensing import Sensors
+        from .task import TaskModel, build_swarm, generate_flowers
+        from .wind import WindField
+
+        if calib.n != scn.swarm.n_vehicles:
+            raise ValueError(f"calibration holds {calib.n} vehicles, the scenario has {scn.swarm.n_vehicles}")
+        gains, mocap, imu = controller_config(scn)
+        self.scn = scn
+        self.calib = calib
+        self.flowers = flowers if flowers is not None else generate_flowers(scn)
+        self.swarm = swarm = build_swarm(scn, vehicle)
+        self.n = swarm.n
+        self.home = swarm.pos.copy()
+        self.task = TaskModel.from_scenario(scn, self.flowers, vehicle)
+        self.ctl = Controller(calib, gains, setpoint=self.home)
+        self.sensors = Sensors(self.n, mocap, imu, seed=[int(scn.simulation.seed), 0x53454E53])  # "SENS"
+        self.wind = WindField(scn.world.wind, seed=scn.simulation.seed,
+                              duration_s=scn.simulation.duration_s if duration_s is None else duration_s,
+                              field_size_m=scn.world.field_size_m)
+        swarm.set_drive(vpp=0.0, vb=2.5, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
+        self.dt, self.substeps, self.control_dt = swarm.dt, scn.substeps, scn.control_dt
+        self.frame_dt = 1.0 / mocap.rate
+        self.next_frame = 0.0
+        self.k_sub = 0          # substeps done
+        self.k = 0              # control periods done
+        self.engine_s = 0.0     # [s] wall time inside Swarm.step
+        self.engine_calls = 0
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s] at the start of the next period."""
+        return self.k_sub * self.dt
+
+    def measure(self):
+        """Sets the wind at every vehicle for the coming period and returns the latest measurement."""
+        t = self.t
+        self.swarm.set_wind(self.wind.at(self.swarm.pos, t))
+        return self.sensors.read(t)
+
+    def advance(self, vpp, vb):
+        """Drives every vehicle with (V_pp, V_b) for one control period; returns the task's StepResult."""
+        swarm, dt = self.swarm, self.dt
+        swarm.set_drive(vpp=vpp, vb=vb)
+        swarm.reset_accumulators()
+        p_start = swarm.pos.copy()
+        end = self.k_sub + self.substeps
+        k_sub = self.k_sub
+        while k_sub < end:
+            if k_sub * dt >= self.next_frame - 1e-12:
+                self.sensors.sample(swarm)
+                self.next_frame += self.frame_dt
+            k_next = min(end, max(k_sub + 1, int(np.ceil(self.next_frame / dt - 1e-9))))
+            te = time.perf_counter()
+            swarm.step(k_next - k_sub)
+            self.engine_s += time.perf_counter() - te
+            self.engine_calls += 1
+            k_sub = k_next
+        self.k_sub = k_sub
+        self.k += 1
+        # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
+        # periodic wing-beat velocity (0.1-0.3 m/s, docs/control.md) is not movement over the flower
+        v_mean = (swarm.pos - p_start) / self.control_dt
+        return self.task.step(swarm.pos, v_mean, swarm.T_case, swarm.events, self.control_dt, swarm.means()["p_elec"])
+
+
 # ---------------------------------------------------------------------------------------------------- the run
 def run(job: Job) -> dict:
     """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json)."""
@@ -119,37 +202,23 @@ def run(job: Job) -> dict:
     from .control import Controller
     from .recording import (Recorder, format_summary, load_recording, make_summary, plot_temperatures,
                             plot_trajectories, write_summary)
-    from .sensing import Sensors
-    from .task import TaskModel, build_swarm, generate_flowers
-    from .wind import WindField
+    from .task import generate_flowers
 
     scn = job.scenario
     say = job.log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     t_wall0 = time.perf_counter()
     vehicle = scn.load_vehicle()
     flowers = generate_flowers(scn)
-    gains, mocap, imu = controller_config(scn)
     out = job.out_dir
     calib = job.calibration
     if calib is None:
         calib = calibrate(scn, vehicle, out, job.progress, say)
-    if calib.n != scn.swarm.n_vehicles:
-        raise ValueError(f"calibration holds {calib.n} vehicles, the scenario has {scn.swarm.n_vehicles}")
-
-    swarm = build_swarm(scn, vehicle)
-    n = swarm.n
-    home = swarm.pos.copy()
-    task = TaskModel.from_scenario(scn, flowers, vehicle)
-    ctl = Controller(calib, gains, setpoint=home)
-    sensors = Sensors(n, mocap, imu, seed=[int(scn.simulation.seed), 0x53454E53])  # "SENS"
-    wind = WindField(scn.world.wind, seed=scn.simulation.seed, duration_s=scn.simulation.duration_s,
-                     field_size_m=scn.world.field_size_m)
-    alloc = BaselineAllocator(ctl, task, home, AllocatorParams.from_scenario(scn, flowers))
-    swarm.set_drive(vpp=0.0, vb=2.5, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
-
-    dt, sub, cdt = swarm.dt, scn.substeps, scn.control_dt
+    st = PeriodStepper(scn, vehicle, calib, flowers)
+    swarm, task, ctl = st.swarm, st.task, st.ctl
+    n = st.n
+    alloc = BaselineAllocator(ctl, task, st.home, AllocatorParams.from_scenario(scn, flowers))
+    cdt = st.control_dt
     n_ctrl = scn.n_control_steps
-    frame_dt = 1.0 / mocap.rate
     out.mkdir(parents=True, exist_ok=True)
     if job.calibration is None:
         _save_calibration(calib, out / "calibration.yaml")
@@ -161,38 +230,18 @@ def run(job: Job) -> dict:
         bar = tqdm(total=round(n_ctrl * cdt, 3), unit="sim s", desc=scn.name, leave=True, file=sys.stderr,
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")
     t_loop0 = time.perf_counter()
-    engine_s = 0.0
-    next_frame = 0.0
-    k_sub = 0              # substeps done
     try:
         if rec is not None:
             rec.record(0.0, swarm, task)
         for k in range(n_ctrl):
-            t = k_sub * dt
-            swarm.set_wind(wind.at(swarm.pos, t))
-            m = sensors.read(t)
+            t = st.t
+            m = st.measure()
             alloc.update(m, t, cdt)
             vpp, vb = ctl.update(m)
             if not m.valid:  # no measurement yet: motors of the agents on the pad stay off
                 off = ctl.phase == Controller.OFF
                 vpp = np.where(off[:, None], 0.0, vpp)
-            swarm.set_drive(vpp=vpp, vb=vb)
-            swarm.reset_accumulators()
-            p_start = swarm.pos.copy()
-            end = k_sub + sub
-            while k_sub < end:
-                if k_sub * dt >= next_frame - 1e-12:
-                    sensors.sample(swarm)
-                    next_frame += frame_dt
-                k_next = min(end, max(k_sub + 1, int(np.ceil(next_frame / dt - 1e-9))))
-                te = time.perf_counter()
-                swarm.step(k_next - k_sub)
-                engine_s += time.perf_counter() - te
-                k_sub = k_next
-            # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
-            # periodic wing-beat velocity (0.1-0.3 m/s, docs/control.md) is not movement over the flower
-            v_mean = (swarm.pos - p_start) / cdt
-            res = task.step(swarm.pos, v_mean, swarm.T_case, swarm.events, cdt, swarm.means()["p_elec"])
+            res = st.advance(vpp, vb)
             alloc.notify(res.visits)
             if rec is not None and (k + 1) % scn.record_every == 0:
                 rec.record((k + 1) * cdt, swarm, task)
@@ -212,6 +261,7 @@ def run(job: Job) -> dict:
     finally:
         if bar is not None:
             bar.close()
+    engine_s, k_sub, dt = st.engine_s, st.k_sub, st.dt
     sim_s = n_ctrl * cdt
     loop_wall = time.perf_counter() - t_loop0
     wall = time.perf_counter() - t_wall0

@@ -276,6 +276,20 @@ class Output:
     progress: bool = _f(True, "-", "show a progress bar")
 
 
+# ---- PettingZoo environment (fwmav_swarm.envs.pollination_v0, docs/env.md)
+@dataclass(frozen=True)
+class EnvCfg:
+    k_flowers: int = _f(5, "-", "observations: the K nearest flowers (relative position, species, state); fewer flowers are zero-padded with present = 0", 0, 256)
+    k_vehicles: int = _f(3, "-", "observations: the K nearest other live vehicles (relative sensed position and velocity); zero-padded with present = 0", 0, 256)
+    max_cycles: int | None = _f(None, "-", "environment steps (control periods) before truncation; null = simulation.duration_s / control period", 1, 10**9)
+    waypoint_z_m: tuple[float, float] = _f((0.0, 2.0), "m", "waypoint mode: action z in [-1, 1] maps linearly onto this height range (x, y onto the field); a target below 0.17 m lands the vehicle (motors off at touchdown)", 0.0, 100.0)
+    waypoint_speed_mps: float = _f(0.5, "m/s", "waypoint mode: the PID set point moves towards the target at most this fast", 0.01, 5.0)
+    wrench_fz_fraction: float = _f(0.5, "-", "wrench mode: F_z = weight x (1 + a_0 x this)", 0.0, 2.0)
+    wrench_torque_nm: float = _f(4.0e-4, "N m", "wrench mode: tau_x, tau_y = a_1, a_2 x this", 0.0, 1.0e-2, lo_open=True)
+    drive_vpp_span_v: float = _f(1.0, "V", "drive mode: V_pp per wing = the vehicle's calibrated trim + a x this (clipped to [0, 10] V)", 0.0, 10.0, lo_open=True)
+    drive_vb_span_v: float = _f(0.3, "V", "drive mode: V_b per wing = 2.5 V + a x this", 0.0, 2.5, lo_open=True)
+
+
 @dataclass(frozen=True)
 class Scenario:
     name: str = _f("scenario", "-", "scenario name; default: the file name without .yaml")
@@ -288,6 +302,7 @@ class Scenario:
     simulation: Simulation = _f(factory=Simulation, doc="time stepping")
     task: Task = _f(factory=Task, doc="task rules and reward terms")
     output: Output = _f(factory=Output, doc="output and recording")
+    env: EnvCfg = _f(factory=EnvCfg, doc="PettingZoo environment: observation sizes, action scaling, truncation (docs/env.md)")
     # filled by the loader, not keys of the file
     source_path: str = field(default="", metadata={"internal": True})
     source_text: str = field(default="", metadata={"internal": True})
@@ -652,6 +667,10 @@ def _cross_check(s: Scenario, ctx: _Ctx, base_dir: Path) -> str:
         ctx.err("control.policy", f"{c.policy!r}; allowed: baseline, hover, none, or a reference 'package.module:callable'")
     if c.allocator.resume_case_c >= c.allocator.return_case_c:
         ctx.err("control.allocator.resume_case_c", f"must be below return_case_c ({c.allocator.return_case_c:g} °C)")
+    # environment
+    zlo, zhi = s.env.waypoint_z_m
+    if zlo >= zhi:
+        ctx.err("env.waypoint_z_m", f"expected [min, max] with min < max, got {list(s.env.waypoint_z_m)}")
     # time
     sim = s.simulation
     if s.dt > 2.0e-3 or s.dt < 1.0e-5:
