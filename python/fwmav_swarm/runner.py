@@ -158,6 +158,13 @@ class PeriodStepper:
         self.engine_s = 0.0     # [s] wall time inside Swarm.step
         self.engine_calls = 0
 
+    def prime(self) -> None:
+        """Takes the mocap frame at t = 0 now (instead of at the start of the first `advance`), so that
+        a reading right after set-up holds the electronics' values; `advance` then does not take it again."""
+        if self.k_sub == 0 and self.next_frame == 0.0:
+            self.sensors.sample(self.swarm)
+            self.next_frame = self.frame_dt
+
     @property
     def t(self) -> float:
         """Simulated time [s] at the start of the next period."""

@@ -1,0 +1,1 @@
+"""Multi-agent environments (PettingZoo): `fwmav_swarm.envs.pollination_v0` (docs/env.md)."""

@@ -1,0 +1,102 @@
+"""Action modes of the pollination environment: normalised actions in [-1, 1] -> drive commands, for
+all agents at once (docs/env.md, "Actions").
+
+    waypoint  (3,)  target position: x, y onto the field [0, X] x [0, Y], z onto env.waypoint_z_m;
+                    the PID set point moves towards it at env.waypoint_speed_mps (control.Controller
+                    and the vehicle's inverse calibration turn it into V_pp, V_b). A target below the
+                    touchdown height (resting CoM height + TOUCHDOWN_MARGIN_M) lands the vehicle: the
+                    motors stop once its sensed height is below that height; a higher target takes it
+                    off again.
+    wrench    (3,)  F_z = weight (1 + a0 env.wrench_fz_fraction), tau_x, tau_y = a1, a2 env.wrench_torque_nm,
+                    through the inverse calibration (calibration.Calibration.invert).
+    drive     (4,)  V_pp left, right = the vehicle's trim + a0, a1 env.drive_vpp_span_v (clipped to [0, 10] V);
+                    V_b left, right = 2.5 V + a2, a3 env.drive_vb_span_v (clipped to [0, 5] V).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..control import Controller
+
+ACTION_DIMS = {"waypoint": 3, "wrench": 3, "drive": 4}
+ACTION_NAMES = {"waypoint": ("x", "y", "z"), "wrench": ("F_z", "tau_x", "tau_y"),
+                "drive": ("vpp_left", "vpp_right", "vb_left", "vb_right")}
+TOUCHDOWN_MARGIN_M = 0.02    # [m] above the resting CoM height: a landing vehicle's motors stop below this
+TAKEOFF_MARGIN_M = 0.05      # [m] a landed vehicle takes off again for targets this far above touchdown
+
+
+class ActionMapper:
+    """Turns the (N, d) normalised actions of all agents into (V_pp, V_b) (N, 2) each."""
+
+    def __init__(self, mode: str, scn, calib, rest_height_m: float):
+        if mode not in ACTION_DIMS:
+            raise ValueError(f"control.action_mode: {mode!r}; allowed: {', '.join(ACTION_DIMS)}")
+        self.mode = mode
+        self.cfg = scn.env
+        self.calib = calib
+        X, Y = scn.world.field_size_m
+        zlo, zhi = scn.env.waypoint_z_m
+        self.lo = np.array([0.0, 0.0, zlo])
+        self.hi = np.array([X, Y, zhi])
+        self.touchdown_z = rest_height_m + TOUCHDOWN_MARGIN_M
+        self.target = None
+
+    @property
+    def dim(self) -> int:
+        return ACTION_DIMS[self.mode]
+
+    def waypoint_target(self, a: np.ndarray) -> np.ndarray:
+        """(N, 3) target positions [m] of normalised waypoint actions."""
+        return self.lo + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * (self.hi - self.lo)
+
+    def commands(self, a: np.ndarray, m, ctl: Controller, alive: np.ndarray, dt: float):
+        """(V_pp, V_b) for one control period from actions a (N, d) (rows of dead agents are ignored)
+        and the latest measurement m."""
+        a = np.clip(a, -1.0, 1.0)
+        n = len(a)
+        if self.mode == "waypoint":
+            return self._waypoint(a, m, ctl, alive, dt)
+        if self.mode == "wrench":
+            c = self.cfg
+            inv = self.calib.invert(self.calib.weight * (1.0 + a[:, 0] * c.wrench_fz_fraction),
+                                    a[:, 1] * c.wrench_torque_nm, a[:, 2] * c.wrench_torque_nm)
+            vpp, vb = inv.vpp, inv.vb
+        else:
+            c = self.cfg
+            vpp = np.clip(self.calib.v_trim + a[:, :2] * c.drive_vpp_span_v, 0.0, 10.0)
+            vb = np.clip(2.5 + a[:, 2:4] * c.drive_vb_span_v, 0.0, 5.0)
+        off = ~alive
+        return np.where(off[:, None], 0.0, vpp), np.where(off[:, None], 2.5, np.broadcast_to(vb, (n, 2)))
+
+    def _waypoint(self, a, m, ctl: Controller, alive, dt):
+        tgt = self.waypoint_target(a)
+        self.target = tgt
+        td = self.touchdown_z
+        if not m.valid:   # no measurement yet: motors off
+            ctl.phase[:] = Controller.OFF
+            return np.zeros((len(a), 2)), np.full((len(a), 2), 2.5)
+        pos = m.pos
+        off = ctl.phase == Controller.OFF
+        # take off (or restart after the first measurement): hold the sensed position, integrators reset
+        start = off & alive & (tgt[:, 2] >= td + TAKEOFF_MARGIN_M)
+        ctl.phase[start] = Controller.HOVER
+        ctl.setpoint[start] = pos[start]
+        # the set point moves towards the target (no lower than just below touchdown)
+        goal = tgt.copy()
+        goal[:, 2] = np.maximum(goal[:, 2], td - 0.05)
+        d = goal - ctl.setpoint
+        dist = np.linalg.norm(d, axis=1)
+        v = self.cfg.waypoint_speed_mps
+        u = d / np.maximum(dist, 1e-12)[:, None]
+        ctl.setpoint += u * np.minimum(dist, v * dt)[:, None]
+        ctl.sp_vel[:] = np.where((dist > v * dt)[:, None], u * v, 0.0)
+        # landing: motors off once below touchdown with a target below it
+        down = (ctl.phase != Controller.OFF) & (tgt[:, 2] < td) & (pos[:, 2] <= td)
+        ctl.phase[down | ~alive] = Controller.OFF
+        off = ctl.phase == Controller.OFF
+        ctl.setpoint[off] = pos[off]
+        ctl.sp_vel[off] = 0.0
+        ctl.int_att[off] = 0.0
+        ctl.int_z[off] = 0.0
+        ctl.int_xy[off] = 0.0
+        return ctl.update(m)

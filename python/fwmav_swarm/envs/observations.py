@@ -1,0 +1,153 @@
+"""Observation and global-state layout of the pollination environment, built for all agents at once
+(docs/env.md, "Observations"). Agents see only their SENSED state (sensing.Measurement: mocap fit,
+electronics), the known map (flowers, hives) and the flower states, never the true body state;
+`state()` (for centralised critics) is the true state of everything.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..swarm import euler_zyx
+
+RATE_SCALE = 0.1          # [1 / (rad/s)] euler rates are multiplied by this
+CURRENT_SCALE = 10.0      # [1 / A] motor currents are multiplied by this
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Sizes and slices of one agent's observation vector."""
+    n_species: int
+    k_flowers: int
+    k_vehicles: int
+
+    @property
+    def flower_width(self) -> int:
+        return 6 + self.n_species         # dx, dy, dz, present, pollinated, pollen left, species one-hot
+
+    @property
+    def vehicle_width(self) -> int:
+        return 7                          # dx, dy, dz, dvx, dvy, dvz, present
+
+    def blocks(self) -> list[tuple[str, int]]:
+        """(name, size) in order."""
+        return [("position", 3), ("velocity", 3), ("attitude", 3), ("attitude_rate", 3), ("case_temperature", 2),
+                ("current", 2), ("pollen", self.n_species), ("hive", 3), ("motors_on", 1), ("time", 1),
+                ("flowers", self.k_flowers * self.flower_width), ("vehicles", self.k_vehicles * self.vehicle_width)]
+
+    @property
+    def size(self) -> int:
+        return sum(s for _, s in self.blocks())
+
+    def slices(self) -> dict[str, slice]:
+        out, i = {}, 0
+        for name, s in self.blocks():
+            out[name] = slice(i, i + s)
+            i += s
+        return out
+
+
+class ObservationBuilder:
+    """Builds the (N, size) observation matrix and the global state vector."""
+
+    def __init__(self, scn, flowers, task, layout: Layout):
+        self.layout = layout
+        X, Y = scn.world.field_size_m
+        self.centre = np.array([X / 2, Y / 2])
+        self.half = np.array([X / 2, Y / 2])
+        self.z_scale = float(scn.env.waypoint_z_m[1])
+        self.ambient = float(scn.world.ambient_temperature_c)
+        self.t_range = float(task.burnout_case_c) - self.ambient
+        self.capacity = max(float(scn.task.vehicle_pollen_capacity), 1e-9)
+        self.hives = np.c_[task.hives_xy, np.zeros(len(task.hives_xy))]
+        self.task = task
+        fl = flowers
+        self.visit_points = np.c_[fl.pos[:, :2], fl.pos[:, 2] + scn.task.hover_height_m]     # (F, 3)
+        self.species_onehot = np.eye(layout.n_species)[fl.species] if fl.n else np.zeros((0, layout.n_species))
+        self.flower_capacity = np.maximum(fl.capacity, 1e-9)
+        self._ftree = cKDTree(self.visit_points) if fl.n else None
+        self._htree = cKDTree(self.hives)
+
+    def observe(self, m, pos_fallback: np.ndarray, motors_on: np.ndarray, alive: np.ndarray, time_frac: float) -> np.ndarray:
+        """(N, size) float32 observations from measurement m (before the first valid measurement the
+        known start spots `pos_fallback` stand in for the position, zeros for the rest)."""
+        L = self.layout
+        N = len(pos_fallback)
+        task = self.task
+        if m.valid:
+            pos, vel, eul, rate = m.pos, m.vel, m.euler.copy(), m.euler_rate
+            eul[:, 2] = np.angle(np.exp(1j * eul[:, 2]))      # yaw wrapped to [-pi, pi]
+        else:
+            pos, vel, eul, rate = pos_fallback, np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 3))
+        out = np.zeros((N, L.size))
+        sl = L.slices()
+        out[:, sl["position"]] = np.c_[(pos[:, :2] - self.centre) / self.half, pos[:, 2] / self.z_scale]
+        out[:, sl["velocity"]] = vel
+        out[:, sl["attitude"]] = eul
+        out[:, sl["attitude_rate"]] = rate * RATE_SCALE
+        out[:, sl["case_temperature"]] = (m.T_case - self.ambient) / self.t_range
+        out[:, sl["current"]] = m.current * CURRENT_SCALE
+        out[:, sl["pollen"]] = task.load / self.capacity
+        _, hi = self._htree.query(pos, k=1)
+        out[:, sl["hive"]] = self.hives[hi] - pos
+        out[:, sl["motors_on"]] = motors_on[:, None]
+        out[:, sl["time"]] = time_frac
+        if L.k_flowers:
+            out[:, sl["flowers"]] = self._flowers(pos).reshape(N, -1)
+        if L.k_vehicles:
+            out[:, sl["vehicles"]] = self._vehicles(pos, vel, alive).reshape(N, -1)
+        return out.astype(np.float32)
+
+    def _flowers(self, pos: np.ndarray) -> np.ndarray:
+        L, N = self.layout, len(pos)
+        block = np.zeros((N, L.k_flowers, L.flower_width))
+        F = len(self.visit_points)
+        if F == 0:
+            return block
+        k = min(L.k_flowers, F)
+        _, idx = self._ftree.query(pos, k=k)
+        idx = idx.reshape(N, k)
+        task = self.task
+        block[:, :k, 0:3] = self.visit_points[idx] - pos[:, None, :]
+        block[:, :k, 3] = 1.0
+        block[:, :k, 4] = task.flower_pollinated[idx]
+        block[:, :k, 5] = task.flower_pollen[idx] / self.flower_capacity[idx]
+        block[:, :k, 6:] = self.species_onehot[idx]
+        return block
+
+    def _vehicles(self, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:
+        L, N = self.layout, len(pos)
+        block = np.zeros((N, L.k_vehicles, L.vehicle_width))
+        live = np.flatnonzero(alive)
+        k = min(L.k_vehicles + 1, live.size)
+        if k < 2:
+            return block
+        _, j = cKDTree(pos[live]).query(pos, k=k)
+        j = live[j.reshape(N, k)]
+        # drop each agent itself (a dead agent's own row holds only live others)
+        not_self = j != np.arange(N)[:, None]
+        keep = np.argsort(~not_self, axis=1, kind="stable")[:, :k - 1]
+        j = np.take_along_axis(j, keep, 1)
+        ok = np.take_along_axis(not_self, keep, 1)
+        kk = k - 1
+        block[:, :kk, 0:3] = np.where(ok[..., None], pos[j] - pos[:, None, :], 0.0)
+        block[:, :kk, 3:6] = np.where(ok[..., None], vel[j] - vel[:, None, :], 0.0)
+        block[:, :kk, 6] = ok
+        return block
+
+    # ------------------------------------------------------------------ global state
+    def state_size(self, n: int, n_flowers: int) -> int:
+        return n * (17 + self.layout.n_species) + 2 * n_flowers + 1
+
+    def state(self, swarm, alive: np.ndarray, time_frac: float) -> np.ndarray:
+        """True state: per vehicle position [m], world velocity [m/s], roll/pitch/yaw [rad], body rates
+        x RATE_SCALE, case temperatures (normalised), currents x CURRENT_SCALE, pollen per species /
+        capacity, alive; then per flower pollinated and pollen left / capacity; then the time fraction."""
+        task = self.task
+        veh = np.concatenate([swarm.pos, swarm.vel_world, euler_zyx(swarm.quat), swarm.omega * RATE_SCALE,
+                              (swarm.T_case - self.ambient) / self.t_range, swarm.current * CURRENT_SCALE,
+                              task.load / self.capacity, alive[:, None].astype(float)], axis=1)
+        fl = np.concatenate([task.flower_pollinated.astype(float), task.flower_pollen / self.flower_capacity])
+        return np.concatenate([veh.ravel(), fl, [time_frac]]).astype(np.float32)
