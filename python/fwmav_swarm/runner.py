@@ -176,8 +176,10 @@ class PeriodStepper:
         self.swarm.set_wind(self.wind.at(self.swarm.pos, t))
         return self.sensors.read(t)
 
-    def advance(self, vpp, vb):
-        """Drives every vehicle with (V_pp, V_b) for one control period; returns the task's StepResult."""
+    def advance(self, vpp, vb, rec=None):
+        """Drives every vehicle with (V_pp, V_b) for one control period; returns the task's StepResult.
+        rec: an optional recording.Recorder whose wing samples (for slowed playback) are taken at its
+        `next_wing_s` times (the engine calls are split there)."""
         swarm, dt = self.swarm, self.dt
         swarm.set_drive(vpp=vpp, vb=vb)
         swarm.reset_accumulators()
@@ -189,11 +191,15 @@ class PeriodStepper:
                 self.sensors.sample(swarm)
                 self.next_frame += self.frame_dt
             k_next = min(end, max(k_sub + 1, int(np.ceil(self.next_frame / dt - 1e-9))))
+            if rec is not None and rec.next_wing_s < np.inf:   # wing samples for slowed playback
+                k_next = min(k_next, max(k_sub + 1, int(np.ceil(rec.next_wing_s / dt - 1e-9))))
             te = time.perf_counter()
             swarm.step(k_next - k_sub)
             self.engine_s += time.perf_counter() - te
             self.engine_calls += 1
             k_sub = k_next
+            if rec is not None and k_sub * dt >= rec.next_wing_s - 1e-12:
+                rec.sample_wings(k_sub * dt, swarm)
         self.k_sub = k_sub
         self.k += 1
         # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
@@ -203,8 +209,10 @@ class PeriodStepper:
 
 
 # ---------------------------------------------------------------------------------------------------- the run
-def run(job: Job) -> dict:
-    """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json)."""
+def run(job: Job, view=None) -> dict:
+    """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json).
+    view: optional live view (fwmav_swarm.viz.LiveView or anything with update(t, swarm, task)),
+    updated after every control period."""
     from .allocator import AllocatorParams, BaselineAllocator
     from .control import Controller
     from .recording import (Recorder, format_summary, load_recording, make_summary, plot_temperatures,
@@ -240,6 +248,7 @@ def run(job: Job) -> dict:
     try:
         if rec is not None:
             rec.record(0.0, swarm, task)
+            rec.sample_wings(0.0, swarm)
         for k in range(n_ctrl):
             t = st.t
             m = st.measure()
@@ -248,10 +257,12 @@ def run(job: Job) -> dict:
             if not m.valid:  # no measurement yet: motors of the agents on the pad stay off
                 off = ctl.phase == Controller.OFF
                 vpp = np.where(off[:, None], 0.0, vpp)
-            res = st.advance(vpp, vb)
+            res = st.advance(vpp, vb, rec)
             alloc.notify(res.visits)
             if rec is not None and (k + 1) % scn.record_every == 0:
                 rec.record((k + 1) * cdt, swarm, task)
+            if view is not None:
+                view.update((k + 1) * cdt, swarm, task)
             if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl):
                 wall = time.perf_counter() - t_loop0
                 bar.n = round((k + 1) * cdt, 3)
