@@ -18,7 +18,8 @@ fi
 
 echo "== installing fwmav-swarm and the test tools"
 $PY -m pip install -q --disable-pip-version-check "cmeel-eigen>=3.4" "pybind11>=2.11" "scikit-build-core>=0.8" cmake ninja
-$PY -m pip install -q --disable-pip-version-check ".[test]"
+$PY -m pip install -q --disable-pip-version-check torch==2.13.0   # before the train extra (CPU build)
+$PY -m pip install -q --disable-pip-version-check ".[test,train]"
 
 echo "== C++ tests (ctest)"
 EIGEN_PREFIX=$($PY -c "import cmeel, os; print(cmeel.__path__[0] + '.prefix')" 2>/dev/null || true)

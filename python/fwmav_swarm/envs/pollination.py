@@ -10,6 +10,7 @@ except building the per-agent dicts.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -221,7 +222,7 @@ class PollinationEnv(ParallelEnv):
         from ..viz.live import LiveView
         if self._viewer is None:
             self._viewer = LiveView(self.episode_scenario, st.flowers, st.n)
-            print(f"pollination_v0: live view at {self._viewer.url}")
+            print(f"pollination_v0: live view at {self._viewer.url}", file=sys.stderr, flush=True)
         self._viewer.update(st.t, st.swarm, st.task)
         return None
 
