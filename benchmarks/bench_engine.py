@@ -32,6 +32,9 @@ import numpy as np
 import fwmav_swarm as fs
 from fwmav_swarm.reference import ReferenceSwarm
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from doc_sections import write_section  # noqa: E402
+
 NS = (1, 10, 100, 1000, 10000)
 THREADS = (1, 2)
 CHUNK_SIM_S = 0.25          # at most this much simulated time between resets [s]
@@ -231,7 +234,7 @@ def write_doc(results, info, command: str) -> None:
         f"The NumPy reference was measured at every N (none would have taken more than {REF_LIMIT_S:.0f} s)."
     la = info["loadavg"]
     la0 = info.get("loadavg_start", la)
-    text = f"""# Performance
+    text = f"""## Engine
 
 Measured by `benchmarks/bench_engine.py` (command: `{command}`), {info['date']}.
 
@@ -246,7 +249,7 @@ timed region), so that every vehicle stays active and in flight during the measu
 engine is `Swarm(..., threads=1|2)`; the NumPy reference is `fwmav_swarm.reference.ReferenceSwarm`
 (vectorised over vehicles, wings and strips; one process). {skip_txt}
 
-## Machine
+### Machine
 
 - CPU: {info['cpu']}, {info['cores']} cores (logical CPUs seen by the OS)
 - Python {info['python']}, NumPy {info['numpy']}, fwmav-swarm {info['fwmav_swarm']}, {info['platform']}
@@ -254,19 +257,18 @@ engine is `Swarm(..., threads=1|2)`; the NumPy reference is `fwmav_swarm.referen
   {la[0]:.2f} / {la[1]:.2f} / {la[2]:.2f} (1 / 5 / 15 min). The machine is shared; other processes
   running at the same time lower the figures, the 2-thread ones most.
 
-## Results
+### Results
 
 {table(results)}
 
-## Targets (from the issue)
+### Targets (from the issue)
 
 Targets: 1,000 vehicles at ≥ 1× real time at the default substep on this 2-core machine, and the
 C++ engine ≥ 20× the NumPy reference at N = 1000.
 
 {chr(10).join(verdicts(results))}
 """
-    DOC.parent.mkdir(parents=True, exist_ok=True)
-    DOC.write_text(text)
+    write_section(DOC, "engine", text, replaces_unmarked=True)   # only its own part of the file
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,176 @@
+"""Speed of the PettingZoo environment (fwmav_swarm.envs.pollination_v0): environment steps per second,
+agent-steps per second and the engine's share of the step time, for the default pollination scenario
+and large_field.
+
+    python benchmarks/bench_env.py                 # table, and rewrites its section of docs/performance.md
+    python benchmarks/bench_env.py --json          # results as JSON on stdout only
+    python benchmarks/bench_env.py --steps 40      # fewer measured steps (quicker, noisier)
+    python benchmarks/bench_env.py --profile       # also the cProfile top functions of the measured steps
+
+Set-up: `parallel_env(scenario)`, waypoint actions that hold every vehicle 1 m above its start spot
+(so the whole swarm flies, as it does during training), `--warmup` steps (take-off) untimed, then
+`--steps` timed `env.step` calls. One environment step = one control period (a wing beat, 217
+substeps of 0.2 ms) for every vehicle. engine share = wall time inside `Swarm.step` (the batched C++
+call, `PeriodStepper.engine_s`) / wall time of `env.step`; Python overhead per step = the rest
+(actions -> commands, controller, sensing, task model, observations, dicts). The calibration (once
+per vehicle set, kept in build/bench-env/ between runs) is done before timing.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import datetime as _dt
+import io
+import json
+import os
+import platform
+import pstats
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from doc_sections import write_section  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "performance.md"
+CACHE = ROOT / "build" / "bench-env"     # calibrations kept between runs (build/ is not tracked)
+SCENARIOS = ("pollination", "large_field")
+
+
+def hold_actions(env) -> dict:
+    """Waypoint actions that put each vehicle's target 1 m above its start spot."""
+    st = env.stepper
+    tgt = st.home + np.array([0.0, 0.0, 1.0])
+    m = env.mapper
+    a = 2.0 * (tgt - m.lo) / (m.hi - m.lo) - 1.0
+    return {ag: a[i].astype(np.float32) for i, ag in enumerate(env.possible_agents)}
+
+
+def calibration(name: str, log):
+    """The scenario's calibration, cached in CACHE/<scenario>/calibration.yaml between benchmark runs
+    (runner.calibrate reuses it only for the same vehicle, variation seed, count and procedure)."""
+    from fwmav_swarm.runner import _save_calibration, calibrate
+    from fwmav_swarm.scenario import load_scenario
+
+    scn = load_scenario(name)
+    d = CACHE / scn.name
+    d.mkdir(parents=True, exist_ok=True)
+    c = calibrate(scn, scn.load_vehicle(), d, False, log)
+    _save_calibration(c, d / "calibration.yaml")
+    return c
+
+
+def measure(name: str, steps: int, warmup: int, profile: bool, log) -> dict:
+    from fwmav_swarm.envs import pollination_v0
+
+    t0 = time.perf_counter()
+    calib = calibration(name, log)
+    env = pollination_v0.parallel_env(name, max_cycles=warmup + steps + 1, overrides={"control.action_mode": "waypoint"},
+                                      calibration=calib)
+    t_cal = time.perf_counter() - t0
+    env.reset(seed=0)
+    acts = hold_actions(env)
+    n = len(env.possible_agents)
+    log(f"{name}: {n} vehicles, {env.stepper.flowers.n} flowers, calibration + set-up {t_cal:.1f} s; warm-up {warmup} steps ...")
+    for _ in range(warmup):
+        env.step({a: acts[a] for a in env.agents})
+    st = env.stepper
+    e0, c0 = st.engine_s, st.engine_calls
+    prof = cProfile.Profile() if profile else None
+    agent_steps = 0
+    t_step = 0.0
+    for _ in range(steps):
+        live = len(env.agents)
+        a = {x: acts[x] for x in env.agents}
+        if prof is not None:
+            prof.enable()
+        ts = time.perf_counter()
+        env.step(a)
+        t_step += time.perf_counter() - ts
+        if prof is not None:
+            prof.disable()
+        agent_steps += live
+    engine = st.engine_s - e0
+    r = {"scenario": name, "n_vehicles": n, "n_flowers": st.flowers.n, "steps": steps,
+         "substeps_per_step": st.substeps, "engine_calls_per_step": (st.engine_calls - c0) / steps,
+         "wall_s": t_step, "env_steps_per_s": steps / t_step, "agent_steps_per_s": agent_steps / t_step,
+         "engine_s": engine, "engine_share": engine / t_step,
+         "python_ms_per_step": 1e3 * (t_step - engine) / steps, "engine_ms_per_step": 1e3 * engine / steps,
+         "realtime_factor": steps * st.control_dt / t_step, "alive_at_end": len(env.agents),
+         "threads": env.scenario.simulation.threads}
+    if prof is not None:
+        s = io.StringIO()
+        pstats.Stats(prof, stream=s).sort_stats("tottime").print_stats(12)
+        r["profile"] = s.getvalue()
+    env.close()
+    return r
+
+
+def table(results) -> str:
+    rows = ["| scenario | vehicles | env steps/s | agent-steps/s | real-time factor | engine ms/step | Python ms/step | engine share | engine calls/step |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        rows.append(f"| {r['scenario']} | {r['n_vehicles']} | {r['env_steps_per_s']:.3g} | {r['agent_steps_per_s']:.3g} | "
+                    f"{r['realtime_factor']:.3g} | {r['engine_ms_per_step']:.3g} | {r['python_ms_per_step']:.3g} | "
+                    f"{100 * r['engine_share']:.0f} % | {r['engine_calls_per_step']:.1f} |")
+    return "\n".join(rows)
+
+
+def write_doc(results, command: str, load0, load1) -> None:
+    import fwmav_swarm
+    date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    text = f"""## PettingZoo environment
+
+Measured by `benchmarks/bench_env.py` (command: `{command}`), {date}.
+
+Set-up: `fwmav_swarm.envs.pollination_v0.parallel_env(scenario)` in waypoint mode, every vehicle
+told to hold 1 m above its start spot (the whole swarm in flight), {results[0]['steps']} timed
+`env.step` calls after an untimed take-off. One step = one control period (one 23 Hz wing beat,
+{results[0]['substeps_per_step']} engine substeps) for every vehicle; the engine runs all vehicles in
+each batched call (one call per stretch between 120 Hz motion-capture frames, hence the
+calls per step). *Engine share* = time inside `Swarm.step` ÷ time in `env.step`; *Python ms/step*
+= the rest: actions to commands, the PID controllers, sensing, the task model, the observations
+(K nearest flowers and vehicles) and the per-agent dicts, all vectorised over agents. The
+calibration (once per vehicle set, cached in build/bench-env/) is not timed.
+Engine threads: the scenarios' `simulation.threads` (0 = all {os.cpu_count()} cores).
+Python {platform.python_version()}, NumPy {np.__version__}, fwmav-swarm {fwmav_swarm.__version__ if hasattr(fwmav_swarm, '__version__') else ''};
+load average {load0[0]:.2f} / {load0[1]:.2f} / {load0[2]:.2f} at the start and {load1[0]:.2f} / {load1[1]:.2f} / {load1[2]:.2f}
+at the end (1 / 5 / 15 min; the machine is shared).
+
+{table(results)}
+"""
+    write_section(DOC, "env", text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--steps", type=int, default=100, help="timed environment steps per scenario (default 100)")
+    ap.add_argument("--warmup", type=int, default=46, help="untimed steps first (take-off; default 46 = 2 s)")
+    ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), help="scenario names or files (default: pollination large_field)")
+    ap.add_argument("--json", action="store_true", help="print the results as JSON only (docs/performance.md untouched)")
+    ap.add_argument("--profile", action="store_true", help="print the cProfile top functions of the timed steps")
+    a = ap.parse_args(argv)
+    if a.steps < 1 or a.warmup < 0:
+        ap.error("--steps must be >= 1 and --warmup >= 0")
+    log = (lambda *x: print(*x, file=sys.stderr, flush=True))
+    load0 = os.getloadavg()
+    results = [measure(s, a.steps, a.warmup, a.profile, log) for s in a.scenarios]
+    load1 = os.getloadavg()
+    if a.json:
+        print(json.dumps({"results": [{k: v for k, v in r.items() if k != "profile"} for r in results]}, indent=1))
+        return 0
+    print(table(results))
+    for r in results:
+        if "profile" in r:
+            print(f"\n--- profile: {r['scenario']}\n{r['profile']}")
+    cmd = "python benchmarks/bench_env.py" + "".join(f" {x}" for x in (argv if argv is not None else sys.argv[1:]))
+    write_doc(results, cmd, load0, load1)
+    print(f"\nwrote its section of {DOC.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
