@@ -282,7 +282,7 @@ class EnvCfg:
     k_flowers: int = _f(5, "-", "observations: the K nearest flowers (relative position, species, state); fewer flowers are zero-padded with present = 0", 0, 256)
     k_vehicles: int = _f(3, "-", "observations: the K nearest other live vehicles (relative sensed position and velocity); zero-padded with present = 0", 0, 256)
     max_cycles: int | None = _f(None, "-", "environment steps (control periods) before truncation; null = simulation.duration_s / control period", 1, 10**9)
-    waypoint_z_m: tuple[float, float] = _f((0.0, 2.0), "m", "waypoint mode: action z in [-1, 1] maps linearly onto this height range (x, y onto the field); a target below 0.17 m lands the vehicle (motors off at touchdown)", 0.0, 100.0)
+    waypoint_z_m: tuple[float, float] = _f((0.0, 2.0), "m", "waypoint mode: action z in [-1, 1] maps linearly onto this height range (x, y onto the field); a target below the touchdown height (resting CoM height + 0.02 m = 0.17 m for the thesis vehicle) lands the vehicle", 0.0, 100.0)
     waypoint_speed_mps: float = _f(0.5, "m/s", "waypoint mode: the PID set point moves towards the target at most this fast", 0.01, 5.0)
     wrench_fz_fraction: float = _f(0.5, "-", "wrench mode: F_z = weight x (1 + a_0 x this)", 0.0, 2.0)
     wrench_torque_nm: float = _f(4.0e-4, "N m", "wrench mode: tau_x, tau_y = a_1, a_2 x this", 0.0, 1.0e-2, lo_open=True)
