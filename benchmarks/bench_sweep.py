@@ -30,7 +30,7 @@ from fwmav_swarm.sweep import run_sweep, sweep_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "performance.md"
-SECTION = "bench_sweep"
+SECTION = "sweep"
 
 
 def _sweep(seeds, duration_s: float):
@@ -90,7 +90,7 @@ def _load_note(load0, load1) -> str:
 
 def write_doc(results, command: str, load0, load1) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from doc_sections import replace_section
+    from doc_sections import write_section
 
     import ray
     r0 = results[0]
@@ -114,7 +114,7 @@ Load average at the start: {load0[0]:.2f} / {load0[1]:.2f} / {load0[2]:.2f}, at 
 processes at niceness {r0['worker_niceness']} (its default, measured in a task), so they yield the CPUs to other processes.
 """
 """
-    replace_section(DOC, SECTION, text)
+    write_section(DOC, SECTION, text)
 
 
 def main(argv=None) -> int:
