@@ -1,0 +1,55 @@
+"""examples/train_rllib.py: one short PPO iteration with a shared policy on pollination_v0 (hover
+scenario, 2 vehicles) through RLlib's PettingZoo wrapper, with one environment runner on a local
+Ray instance (2 CPUs, started once for this module); plus its usage errors."""
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "train_rllib.py"
+
+
+def _load():
+    spec = importlib.util.spec_from_file_location("train_rllib", EXAMPLE)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def ray_local():
+    import ray
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="warning")
+    yield ray
+    ray.shutdown()
+
+
+def test_one_iteration_trains_the_shared_policy(ray_local, tmp_path):
+    mod = _load()
+    out = tmp_path / "out"
+    rc = mod.main(["--scenario", "hover", "--set", "swarm.n_vehicles=2", "--set", "task.reward.alive=1",
+                   "--num-env-runners", "1", "--iterations", "1", "--train-batch-size", "128",
+                   "--minibatch-size", "64", "--num-epochs", "1", "--max-cycles", "40", "--hidden", "16",
+                   "--out", str(out)])
+    assert rc == 0
+    info = json.loads((out / "training.json").read_text())
+    assert info["num_env_runners"] == 1 and info["policy"] == "shared" and len(info["history"]) == 1
+    h = info["history"][0]
+    assert h["env_steps_sampled"] >= 128
+    # two vehicles act on every env step, both through the one shared policy, which was trained
+    agents = h["agent_steps_sampled"]
+    assert set(agents) == {"vehicle_0", "vehicle_1"} and min(agents.values()) > 0
+    assert h["policy_steps_sampled"] == {"shared": sum(agents.values())}
+    assert h["policies_trained"] == ["shared"]
+    assert h["episodes"] >= 1 and h["episode_return_mean"] is not None
+    assert any((out / "checkpoint").iterdir())
+
+
+def test_usage_errors(tmp_path, capsys):
+    mod = _load()
+    with pytest.raises(SystemExit):
+        mod.main(["--num-env-runners", "-1"])
+    assert mod.main(["--set", "swarm.n_vehicles=0", "--out", str(tmp_path / "o")]) == 2
+    assert "swarm.n_vehicles" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
