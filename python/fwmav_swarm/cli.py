@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 import time
 
 DESCRIPTION = """\
@@ -204,7 +205,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import MissingDependency, SweepFileError, load_sweep, run_sweep, summary_text
+    from .sweep import MissingDependency, RayConnectionError, SweepFileError, load_sweep, run_sweep, summary_text
 
     if args.max_parallel is not None and args.max_parallel < 1:
         print("error: --max-parallel must be an integer >= 1", file=sys.stderr)
@@ -213,7 +214,7 @@ def _cmd_sweep(args) -> int:
         sweep = load_sweep(args.sweep)
         result = run_sweep(sweep, out_dir=args.out, address=args.address, max_parallel=args.max_parallel,
                            progress=not args.no_progress)
-    except SweepFileError as e:
+    except (SweepFileError, RayConnectionError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except MissingDependency as e:
@@ -287,7 +288,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_run)
     sw = sub.add_parser("sweep", help="parameter sweep of a scenario on Ray (local or a cluster)",
                         formatter_class=argparse.RawDescriptionHelpFormatter,
-                        description="Runs every combination of a sweep file (docs/sweeps.md) as Ray tasks: a base "
+                        description=textwrap.fill(
+                                    "Runs every combination of a sweep file (docs/sweeps.md) as Ray tasks: a base "
                                     "scenario, parameters varied by dotted key path (grid: every combination; list: "
                                     "explicit points; random: samples from distributions) and the seeds. Each run is "
                                     "one task that runs the scenario and returns its summary.json. A failed or "
@@ -297,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "DIR/results.parquet (a row per run, the varied parameters as columns), "
                                     "DIR/sweep.png (the sweep's metrics against the varied parameters) and "
                                     "DIR/runs/<run id>.json. Exit status 0 when every run finished, 1 when some "
-                                    "failed (or Ray is missing), 2 for a bad sweep file or option, 130 when interrupted.",
+                                    "failed (or Ray is missing), 2 for a bad sweep file or option, 130 when interrupted.", 100),
                         epilog="examples:\n"
                                "  fwmav-swarm sweep scenarios/sweeps/heatsink_vs_swarm_size.yaml\n"
                                "  fwmav-swarm sweep my_sweep.yaml --out sweeps/s1 --max-parallel 2\n"

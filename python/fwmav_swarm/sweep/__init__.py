@@ -10,8 +10,8 @@ tasks (retries, resume, progress), `records` keeps the per-run state in the outp
 `results` writes the Parquet table and the plot. Ray and pyarrow are the optional extra
 `distributed`, imported only when a sweep runs.
 """
-from .driver import MissingDependency, SweepResult, run_sweep, summary_text
+from .driver import MissingDependency, RayConnectionError, SweepResult, run_sweep, summary_text
 from .spec import Point, Sweep, SweepFileError, load_sweep, run_key, sweep_from_dict
 
 __all__ = ["Point", "Sweep", "SweepFileError", "load_sweep", "run_key", "sweep_from_dict", "run_sweep",
-           "SweepResult", "MissingDependency", "summary_text"]
+           "SweepResult", "MissingDependency", "RayConnectionError", "summary_text"]

@@ -37,6 +37,28 @@ class MissingDependency(RuntimeError):
     pass
 
 
+class RayConnectionError(RuntimeError):
+    """--address names no reachable Ray head node."""
+
+
+def check_address(address: str, timeout_s: float = 5.0) -> None:
+    """For a HOST:PORT address (not `auto`, not `ray://`), fails fast when nothing listens there;
+    ray.init itself would keep retrying for minutes."""
+    import socket
+
+    if "://" in address or address in ("auto", "local"):
+        return
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        raise RayConnectionError(f"--address {address!r}: expected HOST:PORT (the head node's GCS port, "
+                                 f"6379 by default), ray://HOST:PORT or auto")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as e:
+        raise RayConnectionError(f"--address {address}: no Ray head node reachable there ({e}); start one with "
+                                 f"`ray start --head` or give the address it printed") from None
+
+
 def require_ray():
     """Imports ray (and pyarrow); raises MissingDependency with the install command."""
     try:
@@ -82,6 +104,7 @@ def _connect(ray, address: str | None, log) -> bool:
         return False
     kw = dict(include_dashboard=False, log_to_driver=False, configure_logging=True, logging_level="warning")
     if address:
+        check_address(address)
         log(f"joining the Ray cluster at {address} ...")
         ray.init(address=address, **kw)
     else:
@@ -89,6 +112,14 @@ def _connect(ray, address: str | None, log) -> bool:
         log(f"starting a local Ray instance on {n} CPU(s) (use --address to join a cluster) ...")
         ray.init(address="local", num_cpus=n, **kw)
     return True
+
+
+def _write_meta(out: Path, sweep: Sweep, n_runs: int) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "sweep.json", {"name": sweep.name, "sweep_file": str(sweep.source_path),
+                                           "base_scenario": sweep.base_path, "fingerprint": sweep.fingerprint,
+                                           "varied": sweep.varied, "seeds": list(sweep.seeds),
+                                           "runs": n_runs, "metrics": list(sweep.metrics)})
 
 
 def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | None = None,
@@ -115,11 +146,6 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                                              f"delete {out / 'runs'} to start over")])
     done = {p.run_id: old[p.run_id] for p in points if old.get(p.run_id, {}).get("status") == "finished"}
     todo = [p for p in points if p.run_id not in done]
-    out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out / "sweep.json", {"name": sweep.name, "sweep_file": str(sweep.source_path),
-                                           "base_scenario": sweep.base_path, "fingerprint": sweep.fingerprint,
-                                           "varied": sweep.varied, "seeds": list(sweep.seeds),
-                                           "runs": len(points), "metrics": list(sweep.metrics)})
     t0 = time.perf_counter()
     started = False
     new: dict[str, dict] = {}
@@ -129,7 +155,12 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
     try:
         if todo:
             started = _connect(ray, address, say)
-            cpus = float(ray.cluster_resources().get("CPU", 1))
+            cpus = float(ray.cluster_resources().get("CPU", 0))
+            if sweep.threads > cpus:
+                raise SweepFileError(sweep.source_path, [("set.simulation.threads", (
+                    f"each run reserves {sweep.threads} CPU(s), the Ray cluster has {cpus:g}; lower it"))])
+        _write_meta(out, sweep, len(points))
+        if todo:
             k = max_parallel or max(1, int(cpus // sweep.threads))
             say(f"sweep {sweep.name}: {len(points)} run(s), {len(done)} finished before (skipped), "
                 f"{len(todo)} to run, up to {k} at a time, {sweep.threads} CPU(s) each, "
