@@ -111,8 +111,8 @@ minutes of the timed sweep (scheduling, records, table and plot included; Ray st
 
 Load average at the start: {load0[0]:.2f} / {load0[1]:.2f} / {load0[2]:.2f}, at the end: {load1[0]:.2f} /
 {load1[1]:.2f} / {load1[2]:.2f} (1 / 5 / 15 min).{_load_note(load0, load1)} Ray runs its worker
-processes at niceness {r0['worker_niceness']} (its default, measured in a task), so they yield the CPUs to other processes.
-"""
+processes at niceness {r0['worker_niceness']} (its default, measured in a task), so they yield the
+CPUs to other processes.
 """
     write_section(DOC, SECTION, text)
 
