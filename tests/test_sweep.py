@@ -82,6 +82,9 @@ def test_sweep_file_errors_name_file_and_key(tmp_path):
         load_sweep(f2)
     msgs = dict(e.value.errors)
     assert "out of range" in msgs["grid.swarm.n_vehicles"] and "unknown key" in msgs["list.swarm.heatsinks"]
+    # the shipped sweep loads by name (12 runs: 3 sizes x heatsink or not x 2 seeds)
+    shipped = load_sweep("heatsink_vs_swarm_size")
+    assert len(shipped.points()) == 12 and shipped.varied == ["swarm.n_vehicles", "swarm.heatsink"]
     # CLI: exit 2, the message, nothing written
     out = tmp_path / "never"
     assert main(["sweep", str(f2), "--out", str(out)]) == 2

@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from ..recording import SUMMARY_KEYS
-from ..scenario import OVERRIDE_ALIASES, Scenario, ScenarioError, resolve_scenario_path, scenario_from_dict
+from ..scenario import OVERRIDE_ALIASES, PACKAGE_SCENARIOS, REPO_SCENARIOS, Scenario, ScenarioError, resolve_scenario_path, scenario_from_dict
 
 TOP_KEYS = ("name", "description", "scenario", "set", "grid", "list", "random", "seeds", "metrics", "plot",
             "retries", "keep_outputs")
@@ -288,14 +288,32 @@ def _origin(err_key: str, origins: dict[str, str]) -> str:
     return "scenario"
 
 
+def shipped_sweeps() -> list[str]:
+    return sorted({p.stem for d in (PACKAGE_SCENARIOS, REPO_SCENARIOS) for p in (d / "sweeps").glob("*.yaml")})
+
+
+def resolve_sweep_path(path_or_name: str | Path) -> Path:
+    """A path to an existing file, or a shipped sweep name (scenarios/sweeps/NAME.yaml)."""
+    p = Path(path_or_name)
+    if p.is_file() or p.parent != Path("."):
+        return p
+    stem = p.name[:-5] if p.name.endswith(".yaml") else p.name
+    for d in (PACKAGE_SCENARIOS, REPO_SCENARIOS):
+        if (d / "sweeps" / f"{stem}.yaml").is_file():
+            return d / "sweeps" / f"{stem}.yaml"
+    return p
+
+
 def load_sweep(path: str | Path) -> Sweep:
-    """Reads and validates a sweep file and every run's scenario; raises SweepFileError."""
-    path = Path(path)
+    """Reads and validates a sweep file (a path or a shipped sweep name) and every run's scenario;
+    raises SweepFileError."""
+    path = resolve_sweep_path(path)
     src = str(path)
     try:
         text = path.read_text()
     except OSError as e:
-        raise SweepFileError(src, [("", f"cannot read the sweep file: {e}")]) from None
+        raise SweepFileError(src, [("", f"cannot read the sweep file ({e.strerror}); give a path to a YAML file or "
+                                        f"a shipped sweep: {', '.join(shipped_sweeps()) or '(none found)'}")]) from None
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
