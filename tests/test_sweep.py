@@ -199,14 +199,15 @@ def test_interrupted_sweep_resumes_without_redoing(ray_local, tmp_path):
     assert np.isfinite([r["peak_case_temp_c"] for r in t]).all()
 
 
-def test_unreachable_address_fails_fast(tmp_path, capsys):
+def test_unreachable_address_fails_fast(tmp_path):
     import socket
     s = socket.socket()
     s.bind(("127.0.0.1", 0))
     port = s.getsockname()[1]
     s.close()                                       # nothing listens there now
     f = write_sweep(tmp_path / "s.yaml", grid={"swarm.heatsink": [False]})
-    t0 = time.time()
-    assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--address", f"127.0.0.1:{port}"]) == 2
-    assert time.time() - t0 < 30 and "no Ray head node reachable" in capsys.readouterr().err
+    t0 = time.time()   # a process of its own: this module's Ray instance is initialised in this one
+    p = subprocess.run([sys.executable, "-m", "fwmav_swarm.cli", "sweep", str(f), "--out", str(tmp_path / "o"),
+                        "--address", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and time.time() - t0 < 30 and "no Ray head node reachable" in p.stderr
     assert not (tmp_path / "o").exists()

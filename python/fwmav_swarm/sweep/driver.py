@@ -101,6 +101,9 @@ def _error_text(exc: BaseException) -> tuple[str, str]:
 def _connect(ray, address: str | None, log) -> bool:
     """Connects to Ray; True when this call started (and so must stop) it."""
     if ray.is_initialized():
+        if address:
+            raise RayConnectionError(f"address={address!r}: Ray is already initialised in this process; call "
+                                     f"ray.shutdown() first, or leave address=None to use that instance")
         return False
     kw = dict(include_dashboard=False, log_to_driver=False, configure_logging=True, logging_level="warning")
     if address:
