@@ -156,6 +156,9 @@ def main(argv=None) -> int:
         print(f"error: --out {out}: exists and is not a directory", file=sys.stderr)
         return 2
     started = False
+    if ray.is_initialized() and a.address:
+        print("error: --address: Ray is already initialised in this process", file=sys.stderr)
+        return 2
     if not ray.is_initialized():
         kw = dict(include_dashboard=False, log_to_driver=False, logging_level="warning")
         ray.init(address=a.address, **kw) if a.address else ray.init(address="local", num_cpus=os.cpu_count(), **kw)

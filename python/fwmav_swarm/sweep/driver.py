@@ -4,7 +4,8 @@
     result = run_sweep(load_sweep("my_sweep.yaml"), out_dir="sweeps/my_sweep")   # local Ray
     result = run_sweep(sweep, out_dir, address="ray://head:10001")                 # an existing cluster
 
-Connection: an already initialised Ray (`ray.init(...)` by the caller) is used as it is; otherwise
+Connection: an already initialised Ray (`ray.init(...)` by the caller) is used as it is (address must
+then be None); otherwise
 `address` joins a cluster, and without it a local Ray instance is started on this machine's cores
 (and shut down at the end). Each run is a task reserving `threads` CPUs (`set: {simulation.threads}`,
 default 1); at most `max_parallel` runs are in flight (default: as many as the cluster's CPUs hold).
