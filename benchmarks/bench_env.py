@@ -110,12 +110,13 @@ def measure(name: str, steps: int, warmup: int, profile: bool, log) -> dict:
 
 
 def table(results) -> str:
-    rows = ["| scenario | vehicles | env steps/s | agent-steps/s | real-time factor | engine ms/step | Python ms/step | engine share | engine calls/step |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    rows = ["| scenario | vehicles (alive at end) | env steps/s | agent-steps/s | real-time factor | engine ms/step | Python ms/step | engine share | engine calls/step | vehicle-substeps per call |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
-        rows.append(f"| {r['scenario']} | {r['n_vehicles']} | {r['env_steps_per_s']:.3g} | {r['agent_steps_per_s']:.3g} | "
+        per_call = r["n_vehicles"] * r["substeps_per_step"] / r["engine_calls_per_step"]
+        rows.append(f"| {r['scenario']} | {r['n_vehicles']} ({r['alive_at_end']}) | {r['env_steps_per_s']:.3g} | {r['agent_steps_per_s']:.3g} | "
                     f"{r['realtime_factor']:.3g} | {r['engine_ms_per_step']:.3g} | {r['python_ms_per_step']:.3g} | "
-                    f"{100 * r['engine_share']:.0f} % | {r['engine_calls_per_step']:.1f} |")
+                    f"{100 * r['engine_share']:.0f} % | {r['engine_calls_per_step']:.1f} | {per_call:.0f} |")
     return "\n".join(rows)
 
 
@@ -141,6 +142,9 @@ load average {load0[0]:.2f} / {load0[1]:.2f} / {load0[2]:.2f} at the start and {
 at the end (1 / 5 / 15 min; the machine is shared).
 
 {table(results)}
+
+The engine runs a call on both threads only from 2000 vehicle-substeps on (cpp/src/engine.cpp; waking
+the OpenMP team costs more below): calls of fewer vehicle-substeps (last column) run on one thread.
 """
     write_section(DOC, "env", text)
 
