@@ -6,8 +6,9 @@ self-contained file. Scene tree (world frame: x, y on the ground, z up, metres):
 
     /meshcat/fwmav/field                 the field (green plate, top at z = 0)
     /meshcat/fwmav/hives/h<k>            hive pads
-    /meshcat/fwmav/flowers/f<i>          one node per flower: stem and head (head coloured by species and state)
-    /meshcat/fwmav/vehicles/v<j>         one node per vehicle (its pose): body, dampers and two wing nodes
+    /meshcat/fwmav/flowers/f<i>          one node per flower: its head (coloured by species and state)
+    /meshcat/fwmav/stems                 every flower's stem, one mesh
+    /meshcat/fwmav/vehicles/v<j>         one node per vehicle (its pose): body with dampers, two wing nodes
     /meshcat/fwmav/vehicles/v<j>/v<j>_wl, v<j>_wr   the wings, at their hinges (flap and pitch rotation)
     /meshcat/fwmav/trails                one line-segments object with every vehicle's trail (optional)
 
@@ -19,6 +20,7 @@ per frame for the live view and one message for a whole playback, whatever the n
 """
 from __future__ import annotations
 
+import msgpack
 import numpy as np
 import umsgpack
 from meshcat import geometry as g
@@ -36,7 +38,7 @@ WING_OFFSET_M, WING_LENGTH_M, WING_CHORD_M = 0.035, 0.070, 0.0205
 DAMPER_SIDE_M, DAMPER_Z_M = 0.095, (0.065, -0.105)   # two crossed square plates, centred at these heights
 
 VEHICLE_RGB = (1.0, 0.45, 0.0)          # orange: body and dampers (unless coloured by case temperature)
-WING_RGB = (0.92, 0.96, 1.0)
+WING_RGB = (0.92, 0.96, 1.0)             # opaque: a transparent double-sided mesh costs two draw calls
 FIELD_RGB = (0.30, 0.55, 0.22)
 HIVE_RGB = (0.85, 0.65, 0.15)
 STEM_RGB = (0.15, 0.45, 0.10)
@@ -139,14 +141,14 @@ def flower_name(i: int) -> str:
 
 
 def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
-    """The objects of vehicle j (body, dampers, wings at their hinges), in the vehicle's body frame."""
+    """The objects of vehicle j in its body frame: body and dampers (one mesh, one draw call) and the
+    two wings at their hinges."""
     v = vehicle_name(j)
     p = f"{ROOT}/vehicles/{v}"
-    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes([(0, 0, 0)], [BODY_SIZE_M]), body_rgb))]
     s, t = DAMPER_SIDE_M, 0.0015
-    cen = [(0, 0, z) for z in DAMPER_Z_M for _ in (0, 1)]
-    siz = [(s, t, s), (t, s, s)] * len(DAMPER_Z_M)
-    cmds.append(set_object(f"{p}/dampers", _mesh(f"{v}_dampers", *_boxes(cen, siz), body_rgb)))
+    cen = [(0, 0, 0)] + [(0, 0, z) for z in DAMPER_Z_M for _ in (0, 1)]
+    siz = [BODY_SIZE_M] + [(s, t, s), (t, s, s)] * len(DAMPER_Z_M)
+    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes(cen, siz), body_rgb))]
     r0, r1, c = WING_OFFSET_M, WING_OFFSET_M + WING_LENGTH_M, WING_CHORD_M
     for side, sgn in (("wl", 1.0), ("wr", -1.0)):
         # wing frame at the hinge: span along +-y, chord down (-z) at zero flap and pitch; the
@@ -157,7 +159,7 @@ def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
         Fc = np.concatenate([np.array([[0, 1, 2], [0, 2, 3]]), spar_f + 4])
         wp = f"{p}/{v}_{side}"
         cmds.append(set_transform(wp, translation(HINGE_M[0], sgn * HINGE_M[1], HINGE_M[2])))
-        cmds.append(set_object(wp, _mesh(f"{v}_{side}_plate", V, Fc, WING_RGB, opacity=0.8)))
+        cmds.append(set_object(wp, _mesh(f"{v}_{side}_plate", V, Fc, WING_RGB)))
     return cmds
 
 
@@ -176,13 +178,14 @@ def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True) 
     rgb = flower_rgb(flowers.species, state0)
     for i in range(flowers.n):
         x, y, z = (float(a) for a in flowers.pos[i])
-        f = flower_name(i)
-        p = f"{ROOT}/flowers/{f}"
+        p = f"{ROOT}/flowers/{flower_name(i)}"
         cmds.append(set_transform(p, translation(x, y, 0.0)))
-        if z > 0:
-            stem = translation(0, 0, z / 2) @ rot_x
-            cmds.append(set_object(f"{p}/stem", _primitive(f"{f}_stem", g.Cylinder(z, 0.006), STEM_RGB, matrix=stem)))
         cmds.append(set_object(f"{p}/head", flower_head(i, rgb[i], z)))
+    if flowers.n:   # every stem in one mesh (one draw call)
+        P = np.asarray(flowers.pos, float)
+        cen = np.stack([P[:, 0], P[:, 1], P[:, 2] / 2], 1)
+        siz = np.stack([np.full(len(P), 0.01), np.full(len(P), 0.01), np.maximum(P[:, 2], 1e-3)], 1)
+        cmds.append(set_object(f"{ROOT}/stems", _mesh("stems", *_boxes(cen, siz), STEM_RGB)))
     for j in range(int(n_vehicles)):
         cmds += vehicle_commands(j)
     if camera:
@@ -196,11 +199,12 @@ def flower_head(i: int, rgb, height_m: float) -> dict:
 
 
 def camera_commands(X: float, Y: float) -> list[dict]:
-    """Orbit target at the field centre, camera south of it and above, seeing the whole field."""
+    """The field centred on meshcat's origin (the orbit controls turn about the origin), the camera
+    south of it and above, seeing the whole field."""
     L = max(X, Y)
-    return [set_transform("/Cameras/default", translation(X / 2, Y / 2, 0.0)),
+    return [set_transform(ROOT, translation(-X / 2, -Y / 2, 0.0)),
             # the camera node is in meshcat's y-up frame below /Cameras/default/rotated: (x, z, -y)
-            set_property("/Cameras/default/rotated/<object>", "position", [0.0, 0.55 * L, 0.85 * L]),
+            set_property("/Cameras/default/rotated/<object>", "position", [0.0, 0.6 * L, 0.75 * L]),
             set_property("/Cameras/default/rotated/<object>", "far", float(20 * L + 100))]
 
 
@@ -224,8 +228,11 @@ def wing_quats_xyzw(theta, phi) -> tuple[np.ndarray, np.ndarray]:
     return out[0], out[1]
 
 
-def _f32(a) -> umsgpack.Ext:
-    return umsgpack.Ext(0x17, np.ascontiguousarray(a, dtype=np.float32).tobytes())
+F32 = 0x17          # msgpack extension type of a Float32Array (msgpack-lite in the viewer, meshcat.geometry)
+
+
+def _f32(a) -> msgpack.ExtType:
+    return msgpack.ExtType(F32, np.ascontiguousarray(a, dtype=np.float32).tobytes())
 
 
 def track(name: str, kind: str, times, values, discrete: bool = False) -> dict:
@@ -248,23 +255,27 @@ def vehicle_tracks(times, pos, quat_wxyz, wing_times=None, theta=None, phi=None,
     """Tracks for vehicles: pos (T, N, 3) [m], quat (T, N, 4) w,x,y,z; wings theta, phi (Tw, N, 2) [rad]
     at wing_times; body_rgb (T, N, 3) colours of body and dampers (e.g. case temperature)."""
     pos = np.asarray(pos, float)
-    q = body_quat_xyzw(quat_wxyz)
     N = pos.shape[1]
-    idx = range(N) if vehicles is None else vehicles
-    out = []
-    wl = wr = None
+    idx = list(range(N)) if vehicles is None else list(vehicles)
+    # every quantity converted to Float32 once, (N, T * k) rows, then cut per vehicle (large swarms)
+    t_ext = _f32(times)
+    series = [("", ".position", "vector3", t_ext, pos), ("", ".quaternion", "quaternion", t_ext, body_quat_xyzw(quat_wxyz))]
     if theta is not None:
         wl, wr = wing_quats_xyzw(theta, phi)
+        w_ext = _f32(wing_times)
+        series += [("_wl", ".quaternion", "quaternion", w_ext, wl), ("_wr", ".quaternion", "quaternion", w_ext, wr)]
+    if body_rgb is not None:
+        series.append(("_body", ".material.color", "color", t_ext, body_rgb))
+    rows = []
+    for node, prop, kind, tx, arr in series:
+        a = np.ascontiguousarray(np.swapaxes(np.asarray(arr), 0, 1), dtype=np.float32)   # (N, T, k)
+        rows.append((node, prop, kind, tx, a.tobytes(), a[0].nbytes))
+    out = []
     for j in idx:
         v = vehicle_name(j)
-        out.append(track(f"{v}.position", "vector3", times, pos[:, j]))
-        out.append(track(f"{v}.quaternion", "quaternion", times, q[:, j]))
-        if wl is not None:
-            out.append(track(f"{v}_wl.quaternion", "quaternion", wing_times, wl[:, j]))
-            out.append(track(f"{v}_wr.quaternion", "quaternion", wing_times, wr[:, j]))
-        if body_rgb is not None:
-            out.append(track(f"{v}_body.material.color", "color", times, body_rgb[:, j]))
-            out.append(track(f"{v}_dampers.material.color", "color", times, body_rgb[:, j]))
+        for node, prop, kind, tx, buf, step in rows:
+            out.append({"name": f"{v}{node}{prop}", "type": kind, "times": tx,
+                        "values": msgpack.ExtType(F32, buf[j * step:(j + 1) * step])})
     return out
 
 
@@ -291,8 +302,16 @@ def trail_object(paths: list[np.ndarray], rgb=TRAIL_RGB) -> dict:
     return obj
 
 
+def _ext(obj):
+    if isinstance(obj, umsgpack.Ext):          # meshcat's geometry and our Float32 arrays
+        return msgpack.ExtType(obj.type, obj.data)
+    raise TypeError(f"cannot pack {type(obj).__name__} for meshcat")
+
+
 def pack(cmd: dict) -> bytes:
-    return umsgpack.packb(cmd)
+    """msgpack bytes of a command (the C msgpack packer; meshcat's own is umsgpack, pure Python,
+    ~10x slower for the thousands of tracks of a large swarm)."""
+    return msgpack.packb(cmd, default=_ext)
 
 
 __all__ = ["ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",
