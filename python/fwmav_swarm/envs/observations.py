@@ -150,4 +150,5 @@ class ObservationBuilder:
                               (swarm.T_case - self.ambient) / self.t_range, swarm.current * CURRENT_SCALE,
                               task.load / self.capacity, alive[:, None].astype(float)], axis=1)
         fl = np.concatenate([task.flower_pollinated.astype(float), task.flower_pollen / self.flower_capacity])
-        return np.concatenate([veh.ravel(), fl, [time_frac]]).astype(np.float32)
+        # a diverged vehicle's engine state may be non-finite: zeros there (its alive flag is 0)
+        return np.nan_to_num(np.concatenate([veh.ravel(), fl, [time_frac]]), nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
