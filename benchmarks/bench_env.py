@@ -10,7 +10,7 @@ and large_field.
 Set-up: `parallel_env(scenario)`, waypoint actions that hold every vehicle 1 m above its start spot
 (so the whole swarm flies, as it does during training), `--warmup` steps (take-off) untimed, then
 `--steps` timed `env.step` calls. One environment step = one control period (a wing beat, 217
-substeps of 0.2 ms) for every vehicle. engine share = wall time inside `Swarm.step` (the batched C++
+substeps of 0.2 ms) for every vehicle. engine share = wall time inside `Swarm.step_sampled` (the one batched C++
 call, `PeriodStepper.engine_s`) / wall time of `env.step`; Python overhead per step = the rest
 (actions -> commands, controller, sensing, task model, observations, dicts). The calibration (once
 per vehicle set, kept in build/bench-env/ between runs) is done before timing.
@@ -131,8 +131,8 @@ Set-up: `fwmav_swarm.envs.pollination_v0.parallel_env(scenario)` in waypoint mod
 told to hold 1 m above its start spot (the whole swarm in flight), {results[0]['steps']} timed
 `env.step` calls after an untimed take-off. One step = one control period (one 23 Hz wing beat,
 {results[0]['substeps_per_step']} engine substeps) for every vehicle; the engine runs all vehicles in
-each batched call (one call per stretch between 120 Hz motion-capture frames, hence the
-calls per step). *Engine share* = time inside `Swarm.step` ÷ time in `env.step`; *Python ms/step*
+one batched call per step (`Swarm.step_sampled`, the 120 Hz motion-capture frames taken from its
+snapshots). *Engine share* = time inside `Swarm.step_sampled` ÷ time in `env.step`; *Python ms/step*
 = the rest: actions to commands, the PID controllers, sensing, the task model, the observations
 (K nearest flowers and vehicles) and the per-agent dicts, all vectorised over agents. The
 calibration (once per vehicle set, cached in build/bench-env/) is not timed.

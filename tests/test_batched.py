@@ -58,3 +58,54 @@ def test_vehicle_variation_is_seeded_and_spread():
     # spread of friction follows the unloaded-current spread (8.1 / 63.7 ~ 13 %, plus the gearbox)
     rel = bm_a.std() / bm_a.mean()
     assert 0.08 < rel < 0.35, rel
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_step_sampled_snapshots_equal_split_stepping(threads):
+    """One engine call with snapshots gives exactly the states that splitting the call gives (current
+    loop on, a vehicle that diverges mid-call freezes in both)."""
+    a, b = make_batch(threads), make_batch(threads)
+    for s in (a, b):
+        s.reset(positions=np.tile([0.0, 0.0, 1.0], (s.n, 1)))
+        s.set_drive(*drive(s, None), freq=23.0, current_loop=True)
+    at = [1, 37, 37, 100, 216, 217]
+    snaps = a.step_sampled(217, at)
+    assert len(snaps) == len(at) and snaps.raw.shape[1] == a.n
+    done = 0
+    for j, k in enumerate(at):
+        b.step(k - done)
+        done = k
+        for name in ("time", "pos", "quat", "omega", "theta", "phi", "T_case", "current"):
+            assert np.array_equal(getattr(snaps, name)[j], getattr(b, name)), (j, name)
+    for name in ("pos", "quat", "vel", "theta", "current", "lc_force"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_step_sampled_rejects_bad_substep_lists():
+    s = make_batch(1)
+    for bad in ([0], [5, 3], [218], [1.5]):
+        with pytest.raises(ValueError, match="at: expected ascending substep counts"):
+            s.step_sampled(217, bad)
+    assert len(s.step_sampled(3, [])) == 0
+
+
+def test_one_engine_call_per_control_period():
+    """The runner's and the environment's period core (runner.PeriodStepper) advances all vehicles
+    in one engine call per control period, with every 120 Hz mocap frame still taken."""
+    from fwmav_swarm.runner import PeriodStepper, calibrate
+    from fwmav_swarm.scenario import load_scenario
+
+    scn = load_scenario("hover", {"duration": 1.0})
+    vehicle = scn.load_vehicle()
+    st = PeriodStepper(scn, vehicle, calibrate(scn, vehicle, None, False, lambda m: None))
+    times = []
+    sample_state = st.sensors.sample_state
+    st.sensors.sample_state = lambda t, *a: (times.append(t), sample_state(t, *a))
+    st.prime()
+    for _ in range(23):
+        st.advance(*st.ctl.update(st.measure()))
+    assert st.engine_calls == 23
+    # one simulated second: frames at 0, 1/120, ..., each at the first substep at or after its time
+    dt = st.dt
+    expected = [np.ceil(k / 120.0 / dt - 1e-9) * dt for k in range(120)]
+    assert np.allclose(times, expected, atol=1e-12)

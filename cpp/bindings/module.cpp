@@ -57,6 +57,17 @@ PYBIND11_MODULE(_engine, m) {
   ev["winding_limit"] = (int)kEvWindingLimit; ev["ground_contact"] = (int)kEvGroundContact;
   ev["landed"] = (int)kEvLanded; ev["crashed"] = (int)kEvCrashed; ev["stopper_hit"] = (int)kEvStopperHit;
   m.attr("EVENT_BITS") = ev;
+  py::dict sf;
+  sf["time"] = py::make_tuple((int)Engine::kSnapTime, 1);
+  sf["pos"] = py::make_tuple((int)Engine::kSnapPos, 3);
+  sf["quat"] = py::make_tuple((int)Engine::kSnapQuat, 4);
+  sf["omega"] = py::make_tuple((int)Engine::kSnapOmega, 3);
+  sf["theta"] = py::make_tuple((int)Engine::kSnapTheta, 2);
+  sf["phi"] = py::make_tuple((int)Engine::kSnapPhi, 2);
+  sf["T_case"] = py::make_tuple((int)Engine::kSnapTc, 2);
+  sf["current"] = py::make_tuple((int)Engine::kSnapCurrent, 2);
+  m.attr("SNAP_FIELDS") = sf;   // name -> (first column, width) of step_sampled's snapshots
+  m.attr("SNAP_WIDTH") = (int)Engine::kSnapWidth;
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"));
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"));
@@ -99,6 +110,17 @@ PYBIND11_MODULE(_engine, m) {
              py::gil_scoped_release nogil;
              e.step(k, threads);
            }, py::arg("k"), py::arg("threads") = 0)
+      .def("step_sampled", [](Engine& e, int k, std::vector<int> at, int threads) {
+             py::array_t<double> snap({(py::ssize_t)at.size(), (py::ssize_t)e.size(), (py::ssize_t)Engine::kSnapWidth});
+             double* buf = snap.mutable_data();
+             {
+               py::gil_scoped_release nogil;
+               e.step_sampled(k, at, threads, buf);
+             }
+             return snap;
+           }, py::arg("k"), py::arg("at"), py::arg("threads") = 0,
+           "step(k) with a snapshot (time, pos, quat, omega, theta, phi, T_case, current; SNAP_FIELDS) "
+           "of every vehicle after each substep count in `at`: returns (len(at), N, SNAP_WIDTH)")
       .def("compute_outputs", [](Engine& e, int threads) {
              py::gil_scoped_release nogil;
              e.compute_outputs(threads);

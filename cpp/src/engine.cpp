@@ -146,8 +146,30 @@ struct Acc {
 };
 }  // namespace
 
-void Engine::step_vehicle(int i, int k) {
-  if (!active[i]) return;
+void Engine::write_snapshot(int i, double t, const double* x, const double cur[2], double* row) const {
+  (void)i;
+  row[kSnapTime] = t;
+  for (int j = 0; j < 3; ++j) row[kSnapPos + j] = x[sx::kPos + j];
+  for (int j = 0; j < 4; ++j) row[kSnapQuat + j] = x[sx::kQuat + j];
+  for (int j = 0; j < 3; ++j) row[kSnapOmega + j] = x[sx::kOmega + j];
+  for (int m = 0; m < 2; ++m) {
+    row[kSnapTheta + m] = x[sx::kTheta + m];
+    row[kSnapPhi + m] = x[sx::kPhi + m];
+    row[kSnapTc + m] = x[sx::kTc + m];
+    row[kSnapCurrent + m] = cur[m];
+  }
+}
+
+void Engine::step_vehicle(int i, int k, const int* at, int n_at, double* snap) {
+  int next_at = 0;  // index of the next snapshot to write
+  const auto snap_row = [&](int j) { return snap + ((long)j * n_ + i) * kSnapWidth; };
+  const auto fill_frozen = [&]() {  // remaining snapshots of an inactive vehicle: its frozen state
+    if (next_at >= n_at) return;
+    double xf[sx::kN];
+    gather(i, xf);
+    for (; next_at < n_at; ++next_at) write_snapshot(i, time[i], xf, &current[2 * i], snap_row(next_at));
+  };
+  if (!active[i]) { fill_frozen(); return; }
   const VehicleParams& p = params_[i];
   Drive d = drive_[i];
   const bool current_loop = d.raw == 2;
@@ -234,9 +256,21 @@ void Engine::step_vehicle(int i, int k) {
       }
     }
     t += h;
+    if (next_at < n_at && s + 1 == at[next_at]) {  // snapshot after this substep
+      Outputs os;
+      double dxs[sx::kN];
+      derivative(p, d, t, x, trev, dxs, os);
+      for (; next_at < n_at && at[next_at] == s + 1; ++next_at) write_snapshot(i, t, x, os.current, snap_row(next_at));
+    }
   }
   scatter(i, x);
   time[i] = t;
+  if (next_at < n_at) {  // diverged during the call: the restored state for the remaining snapshots
+    Outputs os;
+    double dxs[sx::kN];
+    derivative(p, d, t, x, trev, dxs, os);
+    for (; next_at < n_at; ++next_at) write_snapshot(i, t, x, os.current, snap_row(next_at));
+  }
   for (int j = 0; j < 3; ++j) { acc_lc_force[3 * i + j] += acc.lcf[j]; acc_lc_torque[3 * i + j] += acc.lct[j]; }
   for (int j = 0; j < 6; ++j) acc_wing_force[6 * i + j] += acc.wf[j];
   for (int m = 0; m < 2; ++m) {
@@ -285,6 +319,22 @@ void Engine::step(int k, int n_threads) {
   const bool parallel = nt > 1 && (long)n_ * (long)k >= 2000;
 #pragma omp parallel for schedule(static) num_threads(nt) if (parallel)
   for (int i = 0; i < n_; ++i) step_vehicle(i, k);
+  (void)nt;
+  compute_outputs(n_threads);
+}
+
+void Engine::step_sampled(int k, const std::vector<int>& at, int n_threads, double* snap) {
+  if (k < 0) throw std::invalid_argument("number of substeps must be >= 0");
+  for (std::size_t j = 0; j < at.size(); ++j) {
+    if (at[j] < 1 || at[j] > k) throw std::invalid_argument("snapshot substeps must lie in 1..k");
+    if (j > 0 && at[j] < at[j - 1]) throw std::invalid_argument("snapshot substeps must be ascending");
+  }
+  if (!at.empty() && snap == nullptr) throw std::invalid_argument("no snapshot buffer");
+  const int nt = resolve_threads(n_threads);
+  const bool parallel = nt > 1 && (long)n_ * (long)k >= 2000;
+  const int n_at = static_cast<int>(at.size());
+#pragma omp parallel for schedule(static) num_threads(nt) if (parallel)
+  for (int i = 0; i < n_; ++i) step_vehicle(i, k, at.data(), n_at, snap);
   (void)nt;
   compute_outputs(n_threads);
 }

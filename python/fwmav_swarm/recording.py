@@ -229,16 +229,27 @@ class Recorder:
     def sample_wings(self, t: float, swarm) -> None:
         """One wing sample (flap and pitch angles of every vehicle) at simulated time t [s]; sets
         next_wing_s to the following sample time. Ignored when the recorder keeps no wing samples."""
+        self.sample_wing_angles(t, swarm.theta, swarm.phi)
+
+    def next_wing_time(self, t: float) -> float:
+        """The wing sample time that follows a sample taken at t [s] (inf without wing samples)."""
+        if self.wing_rate_hz <= 0:
+            return np.inf
+        period = 1.0 / self.wing_rate_hz
+        return (math.floor(t / period + 1e-6) + 1) * period
+
+    def sample_wing_angles(self, t: float, theta, phi) -> None:
+        """As sample_wings, from (N, 2) flap and pitch angle arrays [rad] (e.g. a Swarm.step_sampled
+        snapshot)."""
         if self.wing_rate_hz <= 0:
             return
         if self._closed:
             raise RuntimeError("recorder is closed")
         try:
-            self._wbuf.append((float(t), np.array(swarm.theta, np.float32).reshape(self.n, 2),
-                               np.array(swarm.phi, np.float32).reshape(self.n, 2)))
+            self._wbuf.append((float(t), np.array(theta, np.float32).reshape(self.n, 2),
+                               np.array(phi, np.float32).reshape(self.n, 2)))
             self.wing_samples += 1
-            period = 1.0 / self.wing_rate_hz
-            self.next_wing_s = (math.floor(t / period + 1e-6) + 1) * period
+            self.next_wing_s = self.next_wing_time(t)
             if len(self._wbuf) >= 4 * self._chunk:
                 self._flush_wings()
         except BaseException:

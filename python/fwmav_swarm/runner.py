@@ -177,29 +177,48 @@ class PeriodStepper:
         return self.sensors.read(t)
 
     def advance(self, vpp, vb, rec=None):
-        """Drives every vehicle with (V_pp, V_b) for one control period; returns the task's StepResult.
-        rec: an optional recording.Recorder whose wing samples (for slowed playback) are taken at its
-        `next_wing_s` times (the engine calls are split there)."""
+        """Drives every vehicle with (V_pp, V_b) for one control period in ONE engine call
+        (Swarm.step_sampled); returns the task's StepResult. The motion-capture frames that fall inside
+        the period, and the wing samples of `rec` (an optional recording.Recorder, at its
+        `next_wing_s` times, for slowed playback), are taken from the call's snapshots at the substeps
+        where splitting the call would have taken them."""
         swarm, dt = self.swarm, self.dt
         swarm.set_drive(vpp=vpp, vb=vb)
         swarm.reset_accumulators()
         p_start = swarm.pos.copy()
-        end = self.k_sub + self.substeps
-        k_sub = self.k_sub
-        while k_sub < end:
-            if k_sub * dt >= self.next_frame - 1e-12:
-                self.sensors.sample(swarm)
-                self.next_frame += self.frame_dt
-            k_next = min(end, max(k_sub + 1, int(np.ceil(self.next_frame / dt - 1e-9))))
-            if rec is not None and rec.next_wing_s < np.inf:   # wing samples for slowed playback
-                k_next = min(k_next, max(k_sub + 1, int(np.ceil(rec.next_wing_s / dt - 1e-9))))
-            te = time.perf_counter()
-            swarm.step(k_next - k_sub)
-            self.engine_s += time.perf_counter() - te
-            self.engine_calls += 1
-            k_sub = k_next
-            if rec is not None and k_sub * dt >= rec.next_wing_s - 1e-12:
-                rec.sample_wings(k_sub * dt, swarm)
+        k0, end = self.k_sub, self.k_sub + self.substeps
+        # mocap frames: at the first substep boundary at or after each frame time
+        if k0 * dt >= self.next_frame - 1e-12:          # due now: the state before the call
+            self.sensors.sample(swarm)
+            self.next_frame += self.frame_dt
+        frames = []
+        while True:
+            kf = max(k0 + 1, int(np.ceil(self.next_frame / dt - 1e-9)))
+            if kf >= end:                                # due at the period's end: taken at the next start
+                break
+            frames.append(kf)
+            self.next_frame += self.frame_dt
+        wings = []
+        if rec is not None and rec.next_wing_s < np.inf:
+            tw = rec.next_wing_s
+            while True:
+                kw = max(k0 + 1, int(np.ceil(tw / dt - 1e-9)))
+                if kw > end:
+                    break
+                wings.append(kw)
+                tw = rec.next_wing_time(kw * dt)
+        at = sorted(set(frames) | set(wings))
+        te = time.perf_counter()
+        snaps = swarm.step_sampled(self.substeps, [k - k0 for k in at])
+        self.engine_s += time.perf_counter() - te
+        self.engine_calls += 1
+        row = {k: j for j, k in enumerate(at)}
+        for kf in frames:
+            self.sensors.sample_snapshot(snaps, row[kf])
+        for kw in wings:
+            j = row[kw]
+            rec.sample_wing_angles(kw * dt, snaps.theta[j], snaps.phi[j])
+        k_sub = end
         self.k_sub = k_sub
         self.k += 1
         # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's

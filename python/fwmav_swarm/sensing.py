@@ -89,10 +89,20 @@ class Sensors:
 
     def sample(self, swarm) -> None:
         """Takes one mocap frame of the true state now (and the electronics' readings)."""
-        t = float(swarm.time.max())
+        self.sample_state(float(swarm.time.max()), swarm.pos, swarm.quat, swarm.omega, swarm.T_case, swarm.current)
+
+    def sample_snapshot(self, snaps, j: int) -> None:
+        """Takes the mocap frame from snapshot j of a Swarm.step_sampled call (same as sample() would
+        have taken at that substep)."""
+        self.sample_state(float(snaps.time[j].max()), snaps.pos[j], snaps.quat[j], snaps.omega[j], snaps.T_case[j],
+                          snaps.current[j])
+
+    def sample_state(self, t: float, pos, quat, omega, T_case, current) -> None:
+        """One mocap frame at time t [s] from true (N, ...) arrays: pos [m], quat (w, x, y, z), omega
+        [rad/s, body], T_case [°C], current [A]."""
         c = self.mocap
-        pos = swarm.pos + self.rng.normal(0.0, c.pos_noise, (self.n, 3))
-        q = _qmul(swarm.quat, _small_rotation_quat(self.rng.normal(0.0, c.att_noise, (self.n, 3))))
+        pos = pos + self.rng.normal(0.0, c.pos_noise, (self.n, 3))
+        q = _qmul(quat, _small_rotation_quat(self.rng.normal(0.0, c.att_noise, (self.n, 3))))
         e = euler_zyx(q)
         if self._last_yaw is not None:  # unwrap yaw so that fits and differences are continuous
             d = e[:, 2] + self._yaw_offset - self._last_yaw
@@ -104,9 +114,9 @@ class Sensors:
         while self.frames and self.frames[0][0] < t - keep:
             self.frames.popleft()
         if self.imu.enabled:
-            self._gyro = swarm.omega + self._bias + self.rng.normal(0.0, self.imu.gyro_noise, (self.n, 3))
-        self._T_case = swarm.T_case.copy()
-        self._current = swarm.current.copy()
+            self._gyro = omega + self._bias + self.rng.normal(0.0, self.imu.gyro_noise, (self.n, 3))
+        self._T_case = np.array(T_case, dtype=float)
+        self._current = np.array(current, dtype=float)
 
     def read(self, t: float) -> Measurement:
         """Delivered frames (taken at least `latency` before t), fitted over `fit_window`: a straight

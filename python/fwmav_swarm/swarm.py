@@ -8,6 +8,8 @@
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from . import _engine
@@ -16,6 +18,20 @@ from .vehicle import Vehicle
 
 DEFAULT_DT = 2.0e-4  # [s]: 217 substeps per 23 Hz wing beat; chosen by tests/test_energy.py and tests/test_timestep.py
 EVENT_BITS: dict[str, int] = dict(_engine.EVENT_BITS)
+
+
+class Snapshots:
+    """Snapshots returned by Swarm.step_sampled: `raw` is (K, N, SNAP_WIDTH); the named fields are views
+    into it: time (K, N) [s], pos (K, N, 3) [m], quat (K, N, 4), omega (K, N, 3) [rad/s, body],
+    theta, phi (K, N, 2) [rad], T_case (K, N, 2) [°C], current (K, N, 2) [A]."""
+
+    def __init__(self, raw: np.ndarray):
+        self.raw = raw
+        for name, (c, w) in _engine.SNAP_FIELDS.items():
+            setattr(self, name, raw[:, :, c] if w == 1 else raw[:, :, c:c + w])
+
+    def __len__(self) -> int:
+        return self.raw.shape[0]
 
 
 def _array(name: str, value, shape: tuple[int, ...], lo: float = -np.inf, hi: float = np.inf,
@@ -44,10 +60,12 @@ class Swarm:
     speed from the spreads of sec. 3.2.1; dt: substep [s]; threads: 0 = all cores.
     """
 
-    def __init__(self, vehicles: Vehicle | list[Vehicle], n: int | None = None, mode: str = "free",
+    def __init__(self, vehicles: Vehicle | list[Vehicle] | str | os.PathLike, n: int | None = None, mode: str = "free",
                  wing_model: str = "plate", proof_mass_inertia: float = 0.0, dt: float = DEFAULT_DT,
                  threads: int = 0, variation_seed: int | None = None, params: list | None = None):
         if params is None:
+            if isinstance(vehicles, (str, os.PathLike)):  # a shipped vehicle name or a YAML path
+                vehicles = Vehicle.load(vehicles)
             if isinstance(vehicles, Vehicle):
                 if n is None:
                     n = 1
@@ -123,6 +141,20 @@ class Swarm:
         if not isinstance(k, (int, np.integer)) or k < 0:
             raise ValueError(f"k: expected a non-negative integer number of substeps, got {k!r}")
         self._e.step(int(k), self.threads)
+
+    def step_sampled(self, k: int, at) -> "Snapshots":
+        """Advances like step(k) in ONE engine call and returns snapshots of every vehicle after each
+        substep count in `at` (ascending integers in 1..k): time, pos, quat, omega, theta, phi,
+        T_case, current, as (len(at), N, ...) arrays (see Snapshots). For sensor frames and wing
+        samples inside a control period without splitting the call."""
+        if not isinstance(k, (int, np.integer)) or k < 0:
+            raise ValueError(f"k: expected a non-negative integer number of substeps, got {k!r}")
+        raw = np.asarray(at).ravel()
+        a = raw.astype(np.int64) if raw.dtype.kind in "iuf" else np.zeros(0, np.int64)
+        if (raw.size and (raw.dtype.kind not in "iuf" or np.any(a != raw))) or (
+                a.size and (a.min() < 1 or a.max() > k or np.any(np.diff(a) < 0))):
+            raise ValueError(f"at: expected ascending substep counts in 1..{k}, got {a.tolist()}")
+        return Snapshots(self._e.step_sampled(int(k), a.astype(int).tolist(), self.threads))
 
     def reset(self, positions=None, indices=None) -> None:
         """Puts vehicles back at rest, upright, at `positions` (M, 3) [m]."""

@@ -19,6 +19,13 @@ class Engine {
 
   // Advances every active vehicle by k substeps of dt using n_threads threads (0 = all cores).
   void step(int k, int n_threads);
+  // As step(), and after each substep count listed in `at` (ascending, each in 1..k) writes a
+  // snapshot of every vehicle into `snap`, (at.size(), N, kSnapWidth) row-major, fields in the
+  // order of SnapField. Lets a caller take sensor frames inside one long call instead of
+  // splitting it. A vehicle that is (or becomes) inactive repeats its frozen state.
+  enum SnapField { kSnapTime = 0, kSnapPos = 1, kSnapQuat = 4, kSnapOmega = 8, kSnapTheta = 11,
+                   kSnapPhi = 13, kSnapTc = 15, kSnapCurrent = 17, kSnapWidth = 19 };
+  void step_sampled(int k, const std::vector<int>& at, int n_threads, double* snap);
   // Recomputes the instantaneous outputs at the current state (done at the end of step()).
   void compute_outputs(int n_threads);
   void reset_accumulators();
@@ -66,7 +73,8 @@ class Engine {
  private:
   void gather(int i, double* x) const;
   void scatter(int i, const double* x);
-  void step_vehicle(int i, int k);
+  void step_vehicle(int i, int k, const int* at = nullptr, int n_at = 0, double* snap = nullptr);
+  void write_snapshot(int i, double t, const double* x, const double cur[2], double* row) const;
   void outputs_vehicle(int i);
 
   int n_;

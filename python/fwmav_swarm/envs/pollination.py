@@ -2,8 +2,8 @@
 
 One `step` is one control period (`Scenario.control_dt`, one wing beat by default) for every agent:
 actions -> drive commands for all agents at once (`actions.ActionMapper`), then
-`runner.PeriodStepper.advance` (the same per-period core as `fwmav-swarm run`: batched engine calls
-over all vehicles, mocap frames in between, the task model on the stroke-averaged velocity), then
+`runner.PeriodStepper.advance` (the same per-period core as `fwmav-swarm run`: one batched engine call
+over all vehicles, mocap frames from its snapshots, the task model on the stroke-averaged velocity), then
 observations from the sensed state (`observations.ObservationBuilder`). Nothing loops over agents
 except building the per-agent dicts.
 """
