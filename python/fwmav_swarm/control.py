@@ -274,8 +274,8 @@ def hold_and_release(swarm: Swarm, calib: Calibration, positions, spinup: float 
 def fly(swarm: Swarm, controller: Controller, seconds: float, sensors: Sensors | None = None,
         on_tick=None, log: FlightLog | None = None, progress: bool = False) -> FlightLog:
     """Steps the engine for `seconds`, taking a mocap frame every 1/rate s and updating the controller
-    once per wing beat (1/f, f from the calibration). Between events the engine runs in chunks of
-    substeps with the GIL released. on_tick(t, swarm, controller): called before every control update
+    once per wing beat (1/f, f from the calibration). The engine runs one call (GIL released) per
+    control period, the mocap frames inside it taken from its snapshots (Swarm.step_sampled). on_tick(t, swarm, controller): called before every control update
     (for gusts, scripted events). Returns the log (one row per control update)."""
     sensors = sensors or Sensors(swarm.n)
     log = log or FlightLog()
@@ -312,12 +312,21 @@ def fly(swarm: Swarm, controller: Controller, seconds: float, sensors: Sensors |
             log.T_case.append(swarm.T_case.copy())
             log.events.append(swarm.events.copy())
             log.phase.append(controller.phase.copy())
-        k_next = int(np.ceil(min(next_frame, next_ctrl) / dt - 1e-9))
-        steps = max(1, min(k_next, n_total) - k)
-        swarm.step(steps)
-        k += steps
+        # one engine call up to the next control update; the mocap frames inside it from its snapshots
+        k_end = min(n_total, max(k + 1, int(np.ceil(next_ctrl / dt - 1e-9))))
+        frames = []
+        while True:
+            kf = max(k + 1, int(np.ceil(next_frame / dt - 1e-9)))
+            if kf >= k_end:
+                break
+            frames.append(kf - k)
+            next_frame += 1.0 / sensors.mocap.rate
+        snaps = swarm.step_sampled(k_end - k, frames)
+        for j in range(len(frames)):
+            sensors.sample_snapshot(snaps, j)
         if bar is not None:
-            bar.update(steps)
+            bar.update(k_end - k)
+        k = k_end
     if bar is not None:
         bar.close()
     return log
