@@ -1,0 +1,266 @@
+"""Measured data: a table of time series from a bench or flight experiment (docs/measured-data.md).
+
+A data set is a CSV file `NAME.csv` with a metadata YAML `NAME.yaml` beside it:
+
+    time [s],drive_vpp_left [V],drive_vb_left [V],drive_freq_left [Hz],current_left [mA],...
+    0.000,2.77,2.5,23.0,0.0,...
+
+Every column header names its unit in brackets (or the metadata's `units:` mapping does). The
+metadata names the experiment kind and the vehicle parameter file the data are compared against.
+Only `time` and the commanded drive of at least one motor are required; every other channel may be
+missing. Values are converted to SI on load (temperatures stay in °C, like the vehicle files).
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .units import to_si
+
+FORMAT_VERSION = 1
+EXPERIMENT_KINDS = ("bench", "proof_mass", "thermal", "hover")
+
+# column -> (SI unit, description)
+_SIDES = ("left", "right")
+COLUMNS: dict[str, tuple[str, str]] = {"time": ("s", "time since the start of the record")}
+for _s in _SIDES:
+    COLUMNS.update({
+        f"drive_vpp_{_s}": ("V", f"commanded driver input, peak-to-peak, {_s} motor (u = vpp/2 sin(2 pi f t + phase) + vb, 0-5 V)"),
+        f"drive_vb_{_s}": ("V", f"commanded driver input offset, {_s} motor (2.5 V = zero voltage)"),
+        f"drive_freq_{_s}": ("Hz", f"commanded drive frequency, {_s} motor"),
+        f"drive_phase_{_s}": ("rad", f"commanded drive phase, {_s} motor (optional, 0 if absent)"),
+        f"voltage_{_s}": ("V", f"motor terminal voltage, {_s}"),
+        f"current_{_s}": ("A", f"motor current, {_s}"),
+        f"theta_{_s}": ("rad", f"flap angle, {_s} wing (positive forward)"),
+        f"phi_{_s}": ("rad", f"wing pitch angle, {_s} wing"),
+        f"T_case_{_s}": ("degC", f"motor case temperature, {_s}"),
+    })
+for _a in "xyz":
+    COLUMNS[f"force_{_a}"] = ("N", f"load-cell force, body {_a} (tared)")
+for _a in "xyz":
+    COLUMNS[f"torque_{_a}"] = ("N*m", f"load-cell torque about the CoM, body {_a} (tared)")
+for _a in "xyz":
+    COLUMNS[f"pos_{_a}"] = ("m", f"position of the body CoM, world {_a}")
+for _a in ("roll", "pitch", "yaw"):
+    COLUMNS[_a] = ("rad", f"body {_a} (Z-Y-X Euler angles, eq. 6.4)")
+
+DRIVE_FIELDS = ("vpp", "vb", "freq", "phase")
+INPUT_COLUMNS = tuple(f"drive_{f}_{s}" for s in _SIDES for f in DRIVE_FIELDS)
+CHANNELS = tuple(c for c in COLUMNS if c != "time" and c not in INPUT_COLUMNS)
+
+# extra unit spellings for measured channels (vehicle-file units are in units.py)
+_EXTRA_UNITS = {"n*m": 1.0, "nm": 1.0, "mn*m": 1e-3, "n*mm": 1e-3, "mn*mm": 1e-6, "mv": 1e-3, "khz": 1e3}
+
+
+class MeasuredDataError(ValueError):
+    """A measured-data file is missing, malformed or holds a value of the wrong form."""
+
+
+def _si_factor(unit: str, where: str) -> float:
+    key = unit.strip().lower().replace(" ", "")
+    if key in _EXTRA_UNITS:
+        return _EXTRA_UNITS[key]
+    try:
+        return float(to_si(1.0, unit, where))
+    except ValueError as e:
+        raise MeasuredDataError(str(e)) from None
+
+
+def _dimension(unit: str) -> str:
+    """Coarse dimension of a unit string, to catch e.g. a current column given in volts."""
+    key = unit.strip().lower().replace(" ", "")
+    groups = {"s": {"s", "ms"}, "V": {"v", "mv"}, "A": {"a", "ma"}, "Hz": {"hz", "khz"}, "rad": {"rad", "deg"},
+              "N": {"n", "mn"}, "N*m": {"n*m", "nm", "mn*m", "n*mm", "mn*mm"}, "degC": {"degc"},
+              "m": {"m", "mm", "cm"}}
+    for dim, keys in groups.items():
+        if key in keys:
+            return dim
+    return "?"
+
+
+@dataclass
+class MeasuredData:
+    """One experiment: SI columns (time [s] first) and its metadata.
+
+    columns: name -> (n,) float array in SI (see COLUMNS); kind: experiment kind; vehicle: the
+    vehicle file the data are compared against; meta: the rest of the metadata (free form);
+    path: where the data were read from."""
+
+    columns: dict[str, np.ndarray]
+    kind: str
+    vehicle: str = "baseline"
+    meta: dict = field(default_factory=dict)
+    path: str = ""
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.columns["time"]
+
+    @property
+    def channels(self) -> list[str]:
+        """Measured output channels present (inputs and time excluded), in COLUMNS order."""
+        return [c for c in CHANNELS if c in self.columns]
+
+    def drive(self, side: str) -> dict[str, np.ndarray] | None:
+        """Commanded drive of one motor, {vpp, vb, freq, phase} arrays, or None if not recorded."""
+        if f"drive_vpp_{side}" not in self.columns:
+            return None
+        n = self.time.size
+        return {f: self.columns.get(f"drive_{f}_{side}", np.zeros(n) if f != "vb" else np.full(n, 2.5))
+                for f in DRIVE_FIELDS}
+
+
+# ---------------------------------------------------------------------------- paths
+def data_paths(path: str | Path) -> tuple[Path, Path]:
+    """(csv, yaml) for a data set given as a directory (holding data.csv), a .csv or a .yaml."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "data.csv"
+    if p.suffix in (".yaml", ".yml"):
+        return p.with_suffix(".csv"), p
+    if p.suffix != ".csv":
+        raise MeasuredDataError(f"{path}: expected a directory with data.csv, a .csv file or its .yaml metadata")
+    return p, p.with_suffix(".yaml")
+
+
+# ---------------------------------------------------------------------------- reading
+def _parse_header(cells: list[str], units_meta: dict, csv_path: Path) -> list[tuple[str, float]]:
+    out, seen = [], set()
+    for j, cell in enumerate(cells):
+        raw = cell.strip()
+        name, unit = raw, None
+        if raw.endswith("]") and "[" in raw:
+            name, unit = raw[:raw.index("[")].strip(), raw[raw.index("[") + 1:-1].strip()
+        where = f"{csv_path}: header, column {j + 1} ({raw!r})"
+        if name not in COLUMNS:
+            raise MeasuredDataError(f"{where}: unknown column {name!r}; known columns: {', '.join(COLUMNS)} "
+                                    f"(see docs/measured-data.md)")
+        if name in seen:
+            raise MeasuredDataError(f"{where}: column {name!r} appears twice")
+        seen.add(name)
+        if unit is None:
+            unit = units_meta.get(name)
+        if unit is None:
+            raise MeasuredDataError(f"{where}: no unit for {name!r}; write it in the header as "
+                                    f"'{name} [{COLUMNS[name][0]}]' or under 'units:' in the metadata")
+        si = COLUMNS[name][0]
+        if _dimension(str(unit)) != _dimension(si):
+            raise MeasuredDataError(f"{where}: unit {unit!r} does not fit {name!r}, expected a unit of {si}")
+        out.append((name, _si_factor(str(unit), where)))
+    if "time" not in seen:
+        raise MeasuredDataError(f"{csv_path}: no 'time' column; the first column should be 'time [s]'")
+    if not any(f"drive_vpp_{s}" in seen for s in _SIDES):
+        raise MeasuredDataError(f"{csv_path}: no commanded drive (drive_vpp_left / drive_vpp_right); the model "
+                                f"needs the recorded inputs to simulate the experiment")
+    return out
+
+
+def read_meta(yaml_path: Path) -> dict:
+    if not yaml_path.exists():
+        raise MeasuredDataError(f"{yaml_path}: metadata file not found; every CSV needs a YAML beside it "
+                                f"naming at least 'experiment: {{kind: ...}}' and 'vehicle:'")
+    try:
+        meta = yaml.safe_load(yaml_path.read_text())
+    except yaml.YAMLError as e:
+        raise MeasuredDataError(f"{yaml_path}: not valid YAML: {e}") from None
+    if not isinstance(meta, dict):
+        raise MeasuredDataError(f"{yaml_path}: expected a mapping at the top level")
+    exp = meta.get("experiment")
+    if not isinstance(exp, dict) or exp.get("kind") not in EXPERIMENT_KINDS:
+        raise MeasuredDataError(f"{yaml_path}: experiment.kind: expected one of {', '.join(EXPERIMENT_KINDS)}, "
+                                f"got {exp.get('kind') if isinstance(exp, dict) else exp!r}")
+    if not isinstance(meta.get("vehicle", "baseline"), str):
+        raise MeasuredDataError(f"{yaml_path}: vehicle: expected a vehicle name or path to a YAML file")
+    units = meta.get("units", {}) or {}
+    if not isinstance(units, dict):
+        raise MeasuredDataError(f"{yaml_path}: units: expected a mapping column -> unit")
+    for key in ("supply_voltage",):
+        if key in exp and not (isinstance(exp[key], (int, float)) and exp[key] > 0):
+            raise MeasuredDataError(f"{yaml_path}: experiment.{key}: expected a positive number [V], got {exp[key]!r}")
+    return meta
+
+
+def read(path: str | Path) -> MeasuredData:
+    """Reads and validates a data set; raises MeasuredDataError naming the file, column and row."""
+    csv_path, yaml_path = data_paths(path)
+    meta = read_meta(yaml_path)
+    if not csv_path.exists():
+        raise MeasuredDataError(f"{csv_path}: data file not found (metadata {yaml_path} is there)")
+    with open(csv_path, newline="") as f:
+        rows = list(csv.reader(row for row in f if row.strip() and not row.startswith("#")))
+    if len(rows) < 3:
+        raise MeasuredDataError(f"{csv_path}: expected a header and at least 2 rows of data")
+    cols = _parse_header(rows[0], meta.get("units", {}) or {}, csv_path)
+    vals = np.empty((len(rows) - 1, len(cols)))
+    for i, row in enumerate(rows[1:]):
+        if len(row) != len(cols):
+            raise MeasuredDataError(f"{csv_path}: data row {i + 1}: {len(row)} cells, the header has {len(cols)}")
+        for j, cell in enumerate(row):
+            try:
+                x = float(cell)
+            except ValueError:
+                x = math.nan if cell.strip() == "" else None
+                if x is None:
+                    raise MeasuredDataError(f"{csv_path}: data row {i + 1}, column {cols[j][0]!r}: "
+                                            f"{cell!r} is not a number") from None
+            if math.isinf(x) or (math.isnan(x) and cols[j][0] in ("time",) + INPUT_COLUMNS):
+                raise MeasuredDataError(f"{csv_path}: data row {i + 1}, column {cols[j][0]!r}: {cell!r} is "
+                                        f"not a finite number (only measured channels may have empty cells)")
+            vals[i, j] = x
+    columns = {name: vals[:, j] * fac for j, (name, fac) in enumerate(cols)}
+    t = columns["time"]
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        raise MeasuredDataError(f"{csv_path}: data row {bad[0] + 2}, column 'time': time must increase strictly "
+                                f"({t[bad[0]]:g} s then {t[bad[0] + 1]:g} s)")
+    for side in _SIDES:
+        for fld, lo, hi in (("vpp", 0.0, 10.0), ("vb", 0.0, 5.0), ("freq", 0.0, 200.0)):
+            c = f"drive_{fld}_{side}"
+            if c in columns:
+                out = np.nonzero((columns[c] < lo) | (columns[c] > hi))[0]
+                if out.size:
+                    raise MeasuredDataError(f"{csv_path}: data row {out[0] + 1}, column {c!r}: {columns[c][out[0]]:g} "
+                                            f"outside [{lo:g}, {hi:g}] {COLUMNS[c][0]}")
+    return MeasuredData(columns=columns, kind=meta["experiment"]["kind"], vehicle=meta.get("vehicle", "baseline"),
+                        meta=meta, path=str(csv_path))
+
+
+# ---------------------------------------------------------------------------- writing
+def _atomic_write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write(data: MeasuredData, directory: str | Path, stem: str = "data") -> Path:
+    """Writes DIR/STEM.csv (SI units in the header) and DIR/STEM.yaml; returns the CSV path."""
+    d = Path(directory)
+    names = ["time"] + [c for c in COLUMNS if c != "time" and c in data.columns]
+    for c in data.columns:
+        if c not in COLUMNS:
+            raise MeasuredDataError(f"column {c!r}: unknown; known columns: {', '.join(COLUMNS)}")
+    n = data.time.size
+    lines = [",".join(f"{c} [{COLUMNS[c][0]}]" for c in names)]
+    arr = np.stack([np.asarray(data.columns[c], float).reshape(n) for c in names], 1)
+    lines += [",".join("" if math.isnan(x) else f"{x:.9g}" for x in row) for row in arr]
+    meta = dict(data.meta)
+    meta["format_version"] = FORMAT_VERSION
+    meta.setdefault("experiment", {})["kind"] = data.kind
+    meta["vehicle"] = data.vehicle
+    _atomic_write(d / f"{stem}.csv", "\n".join(lines) + "\n")
+    _atomic_write(d / f"{stem}.yaml", yaml.safe_dump(meta, sort_keys=False))
+    return d / f"{stem}.csv"
