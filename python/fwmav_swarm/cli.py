@@ -18,6 +18,9 @@ commands:
   effects    list the library of physical effects beyond the baseline model
   vehicle    show a vehicle parameter file in SI, with the source of every value
   calibrate  load-cell calibration of the wing drive (sec. 6.2) for N vehicles -> YAML + plot
+  synth      synthetic measured data from the full model with hidden effects (+ truth.json)
+  diagnose   find which library effect the model is missing from measured data, add it, show
+             the gap shrink (report, repaired vehicle file)
   run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
              summary.json, recording.h5, plots
 
@@ -28,6 +31,8 @@ examples:
   fwmav-swarm vehicle thesis_3g2
   fwmav-swarm calibrate thesis_3g2 -o calib.yaml --n-vehicles 20 --seed 1
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
+  fwmav-swarm synth --experiment bench --hidden stroke_plane_compliance --noise 0.02 --seed 1 -o data/dip
+  fwmav-swarm diagnose data/dip --report data/dip/report
 """
 
 
@@ -200,6 +205,58 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _synth_kinds() -> dict:
+    from .synth import DESCRIPTIONS
+    return DESCRIPTIONS
+
+
+def _cmd_synth(args) -> int:
+    from . import synth
+    from .vehicle import VehicleFileError
+
+    try:
+        hidden = synth.parse_hidden(args.hidden or [])
+        data, truth = synth.synthesize(args.experiment, hidden, args.noise, args.seed, args.vehicle)
+        path = synth.write_synthetic(data, truth, args.output)
+    except (ValueError, VehicleFileError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {path} ({data.time.size} samples x {len(data.channels)} channels), "
+          f"{path.with_suffix('.yaml')} and {path.parent / 'truth.json'}")
+    return 0
+
+
+def _cmd_diagnose(args) -> int:
+    from pathlib import Path
+
+    from . import measured
+    from .diagnose import report, workflow
+    from .vehicle import VehicleFileError
+
+    try:
+        data = measured.read(args.data)
+        progress = None if (args.json or args.quiet) else (lambda m: print(f"  {m} ...", file=sys.stderr, flush=True))
+        res = workflow.run(data, args.vehicle, seed=args.seed, progress=progress)
+    except (ValueError, VehicleFileError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out_vehicle = Path(args.repaired) if args.repaired else (
+        Path(args.report) if args.report else Path(data.path).parent) / "repaired_vehicle.yaml"
+    if res.named:
+        report.write_repaired(res, out_vehicle, data.path)
+    if args.report:
+        report.write_report(res, Path(args.report), data.path)
+    if args.json:
+        print(json.dumps(res.as_json(), indent=2))
+    else:
+        print(report.summary(res))
+        if res.named:
+            print(f"repaired vehicle file: {out_vehicle}")
+        if args.report:
+            print(f"report: {Path(args.report) / 'index.html'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fwmav-swarm", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -244,6 +301,44 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--threads", type=int, default=0, help="engine threads (0 = all cores)")
     c.add_argument("-q", "--quiet", action="store_true", help="no progress bar or log")
     c.set_defaults(func=_cmd_calibrate)
+    sy = sub.add_parser("synth", help="synthetic measured data with hidden effects",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        description="Simulates one experiment with the full model, the named library effects switched "
+                                    "on relative to the vehicle file, adds Gaussian noise of FRACTION x each channel's "
+                                    "RMS, and writes DIR/data.csv + DIR/data.yaml (docs/measured-data.md) and "
+                                    "DIR/truth.json (hidden effects and parameters; diagnose never reads it).\n\n"
+                                    "experiments:\n" + "\n".join(f"  {k:11s} {v}" for k, v in _synth_kinds().items()))
+    sy.add_argument("--experiment", required=True, metavar="KIND", choices=list(_synth_kinds()),
+                    help="bench | proof_mass | thermal | hover")
+    sy.add_argument("--hidden", action="append", metavar="NAME[=VALUE]",
+                    help="effect to switch on (repeatable); VALUE sets its first parameter, default its typical "
+                         "magnitude (fwmav-swarm effects lists names, parameters and ranges)")
+    sy.add_argument("--noise", type=float, default=0.0, metavar="FRACTION",
+                    help="measurement noise as a fraction of each channel's RMS (default 0)")
+    sy.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    sy.add_argument("--vehicle", default="baseline", help="vehicle file the effects are switched on in (default baseline)")
+    sy.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    sy.set_defaults(func=_cmd_synth)
+    dg = sub.add_parser("diagnose", help="name the effect the model is missing from measured data",
+                        description="Simulates the experiment in DATA with the vehicle file (default: the one its "
+                                    "metadata names) on the recorded inputs, says where the model and the data "
+                                    "disagree, fits every library effect (a grid of its first parameter for every "
+                                    "effect in one batched engine call), scores each by its blocked 5-fold held-out "
+                                    "gain, -dBIC/2 and block-bootstrap inclusion probability, names it only past "
+                                    "preset margins, adds it, refits and repeats once for a second effect. Prints "
+                                    "residual RMS per channel before and after (fit and held-out) and writes the "
+                                    "repaired vehicle file. Method and margins: docs/diagnose.md.")
+    dg.add_argument("data", metavar="DATA", help="data set: a directory with data.csv + data.yaml, or a .csv path")
+    dg.add_argument("--vehicle", metavar="FILE", help="baseline vehicle file (default: the data's metadata, else baseline)")
+    dg.add_argument("--json", action="store_true",
+                    help='print {"named": [{"effect", "params", "ci", "evidence"}], "gap_before", "gap_after", '
+                         '"heldout_before", "heldout_after"} (residual RMS per channel, SI)')
+    dg.add_argument("--report", metavar="DIR", help="write DIR/index.html with overlay and residual-by-phase plots")
+    dg.add_argument("--repaired", metavar="FILE",
+                    help="repaired vehicle file to write (default DIR/repaired_vehicle.yaml, else beside DATA)")
+    dg.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    dg.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    dg.set_defaults(func=_cmd_diagnose)
     r = sub.add_parser("run", help="run a pollination scenario with the baseline policy",
                        description="Runs a scenario file (a path, or a shipped name: pollination, hover, orchard_wind, "
                                    "large_field) with the baseline policy: a thermal-aware flower allocator on the "

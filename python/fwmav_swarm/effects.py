@@ -56,7 +56,7 @@ EFFECTS: tuple[EffectSpec, ...] = (
                (EffectParam("asymmetry", "-", 0.22, (0.0, 0.5)),)),
     EffectSpec("spring_deflection_limit", 4,
                "The spring stiffens past its deflection limit (about 132 deg pk-pk, sec. 5.2), so amplitude saturates.",
-               ("bench", "proof_mass"),
+               ("proof_mass", "bench"),
                (EffectParam("theta_limit", "rad", 1.1519, (0.2, 1.6)),
                 EffectParam("gain", "-", 5.0, (0.0, 50.0)))),
     EffectSpec("gearbox_wear", 5,

@@ -1,0 +1,143 @@
+"""Output of `fwmav-swarm diagnose`: readable summary, repaired vehicle file, HTML report with PNG plots."""
+from __future__ import annotations
+
+import html
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .. import effects as fx
+from .localize import N_PHASE_BINS, phase_profile
+from .workflow import EVIDENCE_MARGIN, INCLUSION_MARGIN, MIN_EFFECT, Result
+
+
+def _atomic(path: Path, data: bytes | str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def repaired_yaml(res: Result, data_path: str) -> str:
+    effects = {}
+    for n in res.named:
+        e = fx.get(n["effect"])
+        effects[n["effect"]] = {"enabled": True, "params": [float(n["params"][q.name]) for q in e.params]}
+    doc = {"base": str(Path(res.vehicle.path).resolve()), "name": res.repaired.name,
+           "description": f"{res.vehicle.name} with the effects named by fwmav-swarm diagnose from {data_path}",
+           "effects": effects}
+    return ("# Written by fwmav-swarm diagnose; params in the order of `fwmav-swarm effects`.\n"
+            + yaml.safe_dump(doc, sort_keys=False))
+
+
+def write_repaired(res: Result, path: Path, data_path: str) -> Path:
+    _atomic(path, repaired_yaml(res, data_path))
+    return path
+
+
+def summary(res: Result) -> str:
+    lines = [f"experiment: {res.kind}; baseline vehicle: {res.vehicle.name} ({res.vehicle.path})",
+             "where the baseline disagrees with the data:"]
+    lines += [f"  - {w}" for w in res.gap_words]
+    for rd in res.rounds:
+        lines.append(f"round {rd['round']}: candidates by held-out gain (evidence = -dBIC/2, margin {EVIDENCE_MARGIN:g}; "
+                     f"inclusion margin {INCLUSION_MARGIN:g}; effect size margin {100 * MIN_EFFECT:g} % of spread)")
+        lines.append(f"    {'effect':28s} {'value':>10s} {'evidence':>10s} {'held-out':>10s} {'size %':>7s} {'incl.':>6s}")
+        for c in rd["candidates"][:6]:
+            lines.append(f"    {c['name']:28s} {c['value']:10.4g} {c['evidence']:10.1f} {c['heldout_gain']:10.1f} "
+                         f"{100 * c['effect_size']:7.2f} {c['inclusion']:6.2f}")
+        for s in rd["similar"]:
+            lines.append(f"    similar fingerprints, hard to separate with these data: {s['effects'][0]} and "
+                         f"{s['effects'][1]} (cosine {s['cosine']:+.2f})")
+        for p in rd["pairs"]:
+            lines.append(f"    pair fit {p['effects'][0]} + {p['effects'][1]}: evidence {p['evidence']:.1f}")
+    lines.append(f"verdict: {res.verdict}")
+    for n in res.named:
+        e = fx.get(n["effect"])
+        ps = ", ".join(f"{k} = {v:.4g}" + (f" [{n['ci'][k][0]:.4g}, {n['ci'][k][1]:.4g}] (95 % bootstrap)" if k in n["ci"]
+                                             else " (held at typical)") for k, v in n["params"].items())
+        lines.append(f"  {n['effect']}: {ps}; units {', '.join(q.unit for q in e.params)}")
+    lines.append(f"    {'channel':14s} {'fit before':>11s} {'fit after':>11s} {'held-out before':>16s} {'held-out after':>15s}")
+    for c in res.channels:
+        lines.append(f"    {c:14s} {res.gap_before[c]:11.4g} {res.gap_after[c]:11.4g} {res.heldout_before[c]:16.4g} "
+                     f"{res.heldout_after[c]:15.4g}")
+    lines.append("  (residual RMS per channel in SI units; held-out: 5-fold blocked cross-validation)")
+    return "\n".join(lines)
+
+
+def _worst_channels(res: Result, k: int = 4) -> list[str]:
+    rel = {c: res.gap_before[c] / max(res.heldout_after[c], 1e-300) for c in res.channels}
+    return sorted(rel, key=lambda c: -rel[c])[:k]
+
+
+def write_report(res: Result, directory: Path, data_path: str) -> Path:
+    """DIR/index.html with overlays and residual-by-phase plots (PNG) before and after."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    chans = _worst_channels(res)
+    figs = []
+    # overlays: a window of 4 wing beats where the gap is largest
+    fig, axes = plt.subplots(len(chans), 1, figsize=(9, 2.3 * len(chans)), sharex=True, squeeze=False)
+    c0 = chans[0]
+    r0 = np.abs(res.data[c0] - res.base_pred[c0])
+    span = 0.2 if res.kind != "thermal" else res.t[-1] - res.t[0]
+    w = np.ones(max(int(span / max(res.t[1] - res.t[0], 1e-9)), 1))
+    centre = int(np.nanargmax(np.convolve(np.nan_to_num(r0), w, "same")))
+    sel = np.abs(res.t - res.t[centre]) <= span / 2
+    for ax, c in zip(axes[:, 0], chans):
+        ax.plot(res.t[sel], res.data[c][sel], ".", ms=2, color="k", label="measured")
+        ax.plot(res.t[sel], res.base_pred[c][sel], color="tab:red", label="baseline")
+        ax.plot(res.t[sel], res.final_pred[c][sel], color="tab:blue", label="repaired")
+        ax.set_ylabel(c, fontsize=8)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    figs.append(("overlay.png", "Measured data, baseline and repaired model where the gap is largest", fig))
+    if res.kind != "thermal":
+        fig, axes = plt.subplots(len(chans), 1, figsize=(7, 2.1 * len(chans)), sharex=True, squeeze=False)
+        x = (np.arange(N_PHASE_BINS) + 0.5) / N_PHASE_BINS
+        for ax, c in zip(axes[:, 0], chans):
+            ax.axhline(0, color="0.7", lw=0.8)
+            ax.plot(x, phase_profile(res.data[c] - res.base_pred[c], res.phase), "o-", color="tab:red", label="before")
+            ax.plot(x, phase_profile(res.data[c] - res.final_pred[c], res.phase), "o-", color="tab:blue", label="after")
+            ax.set_ylabel(f"{c} resid.", fontsize=8)
+        axes[0, 0].legend(fontsize=7)
+        axes[-1, 0].set_xlabel("wing-beat phase of the drive [beats]")
+        fig.tight_layout()
+        figs.append(("residual_phase.png", "Mean residual by wing-beat phase, before and after", fig))
+    else:
+        fig, axes = plt.subplots(len(chans), 1, figsize=(9, 2.1 * len(chans)), sharex=True, squeeze=False)
+        for ax, c in zip(axes[:, 0], chans):
+            ax.plot(res.t, res.data[c] - res.base_pred[c], color="tab:red", lw=0.6, label="before")
+            ax.plot(res.t, res.data[c] - res.final_pred[c], color="tab:blue", lw=0.6, label="after")
+            ax.set_ylabel(f"{c} resid.", fontsize=8)
+        axes[0, 0].legend(fontsize=7)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.tight_layout()
+        figs.append(("residual_time.png", "Residual over the thermal run, before and after", fig))
+    for name, _, fig in figs:
+        fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".png")
+        os.close(fd)
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, d / name)
+        plt.close(fig)
+    body = [f"<h1>fwmav-swarm diagnose: {html.escape(data_path)}</h1>",
+            f"<pre>{html.escape(summary(res))}</pre>"]
+    for name, caption, _ in figs:
+        body.append(f"<h2>{html.escape(caption)}</h2><img src='{name}' style='max-width:100%'>")
+    _atomic(d / "index.html", "<!doctype html><html><head><meta charset='utf-8'><title>diagnose</title></head><body>"
+            + "\n".join(body) + "</body></html>\n")
+    return d / "index.html"

@@ -1,0 +1,133 @@
+"""Fitting and scoring candidate effects on grids of batched simulations.
+
+All candidates are compared through one objective, the Gaussian log-likelihood with each channel's
+noise variance profiled out:
+
+    J = sum_c n_c log(SSE_c / n_c)        (SSE_c: squared residual of channel c, n_c: its samples)
+
+so channels in different units need no noise estimate (J is invariant to each channel's scale);
+a residual below `RESOLUTION` of a channel's spread counts as zero. The evidence of a model with k
+fitted parameters over the baseline is -dBIC/2 = (J_base - J - k log N) / 2 (natural log units).
+
+A candidate's prediction between two grid points is interpolated linearly, so every sum needed is
+quadratic in the interpolation weight w and is kept per block of the record: blocked held-out
+scores and block bootstraps are then sums over blocks (matrix products), not new simulations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+RESOLUTION = 1e-3           # residuals below 0.1 % of a channel's spread count as zero
+N_W = 11                    # interpolation weights tried between neighbouring grid points
+
+
+@dataclass
+class Problem:
+    """Measured channels cut into blocks: y (C, n) normalised by each channel's spread, NaN-masked."""
+
+    channels: list[str]
+    y: np.ndarray         # (C, n) normalised data, NaN replaced by 0 where mask is 0
+    mask: np.ndarray      # (C, n) 1 where measured
+    scale: np.ndarray     # (C,) channel spreads [SI]
+    block: np.ndarray     # (n,) block index of each sample
+    n_blocks: int
+
+    @classmethod
+    def build(cls, data: dict[str, np.ndarray], channels: list[str], block: np.ndarray) -> "Problem":
+        y = np.stack([data[c] for c in channels])
+        mask = np.isfinite(y).astype(float)
+        scale = np.array([np.nanstd(r) if np.nanstd(r) > 0 else 1.0 for r in y])
+        y = np.where(mask > 0, y, 0.0) / scale[:, None]
+        return cls(list(channels), y, mask, scale, block, int(block.max()) + 1)
+
+    def normalise(self, pred: dict[str, np.ndarray]) -> np.ndarray:
+        """channel -> (..., n) predictions -> (..., C, n) normalised, masked like the data."""
+        p = np.stack([pred[c] for c in self.channels], axis=-2) / self.scale[:, None]
+        return np.where(self.mask > 0, p, 0.0)
+
+    def block_sum(self, x: np.ndarray) -> np.ndarray:
+        """(..., n) -> (..., n_blocks) sums per block."""
+        H = np.zeros((self.block.size, self.n_blocks))
+        H[np.arange(self.block.size), self.block] = 1.0
+        return x @ H
+
+    @property
+    def counts(self) -> np.ndarray:
+        """(C, B) samples per channel and block."""
+        return self.block_sum(self.mask)
+
+
+def objective(sse: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """J = sum_c n_c log(SSE_c / n_c) over the channel axis (-1); sse, n (..., C)."""
+    n = np.maximum(n, 1e-300)
+    return np.sum(n * np.log(np.maximum(sse / n, RESOLUTION ** 2)), axis=-1)
+
+
+@dataclass
+class GridFit:
+    """One candidate's grid of predictions, reduced to per-block quadratic sums."""
+
+    name: str
+    values: np.ndarray    # (G,) parameter values of the grid
+    log_axis: bool        # interpolate the parameter in log space
+    A: np.ndarray         # (G-1, C, B) sum r^2 at the left grid point
+    Bm: np.ndarray        # (G-1, C, B) sum r d
+    Cm: np.ndarray        # (G-1, C, B) sum d^2
+
+    @classmethod
+    def build(cls, name: str, values: np.ndarray, preds: np.ndarray, y: np.ndarray, prob: Problem,
+              log_axis: bool = False) -> "GridFit":
+        """preds (G, C, n) normalised; y (C, n) normalised target."""
+        r = (y[None] - preds[:-1]) * prob.mask
+        d = (preds[1:] - preds[:-1]) * prob.mask
+        return cls(name, np.asarray(values, float), log_axis, prob.block_sum(r * r), prob.block_sum(r * d),
+                   prob.block_sum(d * d))
+
+    def sse(self, weights: np.ndarray) -> np.ndarray:
+        """weights (M, B) over blocks -> SSE (M, G-1, N_W, C)."""
+        w = np.linspace(0.0, 1.0, N_W)
+        A = np.einsum("gcb,mb->mgc", self.A, weights)
+        B = np.einsum("gcb,mb->mgc", self.Bm, weights)
+        C = np.einsum("gcb,mb->mgc", self.Cm, weights)
+        return A[:, :, None] - 2 * w[None, None, :, None] * B[:, :, None] + (w * w)[None, None, :, None] * C[:, :, None]
+
+    def value(self, g: np.ndarray, wi: np.ndarray) -> np.ndarray:
+        w = np.linspace(0.0, 1.0, N_W)[wi]
+        a, b = self.values[g], self.values[g + 1]
+        if self.log_axis:
+            return np.exp(np.log(a) + w * (np.log(b) - np.log(a)))
+        return a + w * (b - a)
+
+    def best(self, weights: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each weight row: (J_min (M,), parameter (M,), SSE per channel (M, C)) at the best point.
+
+        n (M, C): weighted sample counts."""
+        s = self.sse(weights)
+        J = objective(s, n[:, None, None, :])
+        M = J.shape[0]
+        k = J.reshape(M, -1).argmin(1)
+        g, wi = np.unravel_index(k, J.shape[1:])
+        return J.reshape(M, -1)[np.arange(M), k], self.value(g, wi), s[np.arange(M), g, wi]
+
+
+def base_sse(y: np.ndarray, base: np.ndarray, prob: Problem) -> np.ndarray:
+    """(C, B) squared residual of the baseline per channel and block."""
+    r = (y - base) * prob.mask
+    return prob.block_sum(r * r)
+
+
+def fold_weights(n_blocks: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Blocked k-fold cross-validation: (train (k, B), test (k, B)) 0/1 weights; block b in fold b % k."""
+    fold = np.arange(n_blocks) % k
+    test = (fold[None, :] == np.arange(k)[:, None]).astype(float)
+    return 1.0 - test, test
+
+
+def bootstrap_weights(n_blocks: int, n_boot: int, rng: np.random.Generator) -> np.ndarray:
+    """(n_boot, B) counts of each block in a resample of blocks with replacement."""
+    idx = rng.integers(0, n_blocks, size=(n_boot, n_blocks))
+    w = np.zeros((n_boot, n_blocks))
+    np.add.at(w, (np.arange(n_boot)[:, None], idx), 1.0)
+    return w

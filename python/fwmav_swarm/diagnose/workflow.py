@@ -1,0 +1,321 @@
+"""`fwmav-swarm diagnose`: find which library effect the model is missing, add it, show the gap shrink.
+
+1. Simulate the experiment with the baseline vehicle on the recorded inputs; describe the gap
+   (localize.py).
+2. One batched engine call holds the baseline and a grid of every candidate effect's first
+   parameter (others at their typical values). Each candidate is fitted (grid + linear
+   interpolation, scoring.py), scored by its blocked 5-fold held-out improvement and its
+   evidence -dBIC/2, and bootstrapped over blocks of the record (about a wing beat each).
+3. The best candidate (held-out score) is named only if it clears every preset margin:
+   evidence >= EVIDENCE_MARGIN, held-out gain > 0, held-out effect size >= MIN_EFFECT of some
+   channel's spread, and bootstrap inclusion probability >= INCLUSION_MARGIN (the share of block
+   resamples in which it is the best candidate and clears the evidence margin). A named effect is
+   refitted on a fine local grid (a second batched call), added to the model, and the remaining
+   candidates are screened again on the residual (their grid predictions superposed on the
+   named effect's), for at most MAX_EFFECTS effects.
+4. The final model and its held-out fold fits are simulated together (a last batched call) for
+   the residual RMS per channel before and after, on the fit and on held-out blocks.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import effects as fx
+from ..measured import MeasuredData
+from ..vehicle import Vehicle
+from . import localize
+from .scoring import GridFit, Problem, base_sse, bootstrap_weights, fold_weights, objective
+from .simulate import Design, simulate_cached
+
+GRID_POINTS = 9          # coarse grid per candidate in the first batched call
+ZOOM_LEVELS = 2          # local grids for a named effect, each 4x finer than the last (9 points, +-1 old step)
+K_FOLDS = 5              # blocked cross-validation folds
+N_BOOT = 200             # block bootstrap resamples
+EVIDENCE_MARGIN = 10.0   # -dBIC/2 in natural-log units (Bayes factor about e^10)
+INCLUSION_MARGIN = 0.9   # bootstrap inclusion probability
+MIN_EFFECT = 0.005       # held-out RMS explained, fraction of a channel's spread
+MAX_EFFECTS = 2
+SIMILAR = 0.9            # |cosine| of two fitted fingerprints above which they are hard to separate
+BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
+LOG_AXIS = {"stroke_plane_compliance"}
+
+
+def grid_values(eff: fx.EffectSpec, n: int = GRID_POINTS) -> np.ndarray:
+    lo, hi = eff.params[0].range
+    if eff.name in LOG_AXIS:
+        return np.geomspace(lo, hi, n)
+    return np.linspace(lo, hi, n)
+
+
+def with_effects(base: Vehicle, effects: dict[str, float]) -> Vehicle:
+    """base with each named effect on, first parameter = value, others typical."""
+    v = base.copy()
+    for name, x in effects.items():
+        e = fx.get(name)
+        v.set_effect(name, True, [x] + [q.typical for q in e.params[1:]])
+    return v
+
+
+@dataclass
+class Candidate:
+    name: str
+    value: float
+    evidence: float
+    heldout_gain: float
+    effect_size: float
+    inclusion: float = 0.0
+    fold_values: list[float] = field(default_factory=list)
+
+
+@dataclass
+class Result:
+    kind: str
+    vehicle: Vehicle
+    channels: list[str]
+    gap_words: list[str]
+    gap_numbers: dict
+    named: list[dict]
+    rounds: list[dict]
+    gap_before: dict
+    gap_after: dict
+    heldout_before: dict
+    heldout_after: dict
+    repaired: Vehicle
+    verdict: str
+    t: np.ndarray = None
+    data: dict = None
+    base_pred: dict = None
+    final_pred: dict = None
+    phase: np.ndarray = None
+
+    def as_json(self) -> dict:
+        return {"named": self.named, "gap_before": self.gap_before, "gap_after": self.gap_after,
+                "heldout_before": self.heldout_before, "heldout_after": self.heldout_after}
+
+
+def _blocks(t: np.ndarray, kind: str) -> np.ndarray:
+    b = np.floor((t - t[0]) / BLOCK_SECONDS[kind]).astype(int)
+    return np.minimum(b, max(b.max(), 1))
+
+
+def _interp_pred(grid: np.ndarray, values: np.ndarray, x: float, log_axis: bool) -> np.ndarray:
+    """Linear interpolation of grid predictions (G, C, n) at parameter x."""
+    xs = np.log(values) if log_axis else values
+    xx = math.log(x) if log_axis else x
+    g = int(np.clip(np.searchsorted(xs, xx) - 1, 0, len(xs) - 2))
+    w = (xx - xs[g]) / (xs[g + 1] - xs[g])
+    return grid[g] + w * (grid[g + 1] - grid[g])
+
+
+def _score_round(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, values: dict,
+                 rng: np.random.Generator) -> tuple[list[Candidate], dict]:
+    """Fits every candidate to y_eff (data minus the named effects' deltas); base: current model."""
+    B = prob.n_blocks
+    counts = prob.counts                               # (C, B)
+    n_all = counts.sum(1)                              # (C,)
+    N = float(n_all.sum())
+    cur = base_sse(y_eff, base, prob)                 # (C, B)
+    J_cur = float(objective(cur.sum(1), n_all))
+    train, test = fold_weights(B, K_FOLDS)
+    boot = bootstrap_weights(B, N_BOOT, rng)
+    n_boot = boot @ counts.T                           # (M, C)
+    J_cur_boot = objective(boot @ cur.T, n_boot)
+    fits, cands, boot_ev = {}, [], []
+    for name, grid in grids.items():
+        gf = GridFit.build(name, values[name], grid, y_eff, prob, log_axis=name in LOG_AXIS)
+        J, x, sse = gf.best(np.ones((1, B)), n_all[None])
+        ev = (J_cur - float(J[0]) - math.log(N)) / 2
+        Jt, xt, _ = gf.best(train, train @ counts.T)
+        # held-out SSE at each fold's training fit: re-evaluate that grid point on the test blocks
+        s_test = gf.sse(test)                          # (k, G-1, W, C)
+        ho = np.zeros(len(n_all))
+        s_tr = gf.sse(train)
+        Jtr = objective(s_tr, (train @ counts.T)[:, None, None, :])
+        for f in range(K_FOLDS):
+            g, wi = np.unravel_index(int(Jtr[f].argmin()), Jtr.shape[1:])
+            ho += s_test[f, g, wi]
+        ho_gain = J_cur - float(objective(ho, n_all))
+        size = float(np.max(np.sqrt(np.maximum(cur.sum(1) - ho, 0.0) / np.maximum(n_all, 1))))
+        Jb, _, _ = gf.best(boot, n_boot)
+        boot_ev.append((J_cur_boot - Jb - math.log(N)) / 2)
+        fits[name] = gf
+        cands.append(Candidate(name, float(x[0]), float(ev), float(ho_gain), size, fold_values=[float(v) for v in xt]))
+    boot_ev = np.array(boot_ev)                         # (E, M)
+    winner = boot_ev.argmax(0)
+    for i, c in enumerate(cands):
+        c.inclusion = float(np.mean((winner == i) & (boot_ev[i] >= EVIDENCE_MARGIN)))
+    cands.sort(key=lambda c: -c.heldout_gain)
+    return cands, {"J_current": J_cur, "fits": fits}
+
+
+def _fingerprints(prob: Problem, base: np.ndarray, grids: dict, values: dict, cands: list[Candidate]):
+    """Pairs of candidates whose fitted deltas look alike (|cos| >= SIMILAR), among those with evidence."""
+    live = [c for c in cands if c.evidence > 0][:6]
+    d = {}
+    for c in live:
+        delta = (_interp_pred(grids[c.name], values[c.name], c.value, c.name in LOG_AXIS) - base) * prob.mask
+        d[c.name] = delta.ravel()
+    pairs = []
+    for i, a in enumerate(live):
+        for b in live[i + 1:]:
+            na, nb = np.linalg.norm(d[a.name]), np.linalg.norm(d[b.name])
+            if na > 0 and nb > 0:
+                cos = float(d[a.name] @ d[b.name] / (na * nb))
+                if abs(cos) >= SIMILAR:
+                    pairs.append({"effects": [a.name, b.name], "cosine": cos})
+    return pairs
+
+
+def _pair_fit(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, values: dict,
+              a: str, b: str, J_cur: float) -> dict:
+    """Joint fit of two candidates on their coarse grids (superposed deltas): evidence of the pair."""
+    n_all = prob.counts.sum(1)
+    N = float(n_all.sum())
+    ga, gb = grids[a] - base, grids[b] - base
+    best = (np.inf, 0, 0)
+    for i in range(ga.shape[0]):
+        r = (y_eff - base - ga[i])[None] - gb
+        sse = np.sum((r * prob.mask) ** 2, axis=-1)       # (G, C)
+        J = objective(sse, n_all[None])
+        j = int(J.argmin())
+        if J[j] < best[0]:
+            best = (float(J[j]), i, j)
+    return {"effects": [a, b], "values": [float(values[a][best[1]]), float(values[b][best[2]])],
+            "evidence": (J_cur - best[0] - 2 * math.log(N)) / 2}
+
+
+def _zoom(vals: np.ndarray, x: float, eff: fx.EffectSpec, log_axis: bool) -> np.ndarray:
+    """9 points 4x finer than `vals` (a uniform grid), spanning one old step either side of the old
+    grid point nearest x, aligned to the old grid (so that repeated fits share simulations)."""
+    lo, hi = eff.params[0].range
+    u = np.log(vals) if log_axis else vals
+    ux = math.log(x) if log_axis else x
+    step = u[1] - u[0]
+    c = u[int(np.argmin(np.abs(u - ux)))]
+    new = c + step * np.linspace(-1.0, 1.0, 9)
+    new = np.exp(new) if log_axis else new
+    new = np.unique(np.clip(new, lo, hi))
+    return new
+
+
+def _rms(prob: Problem, pred: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    r = (prob.y - pred) * prob.mask
+    return np.sqrt(np.sum(r * r, -1) / np.maximum(prob.mask.sum(-1), 1)) * prob.scale
+
+
+def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None) -> Result:
+    """The whole workflow on one data set. progress(message) is called between stages."""
+    say = progress or (lambda m: None)
+    veh = Vehicle.load(vehicle or data.vehicle)
+    design = Design.from_data(data, veh)
+    channels = [c for c in data.channels if np.any(np.isfinite(data.columns[c]))
+                and np.nanstd(data.columns[c]) > 0]
+    if not channels:
+        raise ValueError(f"{data.path}: no measured channel varies; nothing to compare")
+    prob = Problem.build(data.columns, channels, _blocks(data.time, data.kind))
+    rng = np.random.default_rng(seed)
+    cand_effects = [e for e in fx.EFFECTS if not veh.effect_on(e.name)]
+    values = {e.name: grid_values(e) for e in cand_effects}
+    vehicles = [veh] + [with_effects(veh, {e.name: float(x)}) for e in cand_effects for x in values[e.name]]
+    say(f"simulating the baseline and {len(vehicles) - 1} candidates ({len(cand_effects)} effects x "
+        f"{GRID_POINTS} values) in one batch")
+    raw = simulate_cached(design, vehicles, channels)
+    allp = np.nan_to_num(prob.normalise(raw), nan=1e3)   # (V, C, n); diverged candidates: far off
+    base0 = allp[0]
+    grids, k = {}, 1
+    for e in cand_effects:
+        grids[e.name] = allp[k:k + GRID_POINTS]
+        k += GRID_POINTS
+    base_pred = {c: raw[c][0] for c in channels}
+    words, numbers = localize.describe(data.time, {c: data.columns[c] for c in channels}, base_pred,
+                                       design.drive, data.kind)
+    named: dict[str, float] = {}
+    named_info, rounds = [], []
+    model = base0.copy()                                   # current model prediction, normalised
+    verdict = ""
+    for rnd in range(MAX_EFFECTS):
+        y_eff = prob.y - (model - base0)
+        live = {n: g for n, g in grids.items() if n not in named}
+        if not live:
+            break
+        say(f"round {rnd + 1}: fitting {len(live)} candidates, {K_FOLDS}-fold blocked held-out, {N_BOOT} bootstraps")
+        cands, aux = _score_round(prob, y_eff, base0, live, values, rng)
+        similar = _fingerprints(prob, base0, live, values, cands)
+        top = [c.name for c in cands if c.evidence > 0][:3]
+        pairs = [_pair_fit(prob, y_eff, base0, live, values, a, b, aux["J_current"])
+                 for i, a in enumerate(top) for b in top[i + 1:]]
+        best = cands[0]
+        checks = {"evidence": best.evidence >= EVIDENCE_MARGIN, "heldout_gain": best.heldout_gain > 0,
+                  "effect_size": best.effect_size >= MIN_EFFECT, "inclusion": best.inclusion >= INCLUSION_MARGIN}
+        rounds.append({"round": rnd + 1, "candidates": [c.__dict__ for c in cands], "similar": similar,
+                       "pairs": pairs, "best": best.name, "checks": checks})
+        if not all(checks.values()):
+            failed = ", ".join(k for k, ok in checks.items() if not ok)
+            if rnd == 0:
+                verdict = (f"no effect in the library explains the gap: the best candidate, {best.name}, fails "
+                           f"the margin on {failed} (evidence {best.evidence:.1f}, held-out gain {best.heldout_gain:.1f}, "
+                           f"effect size {100 * best.effect_size:.2f} % of the spread, inclusion {best.inclusion:.2f})")
+            else:
+                verdict += (f"; no second effect: the best remaining candidate, {best.name}, fails the margin on "
+                            f"{failed} (evidence {best.evidence:.1f}, inclusion {best.inclusion:.2f})")
+            break
+        # refine the named effect on finer local grids, with the effects named so far on
+        eff = fx.get(best.name)
+        say(f"round {rnd + 1}: {best.name} clears the margins; refining {eff.params[0].name}")
+        local, loc, x_best = values[best.name], None, best.value
+        for _ in range(ZOOM_LEVELS):
+            local = _zoom(local, x_best, eff, best.name in LOG_AXIS)
+            loc_raw = simulate_cached(design, [with_effects(veh, {**named, best.name: float(x)}) for x in local], channels)
+            loc = np.nan_to_num(prob.normalise(loc_raw), nan=1e3)
+            gf = GridFit.build(best.name, local, loc, prob.y, prob, log_axis=best.name in LOG_AXIS)
+            Bn = prob.n_blocks
+            counts = prob.counts
+            _, x, _ = gf.best(np.ones((1, Bn)), counts.sum(1)[None])
+            x_best = float(x[0])
+        boot = bootstrap_weights(Bn, N_BOOT, rng)
+        _, xb, _ = gf.best(boot, boot @ counts.T)
+        train, _ = fold_weights(Bn, K_FOLDS)
+        _, xf, _ = gf.best(train, train @ counts.T)
+        value = float(x[0])
+        named[best.name] = value
+        model = _interp_pred(loc, local, value, best.name in LOG_AXIS)
+        pname = eff.params[0].name
+        lo95, hi95 = np.percentile(xb, [2.5, 97.5])
+        fixed = {q.name: q.typical for q in eff.params[1:]}
+        named_info.append({"effect": best.name, "params": {pname: value, **fixed},
+                           "ci": {pname: [float(lo95), float(hi95)]},
+                           "evidence": {"delta_bic_half": best.evidence, "heldout_gain": best.heldout_gain,
+                                        "inclusion_probability": best.inclusion,
+                                        "effect_size_fraction": best.effect_size},
+                           "_folds": [float(v) for v in xf]})
+        verdict = ("named " if rnd == 0 else verdict + "; then ") + f"{best.name} ({pname} = {value:.4g} {eff.params[0].unit})"
+    # final model, and each fold's model for the held-out residual, in one batch
+    repaired = with_effects(veh, named)
+    repaired.name = f"{veh.name}+{'+'.join(named)}" if named else veh.name
+    fold_models = []
+    for f in range(K_FOLDS):
+        fold_models.append(with_effects(veh, {ni["effect"]: ni["_folds"][f] for ni in named_info}))
+    say("simulating the repaired model and its held-out fold fits")
+    fin_raw = simulate_cached(design, [repaired] + fold_models if named else [veh], channels)
+    fin = np.nan_to_num(prob.normalise(fin_raw), nan=1e3)
+    _, test = fold_weights(prob.n_blocks, K_FOLDS)
+    heldout_pred = np.zeros_like(base0)
+    if named:
+        for f in range(K_FOLDS):
+            sel = test[f][prob.block] > 0
+            heldout_pred[:, sel] = fin[1 + f][:, sel]
+    else:
+        heldout_pred = fin[0]
+    rms = lambda pred: {c: float(v) for c, v in zip(channels, _rms(prob, pred))}
+    # the baseline has no fitted parameters: its held-out residual is its residual
+    res = Result(kind=data.kind, vehicle=veh, channels=channels, gap_words=words, gap_numbers=numbers,
+                 named=[{k: v for k, v in ni.items() if not k.startswith("_")} for ni in named_info],
+                 rounds=rounds, gap_before=rms(base0), gap_after=rms(fin[0]), heldout_before=rms(base0),
+                 heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
+                 data={c: data.columns[c] for c in channels}, base_pred=base_pred,
+                 final_pred={c: fin_raw[c][0] for c in channels},
+                 phase=localize.drive_phase(data.time, design.drive))
+    return res

@@ -1,0 +1,185 @@
+"""Synthetic measured data from the full model (`fwmav-swarm synth`).
+
+Simulates one experiment with chosen library effects switched on ("hidden") relative to a
+baseline vehicle file, adds measurement noise (a fraction of each channel's RMS, Gaussian,
+independent per sample), and writes the data set (measured.py format) plus `truth.json`, which
+records the hidden effects and their parameters. The diagnose workflow never reads truth.json.
+
+Experiment kinds (every record starts at rest, ambient temperature, at t = 0):
+    bench       half-system (left actuator and wing) clamped to the six-axis load cell, 10 V
+                driver supply; drive sweep over amplitude (3 levels at 23 Hz) and frequency (20 Hz)
+    proof_mass  the actuator with a proof mass instead of the wing (sec. 3.4), same sweep
+    thermal     long run (20 s) at one bench drive level: winding and case heating
+    hover       free flight from rest, both wings at a constant open-loop drive near hover
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import effects as fx
+from .diagnose.simulate import BENCH_SUPPLY, KIND_DT, PROOF_MASS_INERTIA, Design, simulate
+from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write
+from .vehicle import Vehicle
+
+
+@dataclass(frozen=True)
+class Segment:
+    duration: float  # [s]
+    vrms: float      # motor voltage RMS the drive asks for [V] (left motor; both in hover)
+    freq: float      # [Hz]
+
+
+# experiment designs: short enough that one diagnose takes seconds (see docs/diagnose.md)
+SEGMENTS = {
+    "bench": (Segment(0.35, 3.5, 23.0), Segment(0.35, 5.0, 23.0), Segment(0.35, 6.5, 23.0), Segment(0.35, 5.0, 20.0)),
+    "proof_mass": (Segment(0.35, 2.5, 20.0), Segment(0.35, 3.5, 20.0), Segment(0.35, 4.5, 20.0), Segment(0.35, 3.5, 17.0)),
+    "thermal": (Segment(20.0, 5.0, 23.0),),
+    "hover": (Segment(0.5, 0.0, 23.0),),
+}
+SAMPLE_RATE = {"bench": 500.0, "proof_mass": 500.0, "thermal": 50.0, "hover": 500.0}  # [Hz]
+HOVER_VPP = 1.55  # [V] driver input pk-pk for hover at the vehicle's supply (open loop, sec. 6.1)
+DESCRIPTIONS = {
+    "bench": "half-system (left actuator and wing) on the six-axis load cell, 10 V supply; drive sweep "
+             "3.5/5.0/6.5 V RMS at 23 Hz, then 5.0 V RMS at 20 Hz",
+    "proof_mass": "actuator with a proof mass instead of the wing, 10 V supply; 2.5/3.5/4.5 V RMS at 20 Hz, "
+                  "then 3.5 V RMS at 17 Hz",
+    "thermal": "half-system on the load cell, 20 s at 5.0 V RMS, 23 Hz: winding and case heating",
+    "hover": "free flight from rest 0.5 m above the ground, both wings at a constant open-loop drive near hover",
+}
+CHANNELS = {
+    "bench": ["voltage_left", "current_left", "theta_left", "phi_left", "force_x", "force_y", "force_z",
+              "torque_x", "torque_y", "torque_z", "T_case_left"],
+    "proof_mass": ["voltage_left", "current_left", "theta_left", "T_case_left"],
+    "thermal": ["voltage_left", "current_left", "theta_left", "force_z", "T_case_left"],
+    "hover": ["voltage_left", "voltage_right", "current_left", "current_right", "theta_left", "theta_right",
+              "phi_left", "phi_right", "pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw"],
+}
+
+
+def vpp_for_vrms(vrms: float, supply: float) -> float:
+    """Driver input pk-pk [V] for a sinusoidal motor voltage of vrms (2.5 V = 0, +-2.5 V = +-supply)."""
+    return 2.0 * 2.5 * vrms * math.sqrt(2.0) / supply
+
+
+def design(kind: str, vehicle: Vehicle) -> Design:
+    """The drive schedule and sample times of one synthetic experiment."""
+    if kind not in EXPERIMENT_KINDS:
+        raise ValueError(f"--experiment: expected one of {', '.join(EXPERIMENT_KINDS)}, got {kind!r}")
+    segs, rate = SEGMENTS[kind], SAMPLE_RATE[kind]
+    supply = vehicle.p["actuator"]["supply_voltage"] if kind == "hover" else BENCH_SUPPLY
+    t_end = sum(s.duration for s in segs)
+    t = np.arange(int(round(t_end * rate))) / rate
+    drive = {f: np.zeros((t.size, 2)) for f in DRIVE_FIELDS}
+    drive["vb"][:] = 2.5
+    t0 = 0.0
+    for s in segs:
+        m = (t >= t0 - 1e-12) & (t < t0 + s.duration - 1e-12)
+        drive["freq"][m] = s.freq
+        if kind == "hover":
+            drive["vpp"][m] = HOVER_VPP
+        else:
+            drive["vpp"][m, 0] = vpp_for_vrms(s.vrms, supply)  # half-system: the left actuator only
+        t0 += s.duration
+    return Design(kind=kind, t=t, drive=drive, supply=supply,
+                  proof_mass_inertia=PROOF_MASS_INERTIA if kind == "proof_mass" else 0.0, dt=KIND_DT[kind])
+
+
+def parse_hidden(specs: list[str]) -> dict[str, float | None]:
+    """'NAME' or 'NAME=VALUE' (VALUE sets the effect's first parameter) -> {name: value or None}."""
+    out: dict[str, float | None] = {}
+    for spec in specs:
+        name, _, val = spec.partition("=")
+        name = name.strip()
+        try:
+            eff = fx.get(name)
+        except ValueError as e:
+            raise ValueError(f"--hidden {spec!r}: {e}") from None
+        if name in out:
+            raise ValueError(f"--hidden {spec!r}: effect {name} given twice")
+        if val:
+            try:
+                x = float(val)
+            except ValueError:
+                raise ValueError(f"--hidden {spec!r}: VALUE must be a number ({eff.params[0].name} "
+                                 f"[{eff.params[0].unit}])") from None
+            lo, hi = eff.params[0].range
+            if not (math.isfinite(x) and lo <= x <= hi):
+                raise ValueError(f"--hidden {spec!r}: {eff.params[0].name} must lie in [{lo:g}, {hi:g}] "
+                                 f"{eff.params[0].unit}")
+            out[name] = x
+        else:
+            out[name] = None
+    return out
+
+
+def hidden_vehicle(base: Vehicle, hidden: dict[str, float | None]) -> Vehicle:
+    """The base vehicle with the hidden effects on (first parameter = value or typical, others typical)."""
+    v = base.copy()
+    for name, val in hidden.items():
+        eff = fx.get(name)
+        params = [q.typical for q in eff.params]
+        if val is not None:
+            params[0] = val
+        v.set_effect(name, True, params)
+    return v
+
+
+def add_noise(clean: dict[str, np.ndarray], fraction: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Gaussian noise of `fraction` times each channel's RMS, independent per sample."""
+    out = {}
+    for c, y in clean.items():
+        rms = float(np.sqrt(np.mean(y ** 2)))
+        out[c] = y + fraction * rms * rng.standard_normal(y.shape) if fraction > 0 else y.copy()
+    return out
+
+
+def synthesize(kind: str, hidden: dict[str, float | None], noise: float, seed: int,
+               vehicle: str = "baseline") -> tuple[MeasuredData, dict]:
+    """Returns (data, truth). Raises ValueError for bad arguments."""
+    if not (isinstance(noise, (int, float)) and math.isfinite(noise) and 0 <= noise <= 1):
+        raise ValueError(f"--noise: expected a fraction of each channel's RMS in [0, 1], got {noise!r}")
+    base = Vehicle.load(vehicle)
+    for name in hidden:
+        if base.effect_on(name):
+            raise ValueError(f"--hidden {name}: already on in the vehicle file {base.path}; hidden effects are "
+                             f"switched on relative to a file that has them off")
+    truth_v = hidden_vehicle(base, hidden)
+    des = design(kind, base)
+    clean = simulate(des, [truth_v], CHANNELS[kind])
+    clean = {c: y[0] for c, y in clean.items()}
+    if any(not np.all(np.isfinite(y)) for y in clean.values()):
+        raise RuntimeError(f"the {kind} experiment diverged with hidden effects {hidden}; choose smaller values")
+    rng = np.random.default_rng(seed)
+    noisy = add_noise(clean, float(noise), rng)
+    cols = {"time": des.t.copy()}
+    for f in DRIVE_FIELDS:
+        for j, side in enumerate(("left", "right")):
+            if f != "phase" and (kind == "hover" or side == "left"):
+                cols[f"drive_{f}_{side}"] = des.drive[f][:, j].copy()
+    cols.update(noisy)
+    meta = {"experiment": {"kind": kind, "supply_voltage": des.supply, "sim_dt": des.dt,
+                           "description": DESCRIPTIONS[kind]},
+            "vehicle": vehicle, "source": "synthetic (fwmav-swarm synth)"}
+    if kind == "proof_mass":
+        meta["experiment"]["proof_mass_inertia"] = des.proof_mass_inertia
+    truth = {"experiment": kind, "vehicle": vehicle, "vehicle_path": base.path, "noise": float(noise), "seed": int(seed),
+             "hidden": [{"effect": n, "params": dict(zip([q.name for q in fx.get(n).params],
+                                                         truth_v.effects[n]["params"]))} for n in hidden]}
+    return MeasuredData(columns=cols, kind=kind, vehicle=vehicle, meta=meta), truth
+
+
+def write_synthetic(data: MeasuredData, truth: dict, out_dir: str | Path) -> Path:
+    d = Path(out_dir)
+    path = write(data, d)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".truth.json.")
+    with os.fdopen(fd, "w") as f:
+        json.dump(truth, f, indent=2)
+    os.replace(tmp, d / "truth.json")
+    return path
