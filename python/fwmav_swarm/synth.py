@@ -59,7 +59,7 @@ CHANNELS = {
     "proof_mass": ["voltage_left", "current_left", "theta_left", "T_case_left"],
     "thermal": ["voltage_left", "current_left", "theta_left", "force_z", "T_case_left"],
     "hover": ["voltage_left", "voltage_right", "current_left", "current_right", "theta_left", "theta_right",
-              "phi_left", "phi_right", "pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw"],
+              "phi_left", "phi_right", "pos_x", "pos_z", "pitch"],  # a symmetric vehicle: no roll, yaw or side motion
 }
 
 

@@ -1,0 +1,82 @@
+"""One synthetic trial: hide an effect, synthesize noisy data, diagnose, compare with the truth.
+
+Shared by tests/test_diagnose.py and benchmarks/bench_diagnose.py. The workflow sees only the data
+(measured.MeasuredData); the truth is used here, afterwards, to score the result.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import effects as fx
+from .. import synth
+from . import workflow
+
+
+def revealing_experiment(effect: str) -> str:
+    """The first experiment kind the library lists for the effect (the one it is tested with)."""
+    return fx.get(effect).experiments[0]
+
+
+@dataclass
+class Trial:
+    hidden: str | None
+    kind: str
+    noise: float
+    seed: int
+    named: list[str]
+    value_true: float | None
+    value_fit: float | None
+    affected: str | None
+    heldout_before: float | None
+    heldout_after: float | None
+    wall_s: float
+    result: workflow.Result
+
+    @property
+    def correct(self) -> bool:
+        return self.named == ([self.hidden] if self.hidden else [])
+
+    @property
+    def param_error(self) -> float | None:
+        if self.value_fit is None or self.value_true is None:
+            return None
+        return abs(self.value_fit - self.value_true) / abs(self.value_true)
+
+    @property
+    def heldout_fall(self) -> float | None:
+        if self.heldout_before is None or not self.heldout_before:
+            return None
+        return 1.0 - self.heldout_after / self.heldout_before
+
+
+def affected_channel(kind: str, effect: str, value: float | None) -> str:
+    """Channel the hidden effect changes most relative to the channel's RMS (the noise scale), noise-free."""
+    d0, _ = synth.synthesize(kind, {}, 0.0, 0)
+    d1, _ = synth.synthesize(kind, {effect: value}, 0.0, 0)
+    rel = {c: np.sqrt(np.mean((d1.columns[c] - d0.columns[c]) ** 2)) / max(np.sqrt(np.mean(d1.columns[c] ** 2)), 1e-300)
+           for c in d1.channels}
+    return max(rel, key=rel.get)
+
+
+def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = None,
+              value: float | None = None) -> Trial:
+    kind = kind or (revealing_experiment(hidden) if hidden else "bench")
+    spec = {hidden: value} if hidden else {}
+    data, truth = synth.synthesize(kind, spec, noise, seed)
+    t0 = time.perf_counter()
+    res = workflow.run(data, seed=seed)
+    wall = time.perf_counter() - t0
+    named = [n["effect"] for n in res.named]
+    v_true = v_fit = affected = hb = ha = None
+    if hidden:
+        e = fx.get(hidden)
+        v_true = truth["hidden"][0]["params"][e.params[0].name]
+        for n in res.named:
+            if n["effect"] == hidden:
+                v_fit = n["params"][e.params[0].name]
+        affected = affected_channel(kind, hidden, value)
+        hb, ha = res.heldout_before[affected], res.heldout_after[affected]
+    return Trial(hidden, kind, noise, seed, named, v_true, v_fit, affected, hb, ha, wall, res)
