@@ -3,6 +3,7 @@ temperature, and drive amplitude, said in words."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.signal import hilbert
 
 N_PHASE_BINS = 16
 LABELS = {"force_z": "lift", "force_x": "forward force", "force_y": "side force", "current_left": "current",
@@ -26,6 +27,20 @@ def drive_phase(t: np.ndarray, drive: dict[str, np.ndarray]) -> np.ndarray:
     return np.mod(drive["freq"][:, j] * t + drive["phase"][:, j] / (2 * np.pi), 1.0)
 
 
+def stroke_phase(theta: np.ndarray) -> np.ndarray:
+    """Wing-beat phase in [0, 1) from a flap angle series (analytic signal): 0 = forward stroke
+    reversal (flap angle maximal), 0.5 = backward reversal, 0.25 and 0.75 = mid-stroke."""
+    return np.mod(np.angle(hilbert(theta - np.mean(theta))) / (2 * np.pi), 1.0)
+
+
+def beat_phase(t: np.ndarray, drive: dict[str, np.ndarray], base: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+    """(phase, from_flap): the flap-angle phase of the baseline model if it has a flap angle, else the drive's."""
+    for c in ("theta_left", "theta_right"):
+        if c in base and np.std(base[c]) > 0:
+            return stroke_phase(base[c]), True
+    return drive_phase(t, drive), False
+
+
 def phase_profile(resid: np.ndarray, phase: np.ndarray, n_bins: int = N_PHASE_BINS) -> np.ndarray:
     """Mean residual in each wing-beat phase bin."""
     k = np.minimum((phase * n_bins).astype(int), n_bins - 1)
@@ -35,21 +50,22 @@ def phase_profile(resid: np.ndarray, phase: np.ndarray, n_bins: int = N_PHASE_BI
     return s / np.maximum(n, 1)
 
 
-def _phase_label(theta_profile: np.ndarray | None, b: int) -> str:
+def _phase_label(from_flap: bool, b: int) -> str:
+    c = (b + 0.5) / N_PHASE_BINS
     span = f"beat phase {b / N_PHASE_BINS:.2f}-{(b + 1) / N_PHASE_BINS:.2f}"
-    if theta_profile is None:
-        return span
-    rel = abs(theta_profile[b]) / max(np.max(np.abs(theta_profile)), 1e-12)
-    where = "at stroke reversal" if rel > 0.75 else "mid-stroke" if rel < 0.4 else "between mid-stroke and reversal"
-    return f"{where} ({span})"
+    if not from_flap:
+        return f"at drive {span}"
+    d_rev = min(abs(c - 0.0), abs(c - 0.5), abs(c - 1.0))
+    d_mid = min(abs(c - 0.25), abs(c - 0.75))
+    where = "at stroke reversal" if d_rev <= 0.07 else "mid-stroke" if d_mid <= 0.07 else \
+        ("just after stroke reversal" if (c % 0.5) < 0.25 else "just before stroke reversal")
+    return f"{where} ({span}, 0 = forward reversal)"
 
 
 def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndarray], drive: dict[str, np.ndarray],
              kind: str) -> tuple[list[str], dict]:
     """Sentences about the gap, and the numbers behind them per channel."""
-    phase = drive_phase(t, drive)
-    th_key = "theta_left" if "theta_left" in base else None
-    th_prof = phase_profile(base[th_key] - np.nanmean(base[th_key]), phase) if th_key else None
+    phase, from_flap = beat_phase(t, drive, base)
     vpp = drive["vpp"].max(1)
     levels = np.unique(vpp[vpp > 0])
     sentences, numbers = [], {}
@@ -74,10 +90,13 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
                 parts.append(f"mean too {'low' if rel > 0 else 'high'} in the model by {100 * abs(rel):.1f} %")
         if kind != "thermal":
             prof = phase_profile(r, phase)
-            b = int(np.argmax(np.abs(prof)))
-            if abs(prof[b]) > 2 * sig / np.sqrt(max(ok.sum() / N_PHASE_BINS, 1)):
-                parts.append(f"largest {'missing positive' if prof[b] > 0 else 'missing negative'} residual "
-                             f"{_phase_label(th_prof, b)}, {prof[b]:+.3g}")
+            thresh = 2 * sig / np.sqrt(max(ok.sum() / N_PHASE_BINS, 1))
+            lo, hi = int(np.argmin(prof)), int(np.argmax(prof))
+            for b in sorted({lo, hi}, key=lambda b: -abs(prof[b])):
+                if abs(prof[b]) > max(thresh, 0.02 * spread):
+                    what = ("measured below the model (a negative dip the model misses)" if prof[b] < 0
+                            else "measured above the model")
+                    parts.append(f"{what} {_phase_label(from_flap, b)} by {abs(prof[b]):.3g} on average")
             info["phase_profile"] = prof.tolist()
         third = max(t.size // 3, 1)
         early = float(np.sqrt(np.nanmean(r[:third] ** 2)))

@@ -75,8 +75,13 @@ def summary(res: Result) -> str:
 
 
 def _worst_channels(res: Result, k: int = 4) -> list[str]:
-    rel = {c: res.gap_before[c] / max(res.heldout_after[c], 1e-300) for c in res.channels}
-    return sorted(rel, key=lambda c: -rel[c])[:k]
+    """Channels the repair changes most (held-out RMS before / after); the largest gaps if nothing was named."""
+    if res.named:
+        rel = {c: res.heldout_before[c] / max(res.heldout_after[c], 1e-300) for c in res.channels}
+    else:
+        rel = {c: res.gap_numbers[c]["rms"] / max(res.gap_numbers[c]["noise"], 1e-300) for c in res.channels}
+    ranked = sorted(rel, key=lambda c: -rel[c])
+    return [c for c in ranked if rel[c] > 1.05][:k] or ranked[:1]
 
 
 def write_report(res: Result, directory: Path, data_path: str) -> Path:
@@ -115,7 +120,7 @@ def write_report(res: Result, directory: Path, data_path: str) -> Path:
             ax.plot(x, phase_profile(res.data[c] - res.final_pred[c], res.phase), "o-", color="tab:blue", label="after")
             ax.set_ylabel(f"{c} resid.", fontsize=8)
         axes[0, 0].legend(fontsize=7)
-        axes[-1, 0].set_xlabel("wing-beat phase of the drive [beats]")
+        axes[-1, 0].set_xlabel("wing-beat phase (0 = forward stroke reversal, 0.5 = backward)")
         fig.tight_layout()
         figs.append(("residual_phase.png", "Mean residual by wing-beat phase, before and after", fig))
     else:

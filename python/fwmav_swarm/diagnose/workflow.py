@@ -317,5 +317,5 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
                  final_pred={c: fin_raw[c][0] for c in channels},
-                 phase=localize.drive_phase(data.time, design.drive))
+                 phase=localize.beat_phase(data.time, design.drive, base_pred)[0])
     return res

@@ -1,0 +1,157 @@
+"""Benchmark of `fwmav-swarm diagnose` on synthetic data: effects x noise x seeds, plus no-effect cases.
+
+    python benchmarks/bench_diagnose.py                      # full grid: 10 effects x {0,1,2,5 %} x 10 seeds
+    python benchmarks/bench_diagnose.py --seeds 2 --noise 0.02 --effects gearbox_wear   # a quick look
+
+Each trial hides one library effect at its typical magnitude in the experiment the library lists
+first for it (`fwmav-swarm effects`), adds noise (a fraction of each channel's RMS) with its own
+seed, and runs the whole workflow on the data alone; no-effect trials do the same with nothing
+hidden, in every experiment kind the effects use. Reports the correct-identification rate (named
+exactly the hidden effect, or nothing when nothing is hidden) with 95 % Wilson intervals, the
+false-discovery rate (named effects that were not hidden / all named effects), a confusion matrix,
+the median parameter error and the wall time. Writes a JSON file of every trial and prints the
+Markdown tables used in docs/diagnose.md. One process: the candidate grids of each experiment are
+simulated once and shared (diagnose/simulate.py cache).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+import tempfile
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import norm
+from tqdm import tqdm
+
+from fwmav_swarm import effects as fx
+from fwmav_swarm.diagnose.trial import revealing_experiment, run_trial
+
+
+def wilson(k: int, n: int, conf: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion k/n."""
+    if n == 0:
+        return (math.nan, math.nan)
+    z = norm.ppf(0.5 + conf / 2)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated fractions, got {text!r}") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=10, help="noise seeds per (effect, noise) cell (default 10)")
+    ap.add_argument("--noise", type=_floats, default=[0.0, 0.01, 0.02, 0.05],
+                    help="noise fractions, comma-separated (default 0,0.01,0.02,0.05)")
+    ap.add_argument("--effects", type=lambda s: s.split(","), default=[e.name for e in fx.EFFECTS],
+                    help="comma-separated effect names (default: the whole library)")
+    ap.add_argument("--no-effect-kinds", type=lambda s: s.split(","), default=None,
+                    help="experiment kinds for the no-effect trials (default: the kinds the effects are tested in)")
+    ap.add_argument("-o", "--output", default="benchmarks/results/diagnose.json", help="JSON file of all trials")
+    args = ap.parse_args(argv)
+    for e in args.effects:
+        fx.get(e)
+    if args.seeds < 1 or any(not 0 <= x <= 1 for x in args.noise):
+        ap.error("--seeds must be >= 1 and --noise fractions in [0, 1]")
+    kinds = args.no_effect_kinds or sorted({revealing_experiment(e) for e in args.effects})
+    jobs = [(e, None, nz, s) for e in args.effects for nz in args.noise for s in range(args.seeds)]
+    jobs += [(None, k, nz, s) for k in kinds for nz in args.noise for s in range(args.seeds)]
+    jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0])))  # one experiment's grid at a time
+    rows = []
+    t0 = time.perf_counter()
+    for eff, kind, nz, seed in tqdm(jobs, desc="diagnose trials", unit="trial"):
+        tr = run_trial(eff, nz, 1000 + seed, kind=kind)
+        rows.append({"hidden": eff, "kind": tr.kind, "noise": nz, "seed": 1000 + seed, "named": tr.named,
+                     "correct": tr.correct, "param_error": tr.param_error, "affected": tr.affected,
+                     "heldout_fall": tr.heldout_fall, "wall_s": tr.wall_s})
+    wall = time.perf_counter() - t0
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.")
+    with os.fdopen(fd, "w") as f:
+        json.dump({"wall_s": wall, "machine": f"{platform.machine()}, {os.cpu_count()} cores (shared)",
+                   "trials": rows}, f, indent=1)
+    os.replace(tmp, out)
+    print(report(rows, wall))
+    return 0
+
+
+def report(rows: list[dict], wall: float) -> str:
+    lines = []
+    noises = sorted({r["noise"] for r in rows})
+    hidden = sorted({r["hidden"] for r in rows if r["hidden"]}, key=lambda n: fx.get(n).index)
+    lines.append("| hidden effect | experiment | " + " | ".join(f"noise {100 * n:g} %" for n in noises)
+                 + " | median param. error | median held-out fall |")
+    lines.append("|---|---|" + "---|" * len(noises) + "---|---|")
+
+    def cell(sel):
+        k, n = sum(r["correct"] for r in sel), len(sel)
+        lo, hi = wilson(k, n)
+        return f"{k}/{n} ({100 * lo:.0f}-{100 * hi:.0f} %)"
+
+    for h in hidden + [None]:
+        sel_h = [r for r in rows if r["hidden"] == h]
+        if not sel_h:
+            continue
+        kinds = ", ".join(sorted({r["kind"] for r in sel_h}))
+        cells = [cell([r for r in sel_h if r["noise"] == n]) for n in noises]
+        pe = [r["param_error"] for r in sel_h if r["param_error"] is not None and r["correct"]]
+        fa = [r["heldout_fall"] for r in sel_h if r["heldout_fall"] is not None and r["correct"]]
+        med_pe = f"{100 * np.median(pe):.2f} %" if pe else "-"
+        med_fa = f"{100 * np.median(fa):.0f} %" if fa else "-"
+        lines.append(f"| {h or '(none)'} | {kinds} | " + " | ".join(cells) + f" | {med_pe} | {med_fa} |")
+    lines.append("")
+    lines.append("| | " + " | ".join(f"noise {100 * n:g} %" for n in noises) + " | noise <= 2 % |")
+    lines.append("|---|" + "---|" * (len(noises) + 1))
+    for label, pred in (("correct identification, hidden effect", lambda r: r["hidden"] is not None),
+                        ("correct (nothing named), no effect", lambda r: r["hidden"] is None),
+                        ("correct, all trials", lambda r: True)):
+        cells = [cell([r for r in rows if pred(r) and r["noise"] == n]) for n in noises]
+        cells.append(cell([r for r in rows if pred(r) and r["noise"] <= 0.02 + 1e-12]))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    fd_cells = []
+    for sel in [[r for r in rows if r["noise"] == n] for n in noises] + [[r for r in rows if r["noise"] <= 0.02 + 1e-12]]:
+        named = sum(len(r["named"]) for r in sel)
+        false = sum(sum(1 for x in r["named"] if x != r["hidden"]) for r in sel)
+        lo, hi = wilson(false, named)
+        fd_cells.append(f"{false}/{named} ({100 * lo:.0f}-{100 * hi:.0f} %)" if named else "0/0")
+    lines.append("| false discoveries / named | " + " | ".join(fd_cells) + " |")
+    lines.append("")
+    cols = hidden + ["nothing", "two effects"]
+    conf = defaultdict(Counter)
+    for r in rows:
+        got = "nothing" if not r["named"] else r["named"][0] if len(r["named"]) == 1 else "two effects"
+        conf[r["hidden"] or "(none)"][got] += 1
+    short = {c: "".join(w[0] for w in c.split("_")) if c not in ("nothing", "two effects") else c for c in cols}
+    lines.append("Confusion matrix (rows: hidden; columns: named; all noise levels; "
+                 + ", ".join(f"{short[c]} = {c}" for c in hidden) + ")")
+    lines.append("")
+    lines.append("| hidden \\ named | " + " | ".join(short[c] for c in cols) + " |")
+    lines.append("|---|" + "---|" * len(cols))
+    for h in hidden + ["(none)"]:
+        if h in conf:
+            lines.append(f"| {h} | " + " | ".join(str(conf[h][c]) if conf[h][c] else "." for c in cols) + " |")
+    walls = [r["wall_s"] for r in rows]
+    lines.append("")
+    lines.append(f"{len(rows)} trials in {wall / 60:.1f} min; diagnose wall time per trial: median {np.median(walls):.1f} s, "
+                 f"max {max(walls):.1f} s (first trial of each experiment simulates its candidate grid).")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
