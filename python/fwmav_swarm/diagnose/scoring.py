@@ -67,31 +67,33 @@ def objective(sse: np.ndarray, n: np.ndarray) -> np.ndarray:
 
 @dataclass
 class GridFit:
-    """One candidate's grid of predictions, reduced to per-block quadratic sums."""
+    """One candidate's grid of predictions against V variants of the target (V = 1 unless an effect
+    named before is refitted alongside), reduced to per-block quadratic sums."""
 
     name: str
     values: np.ndarray    # (G,) parameter values of the grid
     log_axis: bool        # interpolate the parameter in log space
-    A: np.ndarray         # (G-1, C, B) sum r^2 at the left grid point
-    Bm: np.ndarray        # (G-1, C, B) sum r d
-    Cm: np.ndarray        # (G-1, C, B) sum d^2
+    A: np.ndarray         # (V, G-1, C, B) sum r^2 at the left grid point
+    Bm: np.ndarray        # (V, G-1, C, B) sum r d
+    Cm: np.ndarray        # (V, G-1, C, B) sum d^2
 
     @classmethod
     def build(cls, name: str, values: np.ndarray, preds: np.ndarray, y: np.ndarray, prob: Problem,
               log_axis: bool = False) -> "GridFit":
-        """preds (G, C, n) normalised; y (C, n) normalised target."""
-        r = (y[None] - preds[:-1]) * prob.mask
-        d = (preds[1:] - preds[:-1]) * prob.mask
+        """preds (G, C, n) normalised; y (C, n) or (V, C, n) normalised targets."""
+        yv = y[None] if y.ndim == 2 else y
+        r = (yv[:, None] - preds[None, :-1]) * prob.mask
+        d = np.broadcast_to((preds[1:] - preds[:-1]) * prob.mask, r.shape)
         return cls(name, np.asarray(values, float), log_axis, prob.block_sum(r * r), prob.block_sum(r * d),
                    prob.block_sum(d * d))
 
     def sse(self, weights: np.ndarray) -> np.ndarray:
-        """weights (M, B) over blocks -> SSE (M, G-1, N_W, C)."""
-        w = np.linspace(0.0, 1.0, N_W)
-        A = np.einsum("gcb,mb->mgc", self.A, weights)
-        B = np.einsum("gcb,mb->mgc", self.Bm, weights)
-        C = np.einsum("gcb,mb->mgc", self.Cm, weights)
-        return A[:, :, None] - 2 * w[None, None, :, None] * B[:, :, None] + (w * w)[None, None, :, None] * C[:, :, None]
+        """weights (M, B) over blocks -> SSE (M, V, G-1, N_W, C)."""
+        w = np.linspace(0.0, 1.0, N_W)[None, None, None, :, None]
+        A = np.einsum("vgcb,mb->mvgc", self.A, weights)[:, :, :, None]
+        B = np.einsum("vgcb,mb->mvgc", self.Bm, weights)[:, :, :, None]
+        C = np.einsum("vgcb,mb->mvgc", self.Cm, weights)[:, :, :, None]
+        return A - 2 * w * B + w * w * C
 
     def value(self, g: np.ndarray, wi: np.ndarray) -> np.ndarray:
         w = np.linspace(0.0, 1.0, N_W)[wi]
@@ -100,16 +102,17 @@ class GridFit:
             return np.exp(np.log(a) + w * (np.log(b) - np.log(a)))
         return a + w * (b - a)
 
-    def best(self, weights: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For each weight row: (J_min (M,), parameter (M,), SSE per channel (M, C)) at the best point.
-
-        n (M, C): weighted sample counts."""
+    def best(self, weights: np.ndarray, n: np.ndarray, test: np.ndarray | None = None):
+        """For each weight row: (J_min (M,), parameter (M,), SSE per channel (M, C), variant (M,)) at
+        the best point. n (M, C): weighted sample counts. With `test` (M, B) weights, the SSE
+        returned is that of the test blocks at the point fitted on `weights`."""
         s = self.sse(weights)
-        J = objective(s, n[:, None, None, :])
+        J = objective(s, n[:, None, None, None, :])
         M = J.shape[0]
         k = J.reshape(M, -1).argmin(1)
-        g, wi = np.unravel_index(k, J.shape[1:])
-        return J.reshape(M, -1)[np.arange(M), k], self.value(g, wi), s[np.arange(M), g, wi]
+        v, g, wi = np.unravel_index(k, J.shape[1:])
+        s_out = (self.sse(test) if test is not None else s)[np.arange(M), v, g, wi]
+        return J.reshape(M, -1)[np.arange(M), k], self.value(g, wi), s_out, v
 
 
 def base_sse(y: np.ndarray, base: np.ndarray, prob: Problem) -> np.ndarray:

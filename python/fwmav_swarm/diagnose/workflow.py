@@ -10,9 +10,13 @@
    evidence >= EVIDENCE_MARGIN, held-out gain > 0, held-out effect size >= MIN_EFFECT of some
    channel's spread, and bootstrap inclusion probability >= INCLUSION_MARGIN (the share of block
    resamples in which it is the best candidate and clears the evidence margin). A named effect is
-   refitted on a fine local grid (a second batched call), added to the model, and the remaining
-   candidates are screened again on the residual (their grid predictions superposed on the
-   named effect's), for at most MAX_EFFECTS effects.
+   refitted on two finer local grids (batched calls, lattice-aligned so repeated fits share
+   simulations) and added to the model.
+   Round 2 screens the remaining candidates on the residual, their grid deltas superposed on the
+   named effect's (which is refitted alongside, over its local grid). If any candidate still has
+   evidence past the margin, the RESCORE_TOP leading ones are simulated again with the named effect
+   on (effects interact: a worn gearbox changes how the wing hits its stoppers) and rescored by the
+   same rules. A second named effect is refined likewise, and the first is then refitted with it on.
 4. The final model and its held-out fold fits are simulated together (a last batched call) for
    the residual RMS per channel before and after, on the fit and on held-out blocks.
 """
@@ -38,6 +42,7 @@ EVIDENCE_MARGIN = 10.0   # -dBIC/2 in natural-log units (Bayes factor about e^10
 INCLUSION_MARGIN = 0.9   # bootstrap inclusion probability
 MIN_EFFECT = 0.005       # held-out RMS explained, fraction of a channel's spread
 MAX_EFFECTS = 2
+RESCORE_TOP = 3          # round-2 candidates re-simulated with the named effect on
 SIMILAR = 0.9            # |cosine| of two fitted fingerprints above which they are hard to separate
 BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
 LOG_AXIS = {"stroke_plane_compliance"}
@@ -67,6 +72,8 @@ class Candidate:
     heldout_gain: float
     effect_size: float
     inclusion: float = 0.0
+    variant: int = 0               # index of the refitted value of the effect named before
+    fold_variants: list[int] = field(default_factory=list)
     fold_values: list[float] = field(default_factory=list)
 
 
@@ -110,45 +117,53 @@ def _interp_pred(grid: np.ndarray, values: np.ndarray, x: float, log_axis: bool)
     return grid[g] + w * (grid[g + 1] - grid[g])
 
 
+def _current_fit(prob: Problem, y_eff: np.ndarray, base: np.ndarray, weights: np.ndarray,
+                 test: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The current model (best variant) per weight row: (J (M,), SSE (M, C) on `test` or `weights`, variant (M,))."""
+    cur = np.stack([base_sse(y, base, prob) for y in y_eff])          # (V, C, B)
+    n = weights @ prob.counts.T                                        # (M, C)
+    J = objective(np.einsum("vcb,mb->mvc", cur, weights), n[:, None, :])  # (M, V)
+    v = J.argmin(1)
+    s = np.einsum("vcb,mb->mvc", cur, test if test is not None else weights)[np.arange(len(v)), v]
+    return J[np.arange(len(v)), v], s, v
+
+
 def _score_round(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, values: dict,
                  rng: np.random.Generator) -> tuple[list[Candidate], dict]:
-    """Fits every candidate to y_eff (data minus the named effects' deltas); base: current model."""
+    """Fits every candidate to y_eff (V, C, n): the data minus the named effects' deltas, one row per
+    variant of the last named effect's parameter (refitted with each candidate); base: the baseline."""
     B = prob.n_blocks
     counts = prob.counts                               # (C, B)
     n_all = counts.sum(1)                              # (C,)
     N = float(n_all.sum())
-    cur = base_sse(y_eff, base, prob)                 # (C, B)
-    J_cur = float(objective(cur.sum(1), n_all))
+    ones = np.ones((1, B))
     train, test = fold_weights(B, K_FOLDS)
     boot = bootstrap_weights(B, N_BOOT, rng)
-    n_boot = boot @ counts.T                           # (M, C)
-    J_cur_boot = objective(boot @ cur.T, n_boot)
+    n_boot = boot @ counts.T
+    J_cur, _, v_cur = _current_fit(prob, y_eff, base, ones)
+    _, ho_cur, _ = _current_fit(prob, y_eff, base, train, test)
+    ho_cur = ho_cur.sum(0)
+    J_cur_boot, _, _ = _current_fit(prob, y_eff, base, boot)
     fits, cands, boot_ev = {}, [], []
     for name, grid in grids.items():
         gf = GridFit.build(name, values[name], grid, y_eff, prob, log_axis=name in LOG_AXIS)
-        J, x, sse = gf.best(np.ones((1, B)), n_all[None])
-        ev = (J_cur - float(J[0]) - math.log(N)) / 2
-        Jt, xt, _ = gf.best(train, train @ counts.T)
-        # held-out SSE at each fold's training fit: re-evaluate that grid point on the test blocks
-        s_test = gf.sse(test)                          # (k, G-1, W, C)
-        ho = np.zeros(len(n_all))
-        s_tr = gf.sse(train)
-        Jtr = objective(s_tr, (train @ counts.T)[:, None, None, :])
-        for f in range(K_FOLDS):
-            g, wi = np.unravel_index(int(Jtr[f].argmin()), Jtr.shape[1:])
-            ho += s_test[f, g, wi]
-        ho_gain = J_cur - float(objective(ho, n_all))
-        size = float(np.max(np.sqrt(np.maximum(cur.sum(1) - ho, 0.0) / np.maximum(n_all, 1))))
-        Jb, _, _ = gf.best(boot, n_boot)
+        J, x, _, v = gf.best(ones, n_all[None])
+        ev = (float(J_cur[0]) - float(J[0]) - math.log(N)) / 2
+        _, xt, ho, vt = gf.best(train, train @ counts.T, test)   # each fold's fit, scored on its held-out blocks
+        ho = ho.sum(0)
+        ho_gain = float(objective(ho_cur, n_all)) - float(objective(ho, n_all))
+        size = float(np.max(np.sqrt(np.maximum(ho_cur - ho, 0.0) / np.maximum(n_all, 1))))
+        Jb, _, _, _ = gf.best(boot, n_boot)
         boot_ev.append((J_cur_boot - Jb - math.log(N)) / 2)
         fits[name] = gf
-        cands.append(Candidate(name, float(x[0]), float(ev), float(ho_gain), size, fold_values=[float(v) for v in xt]))
+        cands.append(Candidate(name, float(x[0]), float(ev), float(ho_gain), size, variant=int(v[0]),
+                               fold_values=[float(val) for val in xt], fold_variants=[int(i) for i in vt]))
     boot_ev = np.array(boot_ev)                         # (E, M)
     winner = boot_ev.argmax(0)
     for i, c in enumerate(cands):
         c.inclusion = float(np.mean((winner == i) & (boot_ev[i] >= EVIDENCE_MARGIN)))
     cands.sort(key=lambda c: -c.heldout_gain)
-    return cands, {"J_current": J_cur, "fits": fits}
+    return cands, {"J_current": float(J_cur[0]), "current_variant": int(v_cur[0]), "fits": fits}
 
 
 def _fingerprints(prob: Problem, base: np.ndarray, grids: dict, values: dict, cands: list[Candidate]):
@@ -234,10 +249,12 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                                        design.drive, data.kind)
     named: dict[str, float] = {}
     named_info, rounds = [], []
-    model = base0.copy()                                   # current model prediction, normalised
+    # the named effects' deltas from the baseline, one row per value of the last named effect's local
+    # grid: that effect is refitted together with each new candidate
+    variants = np.zeros((1,) + base0.shape)
     verdict = ""
     for rnd in range(MAX_EFFECTS):
-        y_eff = prob.y - (model - base0)
+        y_eff = prob.y[None] - variants
         live = {n: g for n, g in grids.items() if n not in named}
         if not live:
             break
@@ -245,8 +262,21 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         cands, aux = _score_round(prob, y_eff, base0, live, values, rng)
         similar = _fingerprints(prob, base0, live, values, cands)
         top = [c.name for c in cands if c.evidence > 0][:3]
-        pairs = [_pair_fit(prob, y_eff, base0, live, values, a, b, aux["J_current"])
+        y_cur = y_eff[aux["current_variant"]]
+        pairs = [_pair_fit(prob, y_cur, base0, live, values, a, b, aux["J_current"])
                  for i, a in enumerate(top) for b in top[i + 1:]]
+        if rnd > 0 and max(c.evidence for c in cands) >= EVIDENCE_MARGIN:
+            # evidence left after the first effect: superposed deltas miss how effects interact, so
+            # the leading candidates are simulated again with the named effects on, and rescored
+            lead = sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP]
+            say(f"round {rnd + 1}: rescoring {', '.join(c.name for c in lead)} with {', '.join(named)} on")
+            vs = [with_effects(veh, named)] + [with_effects(veh, {**named, c.name: float(x)})
+                                               for c in lead for x in values[c.name]]
+            rr = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
+            real = {c.name: rr[1 + i * GRID_POINTS:1 + (i + 1) * GRID_POINTS] for i, c in enumerate(lead)}
+            cands, aux = _score_round(prob, prob.y[None], rr[0], real, values, rng)
+            for c in cands:
+                c.variant = 0
         best = cands[0]
         checks = {"evidence": best.evidence >= EVIDENCE_MARGIN, "heldout_gain": best.heldout_gain > 0,
                   "effect_size": best.effect_size >= MIN_EFFECT, "inclusion": best.inclusion >= INCLUSION_MARGIN}
@@ -266,22 +296,24 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         eff = fx.get(best.name)
         say(f"round {rnd + 1}: {best.name} clears the margins; refining {eff.params[0].name}")
         local, loc, x_best = values[best.name], None, best.value
-        for _ in range(ZOOM_LEVELS):
+        for level in range(ZOOM_LEVELS):
             local = _zoom(local, x_best, eff, best.name in LOG_AXIS)
             loc_raw = simulate_cached(design, [with_effects(veh, {**named, best.name: float(x)}) for x in local], channels)
             loc = np.nan_to_num(prob.normalise(loc_raw), nan=1e3)
             gf = GridFit.build(best.name, local, loc, prob.y, prob, log_axis=best.name in LOG_AXIS)
             Bn = prob.n_blocks
             counts = prob.counts
-            _, x, _ = gf.best(np.ones((1, Bn)), counts.sum(1)[None])
+            _, x, _, _ = gf.best(np.ones((1, Bn)), counts.sum(1)[None])
             x_best = float(x[0])
+            if level == 0:  # the widest local grid: the values this effect may take when refitted later
+                wide, wide_local = loc, local
         boot = bootstrap_weights(Bn, N_BOOT, rng)
-        _, xb, _ = gf.best(boot, boot @ counts.T)
+        _, xb, _, _ = gf.best(boot, boot @ counts.T)
         train, _ = fold_weights(Bn, K_FOLDS)
-        _, xf, _ = gf.best(train, train @ counts.T)
+        _, xf, _, _ = gf.best(train, train @ counts.T)
         value = float(x[0])
         named[best.name] = value
-        model = _interp_pred(loc, local, value, best.name in LOG_AXIS)
+        variants = wide - base0[None]
         pname = eff.params[0].name
         lo95, hi95 = np.percentile(xb, [2.5, 97.5])
         fixed = {q.name: q.typical for q in eff.params[1:]}
@@ -290,8 +322,26 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                            "evidence": {"delta_bic_half": best.evidence, "heldout_gain": best.heldout_gain,
                                         "inclusion_probability": best.inclusion,
                                         "effect_size_fraction": best.effect_size},
-                           "_folds": [float(v) for v in xf]})
+                           "_folds": [float(v) for v in xf], "_wide": wide_local})
+        for prev in named_info[:-1]:
+            # refit each effect named before with the new one on (its widest local grid, one batch)
+            pn, pe = prev["effect"], fx.get(prev["effect"])
+            say(f"round {rnd + 1}: refitting {pn} with {best.name} on")
+            others = {k: v for k, v in named.items() if k != pn}
+            rr = simulate_cached(design, [with_effects(veh, {**others, pn: float(x)}) for x in prev["_wide"]], channels)
+            gp = GridFit.build(pn, prev["_wide"], np.nan_to_num(prob.normalise(rr), nan=1e3), prob.y, prob,
+                               log_axis=pn in LOG_AXIS)
+            _, xp, _, _ = gp.best(np.ones((1, Bn)), counts.sum(1)[None])
+            _, xpb, _, _ = gp.best(boot, boot @ counts.T)
+            _, xpf, _, _ = gp.best(train, train @ counts.T)
+            named[pn] = float(xp[0])
+            prev["params"][pe.params[0].name] = float(xp[0])
+            prev["ci"][pe.params[0].name] = [float(q) for q in np.percentile(xpb, [2.5, 97.5])]
+            prev["_folds"] = [float(v) for v in xpf]
         verdict = ("named " if rnd == 0 else verdict + "; then ") + f"{best.name} ({pname} = {value:.4g} {eff.params[0].unit})"
+        if rnd > 0:
+            verdict += "; refitted " + ", ".join(f"{p['effect']} ({fx.get(p['effect']).params[0].name} = "
+                                                 f"{named[p['effect']]:.4g})" for p in named_info[:-1])
     # final model, and each fold's model for the held-out residual, in one batch
     repaired = with_effects(veh, named)
     repaired.name = f"{veh.name}+{'+'.join(named)}" if named else veh.name
@@ -312,7 +362,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     rms = lambda pred: {c: float(v) for c, v in zip(channels, _rms(prob, pred))}
     # the baseline has no fitted parameters: its held-out residual is its residual
     res = Result(kind=data.kind, vehicle=veh, channels=channels, gap_words=words, gap_numbers=numbers,
-                 named=[{k: v for k, v in ni.items() if not k.startswith("_")} for ni in named_info],
+                 named=[{k: ni[k] for k in ("effect", "params", "ci", "evidence")} for ni in named_info],
                  rounds=rounds, gap_before=rms(base0), gap_after=rms(fin[0]), heldout_before=rms(base0),
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
