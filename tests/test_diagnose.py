@@ -80,3 +80,10 @@ def test_synth_rejects_bad_arguments(tmp_path, capsys):
     assert not (tmp_path / "data.csv").exists()
     with pytest.raises(ValueError, match="already on"):
         synth.synthesize("bench", {"winding_temp_coeff": None}, 0.0, 0, vehicle="thesis_3g2")
+
+
+def test_diagnose_bad_data_exit_2(tmp_path, capsys):
+    (tmp_path / "data.csv").write_text("time [s],drive_vpp_left [V],drive_freq_left [Hz],force_z [N]\n0,2,23,0\n0.002,2,23,x\n")
+    (tmp_path / "data.yaml").write_text("experiment: {kind: bench}\nvehicle: baseline\n")
+    assert main(["diagnose", str(tmp_path)]) == 2
+    assert "data row 2, column 'force_z'" in capsys.readouterr().err

@@ -14,6 +14,7 @@ Experiment kinds (every record starts at rest, ambient temperature, at t = 0):
 """
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -145,6 +146,12 @@ def synthesize(kind: str, hidden: dict[str, float | None], noise: float, seed: i
     """Returns (data, truth). Raises ValueError for bad arguments."""
     if not (isinstance(noise, (int, float)) and math.isfinite(noise) and 0 <= noise <= 1):
         raise ValueError(f"--noise: expected a fraction of each channel's RMS in [0, 1], got {noise!r}")
+    clean, truth = clean_record(kind, hidden, vehicle)
+    return with_noise(clean, truth, noise, seed)
+
+
+def clean_record(kind: str, hidden: dict[str, float | None], vehicle: str = "baseline") -> tuple[MeasuredData, dict]:
+    """The noise-free record and its truth (without noise and seed)."""
     base = Vehicle.load(vehicle)
     for name in hidden:
         if base.effect_on(name):
@@ -156,23 +163,30 @@ def synthesize(kind: str, hidden: dict[str, float | None], noise: float, seed: i
     clean = {c: y[0] for c, y in clean.items()}
     if any(not np.all(np.isfinite(y)) for y in clean.values()):
         raise RuntimeError(f"the {kind} experiment diverged with hidden effects {hidden}; choose smaller values")
-    rng = np.random.default_rng(seed)
-    noisy = add_noise(clean, float(noise), rng)
     cols = {"time": des.t.copy()}
     for f in DRIVE_FIELDS:
         for j, side in enumerate(("left", "right")):
             if f != "phase" and (kind == "hover" or side == "left"):
                 cols[f"drive_{f}_{side}"] = des.drive[f][:, j].copy()
-    cols.update(noisy)
+    cols.update(clean)
     meta = {"experiment": {"kind": kind, "supply_voltage": des.supply, "sim_dt": des.dt,
                            "description": DESCRIPTIONS[kind]},
             "vehicle": vehicle, "source": "synthetic (fwmav-swarm synth)"}
     if kind == "proof_mass":
         meta["experiment"]["proof_mass_inertia"] = des.proof_mass_inertia
-    truth = {"experiment": kind, "vehicle": vehicle, "vehicle_path": base.path, "noise": float(noise), "seed": int(seed),
+    truth = {"experiment": kind, "vehicle": vehicle, "vehicle_path": base.path,
              "hidden": [{"effect": n, "params": dict(zip([q.name for q in fx.get(n).params],
                                                          truth_v.effects[n]["params"]))} for n in hidden]}
     return MeasuredData(columns=cols, kind=kind, vehicle=vehicle, meta=meta), truth
+
+
+def with_noise(clean: MeasuredData, truth: dict, noise: float, seed: int) -> tuple[MeasuredData, dict]:
+    """A copy of a clean record with noise (fraction of each channel's RMS, seeded) on its output channels."""
+    rng = np.random.default_rng(seed)
+    noisy = add_noise({c: clean.columns[c] for c in CHANNELS[clean.kind]}, float(noise), rng)
+    cols = {**clean.columns, **noisy}
+    t = {**truth, "noise": float(noise), "seed": int(seed)}
+    return MeasuredData(columns=cols, kind=clean.kind, vehicle=clean.vehicle, meta=copy.deepcopy(clean.meta)), t
 
 
 def write_synthetic(data: MeasuredData, truth: dict, out_dir: str | Path) -> Path:

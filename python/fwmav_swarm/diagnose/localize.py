@@ -82,7 +82,7 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
         if excess <= (0.5 * sig) ** 2 + (1e-3 * spread) ** 2:
             continue
         name = LABELS.get(c, c)
-        parts = [f"{name} ({c}): residual RMS {rms:.3g} ({100 * rms / spread:.1f} % of its spread, noise about {sig:.2g})"]
+        parts = [f"{name} ({c}): residual RMS {rms:.3g} ({100 * rms / spread:.1f} % of its spread)"]
         mean_p = float(np.nanmean(p))
         if abs(mean_p) > 0.2 * spread and np.nanmean(r) != 0:
             rel = float(np.nanmean(r)) / abs(mean_p)

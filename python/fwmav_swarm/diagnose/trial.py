@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -52,10 +53,15 @@ class Trial:
         return 1.0 - self.heldout_after / self.heldout_before
 
 
+@lru_cache(maxsize=64)
+def _clean(kind: str, effect: str | None, value: float | None):
+    return synth.clean_record(kind, {effect: value} if effect else {})
+
+
 def affected_channel(kind: str, effect: str, value: float | None) -> str:
     """Channel the hidden effect changes most relative to the channel's RMS (the noise scale), noise-free."""
-    d0, _ = synth.synthesize(kind, {}, 0.0, 0)
-    d1, _ = synth.synthesize(kind, {effect: value}, 0.0, 0)
+    d0, _ = _clean(kind, None, None)
+    d1, _ = _clean(kind, effect, value)
     rel = {c: np.sqrt(np.mean((d1.columns[c] - d0.columns[c]) ** 2)) / max(np.sqrt(np.mean(d1.columns[c] ** 2)), 1e-300)
            for c in d1.channels}
     return max(rel, key=rel.get)
@@ -64,8 +70,7 @@ def affected_channel(kind: str, effect: str, value: float | None) -> str:
 def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = None,
               value: float | None = None) -> Trial:
     kind = kind or (revealing_experiment(hidden) if hidden else "bench")
-    spec = {hidden: value} if hidden else {}
-    data, truth = synth.synthesize(kind, spec, noise, seed)
+    data, truth = synth.with_noise(*_clean(kind, hidden, value), noise, seed)  # = synth.synthesize(...)
     t0 = time.perf_counter()
     res = workflow.run(data, seed=seed)
     wall = time.perf_counter() - t0

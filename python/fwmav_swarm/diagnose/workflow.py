@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -224,7 +225,11 @@ def _rms(prob: Problem, pred: np.ndarray, weights: np.ndarray | None = None) -> 
 def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None) -> Result:
     """The whole workflow on one data set. progress(message) is called between stages."""
     say = progress or (lambda m: None)
-    veh = Vehicle.load(vehicle or data.vehicle)
+    name = vehicle or data.vehicle
+    beside = Path(data.path).parent / str(name)
+    if vehicle is None and beside.suffix in (".yaml", ".yml") and beside.exists():
+        name = beside  # a relative path in the metadata is relative to the data file
+    veh = Vehicle.load(name)
     design = Design.from_data(data, veh)
     channels = [c for c in data.channels if np.any(np.isfinite(data.columns[c]))
                 and np.nanstd(data.columns[c]) > 0]
