@@ -58,7 +58,7 @@ CHANNELS = {
     "bench": ["voltage_left", "current_left", "theta_left", "phi_left", "force_x", "force_y", "force_z",
               "torque_x", "torque_y", "torque_z", "T_case_left"],
     "proof_mass": ["voltage_left", "current_left", "theta_left", "T_case_left"],
-    "thermal": ["voltage_left", "current_left", "theta_left", "force_z", "T_case_left"],
+    "thermal": ["voltage_left", "current_left", "theta_left", "T_case_left"],  # no load cell: see KIND_DT
     "hover": ["voltage_left", "voltage_right", "current_left", "current_right", "theta_left", "theta_right",
               "phi_left", "phi_right", "pos_x", "pos_z", "pitch"],  # a symmetric vehicle: no roll, yaw or side motion
 }

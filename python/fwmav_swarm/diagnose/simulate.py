@@ -23,8 +23,10 @@ from ..vehicle import Vehicle
 
 HOVER_START_HEIGHT = 0.5  # [m]
 BENCH_SUPPLY = 10.0  # [V], bench motor driver supply (sec. 4.6.5)
-# engine substep per experiment kind [s]: the long thermal run uses a coarser step (43 substeps per
-# 23 Hz beat; its outputs differ from the 2e-4 s step by < 0.3 %, well below any named effect)
+# engine substep per experiment kind [s]. The long thermal run uses 1 ms (43 substeps per 23 Hz beat):
+# over the first 5 s its current, flap angle and case temperature stay within 0.5 % RMS of the 0.2 ms
+# step, but the instantaneous load-cell force does not (39 % RMS: stopper impacts), so thermal
+# records carry no load-cell channels (synth.CHANNELS).
 KIND_DT = {"bench": DEFAULT_DT, "proof_mass": DEFAULT_DT, "hover": DEFAULT_DT, "thermal": 1.0e-3}
 PROOF_MASS_INERTIA = 1.3e-6  # [kg m^2], default proof mass (Table 3.2 rig, sec. 3.4)
 
