@@ -87,3 +87,17 @@ def test_diagnose_bad_data_exit_2(tmp_path, capsys):
     (tmp_path / "data.yaml").write_text("experiment: {kind: bench}\nvehicle: baseline\n")
     assert main(["diagnose", str(tmp_path)]) == 2
     assert "data row 2, column 'force_z'" in capsys.readouterr().err
+
+
+def test_two_hidden_effects_named_in_turn():
+    """A worn gearbox and a rebounding stopper together: the first round names the larger gap, the
+    second finds the other once it is re-simulated with the first on, and the first is refitted."""
+    from fwmav_swarm.diagnose import workflow
+    data, truth = synth.synthesize("bench", {"gearbox_wear": None, "stopper_rebound": 0.7}, 0.02, 5)
+    res = workflow.run(data, seed=5)
+    got = {n["effect"]: n["params"] for n in res.named}
+    assert set(got) == {"gearbox_wear", "stopper_rebound"}, res.verdict
+    assert got["gearbox_wear"]["wear"] == pytest.approx(0.12, rel=0.2)
+    assert got["stopper_rebound"]["restitution"] == pytest.approx(0.7, rel=0.2)
+    for c in ("force_z", "phi_left"):
+        assert res.heldout_after[c] < 0.5 * res.heldout_before[c]

@@ -217,7 +217,8 @@ def _zoom(vals: np.ndarray, x: float, eff: fx.EffectSpec, log_axis: bool) -> np.
     return new
 
 
-def _rms(prob: Problem, pred: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+def _rms(prob: Problem, pred: np.ndarray) -> np.ndarray:
+    """Residual RMS per channel [SI] of a normalised prediction (C, n)."""
     r = (prob.y - pred) * prob.mask
     return np.sqrt(np.sum(r * r, -1) / np.maximum(prob.mask.sum(-1), 1)) * prob.scale
 
