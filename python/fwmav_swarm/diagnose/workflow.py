@@ -56,13 +56,44 @@ def grid_values(eff: fx.EffectSpec, n: int = GRID_POINTS) -> np.ndarray:
     return np.linspace(lo, hi, n)
 
 
-def with_effects(base: Vehicle, effects: dict[str, float]) -> Vehicle:
-    """base with each named effect on, first parameter = value, others typical."""
+def with_effects(base: Vehicle, effects: dict[str, float | list[float]]) -> Vehicle:
+    """base with each named effect on: a number sets its first parameter (the others typical), a
+    list sets all of them."""
     v = base.copy()
     for name, x in effects.items():
         e = fx.get(name)
-        v.set_effect(name, True, [x] + [q.typical for q in e.params[1:]])
+        v.set_effect(name, True, list(x) if isinstance(x, (list, tuple)) else [x] + [q.typical for q in e.params[1:]])
     return v
+
+
+def _first(params: float | list[float], x: float) -> list[float] | float:
+    """The effect's parameters with the first replaced by x."""
+    return [x] + list(params[1:]) if isinstance(params, (list, tuple)) else x
+
+
+def _second_parameter(prob, design, veh, named, eff, values, J0, channels, say):
+    """Joint grid of an effect's first two parameters (9 x 9, one batch). Returns (p0, p1, evidence)
+    of its best point, continuous in one parameter along each grid line, against J0 (second
+    parameter at its typical value)."""
+    q1 = eff.params[1]
+    v0, v1 = values, np.linspace(q1.range[0], q1.range[1], GRID_POINTS)
+    rest = [q.typical for q in eff.params[2:]]
+    vs = [with_effects(veh, {**named, eff.name: [float(a), float(b)] + rest}) for a in v0 for b in v1]
+    say(f"fitting {eff.params[0].name} and {q1.name} of {eff.name} together ({len(vs)} values in one batch)")
+    P = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3).reshape(
+        len(v0), len(v1), len(prob.channels), -1)
+    ones, n_all = np.ones((1, prob.n_blocks)), prob.counts.sum(1)[None]
+    best = (np.inf, None, None)
+    for i in range(len(v0)):   # along p1 at each p0
+        J, x, _, _ = GridFit.build(eff.name, v1, P[i], prob.y, prob).best(ones, n_all)
+        if J[0] < best[0]:
+            best = (float(J[0]), float(v0[i]), float(x[0]))
+    for j in range(len(v1)):   # along p0 at each p1
+        J, x, _, _ = GridFit.build(eff.name, v0, P[:, j], prob.y, prob, log_axis=eff.name in LOG_AXIS).best(ones, n_all)
+        if J[0] < best[0]:
+            best = (float(J[0]), float(x[0]), float(v1[j]))
+    ev = (J0 - best[0] - math.log(float(prob.counts.sum()))) / 2
+    return best[1], best[2], ev, v1
 
 
 @dataclass
@@ -203,6 +234,13 @@ def _pair_fit(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, v
             "evidence": (J_cur - best[0] - 2 * math.log(N)) / 2}
 
 
+def _zoom_values(vals: np.ndarray, x: float, rng: tuple[float, float]) -> np.ndarray:
+    """9 points 4x finer than the uniform grid `vals`, one old step either side of the point nearest x."""
+    step = vals[1] - vals[0]
+    c = vals[int(np.argmin(np.abs(vals - x)))]
+    return np.unique(np.clip(c + step * np.linspace(-1.0, 1.0, 9), *rng))
+
+
 def _zoom(vals: np.ndarray, x: float, eff: fx.EffectSpec, log_axis: bool) -> np.ndarray:
     """9 points 4x finer than `vals` (a uniform grid), spanning one old step either side of the old
     grid point nearest x, aligned to the old grid (so that repeated fits share simulations)."""
@@ -314,40 +352,69 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
             if level == 0:  # the widest local grid: the values this effect may take when refitted later
                 wide, wide_local = loc, local
         boot = bootstrap_weights(Bn, N_BOOT, rng)
-        _, xb, _, _ = gf.best(boot, boot @ counts.T)
         train, _ = fold_weights(Bn, K_FOLDS)
-        _, xf, _, _ = gf.best(train, train @ counts.T)
-        value = float(x[0])
-        named[best.name] = value
-        variants = wide - base0[None]
+        ones, n_all = np.ones((1, Bn)), counts.sum(1)[None]
+        J0, x, _, _ = gf.best(ones, n_all)
+        params = [float(x[0])] + [q.typical for q in eff.params[1:]]
+        ci = {}
+        folds = [[float(v)] + params[1:] for v in gf.best(train, train @ counts.T)[1]]
+        if len(eff.params) > 1:
+            p0, p1, ev1, v1 = _second_parameter(prob, design, veh, named, eff, values[best.name], float(J0[0]),
+                                                channels, say)
+            if ev1 >= EVIDENCE_MARGIN:
+                # coordinate-wise refinement from the joint grid's best point: p1, then p0, twice
+                q1 = eff.params[1]
+                say(f"round {rnd + 1}: {q1.name} of {best.name} differs from its typical value (evidence {ev1:.1f})")
+                g1_vals, local = v1, values[best.name]
+                for _ in range(2):
+                    g1_vals = _zoom_values(g1_vals, p1, q1.range)
+                    rr = simulate_cached(design, [with_effects(veh, {**named, best.name: [p0, float(y)] + params[2:]})
+                                                  for y in g1_vals], channels)
+                    g1 = GridFit.build(best.name, g1_vals, np.nan_to_num(prob.normalise(rr), nan=1e3), prob.y, prob)
+                    p1 = float(g1.best(ones, n_all)[1][0])
+                    local = _zoom(local, p0, eff, best.name in LOG_AXIS)
+                    rr = simulate_cached(design, [with_effects(veh, {**named, best.name: [float(v), p1] + params[2:]})
+                                                  for v in local], channels)
+                    gf = GridFit.build(best.name, local, np.nan_to_num(prob.normalise(rr), nan=1e3), prob.y, prob,
+                                       log_axis=best.name in LOG_AXIS)
+                    p0 = float(gf.best(ones, n_all)[1][0])
+                params[0], params[1] = p0, p1
+                ci[q1.name] = [float(q) for q in np.percentile(g1.best(boot, boot @ counts.T)[1], [2.5, 97.5])]
+                folds = [[float(a), float(b)] + params[2:] for a, b in
+                         zip(gf.best(train, train @ counts.T)[1], g1.best(train, train @ counts.T)[1])]
+        value = params[0]
         pname = eff.params[0].name
-        lo95, hi95 = np.percentile(xb, [2.5, 97.5])
-        fixed = {q.name: q.typical for q in eff.params[1:]}
-        named_info.append({"effect": best.name, "params": {pname: value, **fixed},
-                           "ci": {pname: [float(lo95), float(hi95)]},
+        xb = gf.best(boot, boot @ counts.T)[1]
+        ci = {pname: [float(q) for q in np.percentile(xb, [2.5, 97.5])], **ci}
+        named[best.name] = params
+        variants = wide - base0[None]
+        named_info.append({"effect": best.name, "params": dict(zip([q.name for q in eff.params], params)),
+                           "ci": ci,
                            "evidence": {"delta_bic_half": best.evidence, "heldout_gain": best.heldout_gain,
                                         "inclusion_probability": best.inclusion,
                                         "effect_size_fraction": best.effect_size},
-                           "_folds": [float(v) for v in xf], "_wide": wide_local})
+                           "_folds": folds, "_wide": wide_local})
         for prev in named_info[:-1]:
             # refit each effect named before with the new one on (its widest local grid, one batch)
             pn, pe = prev["effect"], fx.get(prev["effect"])
             say(f"round {rnd + 1}: refitting {pn} with {best.name} on")
             others = {k: v for k, v in named.items() if k != pn}
-            rr = simulate_cached(design, [with_effects(veh, {**others, pn: float(x)}) for x in prev["_wide"]], channels)
+            rr = simulate_cached(design, [with_effects(veh, {**others, pn: _first(named[pn], float(x))})
+                                          for x in prev["_wide"]], channels)
             gp = GridFit.build(pn, prev["_wide"], np.nan_to_num(prob.normalise(rr), nan=1e3), prob.y, prob,
                                log_axis=pn in LOG_AXIS)
             _, xp, _, _ = gp.best(np.ones((1, Bn)), counts.sum(1)[None])
             _, xpb, _, _ = gp.best(boot, boot @ counts.T)
             _, xpf, _, _ = gp.best(train, train @ counts.T)
-            named[pn] = float(xp[0])
+            named[pn] = _first(named[pn], float(xp[0]))
             prev["params"][pe.params[0].name] = float(xp[0])
             prev["ci"][pe.params[0].name] = [float(q) for q in np.percentile(xpb, [2.5, 97.5])]
-            prev["_folds"] = [float(v) for v in xpf]
-        verdict = ("named " if rnd == 0 else verdict + "; then ") + f"{best.name} ({pname} = {value:.4g} {eff.params[0].unit})"
+            prev["_folds"] = [_first(f, float(v)) for f, v in zip(prev["_folds"], xpf)]
+        verdict = ("named " if rnd == 0 else verdict + "; then ") + f"{best.name} (" + ", ".join(
+            f"{q.name} = {v:.4g} {q.unit}" for q, v in zip(eff.params, params) if q.name in ci) + ")"
         if rnd > 0:
             verdict += "; refitted " + ", ".join(f"{p['effect']} ({fx.get(p['effect']).params[0].name} = "
-                                                 f"{named[p['effect']]:.4g})" for p in named_info[:-1])
+                                                 f"{named[p['effect']][0]:.4g})" for p in named_info[:-1])
     # final model, and each fold's model for the held-out residual, in one batch
     repaired = with_effects(veh, named)
     repaired.name = f"{veh.name}+{'+'.join(named)}" if named else veh.name
