@@ -17,6 +17,8 @@
    evidence past the margin, the RESCORE_TOP leading ones are simulated again with the named effect
    on (effects interact: a worn gearbox changes how the wing hits its stoppers) and rescored by the
    same rules. A second named effect is refined likewise, and the first is then refitted with it on.
+   An effect with a second parameter is also fitted on a joint grid of both (`_second_parameter`);
+   the second is freed only if that clears the evidence margin by itself.
 4. The final model and its held-out fold fits are simulated together (a last batched call) for
    the residual RMS per channel before and after, on the fit and on held-out blocks.
 """
