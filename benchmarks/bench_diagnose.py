@@ -86,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     with os.fdopen(fd, "w") as f:
         json.dump({"wall_s": wall, "machine": f"{platform.machine()}, {os.cpu_count()} cores (shared)",
                    "trials": rows}, f, indent=1)
+    os.chmod(tmp, 0o644)  # mkstemp makes it private
     os.replace(tmp, out)
     print(report(rows, wall))
     return 0

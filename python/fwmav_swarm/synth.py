@@ -195,5 +195,6 @@ def write_synthetic(data: MeasuredData, truth: dict, out_dir: str | Path) -> Pat
     fd, tmp = tempfile.mkstemp(dir=d, prefix=".truth.json.")
     with os.fdopen(fd, "w") as f:
         json.dump(truth, f, indent=2)
+    os.chmod(tmp, 0o644)  # mkstemp makes it private
     os.replace(tmp, d / "truth.json")
     return path

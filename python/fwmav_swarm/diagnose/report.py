@@ -20,6 +20,7 @@ def _atomic(path: Path, data: bytes | str) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data.encode() if isinstance(data, str) else data)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -137,6 +138,7 @@ def write_report(res: Result, directory: Path, data_path: str) -> Path:
         fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".png")
         os.close(fd)
         fig.savefig(tmp, dpi=110)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private
         os.replace(tmp, d / name)
         plt.close(fig)
     body = [f"<h1>fwmav-swarm diagnose: {html.escape(data_path)}</h1>",
