@@ -245,7 +245,12 @@ def _cmd_diagnose(args) -> int:
     if res.named:
         report.write_repaired(res, out_vehicle, data.path)
     if args.report:
-        report.write_report(res, Path(args.report), data.path)
+        try:
+            report.write_report(res, Path(args.report), data.path)
+        except ImportError:
+            print("error: --report needs matplotlib: pip install 'fwmav-swarm[plots]' (the diagnosis itself "
+                  "is complete; run again without --report for the summary)", file=sys.stderr)
+            return 2
     if args.json:
         print(json.dumps(res.as_json(), indent=2))
     else:
