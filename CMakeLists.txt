@@ -20,6 +20,19 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP)
 
+# -march=native: the engine vectorises for the CPU it is built on (about 12 % more vehicle-substeps/s
+# here, docs/performance.md). Applied to every target alike (Eigen's alignment must agree across the
+# core, the bindings and the tests). Turn it OFF for a wheel meant for other machines:
+#   pip install . -C cmake.define.FWMAV_NATIVE=OFF
+option(FWMAV_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+if(FWMAV_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native FWMAV_HAS_MARCH_NATIVE)
+  if(FWMAV_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
+
 add_library(fwmav_core STATIC cpp/src/dynamics.cpp cpp/src/engine.cpp cpp/src/thermal.cpp)
 target_include_directories(fwmav_core PUBLIC cpp/include)
 target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)

@@ -247,7 +247,9 @@ median is shown beside it). Substeps are taken in chunks of at most
 {CHUNK_SIM_S:g} s of simulated time, with the swarm put back at its start between chunks (outside the
 timed region), so that every vehicle stays active and in flight during the measurement. The C++
 engine is `Swarm(..., threads=1|2)`; the NumPy reference is `fwmav_swarm.reference.ReferenceSwarm`
-(vectorised over vehicles, wings and strips; one process). {skip_txt}
+(vectorised over vehicles, wings and strips; one process). The engine is built as `pip install .`
+builds it: -O3 and -march=native (CMake option `FWMAV_NATIVE`, on by default; about 12 % faster
+here than without it). {skip_txt}
 
 ### Machine
 

@@ -39,8 +39,10 @@ def test_energy_error_shrinks_at_rk4_order(mode):
     e1 = max_energy_error(mode, fs.DEFAULT_DT)
     e2 = max_energy_error(mode, fs.DEFAULT_DT / 2)
     order = np.log2(e1 / e2)
-    # RK4: the error falls by 2^4 = 16 when dt halves (pre-asymptotic terms allow a little more)
-    assert 3.3 < order < 6.0, f"{mode}: observed order {order:.2f} (errors {e1:.3g} -> {e2:.3g})"
+    # RK4: the error falls by at least 2^4 = 16 when dt halves. It falls faster here (pairwise orders
+    # 4.6-6.2 measured between 0.8 and 0.1 ms, bench and free): the stiff stopper and flexure terms
+    # are not yet in the asymptotic regime at these steps. A lower order would mean a broken stage.
+    assert 3.3 < order < 7.0, f"{mode}: observed order {order:.2f} (errors {e1:.3g} -> {e2:.3g})"
 
 
 def test_momentum_conserved_without_gravity():
