@@ -40,7 +40,7 @@ import numpy as np
 from .control import Controller
 from .scenario import Scenario
 from .sensing import Measurement
-from .task import FlowerField, Status, TaskModel
+from .task import FlowerField, TaskModel
 
 
 @dataclass

@@ -27,7 +27,6 @@ in docs/control.md.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable

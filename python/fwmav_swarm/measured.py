@@ -233,12 +233,14 @@ def read(path: str | Path) -> MeasuredData:
 
 
 # ---------------------------------------------------------------------------- writing
-def _atomic_write(path: Path, text: str) -> None:
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Writes `data` to `path` through a temp file in the same folder and a rename: never half-written."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
         os.chmod(tmp, 0o644)  # mkstemp makes it private
         os.replace(tmp, path)
     except BaseException:
@@ -262,6 +264,6 @@ def write(data: MeasuredData, directory: str | Path, stem: str = "data") -> Path
     meta["format_version"] = FORMAT_VERSION
     meta.setdefault("experiment", {})["kind"] = data.kind
     meta["vehicle"] = data.vehicle
-    _atomic_write(d / f"{stem}.csv", "\n".join(lines) + "\n")
-    _atomic_write(d / f"{stem}.yaml", yaml.safe_dump(meta, sort_keys=False))
+    write_atomic(d / f"{stem}.csv", "\n".join(lines) + "\n")
+    write_atomic(d / f"{stem}.yaml", yaml.safe_dump(meta, sort_keys=False))
     return d / f"{stem}.csv"

@@ -11,7 +11,7 @@ variation seed, its own calibration, its own initial attitude and sensor noise) 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

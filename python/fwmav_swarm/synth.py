@@ -17,8 +17,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +24,7 @@ import numpy as np
 
 from . import effects as fx
 from .diagnose.simulate import BENCH_SUPPLY, KIND_DT, PROOF_MASS_INERTIA, Design, simulate
-from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write
+from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write, write_atomic
 from .vehicle import Vehicle
 
 
@@ -192,9 +190,5 @@ def with_noise(clean: MeasuredData, truth: dict, noise: float, seed: int) -> tup
 def write_synthetic(data: MeasuredData, truth: dict, out_dir: str | Path) -> Path:
     d = Path(out_dir)
     path = write(data, d)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".truth.json.")
-    with os.fdopen(fd, "w") as f:
-        json.dump(truth, f, indent=2)
-    os.chmod(tmp, 0o644)  # mkstemp makes it private
-    os.replace(tmp, d / "truth.json")
+    write_atomic(d / "truth.json", json.dumps(truth, indent=2))
     return path

@@ -10,22 +10,9 @@ import numpy as np
 import yaml
 
 from .. import effects as fx
+from ..measured import write_atomic
 from .localize import N_PHASE_BINS, phase_profile
 from .workflow import EVIDENCE_MARGIN, INCLUSION_MARGIN, MIN_EFFECT, Result
-
-
-def _atomic(path: Path, data: bytes | str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def repaired_yaml(res: Result, data_path: str) -> str:
@@ -41,7 +28,7 @@ def repaired_yaml(res: Result, data_path: str) -> str:
 
 
 def write_repaired(res: Result, path: Path, data_path: str) -> Path:
-    _atomic(path, repaired_yaml(res, data_path))
+    write_atomic(path, repaired_yaml(res, data_path))
     return path
 
 
@@ -145,6 +132,6 @@ def write_report(res: Result, directory: Path, data_path: str) -> Path:
             f"<pre>{html.escape(summary(res))}</pre>"]
     for name, caption, _ in figs:
         body.append(f"<h2>{html.escape(caption)}</h2><img src='{name}' style='max-width:100%'>")
-    _atomic(d / "index.html", "<!doctype html><html><head><meta charset='utf-8'><title>diagnose</title></head><body>"
+    write_atomic(d / "index.html", "<!doctype html><html><head><meta charset='utf-8'><title>diagnose</title></head><body>"
             + "\n".join(body) + "</body></html>\n")
     return d / "index.html"

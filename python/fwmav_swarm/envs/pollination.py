@@ -18,7 +18,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..runner import PeriodStepper, _vehicle_hash, calibrate
-from ..scenario import Scenario, ScenarioError, controller_config, load_scenario, scenario_from_dict
+from ..scenario import Scenario, controller_config, load_scenario, scenario_from_dict
 from ..task import Status, generate_flowers
 from .actions import ACTION_DIMS, ActionMapper
 from .observations import Layout, ObservationBuilder
