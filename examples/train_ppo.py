@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+from fwmav_swarm.scenario import parse_override
+
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
@@ -61,13 +63,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         p.error(f"--learning-rate must be positive, got {a.learning_rate}")
     if not 0 <= a.seed < 2**32:
         p.error(f"--seed must be in [0, 2^32), got {a.seed}")
-    ov = {}
-    for s in a.overrides:
-        if "=" not in s:
-            p.error(f"--set expects KEY=VALUE (e.g. --set swarm.n_vehicles=4), got {s!r}")
-        k, v = s.split("=", 1)
-        ov[k.strip()] = v
-    a.overrides = ov
+    try:
+        a.overrides = dict(parse_override(s) for s in a.overrides)
+    except ValueError as e:
+        p.error(f"--set {e}")
     return a
 
 

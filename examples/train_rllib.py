@@ -29,6 +29,8 @@ import sys
 import time
 from pathlib import Path
 
+from fwmav_swarm.scenario import parse_override
+
 ENV_NAME = "fwmav_pollination_v0"
 POLICY = "shared"
 
@@ -72,13 +74,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         assert a.hidden and all(h > 0 for h in a.hidden)
     except (ValueError, AssertionError):
         p.error(f"--hidden expects comma-separated positive layer sizes such as 64,64, got {a.hidden!r}")
-    ov = {}
-    for s in a.overrides:
-        if "=" not in s:
-            p.error(f"--set expects KEY=VALUE (e.g. --set swarm.n_vehicles=2), got {s!r}")
-        k, v = s.split("=", 1)
-        ov[k.strip()] = v
-    a.overrides = ov
+    try:
+        a.overrides = dict(parse_override(s) for s in a.overrides)
+    except ValueError as e:
+        p.error(f"--set {e}")
     return a
 
 

@@ -35,3 +35,15 @@ def settle_bench(vehicle=None, n=1, vpp=2.2, freq=22.0, seconds=0.8, dt=fs.DEFAU
     s.set_drive(vpp=vpp, vb=2.5, freq=freq)
     s.step(int(round(seconds / dt)))
     return s
+
+
+def load_example(name: str):
+    """Imports examples/<name>.py as a module (the examples are scripts, not part of the package)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -28,12 +28,6 @@ def write_sweep(path: Path, **kw) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def ray_local():
-    import ray
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="warning")
-    yield ray
-    ray.shutdown()
 
 
 # ---------------------------------------------------------------------------------------------------- spec

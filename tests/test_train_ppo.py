@@ -1,24 +1,19 @@
 """examples/train_ppo.py: a few hundred agent-steps of shared-policy PPO (Stable-Baselines3 over
 SuperSuit vector environments) on the hover field with two vehicles; the saved model loads and acts."""
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import load_example
 
 pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("supersuit")
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "train_ppo.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("train_ppo", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_example("train_ppo")
 
 
 def test_train_ppo_smoke(tmp_path, capsys):

@@ -1,28 +1,16 @@
 """examples/train_rllib.py: one short PPO iteration with a shared policy on pollination_v0 (hover
 scenario, 2 vehicles) through RLlib's PettingZoo wrapper, with one environment runner on a local
 Ray instance (2 CPUs, started once for this module); plus its usage errors."""
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
-
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "train_rllib.py"
+from helpers import load_example
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("train_rllib", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_example("train_rllib")
 
 
-@pytest.fixture(scope="module")
-def ray_local():
-    import ray
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="warning")
-    yield ray
-    ray.shutdown()
 
 
 def test_one_iteration_trains_the_shared_policy(ray_local, tmp_path):

@@ -178,10 +178,11 @@ def _cmd_calibrate(args) -> int:
 
 
 def _override(text: str) -> tuple[str, str]:
-    key, sep, val = text.partition("=")
-    if not sep or not key.strip():
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE (a dotted scenario key), got {text!r}")
-    return key.strip(), val
+    from .scenario import parse_override
+    try:
+        return parse_override(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _cmd_run(args) -> int:

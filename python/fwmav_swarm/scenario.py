@@ -42,6 +42,15 @@ OVERRIDE_ALIASES = {
 }
 
 
+def parse_override(text: str) -> tuple[str, str]:
+    """'dotted.key=value' -> (key, value string), as `--set` takes it (the value is parsed as YAML by
+    load_scenario). Raises ValueError naming the expected form."""
+    key, sep, val = str(text).partition("=")
+    if not sep or not key.strip():
+        raise ValueError(f"expected KEY=VALUE (a dotted scenario key, e.g. swarm.n_vehicles=4), got {text!r}")
+    return key.strip(), val
+
+
 class ScenarioError(ValueError):
     """A scenario file (or override) is missing, malformed, or holds a disallowed value.
 

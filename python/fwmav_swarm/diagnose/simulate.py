@@ -157,10 +157,10 @@ def simulate_cached(design: Design, vehicles: list[Vehicle], channels: list[str]
     global _cache_bytes
     dk = _design_key(design, channels)
     keys = [(dk, vehicle_key(v)) for v in vehicles]
-    todo = list(OrderedDict((k, v) for k, v in zip(keys, vehicles) if k not in _cache).items())
-    if todo:
-        out = simulate(design, [v for _, v in todo], channels)
-        for j, (k, _) in enumerate(todo):
+    pending = list(OrderedDict((k, v) for k, v in zip(keys, vehicles) if k not in _cache).items())
+    if pending:
+        out = simulate(design, [v for _, v in pending], channels)
+        for j, (k, _) in enumerate(pending):
             _cache[k] = {c: out[c][j].copy() for c in channels}
             _cache_bytes += sum(a.nbytes for a in _cache[k].values())
         while _cache_bytes > CACHE_MAX_BYTES and len(_cache) > len(keys):

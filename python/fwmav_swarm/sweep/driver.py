@@ -149,7 +149,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                                              f"overrides than {sweep.source_path}; use another --out DIR, or "
                                              f"delete {out / 'runs'} to start over")])
     done = {p.run_id: old[p.run_id] for p in points if old.get(p.run_id, {}).get("status") == "finished"}
-    todo = [p for p in points if p.run_id not in done]
+    pending = [p for p in points if p.run_id not in done]
     t0 = time.perf_counter()
     started = False
     new: dict[str, dict] = {}
@@ -157,24 +157,24 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
     bar = None
     inflight: dict = {}
     try:
-        if todo:
+        if pending:
             started = _connect(ray, address, say)
             cpus = float(ray.cluster_resources().get("CPU", 0))
             if sweep.threads > cpus:
                 raise SweepFileError(sweep.source_path, [("set.simulation.threads", (
                     f"each run reserves {sweep.threads} CPU(s), the Ray cluster has {cpus:g}; lower it"))])
         _write_meta(out, sweep, len(points))
-        if todo:
+        if pending:
             k = max_parallel or max(1, int(cpus // sweep.threads))
             say(f"sweep {sweep.name}: {len(points)} run(s), {len(done)} finished before (skipped), "
-                f"{len(todo)} to run, up to {k} at a time, {sweep.threads} CPU(s) each, "
+                f"{len(pending)} to run, up to {k} at a time, {sweep.threads} CPU(s) each, "
                 f"retries {sweep.retries}; output {out}")
             remote = ray.remote(num_cpus=sweep.threads, max_retries=0, retry_exceptions=False)(execute)
             if progress:
                 from tqdm import tqdm
                 bar = tqdm(total=len(points), initial=len(done), unit="run", desc=sweep.name, file=sys.stderr,
                            dynamic_ncols=True)
-            queue = deque((p, 1, []) for p in todo)
+            queue = deque((p, 1, []) for p in pending)
             n_fail = 0
 
             def status():
