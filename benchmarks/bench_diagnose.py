@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         tr = run_trial(eff, nz, 1000 + seed, kind=kind)
         rows.append({"hidden": eff, "kind": tr.kind, "noise": nz, "seed": 1000 + seed, "named": tr.named,
                      "correct": tr.correct, "param_error": tr.param_error, "affected": tr.affected,
-                     "heldout_fall": tr.heldout_fall, "wall_s": tr.wall_s})
+                     "heldout_fall": tr.heldout_fall, "error_fall": tr.error_fall,
+                     "signal_to_noise": tr.signal_to_noise, "wall_s": tr.wall_s})
     wall = time.perf_counter() - t0
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -97,8 +98,9 @@ def report(rows: list[dict], wall: float) -> str:
     noises = sorted({r["noise"] for r in rows})
     hidden = sorted({r["hidden"] for r in rows if r["hidden"]}, key=lambda n: fx.get(n).index)
     lines.append("| hidden effect | experiment | " + " | ".join(f"noise {100 * n:g} %" for n in noises)
-                 + " | median param. error | median held-out fall |")
-    lines.append("|---|---|" + "---|" * len(noises) + "---|---|")
+                 + " | median param. error | median held-out fall, data | median held-out fall, model error "
+                   "| effect / noise at 2 % |")
+    lines.append("|---|---|" + "---|" * len(noises) + "---|---|---|---|")
 
     def cell(sel):
         k, n = sum(r["correct"] for r in sel), len(sel)
@@ -113,9 +115,15 @@ def report(rows: list[dict], wall: float) -> str:
         cells = [cell([r for r in sel_h if r["noise"] == n]) for n in noises]
         pe = [r["param_error"] for r in sel_h if r["param_error"] is not None and r["correct"]]
         fa = [r["heldout_fall"] for r in sel_h if r["heldout_fall"] is not None and r["correct"]]
+        fe = [r["error_fall"] for r in sel_h if r.get("error_fall") is not None and r["correct"]]
+        snr = [r["signal_to_noise"] for r in sel_h if r.get("signal_to_noise") is not None
+               and abs(r["noise"] - 0.02) < 1e-12]
         med_pe = f"{100 * np.median(pe):.2f} %" if pe else "-"
         med_fa = f"{100 * np.median(fa):.0f} %" if fa else "-"
-        lines.append(f"| {h or '(none)'} | {kinds} | " + " | ".join(cells) + f" | {med_pe} | {med_fa} |")
+        med_fe = f"{100 * np.median(fe):.0f} %" if fe else "-"
+        med_snr = f"{np.median(snr):.2f}" if snr else "-"
+        lines.append(f"| {h or '(none)'} | {kinds} | " + " | ".join(cells)
+                     + f" | {med_pe} | {med_fa} | {med_fe} | {med_snr} |")
     lines.append("")
     lines.append("| | " + " | ".join(f"noise {100 * n:g} %" for n in noises) + " | noise <= 2 % |")
     lines.append("|---|" + "---|" * (len(noises) + 1))

@@ -2,7 +2,9 @@
 
 For every library effect, hidden at its typical magnitude in the experiment the library lists first
 for it, with 2 % noise: diagnose names that effect and no other, the held-out residual of the most
-affected channel falls by at least 50 %, and the fitted parameter is within 20 % of the truth.
+affected channel falls by at least 50 % (the model error against the noise-free record; against the
+noisy data too where the effect is at least twice the noise), and the fitted parameter is within
+20 % of the truth.
 With no hidden effect it names nothing. One process shares the candidate simulations of each
 experiment (diagnose/simulate.py cache), so the file runs in a few minutes.
 """
@@ -15,28 +17,23 @@ from fwmav_swarm import synth
 from fwmav_swarm.cli import main
 from fwmav_swarm.diagnose.trial import run_trial
 
-SHORTFALLS = {
-    "bushing_friction_heat": "at its typical 5e-6 W/rpm the bushing heat raises the case temperature by at most "
-                             "0.12 K (0.07 K RMS) in the 20 s thermal run, while 2 % of the case channel's RMS is "
-                             "0.9 K of noise per sample: the evidence stays below the margin; a run of several "
-                             "minutes would reveal it but is too slow for the test suite",
-}
+# Below this ratio of the hidden effect's RMS change to the noise RMS, even a perfect model cannot cut
+# the residual against the noisy data by half (the noise stays): 1 - 1/sqrt(1 + 2^2) = 0.55.
+DATA_FALL_SNR = 2.0
 
 
-def _params():
-    out = []
-    for e in fx.EFFECTS:
-        marks = [pytest.mark.xfail(strict=True, reason=SHORTFALLS[e.name])] if e.name in SHORTFALLS else []
-        out.append(pytest.param(e.name, marks=marks, id=e.name))
-    return out
-
-
-@pytest.mark.parametrize("effect", _params())
+@pytest.mark.parametrize("effect", [e.name for e in fx.EFFECTS])
 def test_names_hidden_effect(effect):
     tr = run_trial(effect, noise=0.02, seed=3)
     assert tr.named == [effect], tr.result.verdict
-    assert tr.heldout_fall >= 0.5, (tr.affected, tr.heldout_before, tr.heldout_after)
     assert tr.param_error <= 0.2, (tr.value_fit, tr.value_true)
+    # held-out model error against the noise-free record (the workflow never sees it)
+    assert tr.error_fall >= 0.5, (tr.affected, tr.error_before, tr.error_after)
+    # and against the noisy data itself, wherever the effect stands clear of the noise
+    if tr.signal_to_noise >= DATA_FALL_SNR:
+        assert tr.heldout_fall >= 0.5, (tr.affected, tr.heldout_before, tr.heldout_after)
+    else:
+        assert tr.heldout_fall > 0, (tr.affected, tr.heldout_before, tr.heldout_after)
 
 
 @pytest.mark.parametrize("kind", ["bench", "proof_mass", "thermal", "hover"])
@@ -69,6 +66,17 @@ def test_cli_synth_diagnose_json_and_report(tmp_path, capsys):
     v = Vehicle.load(out / "report" / "repaired_vehicle.yaml")
     assert v.effect_on("stroke_plane_compliance")
     assert v.effects["stroke_plane_compliance"]["params"][0] == pytest.approx(n["params"]["natural_frequency"])
+
+
+def test_cli_parquet_data(tmp_path, capsys):
+    out = tmp_path / "wear"
+    assert main(["synth", "--experiment", "bench", "--hidden", "gearbox_wear", "--noise", "0.02", "--seed", "5",
+                 "--format", "parquet", "-o", str(out)]) == 0
+    assert (out / "data.parquet").exists() and not (out / "data.csv").exists()
+    capsys.readouterr()
+    assert main(["diagnose", str(out / "data.parquet"), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert [n["effect"] for n in res["named"]] == ["gearbox_wear"]
 
 
 def test_synth_rejects_bad_arguments(tmp_path, capsys):

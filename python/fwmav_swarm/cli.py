@@ -318,7 +318,7 @@ def _cmd_synth(args) -> int:
     try:
         hidden = synth.parse_hidden(args.hidden or [])
         data, truth = synth.synthesize(args.experiment, hidden, args.noise, args.seed, args.vehicle)
-        path = synth.write_synthetic(data, truth, args.output)
+        path = synth.write_synthetic(data, truth, args.output, fmt=args.format)
     except (ValueError, VehicleFileError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -411,7 +411,8 @@ def build_parser() -> argparse.ArgumentParser:
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         description="Simulates one experiment with the full model, the named library effects switched "
                                     "on relative to the vehicle file, adds Gaussian noise of FRACTION x each channel's "
-                                    "RMS, and writes DIR/data.csv + DIR/data.yaml (docs/measured-data.md) and "
+                                    "RMS, and writes DIR/data.csv (or data.parquet) + DIR/data.yaml "
+                                    "(docs/measured-data.md) and "
                                     "DIR/truth.json (hidden effects and parameters; diagnose never reads it).\n\n"
                                     "experiments:\n" + "\n".join(f"  {k:11s} {v}" for k, v in _synth_kinds().items()))
     sy.add_argument("--experiment", required=True, metavar="KIND", choices=list(_synth_kinds()),
@@ -424,6 +425,8 @@ def build_parser() -> argparse.ArgumentParser:
     sy.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     sy.add_argument("--vehicle", default="baseline", help="vehicle file the effects are switched on in (default baseline)")
     sy.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    sy.add_argument("--format", choices=("csv", "parquet"), default="csv",
+                    help="table format of DIR/data.* (default csv; units in the column names either way)")
     sy.set_defaults(func=_cmd_synth)
     dg = sub.add_parser("diagnose", help="name the effect the model is missing from measured data",
                         description="Simulates the experiment in DATA with the vehicle file (default: the one its "
@@ -434,7 +437,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "preset margins, adds it, refits and repeats once for a second effect. Prints "
                                     "residual RMS per channel before and after (fit and held-out) and writes the "
                                     "repaired vehicle file. Method and margins: docs/diagnose.md.")
-    dg.add_argument("data", metavar="DATA", help="data set: a directory with data.csv + data.yaml, or a .csv path")
+    dg.add_argument("data", metavar="DATA",
+                    help="data set: a directory with data.csv (or data.parquet) + data.yaml, or a .csv/.parquet path")
     dg.add_argument("--vehicle", metavar="FILE", help="baseline vehicle file (default: the data's metadata, else baseline)")
     dg.add_argument("--json", action="store_true",
                     help='print {"named": [{"effect", "params", "ci", "evidence"}], "gap_before", "gap_after", '

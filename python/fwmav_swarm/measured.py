@@ -1,11 +1,12 @@
 """Measured data: a table of time series from a bench or flight experiment (docs/measured-data.md).
 
-A data set is a CSV file `NAME.csv` with a metadata YAML `NAME.yaml` beside it:
+A data set is a table `NAME.csv` (or `NAME.parquet`) with a metadata YAML `NAME.yaml` beside it:
 
     time [s],drive_vpp_left [V],drive_vb_left [V],drive_freq_left [Hz],current_left [mA],...
     0.000,2.77,2.5,23.0,0.0,...
 
-Every column header names its unit in brackets (or the metadata's `units:` mapping does). The
+Every column header names its unit in brackets (or, in Parquet, the field's `unit` metadata, or the
+metadata YAML's `units:` mapping does). The
 metadata names the experiment kind and the vehicle parameter file the data are compared against.
 Only `time` and the commanded drive of at least one motor are required; every other channel may be
 missing. Values are converted to SI on load (temperatures stay in °C, like the vehicle files).
@@ -118,26 +119,41 @@ class MeasuredData:
 
 
 # ---------------------------------------------------------------------------- paths
+TABLE_SUFFIXES = (".csv", ".parquet")
+
+
 def data_paths(path: str | Path) -> tuple[Path, Path]:
-    """(csv, yaml) for a data set given as a directory (holding data.csv), a .csv or a .yaml."""
+    """(table, yaml) for a data set given as a directory (holding data.csv or data.parquet), a .csv or
+    .parquet table, or its .yaml metadata."""
     p = Path(path)
     if p.is_dir():
-        p = p / "data.csv"
+        found = [p / f"data{s}" for s in TABLE_SUFFIXES if (p / f"data{s}").exists()]
+        if len(found) > 1:
+            raise MeasuredDataError(f"{path}: holds both data.csv and data.parquet; name the one to use")
+        p = found[0] if found else p / "data.csv"
     if p.suffix in (".yaml", ".yml"):
-        return p.with_suffix(".csv"), p
-    if p.suffix != ".csv":
-        raise MeasuredDataError(f"{path}: expected a directory with data.csv, a .csv file or its .yaml metadata")
+        found = [p.with_suffix(s) for s in TABLE_SUFFIXES if p.with_suffix(s).exists()]
+        if len(found) > 1:
+            raise MeasuredDataError(f"{path}: both {found[0].name} and {found[1].name} are beside it; name the table")
+        return (found[0] if found else p.with_suffix(".csv")), p
+    if p.suffix not in TABLE_SUFFIXES:
+        raise MeasuredDataError(f"{path}: expected a directory with data.csv or data.parquet, a .csv or .parquet "
+                                f"file, or its .yaml metadata")
     return p, p.with_suffix(".yaml")
 
 
 # ---------------------------------------------------------------------------- reading
-def _parse_header(cells: list[str], units_meta: dict, csv_path: Path) -> list[tuple[str, float]]:
+def _parse_header(cells: list[str], units_meta: dict, csv_path: Path,
+                  field_units: list[str | None] | None = None) -> list[tuple[str, float]]:
+    """[(column name, factor to SI)] of a header; field_units: units stored with the columns (Parquet)."""
     out, seen = [], set()
     for j, cell in enumerate(cells):
         raw = cell.strip()
         name, unit = raw, None
         if raw.endswith("]") and "[" in raw:
             name, unit = raw[:raw.index("[")].strip(), raw[raw.index("[") + 1:-1].strip()
+        if unit is None and field_units is not None:
+            unit = field_units[j]
         where = f"{csv_path}: header, column {j + 1} ({raw!r})"
         if name not in COLUMNS:
             raise MeasuredDataError(f"{where}: unknown column {name!r}; known columns: {', '.join(COLUMNS)} "
@@ -187,12 +203,8 @@ def read_meta(yaml_path: Path) -> dict:
     return meta
 
 
-def read(path: str | Path) -> MeasuredData:
-    """Reads and validates a data set; raises MeasuredDataError naming the file, column and row."""
-    csv_path, yaml_path = data_paths(path)
-    meta = read_meta(yaml_path)
-    if not csv_path.exists():
-        raise MeasuredDataError(f"{csv_path}: data file not found (metadata {yaml_path} is there)")
+def _csv_table(csv_path: Path, meta: dict) -> tuple[list[tuple[str, float]], np.ndarray]:
+    """Header (name, SI factor) and values (rows, columns) of a CSV file; empty cells are NaN."""
     with open(csv_path, newline="") as f:
         rows = list(csv.reader(row for row in f if row.strip() and not row.startswith("#")))
     if len(rows) < 3:
@@ -204,21 +216,59 @@ def read(path: str | Path) -> MeasuredData:
             raise MeasuredDataError(f"{csv_path}: data row {i + 1}: {len(row)} cells, the header has {len(cols)}")
         for j, cell in enumerate(row):
             try:
-                x = float(cell)
+                vals[i, j] = float(cell)
             except ValueError:
-                x = math.nan if cell.strip() == "" else None
-                if x is None:
+                if cell.strip() != "":
                     raise MeasuredDataError(f"{csv_path}: data row {i + 1}, column {cols[j][0]!r}: "
                                             f"{cell!r} is not a number") from None
-            if math.isinf(x) or (math.isnan(x) and cols[j][0] in ("time",) + INPUT_COLUMNS):
-                raise MeasuredDataError(f"{csv_path}: data row {i + 1}, column {cols[j][0]!r}: {cell!r} is "
-                                        f"not a finite number (only measured channels may have empty cells)")
-            vals[i, j] = x
+                vals[i, j] = math.nan
+    return cols, vals
+
+
+def _parquet_table(pq_path: Path, meta: dict) -> tuple[list[tuple[str, float]], np.ndarray]:
+    """Header and values of a Parquet file: numeric columns, nulls read as missing (NaN); a column's
+    unit is in its name ('current_left [mA]'), its field metadata (key 'unit') or the YAML's units:."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:  # pragma: no cover - pyarrow is a dependency
+        raise MeasuredDataError(f"{pq_path}: reading Parquet needs pyarrow (pip install pyarrow)") from None
+    try:
+        table = pq.read_table(pq_path)
+    except (pa.ArrowException, OSError) as e:
+        raise MeasuredDataError(f"{pq_path}: not a readable Parquet file: {e}") from None
+    if table.num_rows < 2:
+        raise MeasuredDataError(f"{pq_path}: expected at least 2 rows of data, found {table.num_rows}")
+    units = [(f.metadata or {}).get(b"unit", b"").decode() or None for f in table.schema]
+    cols = _parse_header(table.column_names, meta.get("units", {}) or {}, pq_path, units)
+    vals = np.empty((table.num_rows, len(cols)))
+    for j, (f, (name, _)) in enumerate(zip(table.schema, cols)):
+        if not (pa.types.is_floating(f.type) or pa.types.is_integer(f.type)):
+            raise MeasuredDataError(f"{pq_path}: column {name!r}: type {f.type} is not numeric; expected float64")
+        vals[:, j] = table.column(j).to_numpy(zero_copy_only=False).astype(float)  # nulls -> NaN
+    return cols, vals
+
+
+def read(path: str | Path) -> MeasuredData:
+    """Reads and validates a data set; raises MeasuredDataError naming the file, column and row."""
+    table_path, yaml_path = data_paths(path)
+    meta = read_meta(yaml_path)
+    if not table_path.exists():
+        raise MeasuredDataError(f"{table_path}: data file not found (metadata {yaml_path} is there)")
+    load = _parquet_table if table_path.suffix == ".parquet" else _csv_table
+    cols, vals = load(table_path, meta)
+    for j, (name, _) in enumerate(cols):
+        bad = np.nonzero(np.isinf(vals[:, j]) | (np.isnan(vals[:, j]) & (name in ("time",) + INPUT_COLUMNS)))[0]
+        if bad.size:
+            x = vals[bad[0], j]
+            raise MeasuredDataError(f"{table_path}: data row {bad[0] + 1}, column {name!r}: "
+                                    f"{'empty' if math.isnan(x) else f'{x:g}'} is not a finite number (only measured "
+                                    f"channels may have empty cells)")
     columns = {name: vals[:, j] * fac for j, (name, fac) in enumerate(cols)}
     t = columns["time"]
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
-        raise MeasuredDataError(f"{csv_path}: data row {bad[0] + 2}, column 'time': time must increase strictly "
+        raise MeasuredDataError(f"{table_path}: data row {bad[0] + 2}, column 'time': time must increase strictly "
                                 f"({t[bad[0]]:g} s then {t[bad[0] + 1]:g} s)")
     for side in _SIDES:
         for fld, lo, hi in (("vpp", 0.0, 10.0), ("vb", 0.0, 5.0), ("freq", 0.0, 200.0)):
@@ -226,10 +276,10 @@ def read(path: str | Path) -> MeasuredData:
             if c in columns:
                 out = np.nonzero((columns[c] < lo) | (columns[c] > hi))[0]
                 if out.size:
-                    raise MeasuredDataError(f"{csv_path}: data row {out[0] + 1}, column {c!r}: {columns[c][out[0]]:g} "
+                    raise MeasuredDataError(f"{table_path}: data row {out[0] + 1}, column {c!r}: {columns[c][out[0]]:g} "
                                             f"outside [{lo:g}, {hi:g}] {COLUMNS[c][0]}")
     return MeasuredData(columns=columns, kind=meta["experiment"]["kind"], vehicle=meta.get("vehicle", "baseline"),
-                        meta=meta, path=str(csv_path))
+                        meta=meta, path=str(table_path))
 
 
 # ---------------------------------------------------------------------------- writing
@@ -249,21 +299,40 @@ def write_atomic(path: Path, data: bytes | str) -> None:
         raise
 
 
-def write(data: MeasuredData, directory: str | Path, stem: str = "data") -> Path:
-    """Writes DIR/STEM.csv (SI units in the header) and DIR/STEM.yaml; returns the CSV path."""
+def write(data: MeasuredData, directory: str | Path, stem: str = "data", fmt: str = "csv") -> Path:
+    """Writes DIR/STEM.csv or DIR/STEM.parquet (SI units in the column names) and DIR/STEM.yaml;
+    returns the table's path."""
+    if fmt not in ("csv", "parquet"):
+        raise MeasuredDataError(f"format: expected csv or parquet, got {fmt!r}")
     d = Path(directory)
     names = ["time"] + [c for c in COLUMNS if c != "time" and c in data.columns]
     for c in data.columns:
         if c not in COLUMNS:
             raise MeasuredDataError(f"column {c!r}: unknown; known columns: {', '.join(COLUMNS)}")
     n = data.time.size
-    lines = [",".join(f"{c} [{COLUMNS[c][0]}]" for c in names)]
     arr = np.stack([np.asarray(data.columns[c], float).reshape(n) for c in names], 1)
-    lines += [",".join("" if math.isnan(x) else f"{x:.9g}" for x in row) for row in arr]
+    headers = [f"{c} [{COLUMNS[c][0]}]" for c in names]
+    if fmt == "csv":
+        lines = [",".join(headers)]
+        lines += [",".join("" if math.isnan(x) else f"{x:.9g}" for x in row) for row in arr]
+        table_bytes = ("\n".join(lines) + "\n").encode()
+    else:
+        import io
+
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        fields = [pa.field(h, pa.float64(), metadata={"unit": COLUMNS[c][0]}) for h, c in zip(headers, names)]
+        tab = pa.Table.from_arrays([pa.array(arr[:, j]) for j in range(len(names))], schema=pa.schema(fields))
+        buf = io.BytesIO()
+        pq.write_table(tab, buf)
+        table_bytes = buf.getvalue()
     meta = dict(data.meta)
     meta["format_version"] = FORMAT_VERSION
     meta.setdefault("experiment", {})["kind"] = data.kind
     meta["vehicle"] = data.vehicle
-    write_atomic(d / f"{stem}.csv", "\n".join(lines) + "\n")
+    other = d / f"{stem}{'.parquet' if fmt == 'csv' else '.csv'}"
+    if other.exists():  # a directory holds one table: the reader refuses two
+        other.unlink()
+    write_atomic(d / f"{stem}.{fmt}", table_bytes)
     write_atomic(d / f"{stem}.yaml", yaml.safe_dump(meta, sort_keys=False))
-    return d / f"{stem}.csv"
+    return d / f"{stem}.{fmt}"

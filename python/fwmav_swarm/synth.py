@@ -9,7 +9,9 @@ Experiment kinds (every record starts at rest, ambient temperature, at t = 0):
     bench       half-system (left actuator and wing) clamped to the six-axis load cell, 10 V
                 driver supply; drive sweep over amplitude (3 levels at 23 Hz) and frequency (20 Hz)
     proof_mass  the actuator with a proof mass instead of the wing (sec. 3.4), same sweep
-    thermal     long run (20 s) at one bench drive level: winding and case heating
+    thermal     long run (120 s): 20 s at a high bench drive level to heat the motor, then 100 s at a
+                lower level near thermal equilibrium (case below 72 degC), where the small speed-driven
+                heat terms accumulate
     hover       free flight from rest, both wings at a constant open-loop drive near hover
 """
 from __future__ import annotations
@@ -39,7 +41,10 @@ class Segment:
 SEGMENTS = {
     "bench": (Segment(0.35, 3.5, 23.0), Segment(0.35, 5.0, 23.0), Segment(0.35, 6.5, 23.0), Segment(0.35, 5.0, 20.0)),
     "proof_mass": (Segment(0.35, 2.5, 20.0), Segment(0.35, 3.5, 20.0), Segment(0.35, 4.5, 20.0), Segment(0.35, 3.5, 17.0)),
-    "thermal": (Segment(20.0, 5.0, 23.0),),
+    # heat-up, then 100 s near equilibrium: bushing heat (m * speed, sec. 3.6.3) at its typical
+    # magnitude adds only ~0.25 K to the case, resolvable against 2 % noise (~1.3 K per sample) only
+    # over minutes of record (docs/diagnose.md, "Experiment design")
+    "thermal": (Segment(20.0, 5.0, 23.0), Segment(100.0, 3.0, 23.0)),
     "hover": (Segment(0.5, 0.0, 23.0),),
 }
 SAMPLE_RATE = {"bench": 500.0, "proof_mass": 500.0, "thermal": 50.0, "hover": 500.0}  # [Hz]
@@ -49,7 +54,8 @@ DESCRIPTIONS = {
              "3.5/5.0/6.5 V RMS at 23 Hz, then 5.0 V RMS at 20 Hz",
     "proof_mass": "actuator with a proof mass instead of the wing, 10 V supply; 2.5/3.5/4.5 V RMS at 20 Hz, "
                   "then 3.5 V RMS at 17 Hz",
-    "thermal": "half-system on the load cell, 20 s at 5.0 V RMS, 23 Hz: winding and case heating",
+    "thermal": "half-system on the load cell, 23 Hz: 20 s at 5.0 V RMS to heat, then 100 s at 3.0 V RMS "
+               "near thermal equilibrium (case below 72 degC)",
     "hover": "free flight from rest 0.5 m above the ground, both wings at a constant open-loop drive near hover",
 }
 CHANNELS = {
@@ -187,8 +193,8 @@ def with_noise(clean: MeasuredData, truth: dict, noise: float, seed: int) -> tup
     return MeasuredData(columns=cols, kind=clean.kind, vehicle=clean.vehicle, meta=copy.deepcopy(clean.meta)), t
 
 
-def write_synthetic(data: MeasuredData, truth: dict, out_dir: str | Path) -> Path:
+def write_synthetic(data: MeasuredData, truth: dict, out_dir: str | Path, fmt: str = "csv") -> Path:
     d = Path(out_dir)
-    path = write(data, d)
+    path = write(data, d, fmt=fmt)
     write_atomic(d / "truth.json", json.dumps(truth, indent=2))
     return path

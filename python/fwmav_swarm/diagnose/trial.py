@@ -35,6 +35,9 @@ class Trial:
     heldout_after: float | None
     wall_s: float
     result: workflow.Result
+    error_before: float | None = None   # held-out RMS error vs the noise-free record, affected channel [SI]
+    error_after: float | None = None
+    signal_to_noise: float | None = None  # RMS of the hidden effect's change / RMS of the added noise
 
     @property
     def correct(self) -> bool:
@@ -51,6 +54,14 @@ class Trial:
         if self.heldout_before is None or not self.heldout_before:
             return None
         return 1.0 - self.heldout_after / self.heldout_before
+
+    @property
+    def error_fall(self) -> float | None:
+        """Fall of the held-out model error against the noise-free record (what the data residual
+        approaches when the effect is well above the noise, and measures when it is not)."""
+        if not self.error_before:
+            return None
+        return 1.0 - self.error_after / self.error_before
 
 
 @lru_cache(maxsize=64)
@@ -84,4 +95,13 @@ def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = No
                 v_fit = n["params"][e.params[0].name]
         affected = affected_channel(kind, hidden, value)
         hb, ha = res.heldout_before[affected], res.heldout_after[affected]
-    return Trial(hidden, kind, noise, seed, named, v_true, v_fit, affected, hb, ha, wall, res)
+    tr = Trial(hidden, kind, noise, seed, named, v_true, v_fit, affected, hb, ha, wall, res)
+    if hidden:
+        clean, _ = _clean(kind, hidden, value)
+        y = clean.columns[affected]
+        rms = lambda r: float(np.sqrt(np.mean(r ** 2)))
+        tr.error_before = rms(y - res.base_pred[affected])
+        tr.error_after = rms(y - res.heldout_pred[affected])
+        noise_rms = rms(data.columns[affected] - y)
+        tr.signal_to_noise = tr.error_before / noise_rms if noise_rms > 0 else float("inf")
+    return tr

@@ -130,6 +130,7 @@ class Result:
     data: dict = None
     base_pred: dict = None
     final_pred: dict = None
+    heldout_pred: dict = None      # channel -> (n,) [SI]: each block predicted by the fold fit that did not see it
     phase: np.ndarray = None
 
     def as_json(self) -> dict:
@@ -442,5 +443,6 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
                  final_pred={c: fin_raw[c][0] for c in channels},
+                 heldout_pred={c: heldout_pred[i] * prob.scale[i] for i, c in enumerate(channels)},
                  phase=localize.beat_phase(data.time, design.drive, base_pred)[0])
     return res
