@@ -36,6 +36,22 @@ def test_names_hidden_effect(effect):
         assert tr.heldout_fall > 0, (tr.affected, tr.heldout_before, tr.heldout_after)
 
 
+@pytest.mark.parametrize("effect,values", [
+    ("twist_lift_factor", (1.353, 2.0)),        # drag factor toward Table 4.6's 2.6-3.7 (typical 1.0)
+    ("wake_capture", (0.2, 0.25)),              # a slow-decaying wake (typical decay 0.1 period)
+    ("stroke_plane_compliance", (60.0, 0.5)),   # a well-damped mount (typical 0.2)
+])
+def test_second_parameter_away_from_typical(effect, values):
+    """Both parameters recovered within 20 % when the second is far from its typical value (the
+    screening grid varies only the first: the joint grid and the direct pattern search must find it)."""
+    tr = run_trial(effect, noise=0.02, seed=3, value=values)
+    assert tr.named == [effect], tr.result.verdict
+    errs = tr.param_errors()
+    assert set(errs) == {q.name for q in fx.get(effect).params}
+    assert max(errs.values()) <= 0.2, (tr.params_fit, tr.params_true)
+    assert tr.error_fall >= 0.5 and tr.heldout_fall >= 0.5
+
+
 @pytest.mark.parametrize("kind", ["bench", "proof_mass", "thermal", "hover"])
 def test_no_hidden_effect_names_nothing(kind):
     tr = run_trial(None, noise=0.02, seed=4, kind=kind)

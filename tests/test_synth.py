@@ -39,7 +39,17 @@ def test_hidden_effect_changes_the_data():
 
 @pytest.mark.parametrize("spec,match", [("twist_lift_factor=abc", "VALUE must be a number"),
                                         ("wake_capture=0.9", r"gain must lie in \[0, 0.5\]"),
-                                        ("nope", "unknown effect")])
+                                        ("nope", "unknown effect"),
+                                        ("wake_capture=0.2,0.9", r"decay must lie in \[0.01, 0.5\]"),
+                                        ("gearbox_wear=0.1,0.2", r"gearbox_wear has 1 parameter\(s\) \(wear\), got 2"),
+                                        ("twist_lift_factor=1.3,x", "VALUE must be a number")])
 def test_parse_hidden_errors(spec, match):
     with pytest.raises(ValueError, match=match):
         synth.parse_hidden([spec])
+
+
+def test_hidden_first_parameters_in_order():
+    h = synth.parse_hidden(["twist_lift_factor=1.353,2.0", "gearbox_wear=0.2", "stopper_rebound"])
+    assert h == {"twist_lift_factor": (1.353, 2.0), "gearbox_wear": 0.2, "stopper_rebound": None}
+    _, truth = synth.synthesize("bench", {"twist_lift_factor": (1.353, 2.0)}, 0.0, 0)
+    assert truth["hidden"][0]["params"] == {"lift_factor": 1.353, "drag_factor": 2.0}

@@ -418,8 +418,8 @@ def build_parser() -> argparse.ArgumentParser:
     sy.add_argument("--experiment", required=True, metavar="KIND", choices=list(_synth_kinds()),
                     help="bench | proof_mass | thermal | hover")
     sy.add_argument("--hidden", action="append", metavar="NAME[=VALUE]",
-                    help="effect to switch on (repeatable); VALUE sets its first parameter, default its typical "
-                         "magnitude (fwmav-swarm effects lists names, parameters and ranges)")
+                    help="effect to switch on (repeatable); VALUE sets its first parameter (default: its typical "
+                         "magnitude), V1,V2 its first two (fwmav-swarm effects lists names, parameters and ranges)")
     sy.add_argument("--noise", type=float, default=0.0, metavar="FRACTION",
                     help="measurement noise as a fraction of each channel's RMS (default 0)")
     sy.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")

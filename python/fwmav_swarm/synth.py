@@ -96,9 +96,10 @@ def design(kind: str, vehicle: Vehicle) -> Design:
                   proof_mass_inertia=PROOF_MASS_INERTIA if kind == "proof_mass" else 0.0, dt=KIND_DT[kind])
 
 
-def parse_hidden(specs: list[str]) -> dict[str, float | None]:
-    """'NAME' or 'NAME=VALUE' (VALUE sets the effect's first parameter) -> {name: value or None}."""
-    out: dict[str, float | None] = {}
+def parse_hidden(specs: list[str]) -> dict[str, float | tuple[float, ...] | None]:
+    """'NAME', 'NAME=VALUE' (VALUE sets the effect's first parameter) or 'NAME=V1,V2' (its first
+    parameters in order) -> {name: value, tuple of values, or None}."""
+    out: dict[str, float | tuple[float, ...] | None] = {}
     for spec in specs:
         name, _, val = spec.partition("=")
         name = name.strip()
@@ -108,30 +109,37 @@ def parse_hidden(specs: list[str]) -> dict[str, float | None]:
             raise ValueError(f"--hidden {spec!r}: {e}") from None
         if name in out:
             raise ValueError(f"--hidden {spec!r}: effect {name} given twice")
-        if val:
-            try:
-                x = float(val)
-            except ValueError:
-                raise ValueError(f"--hidden {spec!r}: VALUE must be a number ({eff.params[0].name} "
-                                 f"[{eff.params[0].unit}])") from None
-            lo, hi = eff.params[0].range
-            if not (math.isfinite(x) and lo <= x <= hi):
-                raise ValueError(f"--hidden {spec!r}: {eff.params[0].name} must lie in [{lo:g}, {hi:g}] "
-                                 f"{eff.params[0].unit}")
-            out[name] = x
-        else:
+        if not val:
             out[name] = None
+            continue
+        cells = val.split(",")
+        if len(cells) > len(eff.params):
+            raise ValueError(f"--hidden {spec!r}: {name} has {len(eff.params)} parameter(s) "
+                             f"({', '.join(q.name for q in eff.params)}), got {len(cells)} values")
+        xs = []
+        for cell, q in zip(cells, eff.params):
+            try:
+                x = float(cell)
+            except ValueError:
+                raise ValueError(f"--hidden {spec!r}: VALUE must be a number ({q.name} [{q.unit}]), "
+                                 f"or comma-separated numbers for the first parameters in order") from None
+            lo, hi = q.range
+            if not (math.isfinite(x) and lo <= x <= hi):
+                raise ValueError(f"--hidden {spec!r}: {q.name} must lie in [{lo:g}, {hi:g}] {q.unit}")
+            xs.append(x)
+        out[name] = xs[0] if len(xs) == 1 else tuple(xs)
     return out
 
 
-def hidden_vehicle(base: Vehicle, hidden: dict[str, float | None]) -> Vehicle:
-    """The base vehicle with the hidden effects on (first parameter = value or typical, others typical)."""
+def hidden_vehicle(base: Vehicle, hidden: dict[str, float | tuple[float, ...] | None]) -> Vehicle:
+    """The base vehicle with the hidden effects on: the given first parameter(s), the others typical."""
     v = base.copy()
     for name, val in hidden.items():
         eff = fx.get(name)
         params = [q.typical for q in eff.params]
         if val is not None:
-            params[0] = val
+            given = val if isinstance(val, (tuple, list)) else (val,)
+            params[:len(given)] = [float(x) for x in given]
         v.set_effect(name, True, params)
     return v
 

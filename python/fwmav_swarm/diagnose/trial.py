@@ -38,6 +38,14 @@ class Trial:
     error_before: float | None = None   # held-out RMS error vs the noise-free record, affected channel [SI]
     error_after: float | None = None
     signal_to_noise: float | None = None  # RMS of the hidden effect's change / RMS of the added noise
+    params_true: dict | None = None     # every parameter of the hidden effect
+    params_fit: dict | None = None      # as named by the workflow (None if not named)
+
+    def param_errors(self) -> dict[str, float]:
+        """Relative error of each parameter of the hidden effect (named trials only)."""
+        if not self.params_fit:
+            return {}
+        return {k: abs(self.params_fit[k] - v) / abs(v) for k, v in self.params_true.items() if v}
 
     @property
     def correct(self) -> bool:
@@ -79,7 +87,8 @@ def affected_channel(kind: str, effect: str, value: float | None) -> str:
 
 
 def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = None,
-              value: float | None = None) -> Trial:
+              value: float | tuple[float, ...] | None = None) -> Trial:
+    """value: the hidden effect's first parameter, or a tuple of its first parameters (default typical)."""
     kind = kind or (revealing_experiment(hidden) if hidden else "bench")
     data, truth = synth.with_noise(*_clean(kind, hidden, value), noise, seed)  # = synth.synthesize(...)
     t0 = time.perf_counter()
@@ -97,6 +106,8 @@ def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = No
         hb, ha = res.heldout_before[affected], res.heldout_after[affected]
     tr = Trial(hidden, kind, noise, seed, named, v_true, v_fit, affected, hb, ha, wall, res)
     if hidden:
+        tr.params_true = dict(truth["hidden"][0]["params"])
+        tr.params_fit = next((dict(n["params"]) for n in res.named if n["effect"] == hidden), None)
         clean, _ = _clean(kind, hidden, value)
         y = clean.columns[affected]
         rms = lambda r: float(np.sqrt(np.mean(r ** 2)))

@@ -17,8 +17,9 @@
    evidence past the margin, the RESCORE_TOP leading ones are simulated again with the named effect
    on (effects interact: a worn gearbox changes how the wing hits its stoppers) and rescored by the
    same rules. A second named effect is refined likewise, and the first is then refitted with it on.
-   An effect with a second parameter is also fitted on a joint grid of both (`_second_parameter`);
-   the second is freed only if that clears the evidence margin by itself.
+   An effect with a second parameter is also fitted on a joint grid of both, then by a batched
+   multi-start pattern search on direct simulations (`_second_parameter`, `_pattern_search`); the
+   second is freed only if that clears the evidence margin by itself.
 4. The final model and its held-out fold fits are simulated together (a last batched call) for
    the residual RMS per channel before and after, on the fit and on held-out blocks.
 """
@@ -47,6 +48,8 @@ MIN_EFFECT = 0.005       # held-out RMS explained, fraction of a channel's sprea
 MAX_EFFECTS = 2
 RESCORE_TOP = 3          # round-2 candidates re-simulated with the named effect on
 SIMILAR = 0.9            # |cosine| of two fitted fingerprints above which they are hard to separate
+PATTERN_STARTS = 2       # grid nodes in separate basins the two-parameter search also starts from
+PATTERN_ITERATIONS = 14  # batched steps of that search (enough to shrink a step 64-fold with moves)
 BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
 LOG_AXIS = {"stroke_plane_compliance"}
 
@@ -74,9 +77,9 @@ def _first(params: float | list[float], x: float) -> list[float] | float:
 
 
 def _second_parameter(prob, design, veh, named, eff, values, J0, channels, say):
-    """Joint grid of an effect's first two parameters (9 x 9, one batch). Returns (p0, p1, evidence)
-    of its best point, continuous in one parameter along each grid line, against J0 (second
-    parameter at its typical value)."""
+    """Joint grid of an effect's first two parameters (9 x 9, one batch), then a batched pattern
+    search from its best points (`_pattern_search`). Returns (p0, p1, evidence, p1 grid) of the best
+    point found, against J0 (second parameter at its typical value)."""
     q1 = eff.params[1]
     v0, v1 = values, np.linspace(q1.range[0], q1.range[1], GRID_POINTS)
     rest = [q.typical for q in eff.params[2:]]
@@ -94,8 +97,74 @@ def _second_parameter(prob, design, veh, named, eff, values, J0, channels, say):
         J, x, _, _ = GridFit.build(eff.name, v0, P[:, j], prob.y, prob, log_axis=eff.name in LOG_AXIS).best(ones, n_all)
         if J[0] < best[0]:
             best = (float(J[0]), float(x[0]), float(v1[j]))
-    ev = (J0 - best[0] - math.log(float(prob.counts.sum()))) / 2
-    return best[1], best[2], ev, v1
+    # starts of the direct search: the line fits' best point and the best grid nodes that are not
+    # neighbours of a better one (separate basins: a rugged response can hide the true one)
+    Jn = _direct_objective(prob, P.reshape((-1,) + P.shape[2:])).reshape(len(v0), len(v1))
+    starts = [(best[1], best[2])]
+    for k in np.argsort(Jn, axis=None):
+        i, j = np.unravel_index(k, Jn.shape)
+        if all(abs(i - a) > 1 or abs(j - b) > 1 for a, b in [(np.argmin(np.abs(v0 - x0)), np.argmin(np.abs(v1 - x1)))
+                                                             for x0, x1 in starts]):
+            starts.append((float(v0[i]), float(v1[j])))
+        if len(starts) >= 1 + PATTERN_STARTS:
+            break
+    J, p0, p1 = _pattern_search(prob, design, veh, named, eff, values, v1, starts, channels, say)
+    if J > best[0]:
+        J, p0, p1 = best
+    ev = (J0 - J - math.log(float(prob.counts.sum()))) / 2
+    return p0, p1, ev, v1
+
+
+def _direct_objective(prob: Problem, preds: np.ndarray) -> np.ndarray:
+    """J of each normalised prediction (V, C, n) on all the data, without interpolation."""
+    r = (prob.y[None] - preds) * prob.mask
+    return objective(np.sum(r * r, -1), prob.counts.sum(1)[None])
+
+
+def _pattern_search(prob, design, veh, named, eff, v0, v1, starts, channels, say):
+    """Batched compass search over an effect's first two parameters from several starts: each
+    iteration simulates the 8 neighbours (axis and diagonal steps) of every live start in one batch,
+    moves a start to its best neighbour if that lowers J, else halves its steps; steps begin at one
+    coarse grid step (the first parameter in log space on a log axis) and end below 1/64 of it.
+    Returns (J, p0, p1) of the best point."""
+    log0 = eff.name in LOG_AXIS
+    (lo0, hi0), (lo1, hi1) = eff.params[0].range, eff.params[1].range
+    u = (lambda x: math.log(x)) if log0 else (lambda x: x)
+    uinv = (lambda x: math.exp(x)) if log0 else (lambda x: x)
+    s0 = (u(v0[1]) - u(v0[0])) if log0 else v0[1] - v0[0]
+    s1 = v1[1] - v1[0]
+    rest = [q.typical for q in eff.params[2:]]
+
+    def vehicle(a, b):
+        return with_effects(veh, {**named, eff.name: [float(a), float(b)] + rest})
+
+    def clip(a, b):
+        return float(np.clip(uinv(a), lo0, hi0)), float(np.clip(b, lo1, hi1))
+
+    pts = [clip(u(a), b) for a, b in starts]
+    Js = list(_direct_objective(prob, np.nan_to_num(prob.normalise(
+        simulate_cached(design, [vehicle(a, b) for a, b in pts], channels)), nan=1e3)))
+    steps = [[s0, s1] for _ in pts]
+    dirs = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+    for it in range(PATTERN_ITERATIONS):
+        live = [k for k in range(len(pts)) if steps[k][0] > s0 / 64 or steps[k][1] > s1 / 64]
+        if not live:
+            break
+        cand = [(k, clip(u(pts[k][0]) + dx * steps[k][0], pts[k][1] + dy * steps[k][1]))
+                for k in live for dx, dy in dirs]
+        say(f"searching {eff.params[0].name} and {eff.params[1].name} of {eff.name} directly "
+            f"(iteration {it + 1}, {len(cand)} simulations in one batch)")
+        Jc = _direct_objective(prob, np.nan_to_num(prob.normalise(
+            simulate_cached(design, [vehicle(a, b) for _, (a, b) in cand], channels)), nan=1e3))
+        for k in live:
+            idx = [i for i, (kk, _) in enumerate(cand) if kk == k]
+            i = min(idx, key=lambda i: Jc[i])
+            if Jc[i] < Js[k] - 1e-9:
+                pts[k], Js[k] = cand[i][1], float(Jc[i])
+            else:
+                steps[k] = [steps[k][0] / 2, steps[k][1] / 2]
+    k = int(np.argmin(Js))
+    return float(Js[k]), pts[k][0], pts[k][1]
 
 
 @dataclass
@@ -164,9 +233,10 @@ def _current_fit(prob: Problem, y_eff: np.ndarray, base: np.ndarray, weights: np
 
 
 def _score_round(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, values: dict,
-                 rng: np.random.Generator) -> tuple[list[Candidate], dict]:
+                 rng: np.random.Generator, extra: dict | None = None) -> tuple[list[Candidate], dict]:
     """Fits every candidate to y_eff (V, C, n): the data minus the named effects' deltas, one row per
-    variant of the last named effect's parameter (refitted with each candidate); base: the baseline."""
+    variant of the last named effect's parameter (refitted with each candidate); base: the baseline.
+    extra: name -> parameters fitted beyond the first (each costs another ln N / 2 of evidence)."""
     B = prob.n_blocks
     counts = prob.counts                               # (C, B)
     n_all = counts.sum(1)                              # (C,)
@@ -183,13 +253,14 @@ def _score_round(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict
     for name, grid in grids.items():
         gf = GridFit.build(name, values[name], grid, y_eff, prob, log_axis=name in LOG_AXIS)
         J, x, _, v = gf.best(ones, n_all[None])
-        ev = (float(J_cur[0]) - float(J[0]) - math.log(N)) / 2
+        k = 1 + (extra or {}).get(name, 0)
+        ev = (float(J_cur[0]) - float(J[0]) - k * math.log(N)) / 2
         _, xt, ho, vt = gf.best(train, train @ counts.T, test)   # each fold's fit, scored on its held-out blocks
         ho = ho.sum(0)
         ho_gain = float(objective(ho_cur, n_all)) - float(objective(ho, n_all))
         size = float(np.max(np.sqrt(np.maximum(ho_cur - ho, 0.0) / np.maximum(n_all, 1))))
         Jb, _, _, _ = gf.best(boot, n_boot)
-        boot_ev.append((J_cur_boot - Jb - math.log(N)) / 2)
+        boot_ev.append((J_cur_boot - Jb - k * math.log(N)) / 2)
         fits[name] = gf
         cands.append(Candidate(name, float(x[0]), float(ev), float(ho_gain), size, variant=int(v[0]),
                                fold_values=[float(val) for val in xt], fold_variants=[int(i) for i in vt]))
@@ -235,13 +306,6 @@ def _pair_fit(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, v
             best = (float(J[j]), i, j)
     return {"effects": [a, b], "values": [float(values[a][best[1]]), float(values[b][best[2]])],
             "evidence": (J_cur - best[0] - 2 * math.log(N)) / 2}
-
-
-def _zoom_values(vals: np.ndarray, x: float, rng: tuple[float, float]) -> np.ndarray:
-    """9 points 4x finer than the uniform grid `vals`, one old step either side of the point nearest x."""
-    step = vals[1] - vals[0]
-    c = vals[int(np.argmin(np.abs(vals - x)))]
-    return np.unique(np.clip(c + step * np.linspace(-1.0, 1.0, 9), *rng))
 
 
 def _zoom(vals: np.ndarray, x: float, eff: fx.EffectSpec, log_axis: bool) -> np.ndarray:
@@ -299,6 +363,13 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     # the named effects' deltas from the baseline, one row per value of the last named effect's local
     # grid: that effect is refitted together with each new candidate
     variants = np.zeros((1,) + base0.shape)
+    second: dict[str, float] = {}   # second parameters fitted while screening (evidence split in round 1)
+
+    def at(name: str, x: float) -> float | list[float]:
+        """An effect's parameters with the first at x: the others typical, or as fitted in screening."""
+        if name not in second:
+            return x
+        return [x, second[name]] + [q.typical for q in fx.get(name).params[2:]]
     verdict = ""
     for rnd in range(MAX_EFFECTS):
         y_eff = prob.y[None] - variants
@@ -317,13 +388,34 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
             # the leading candidates are simulated again with the named effects on, and rescored
             lead = sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP]
             say(f"round {rnd + 1}: rescoring {', '.join(c.name for c in lead)} with {', '.join(named)} on")
-            vs = [with_effects(veh, named)] + [with_effects(veh, {**named, c.name: float(x)})
+            vs = [with_effects(veh, named)] + [with_effects(veh, {**named, c.name: at(c.name, float(x))})
                                                for c in lead for x in values[c.name]]
             rr = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
             real = {c.name: rr[1 + i * GRID_POINTS:1 + (i + 1) * GRID_POINTS] for i, c in enumerate(lead)}
             cands, aux = _score_round(prob, prob.y[None], rr[0], real, values, rng)
             for c in cands:
                 c.variant = 0
+        if rnd == 0 and cands[0].evidence >= EVIDENCE_MARGIN and cands[0].inclusion < INCLUSION_MARGIN:
+            # strong evidence split between candidates: an effect whose second parameter is far from
+            # its typical value can lose to a look-alike on the first-parameter grid alone. The
+            # leading two-parameter candidates are fitted in both parameters (joint grid + pattern
+            # search), their grids rebuilt along the first at the fitted second, and all rescored
+            lead = [c for c in sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP] if len(fx.get(c.name).params) > 1]
+            if lead:
+                real, extra = dict(live), {}
+                for c in lead:
+                    e = fx.get(c.name)
+                    say(f"round 1: evidence is split; fitting both parameters of {c.name}")
+                    _, p1, _, _ = _second_parameter(prob, design, veh, named, e, values[c.name], aux["J_current"],
+                                                    channels, say)
+                    vs = [with_effects(veh, {c.name: [float(x), p1] + [q.typical for q in e.params[2:]]})
+                          for x in values[c.name]]
+                    real[c.name] = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
+                    extra[c.name] = 1
+                    second[c.name] = p1
+                cands, aux = _score_round(prob, y_eff, base0, real, values, rng, extra)
+                grids.update({n: real[n] for n in extra})
+                similar = _fingerprints(prob, base0, real, values, cands)
         best = cands[0]
         checks = {"evidence": best.evidence >= EVIDENCE_MARGIN, "heldout_gain": best.heldout_gain > 0,
                   "effect_size": best.effect_size >= MIN_EFFECT, "inclusion": best.inclusion >= INCLUSION_MARGIN}
@@ -335,6 +427,11 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                 verdict = (f"no effect in the library explains the gap: the best candidate, {best.name}, fails "
                            f"the margin on {failed} (evidence {best.evidence:.1f}, held-out gain {best.heldout_gain:.1f}, "
                            f"effect size {100 * best.effect_size:.2f} % of the spread, inclusion {best.inclusion:.2f})")
+                split = [c for c in cands if c.inclusion >= 0.05]
+                if not checks["inclusion"] and checks["evidence"] and len(split) > 1:
+                    verdict += ("; the bootstrap splits between " + ", ".join(f"{c.name} ({c.inclusion:.2f})"
+                                                                        for c in split)
+                                + ": these data do not tell them apart")
             else:
                 verdict += (f"; no second effect: the best remaining candidate, {best.name}, fails the margin on "
                             f"{failed} (evidence {best.evidence:.1f}, inclusion {best.inclusion:.2f})")
@@ -345,7 +442,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         local, loc, x_best = values[best.name], None, best.value
         for level in range(ZOOM_LEVELS):
             local = _zoom(local, x_best, eff, best.name in LOG_AXIS)
-            loc_raw = simulate_cached(design, [with_effects(veh, {**named, best.name: float(x)}) for x in local], channels)
+            loc_raw = simulate_cached(design, [with_effects(veh, {**named, best.name: at(best.name, float(x))}) for x in local], channels)
             loc = np.nan_to_num(prob.normalise(loc_raw), nan=1e3)
             gf = GridFit.build(best.name, local, loc, prob.y, prob, log_axis=best.name in LOG_AXIS)
             Bn = prob.n_blocks
@@ -358,34 +455,36 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         train, _ = fold_weights(Bn, K_FOLDS)
         ones, n_all = np.ones((1, Bn)), counts.sum(1)[None]
         J0, x, _, _ = gf.best(ones, n_all)
-        params = [float(x[0])] + [q.typical for q in eff.params[1:]]
+        params = [float(x[0])] + ([second[best.name]] if best.name in second else []) + [
+            q.typical for q in eff.params[1 + (best.name in second):]]
         ci = {}
         folds = [[float(v)] + params[1:] for v in gf.best(train, train @ counts.T)[1]]
         if len(eff.params) > 1:
             p0, p1, ev1, v1 = _second_parameter(prob, design, veh, named, eff, values[best.name], float(J0[0]),
                                                 channels, say)
-            if ev1 >= EVIDENCE_MARGIN:
-                # coordinate-wise refinement from the joint grid's best point: p1, then p0, twice
+            if best.name in second and ev1 < 0:  # the refined screening fit is the better point
+                p0, p1 = params[0], params[1]
+            if ev1 >= EVIDENCE_MARGIN or best.name in second:  # (screening already paid for it)
+                # the searched point stands; 1-D local grids through it (+-1/4 coarse step, 9 values
+                # each, one batch) give the bootstrap intervals and the fold fits
                 q1 = eff.params[1]
                 say(f"round {rnd + 1}: {q1.name} of {best.name} differs from its typical value (evidence {ev1:.1f})")
-                g1_vals, local = v1, values[best.name]
-                for _ in range(2):
-                    g1_vals = _zoom_values(g1_vals, p1, q1.range)
-                    rr = simulate_cached(design, [with_effects(veh, {**named, best.name: [p0, float(y)] + params[2:]})
-                                                  for y in g1_vals], channels)
-                    g1 = GridFit.build(best.name, g1_vals, np.nan_to_num(prob.normalise(rr), nan=1e3), prob.y, prob)
-                    p1 = float(g1.best(ones, n_all)[1][0])
-                    local = _zoom(local, p0, eff, best.name in LOG_AXIS)
-                    rr = simulate_cached(design, [with_effects(veh, {**named, best.name: [float(v), p1] + params[2:]})
-                                                  for v in local], channels)
-                    gf = GridFit.build(best.name, local, np.nan_to_num(prob.normalise(rr), nan=1e3), prob.y, prob,
-                                       log_axis=best.name in LOG_AXIS)
-                    p0 = float(gf.best(ones, n_all)[1][0])
+                g1_vals = np.unique(np.clip(p1 + (v1[1] - v1[0]) / 4 * np.linspace(-1, 1, 9), *q1.range))
+                vc = values[best.name]
+                if best.name in LOG_AXIS:
+                    local = np.exp(math.log(p0) + (math.log(vc[1]) - math.log(vc[0])) / 4 * np.linspace(-1, 1, 9))
+                else:
+                    local = p0 + (vc[1] - vc[0]) / 4 * np.linspace(-1, 1, 9)
+                local = np.unique(np.clip(local, *eff.params[0].range))
+                vs = ([with_effects(veh, {**named, best.name: [p0, float(y)] + params[2:]}) for y in g1_vals]
+                      + [with_effects(veh, {**named, best.name: [float(v), p1] + params[2:]}) for v in local])
+                rr = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
+                g1 = GridFit.build(best.name, g1_vals, rr[:len(g1_vals)], prob.y, prob)
+                gf = GridFit.build(best.name, local, rr[len(g1_vals):], prob.y, prob, log_axis=best.name in LOG_AXIS)
                 params[0], params[1] = p0, p1
                 ci[q1.name] = [float(q) for q in np.percentile(g1.best(boot, boot @ counts.T)[1], [2.5, 97.5])]
                 folds = [[float(a), float(b)] + params[2:] for a, b in
                          zip(gf.best(train, train @ counts.T)[1], g1.best(train, train @ counts.T)[1])]
-        value = params[0]
         pname = eff.params[0].name
         xb = gf.best(boot, boot @ counts.T)[1]
         ci = {pname: [float(q) for q in np.percentile(xb, [2.5, 97.5])], **ci}
