@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.signal import hilbert
+from scipy.stats import chi2
 
 N_PHASE_BINS = 16
+NOISE_MARGIN = 5.5        # residual RMS beyond the noise estimate by 5.5/sqrt(n) (4.5 of its scatter)
+N_WINDOWS = 40            # windows over the record for gaps below the per-sample noise
+SYSTEMATIC_P = 1e-3       # chi-square p-value of the window means below which such a gap is reported
 LABELS = {"force_z": "lift", "force_x": "forward force", "force_y": "side force", "current_left": "current",
           "current_right": "right current", "theta_left": "flap angle", "theta_right": "right flap angle",
           "phi_left": "wing pitch", "phi_right": "right wing pitch", "T_case_left": "case temperature",
@@ -19,6 +23,21 @@ def noise_sigma(r: np.ndarray) -> float:
         return 0.0
     d2 = r[2:] - 2 * r[1:-1] + r[:-2]
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
+
+
+def systematic_gap(r: np.ndarray, sig: float) -> tuple[float, np.ndarray]:
+    """(p-value, window means) of the hypothesis that a residual is white noise of level sig (or its
+    own standard deviation, if larger), from
+    the means of N_WINDOWS consecutive windows (a slow model error shows as windows far from zero
+    even when it is far below the per-sample noise)."""
+    r = r[np.isfinite(r)]
+    if r.size < 4 * N_WINDOWS or sig <= 0:
+        return 1.0, np.zeros(0)
+    sig = max(sig, float(np.std(r)))  # the residual's own spread: exact for white noise, larger with a gap
+    w = np.array_split(r, N_WINDOWS)
+    m = np.array([x.mean() for x in w])
+    z = m / (sig / np.sqrt(np.array([x.size for x in w])))
+    return float(chi2.sf(np.sum(z * z), N_WINDOWS)), m
 
 
 def drive_phase(t: np.ndarray, drive: dict[str, np.ndarray]) -> np.ndarray:
@@ -79,9 +98,23 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
         info = {"rms": rms, "noise": sig, "relative_rms": rms / spread}
         numbers[c] = info
         excess = rms ** 2 - sig ** 2
-        if excess <= (0.5 * sig) ** 2 + (1e-3 * spread) ** 2:
-            continue
         name = LABELS.get(c, c)
+        # the noise level from second differences scatters by about 1.2/sqrt(n) (a median estimator):
+        # a residual counts as beyond the noise only past 4.5 times that scatter
+        beyond = sig * (1 + NOISE_MARGIN / np.sqrt(max(ok.sum(), 1)))
+        if rms <= beyond or excess <= (1e-3 * spread) ** 2:
+            pval, m = systematic_gap(r, sig)
+            info["systematic_p"] = pval
+            if pval < SYSTEMATIC_P:
+                third = max(m.size // 3, 1)
+                e, l = float(np.mean(m[:third])), float(np.mean(m[-third:]))
+                big = l if abs(l) >= abs(e) else e
+                sentences.append(
+                    f"{name} ({c}): below the per-sample noise ({sig:.3g}) but systematic (window means "
+                    f"over the record, chi-square p = {pval:.1e}): measured {'above' if big > 0 else 'below'} the "
+                    f"model by {abs(big):.3g} on average in the {'last' if big == l else 'first'} third of the "
+                    f"record ({e:+.3g} in the first, {l:+.3g} in the last)")
+            continue
         parts = [f"{name} ({c}): residual RMS {rms:.3g} ({100 * rms / spread:.1f} % of its spread)"]
         mean_p = float(np.nanmean(p))
         if abs(mean_p) > 0.2 * spread and np.nanmean(r) != 0:
