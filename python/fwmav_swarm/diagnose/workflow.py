@@ -406,13 +406,11 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                 for c in lead:
                     e = fx.get(c.name)
                     say(f"round 1: evidence is split; fitting both parameters of {c.name}")
-                    _, p1, _, _ = _second_parameter(prob, design, veh, named, e, values[c.name], aux["J_current"],
-                                                    channels, say)
-                    vs = [with_effects(veh, {c.name: [float(x), p1] + [q.typical for q in e.params[2:]]})
-                          for x in values[c.name]]
+                    _, second[c.name], _, _ = _second_parameter(prob, design, veh, named, e, values[c.name],
+                                                                aux["J_current"], channels, say)
+                    vs = [with_effects(veh, {c.name: at(c.name, float(x))}) for x in values[c.name]]
                     real[c.name] = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
                     extra[c.name] = 1
-                    second[c.name] = p1
                 cands, aux = _score_round(prob, y_eff, base0, real, values, rng, extra)
                 grids.update({n: real[n] for n in extra})
                 similar = _fingerprints(prob, base0, real, values, cands)
@@ -455,8 +453,9 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         train, _ = fold_weights(Bn, K_FOLDS)
         ones, n_all = np.ones((1, Bn)), counts.sum(1)[None]
         J0, x, _, _ = gf.best(ones, n_all)
-        params = [float(x[0])] + ([second[best.name]] if best.name in second else []) + [
-            q.typical for q in eff.params[1 + (best.name in second):]]
+        params = [float(x[0])] + [q.typical for q in eff.params[1:]]
+        if best.name in second:
+            params[1] = second[best.name]
         ci = {}
         folds = [[float(v)] + params[1:] for v in gf.best(train, train @ counts.T)[1]]
         if len(eff.params) > 1:
@@ -468,7 +467,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                 # the searched point stands; 1-D local grids through it (+-1/4 coarse step, 9 values
                 # each, one batch) give the bootstrap intervals and the fold fits
                 q1 = eff.params[1]
-                say(f"round {rnd + 1}: {q1.name} of {best.name} differs from its typical value (evidence {ev1:.1f})")
+                say(f"round {rnd + 1}: {q1.name} of {best.name} differs from its typical value ("
+                    + ("fitted in screening" if best.name in second else f"evidence {ev1:.1f}") + ")")
                 g1_vals = np.unique(np.clip(p1 + (v1[1] - v1[0]) / 4 * np.linspace(-1, 1, 9), *q1.range))
                 vc = values[best.name]
                 if best.name in LOG_AXIS:
