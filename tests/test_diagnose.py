@@ -125,3 +125,12 @@ def test_two_hidden_effects_named_in_turn():
     assert got["stopper_rebound"]["restitution"] == pytest.approx(0.7, rel=0.2)
     for c in ("force_z", "phi_left"):
         assert res.heldout_after[c] < 0.5 * res.heldout_before[c]
+
+
+def test_thermal_report_shows_window_means(tmp_path):
+    from fwmav_swarm.diagnose import report
+    tr = run_trial("bushing_friction_heat", noise=0.02, seed=3)
+    idx = report.write_report(tr.result, tmp_path / "rep", "thermal data")
+    assert (tmp_path / "rep" / "residual_time.png").stat().st_size > 10_000
+    assert "Mean residual over the thermal run in 40 windows" in idx.read_text()
+    assert "bushing_friction_heat" in idx.read_text()

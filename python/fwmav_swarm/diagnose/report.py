@@ -11,7 +11,7 @@ import yaml
 
 from .. import effects as fx
 from ..measured import write_atomic
-from .localize import N_PHASE_BINS, phase_profile
+from .localize import N_PHASE_BINS, N_WINDOWS as N_TIME_WINDOWS, phase_profile
 from .workflow import EVIDENCE_MARGIN, INCLUSION_MARGIN, MIN_EFFECT, Result
 
 
@@ -112,15 +112,25 @@ def write_report(res: Result, directory: Path, data_path: str) -> Path:
         fig.tight_layout()
         figs.append(("residual_phase.png", "Mean residual by wing-beat phase, before and after", fig))
     else:
+        # window means: a slow gap far below the per-sample noise shows as a trend; the grey band is
+        # +-2 standard errors of a window mean of the repaired model's residual
         fig, axes = plt.subplots(len(chans), 1, figsize=(9, 2.1 * len(chans)), sharex=True, squeeze=False)
+        windows = np.array_split(np.arange(res.t.size), min(N_TIME_WINDOWS, res.t.size))
+        tw = np.array([res.t[w].mean() for w in windows])
         for ax, c in zip(axes[:, 0], chans):
-            ax.plot(res.t, res.data[c] - res.base_pred[c], color="tab:red", lw=0.6, label="before")
-            ax.plot(res.t, res.data[c] - res.final_pred[c], color="tab:blue", lw=0.6, label="after")
-            ax.set_ylabel(f"{c} resid.", fontsize=8)
-        axes[0, 0].legend(fontsize=7)
+            before, after = res.data[c] - res.base_pred[c], res.data[c] - res.final_pred[c]
+            mean = lambda r: np.array([np.nanmean(r[w]) for w in windows])
+            se = np.nanstd(after) / np.sqrt(np.mean([w.size for w in windows]))
+            ax.axhspan(-2 * se, 2 * se, color="0.9", label="+-2 s.e. of noise")
+            ax.axhline(0, color="0.6", lw=0.8)
+            ax.plot(tw, mean(before), "o-", ms=3, color="tab:red", label="before")
+            ax.plot(tw, mean(after), "o-", ms=3, color="tab:blue", label="after")
+            ax.set_ylabel(f"{c} resid.\n(window mean)", fontsize=8)
+        axes[0, 0].legend(fontsize=7, ncol=3)
         axes[-1, 0].set_xlabel("time [s]")
         fig.tight_layout()
-        figs.append(("residual_time.png", "Residual over the thermal run, before and after", fig))
+        figs.append(("residual_time.png", f"Mean residual over the thermal run in {len(windows)} windows, "
+                                          "before and after", fig))
     for name, _, fig in figs:
         fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".png")
         os.close(fd)
