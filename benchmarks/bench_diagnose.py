@@ -79,7 +79,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"hidden": eff, "kind": tr.kind, "noise": nz, "seed": 1000 + seed, "named": tr.named,
                      "correct": tr.correct, "param_error": tr.param_error, "affected": tr.affected,
                      "heldout_fall": tr.heldout_fall, "error_fall": tr.error_fall,
-                     "signal_to_noise": tr.signal_to_noise, "wall_s": tr.wall_s})
+                     "signal_to_noise": tr.signal_to_noise, "wall_s": tr.wall_s,
+                     "closes_gap": all(n["evidence"]["closes_gap"] for n in tr.result.named) if tr.named else None})
     wall = time.perf_counter() - t0
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -140,6 +141,11 @@ def report(rows: list[dict], wall: float) -> str:
         lo, hi = wilson(false, named)
         fd_cells.append(f"{false}/{named} ({100 * lo:.0f}-{100 * hi:.0f} %)" if named else "0/0")
     lines.append("| false discoveries / named | " + " | ".join(fd_cells) + " |")
+    cg = []
+    for sel in [[r for r in rows if r["noise"] == n] for n in noises] + [[r for r in rows if r["noise"] <= 0.02 + 1e-12]]:
+        named = [r for r in sel if r.get("closes_gap") is not None]
+        cg.append(f"{sum(r['closes_gap'] for r in named)}/{len(named)}")
+    lines.append("| repaired model closes the gap / named | " + " | ".join(cg) + " |")
     lines.append("")
     cols = hidden + ["nothing", "two effects"]
     conf = defaultdict(Counter)

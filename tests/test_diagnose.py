@@ -27,6 +27,7 @@ def test_names_hidden_effect(effect):
     tr = run_trial(effect, noise=0.02, seed=3)
     assert tr.named == [effect], tr.result.verdict
     assert tr.param_error <= 0.2, (tr.value_fit, tr.value_true)
+    assert tr.result.named[0]["evidence"]["closes_gap"], tr.result.verdict
     # held-out model error against the noise-free record (the workflow never sees it)
     assert tr.error_fall >= 0.5, (tr.affected, tr.error_before, tr.error_after)
     # and against the noisy data itself, wherever the effect stands clear of the noise
@@ -134,3 +135,18 @@ def test_thermal_report_shows_window_means(tmp_path):
     assert (tmp_path / "rep" / "residual_time.png").stat().st_size > 10_000
     assert "Mean residual over the thermal run in 40 windows" in idx.read_text()
     assert "bushing_friction_heat" in idx.read_text()
+
+
+def test_effect_outside_the_library_is_not_passed_off_as_a_fit(tmp_path):
+    """A 15 % stiffer torsional spring is no library effect. Gearbox wear stands in for it (both cut
+    the flap amplitude), but the repaired model leaves a gap far beyond the noise, and says so."""
+    veh = tmp_path / "stiff.yaml"
+    veh.write_text("base: baseline\nname: stiffer_spring\nactuator:\n"
+                   "  spring_stiffness: {value: 20.7, unit: N*mm/rad, source: test}\n")
+    data, _ = synth.synthesize("bench", {}, 0.02, 1, vehicle=str(veh))
+    from fwmav_swarm.diagnose import workflow
+    res = workflow.run(data, vehicle="baseline", seed=1)
+    assert res.named and not any(n["evidence"]["closes_gap"] for n in res.named), res.verdict
+    assert "does not close the gap" in res.verdict and "the library may lack the effect" in res.verdict
+    over = res.named[0]["evidence"]["residual_over_noise"]
+    assert over.get("force_z", 0) > 3 and over.get("theta_left", 0) > 3, over

@@ -25,6 +25,17 @@ def noise_sigma(r: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
 
 
+def beyond_noise(r: np.ndarray, spread: float, floor: float = 1e-3) -> tuple[bool, float, float]:
+    """(differs, RMS, noise level) of a residual: it differs when its RMS exceeds the white-noise
+    level by NOISE_MARGIN/sqrt(n) (the second-difference estimate scatters by about 1.2/sqrt(n), a
+    median estimator: 4.5 times that) and its excess over the noise exceeds `floor` of the spread."""
+    ok = np.isfinite(r)
+    rms = float(np.sqrt(np.mean(r[ok] ** 2))) if ok.any() else 0.0
+    sig = noise_sigma(r)
+    differs = rms > sig * (1 + NOISE_MARGIN / np.sqrt(max(ok.sum(), 1))) and rms ** 2 - sig ** 2 > (floor * spread) ** 2
+    return differs, rms, sig
+
+
 def systematic_gap(r: np.ndarray, sig: float) -> tuple[float, np.ndarray]:
     """(p-value, window means) of the hypothesis that a residual is white noise of level sig (or its
     own standard deviation, if larger), from
@@ -92,17 +103,12 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
         p = base[c]
         r = y - p
         ok = np.isfinite(r)
-        rms = float(np.sqrt(np.mean(r[ok] ** 2)))
-        sig = noise_sigma(r)
         spread = float(np.nanstd(y)) or 1.0
+        differs, rms, sig = beyond_noise(r, spread)
         info = {"rms": rms, "noise": sig, "relative_rms": rms / spread}
         numbers[c] = info
-        excess = rms ** 2 - sig ** 2
         name = LABELS.get(c, c)
-        # the noise level from second differences scatters by about 1.2/sqrt(n) (a median estimator):
-        # a residual counts as beyond the noise only past 4.5 times that scatter
-        beyond = sig * (1 + NOISE_MARGIN / np.sqrt(max(ok.sum(), 1)))
-        if rms <= beyond or excess <= (1e-3 * spread) ** 2:
+        if not differs:
             pval, m = systematic_gap(r, sig)
             info["systematic_p"] = pval
             if pval < SYSTEMATIC_P:

@@ -50,6 +50,8 @@ RESCORE_TOP = 3          # round-2 candidates re-simulated with the named effect
 SIMILAR = 0.9            # |cosine| of two fitted fingerprints above which they are hard to separate
 PATTERN_STARTS = 2       # grid nodes in separate basins the two-parameter search also starts from
 PATTERN_ITERATIONS = 14  # batched steps of that search (enough to shrink a step 64-fold with moves)
+CLOSE_FLOOR = 0.01       # a repaired model closes the gap when no channel's residual exceeds the noise
+                         # (localize.beyond_noise) by more than 1 % of the channel's spread
 BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
 LOG_AXIS = {"stroke_plane_compliance"}
 
@@ -430,6 +432,10 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                     verdict += ("; the bootstrap splits between " + ", ".join(f"{c.name} ({c.inclusion:.2f})"
                                                                         for c in split)
                                 + ": these data do not tell them apart")
+                worst = max(numbers, key=lambda c: numbers[c]["rms"] ** 2 - numbers[c]["noise"] ** 2)
+                w = numbers[worst]
+                verdict += (f". The gap stays: largest in {worst}, residual RMS {w['rms']:.3g} "
+                            f"({100 * w['relative_rms']:.1f} % of its spread) against a noise level of {w['noise']:.3g}")
             else:
                 verdict += (f"; no second effect: the best remaining candidate, {best.name}, fails the margin on "
                             f"{failed} (evidence {best.evidence:.1f}, inclusion {best.inclusion:.2f})")
@@ -534,6 +540,25 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
             heldout_pred[:, sel] = fin[1 + f][:, sel]
     else:
         heldout_pred = fin[0]
+    if named:
+        # does the repaired model close the gap? A library effect can stand in for a missing one
+        # (a stiffer spring "explained" by gearbox wear) and still leave a gap far beyond the noise
+        left = {}
+        for i, c in enumerate(channels):
+            y = data.columns[c]
+            differs, r_after, sig = localize.beyond_noise(y - fin_raw[c][0], float(np.nanstd(y)) or 1.0,
+                                                          floor=CLOSE_FLOOR)
+            if differs:
+                left[c] = (r_after, sig)
+        for ni in named_info:
+            ni["evidence"]["closes_gap"] = not left
+            ni["evidence"]["residual_over_noise"] = {c: a / s if s > 0 else math.inf for c, (a, s) in left.items()}
+        if left:
+            verdict += ("; but the named model does not close the gap: beyond the noise remains in "
+                        + ", ".join(f"{c} (residual RMS {a:.3g}, {a / s:.1f} x the noise level)" if s > 0 else
+                                    f"{c} (residual RMS {a:.3g})" for c, (a, s) in
+                                    sorted(left.items(), key=lambda kv: -kv[1][0] / max(kv[1][1], 1e-300)))
+                        + ": the library may lack the effect behind it; treat the fit as a stand-in")
     rms = lambda pred: {c: float(v) for c, v in zip(channels, _rms(prob, pred))}
     # the baseline has no fitted parameters: its held-out residual is its residual
     res = Result(kind=data.kind, vehicle=veh, channels=channels, gap_words=words, gap_numbers=numbers,
