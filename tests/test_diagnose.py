@@ -9,6 +9,7 @@ With no hidden effect it names nothing. One process shares the candidate simulat
 experiment (diagnose/simulate.py cache), so the file runs in a few minutes.
 """
 import json
+from functools import lru_cache
 
 import pytest
 
@@ -21,10 +22,12 @@ from fwmav_swarm.diagnose.trial import run_trial
 # the residual against the noisy data by half (the noise stays): 1 - 1/sqrt(1 + 2^2) = 0.55.
 DATA_FALL_SNR = 2.0
 
+trial = lru_cache(maxsize=None)(run_trial)   # the report test reads a result the effect test made
+
 
 @pytest.mark.parametrize("effect", [e.name for e in fx.EFFECTS])
 def test_names_hidden_effect(effect):
-    tr = run_trial(effect, noise=0.02, seed=3)
+    tr = trial(effect, noise=0.02, seed=3)
     assert tr.named == [effect], tr.result.verdict
     assert tr.param_error <= 0.2, (tr.value_fit, tr.value_true)
     assert tr.result.named[0]["evidence"]["closes_gap"], tr.result.verdict
@@ -130,7 +133,7 @@ def test_two_hidden_effects_named_in_turn():
 
 def test_thermal_report_shows_window_means(tmp_path):
     from fwmav_swarm.diagnose import report
-    tr = run_trial("bushing_friction_heat", noise=0.02, seed=3)
+    tr = trial("bushing_friction_heat", noise=0.02, seed=3)
     idx = report.write_report(tr.result, tmp_path / "rep", "thermal data")
     assert (tmp_path / "rep" / "residual_time.png").stat().st_size > 10_000
     assert "Mean residual over the thermal run in 40 windows" in idx.read_text()

@@ -122,20 +122,22 @@ class MeasuredData:
 TABLE_SUFFIXES = (".csv", ".parquet")
 
 
+def _table_of(stem: Path, given: str | Path) -> Path:
+    """STEM.csv or STEM.parquet, whichever exists (STEM.csv if neither; refused if both)."""
+    found = [stem.with_name(stem.name + s) for s in TABLE_SUFFIXES if stem.with_name(stem.name + s).exists()]
+    if len(found) > 1:
+        raise MeasuredDataError(f"{given}: both {found[0].name} and {found[1].name} are there; name the table to use")
+    return found[0] if found else stem.with_name(stem.name + ".csv")
+
+
 def data_paths(path: str | Path) -> tuple[Path, Path]:
     """(table, yaml) for a data set given as a directory (holding data.csv or data.parquet), a .csv or
     .parquet table, or its .yaml metadata."""
     p = Path(path)
     if p.is_dir():
-        found = [p / f"data{s}" for s in TABLE_SUFFIXES if (p / f"data{s}").exists()]
-        if len(found) > 1:
-            raise MeasuredDataError(f"{path}: holds both data.csv and data.parquet; name the one to use")
-        p = found[0] if found else p / "data.csv"
-    if p.suffix in (".yaml", ".yml"):
-        found = [p.with_suffix(s) for s in TABLE_SUFFIXES if p.with_suffix(s).exists()]
-        if len(found) > 1:
-            raise MeasuredDataError(f"{path}: both {found[0].name} and {found[1].name} are beside it; name the table")
-        return (found[0] if found else p.with_suffix(".csv")), p
+        p = _table_of(p / "data", path)
+    elif p.suffix in (".yaml", ".yml"):
+        return _table_of(p.with_suffix(""), path), p
     if p.suffix not in TABLE_SUFFIXES:
         raise MeasuredDataError(f"{path}: expected a directory with data.csv or data.parquet, a .csv or .parquet "
                                 f"file, or its .yaml metadata")

@@ -28,8 +28,6 @@ class Trial:
     noise: float
     seed: int
     named: list[str]
-    value_true: float | None
-    value_fit: float | None
     affected: str | None
     heldout_before: float | None
     heldout_after: float | None
@@ -50,6 +48,19 @@ class Trial:
     @property
     def correct(self) -> bool:
         return self.named == ([self.hidden] if self.hidden else [])
+
+    def _first(self, params: dict | None) -> float | None:
+        return params[fx.get(self.hidden).params[0].name] if params else None
+
+    @property
+    def value_true(self) -> float | None:
+        """The hidden effect's first parameter."""
+        return self._first(self.params_true)
+
+    @property
+    def value_fit(self) -> float | None:
+        """Its first parameter as named by the workflow (None if not named)."""
+        return self._first(self.params_fit)
 
     @property
     def param_error(self) -> float | None:
@@ -94,25 +105,16 @@ def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = No
     t0 = time.perf_counter()
     res = workflow.run(data, seed=seed)
     wall = time.perf_counter() - t0
-    named = [n["effect"] for n in res.named]
-    v_true = v_fit = affected = hb = ha = None
-    if hidden:
-        e = fx.get(hidden)
-        v_true = truth["hidden"][0]["params"][e.params[0].name]
-        for n in res.named:
-            if n["effect"] == hidden:
-                v_fit = n["params"][e.params[0].name]
-        affected = affected_channel(kind, hidden, value)
-        hb, ha = res.heldout_before[affected], res.heldout_after[affected]
-    tr = Trial(hidden, kind, noise, seed, named, v_true, v_fit, affected, hb, ha, wall, res)
+    tr = Trial(hidden, kind, noise, seed, [n["effect"] for n in res.named], None, None, None, wall, res)
     if hidden:
         tr.params_true = dict(truth["hidden"][0]["params"])
         tr.params_fit = next((dict(n["params"]) for n in res.named if n["effect"] == hidden), None)
-        clean, _ = _clean(kind, hidden, value)
-        y = clean.columns[affected]
+        c = tr.affected = affected_channel(kind, hidden, value)
+        tr.heldout_before, tr.heldout_after = res.heldout_before[c], res.heldout_after[c]
+        y = _clean(kind, hidden, value)[0].columns[c]
         rms = lambda r: float(np.sqrt(np.mean(r ** 2)))
-        tr.error_before = rms(y - res.base_pred[affected])
-        tr.error_after = rms(y - res.heldout_pred[affected])
-        noise_rms = rms(data.columns[affected] - y)
+        tr.error_before = rms(y - res.base_pred[c])
+        tr.error_after = rms(y - res.heldout_pred[c])
+        noise_rms = rms(data.columns[c] - y)
         tr.signal_to_noise = tr.error_before / noise_rms if noise_rms > 0 else float("inf")
     return tr
