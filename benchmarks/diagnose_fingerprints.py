@@ -18,9 +18,9 @@ import sys
 import numpy as np
 
 from fwmav_swarm import effects as fx
-from fwmav_swarm import synth
+from fwmav_swarm.diagnose import synth
 from fwmav_swarm.diagnose.simulate import simulate
-from fwmav_swarm.measured import EXPERIMENT_KINDS
+from fwmav_swarm.diagnose.measured import EXPERIMENT_KINDS
 from fwmav_swarm.vehicle import Vehicle
 
 

@@ -10,9 +10,9 @@ import argparse
 import sys
 import time
 
-from fwmav_swarm.scenario import load_scenario
+from fwmav_swarm.pollination.scenario import load_scenario
 from fwmav_swarm.swarm import Swarm
-from fwmav_swarm.task import TaskModel, generate_flowers, initial_positions
+from fwmav_swarm.pollination.task import TaskModel, generate_flowers, initial_positions
 from fwmav_swarm.viz import LiveView
 
 

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fwmav_swarm.recording import Recorder
-from fwmav_swarm.scenario import load_scenario
-from fwmav_swarm.task import generate_flowers
+from fwmav_swarm.pollination.recording import Recorder
+from fwmav_swarm.pollination.scenario import load_scenario
+from fwmav_swarm.pollination.task import generate_flowers
 from fwmav_swarm.viz import browser
 from fwmav_swarm.viz.playback import export_html
 

@@ -32,7 +32,7 @@ import sys
 import time
 from pathlib import Path
 
-from fwmav_swarm.scenario import parse_override
+from fwmav_swarm.pollination.scenario import parse_override
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -144,7 +144,7 @@ class _Progress:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from fwmav_swarm.scenario import ScenarioError
+    from fwmav_swarm.pollination.scenario import ScenarioError
 
     try:
         import stable_baselines3  # noqa: F401

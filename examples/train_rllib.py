@@ -29,7 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-from fwmav_swarm.scenario import parse_override
+from fwmav_swarm.pollination.scenario import parse_override
 
 ENV_NAME = "fwmav_pollination_v0"
 POLICY = "shared"
@@ -128,7 +128,7 @@ def _get(d: dict, *path, default=None):
 
 def validate_scenario(a: argparse.Namespace) -> str | None:
     """The scenario and overrides as the environment will load them; an error message or None."""
-    from fwmav_swarm.scenario import ScenarioError, load_scenario
+    from fwmav_swarm.pollination.scenario import ScenarioError, load_scenario
     try:
         load_scenario(a.scenario, a.overrides)
     except ScenarioError as e:

@@ -53,7 +53,7 @@ swarm:
 control:
   policy: baseline                  # scripted, thermal-aware allocator on the per-agent PID stack
   action_mode: waypoint
-  pid: {}                           # the controller's default gains (fwmav_swarm.control.Gains)
+  pid: {}                           # the controller's default gains (fwmav_swarm.control.pid.Gains)
   sensing: {}                       # default mocap / IMU model
   allocator:
     return_case_c: 65.0             # 15 K below the 80 °C limit: ~10 s of flight home in hand

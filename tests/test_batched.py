@@ -90,10 +90,10 @@ def test_step_sampled_rejects_bad_substep_lists():
 
 
 def test_one_engine_call_per_control_period():
-    """The runner's and the environment's period core (runner.PeriodStepper) advances all vehicles
+    """The runner's and the environment's period core (pollination.stepper.PeriodStepper) advances all vehicles
     in one engine call per control period, with every 120 Hz mocap frame still taken."""
-    from fwmav_swarm.runner import PeriodStepper, calibrate
-    from fwmav_swarm.scenario import load_scenario
+    from fwmav_swarm.pollination.stepper import PeriodStepper, calibrate
+    from fwmav_swarm.pollination.scenario import load_scenario
 
     scn = load_scenario("hover", {"duration": 1.0})
     vehicle = scn.load_vehicle()

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import fwmav_swarm as fs
-from fwmav_swarm import calibration as cal
+from fwmav_swarm.control import calibration as cal
 from fwmav_swarm.cli import main
 
 

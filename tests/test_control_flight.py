@@ -5,8 +5,8 @@ its own motors, calibration, initial attitude and sensor noise). Numbers are pri
 import numpy as np
 import pytest
 
-from fwmav_swarm import flight_checks as F
-from fwmav_swarm import missions as M
+from fwmav_swarm.checks import flight as F
+from fwmav_swarm.checks import missions as M
 
 N_SEEDS = F.N_SEEDS
 
@@ -76,7 +76,7 @@ def test_thesis_gains_under_the_documented_reading_fly_but_loosely(st):
     i.e. RMS 16 / 13 deg)."""
     from dataclasses import replace
 
-    from fwmav_swarm.control import THESIS_GAINS as T, Gains
+    from fwmav_swarm.control.pid import THESIS_GAINS as T, Gains
     g = replace(Gains(), roll_p=T.roll_p, roll_i=T.roll_i, roll_d=T.roll_d, pitch_p=T.pitch_p, pitch_i=0.0,
                 pitch_d=0.0, z_p=T.z_p, z_i=T.z_i, z_d=T.z_d, fwd_p=0, fwd_i=0, fwd_d=0, lat_p=0, lat_i=0, lat_d=0)
     r = M.hover(st, seconds=8.0, settle=2.0, gains=g, gust=None)

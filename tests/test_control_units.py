@@ -4,9 +4,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from fwmav_swarm import calibration as cal
-from fwmav_swarm import control as C
-from fwmav_swarm import sensing as S
+from fwmav_swarm.control import calibration as cal
+from fwmav_swarm.control import pid as C
+from fwmav_swarm.control import sensing as S
 
 
 def synthetic_calibration(n=3):

@@ -14,7 +14,7 @@ from functools import lru_cache
 import pytest
 
 from fwmav_swarm import effects as fx
-from fwmav_swarm import synth
+from fwmav_swarm.diagnose import synth
 from fwmav_swarm.cli import main
 from fwmav_swarm.diagnose.trial import run_trial
 

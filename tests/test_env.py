@@ -13,7 +13,7 @@ from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, parall
 
 from fwmav_swarm.envs import pollination, pollination_v0  # noqa: E402
 from fwmav_swarm.envs.observations import Layout  # noqa: E402
-from fwmav_swarm.scenario import ScenarioError  # noqa: E402
+from fwmav_swarm.pollination.scenario import ScenarioError  # noqa: E402
 
 SMALL = dict(scenario="hover", overrides={"swarm.n_vehicles": 2, "simulation.threads": 1})   # one calibration for all tests
 pytestmark = pytest.mark.filterwarnings("ignore:Agent's m.* observation space value is")

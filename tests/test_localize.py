@@ -3,7 +3,7 @@ silence where it does not."""
 import numpy as np
 import pytest
 
-from fwmav_swarm import synth
+from fwmav_swarm.diagnose import synth
 from fwmav_swarm.diagnose import localize
 from fwmav_swarm.diagnose.simulate import Design, simulate_cached
 from fwmav_swarm.vehicle import Vehicle

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from fwmav_swarm import measured
-from fwmav_swarm.measured import MeasuredData, MeasuredDataError
+from fwmav_swarm.diagnose import measured
+from fwmav_swarm.diagnose.measured import MeasuredData, MeasuredDataError
 
 
 def _write(tmp_path, header, rows, meta="experiment: {kind: bench}\nvehicle: baseline\n"):

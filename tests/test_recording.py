@@ -7,11 +7,11 @@ import h5py
 import numpy as np
 import pytest
 
-from fwmav_swarm.recording import (FLOWER_FRAME_FIELDS, SUMMARY_KEYS, VEHICLE_FIELDS, Recorder, format_summary,
+from fwmav_swarm.pollination.recording import (FLOWER_FRAME_FIELDS, SUMMARY_KEYS, VEHICLE_FIELDS, Recorder, format_summary,
                                    load_recording, make_summary, plot_temperatures, plot_trajectories, read_summary,
                                    write_summary)
-from fwmav_swarm.scenario import load_scenario
-from fwmav_swarm.task import TaskModel, build_swarm, generate_flowers
+from fwmav_swarm.pollination.scenario import load_scenario
+from fwmav_swarm.pollination.task import TaskModel, build_swarm, generate_flowers
 
 REQUIRED = ("scenario", "seed", "n_vehicles", "sim_seconds", "wall_seconds", "realtime_factor", "flowers_total",
             "flowers_pollinated", "visits", "collisions", "crashes", "burnt_out", "peak_case_temp_c", "energy_j")
@@ -131,7 +131,7 @@ def test_reader_rejects_other_files(tmp_path):
 
 
 def test_a_field_without_flowers_records(tmp_path):
-    from fwmav_swarm.scenario import scenario_from_dict
+    from fwmav_swarm.pollination.scenario import scenario_from_dict
     scn = scenario_from_dict({"swarm": {"n_vehicles": 2}, "simulation": {"duration_s": 1.0}})
     flowers = generate_flowers(scn)
     tm = TaskModel.from_scenario(scn, flowers)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from fwmav_swarm.cli import main
-from fwmav_swarm.recording import load_recording
-from fwmav_swarm.task import Status
+from fwmav_swarm.pollination.recording import load_recording
+from fwmav_swarm.pollination.task import Status
 
 FLOWERS = ("flowers.explicit=[{position_m: [7.0, 6.0], height_m: 0.3, species: clover}, "
            "{position_m: [7.0, 6.5], height_m: 0.3, species: clover}, "

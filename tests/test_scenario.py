@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from fwmav_swarm import scenario as S
-from fwmav_swarm.scenario import ScenarioError, load_scenario, scenario_from_dict
+from fwmav_swarm.pollination import scenario as S
+from fwmav_swarm.pollination.scenario import ScenarioError, load_scenario, scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = ("pollination", "hover", "orchard_wind", "large_field")
@@ -32,7 +32,7 @@ def test_shipped_scenarios_load_by_name_from_any_directory(name, tmp_path, monke
     assert Path(s.source_path).is_file() and s.source_text
     assert Path(s.vehicle_path).is_file()
     assert s.substeps >= 1 and 0 < s.dt <= 2e-3
-    from fwmav_swarm.task import generate_flowers, initial_positions
+    from fwmav_swarm.pollination.task import generate_flowers, initial_positions
     f = generate_flowers(s)
     assert f.n == len(s.flowers.explicit) + sum(
         p.n_rows * p.plants_per_row * p.flowers_per_plant if p.shape == "rows" else p.count for p in s.flowers.patches)
@@ -50,7 +50,7 @@ def test_repository_files_match_the_installed_ones(name):
 
 
 def test_shipped_scenarios_meet_the_issue():
-    from fwmav_swarm.task import generate_flowers
+    from fwmav_swarm.pollination.task import generate_flowers
     p = load_scenario("pollination")
     f = generate_flowers(p)
     assert p.swarm.n_vehicles >= 20 and f.n >= 100 and len(set(f.species)) >= 2 and len(p.hives) == 1
@@ -195,14 +195,14 @@ def test_overrides_validated_like_the_file():
 def test_docs_list_every_key():
     text = (REPO / "docs" / "scenarios.md").read_text()
     missing = [k for k, *_ in S.schema_rows() if f"`{k}`" not in text]
-    assert not missing, f"docs/scenarios.md lacks keys: {missing} (python -m fwmav_swarm.scenario prints the table)"
+    assert not missing, f"docs/scenarios.md lacks keys: {missing} (python -m fwmav_swarm.pollination.scenario prints the table)"
     for k, typ, unit, default, allowed, doc in S.schema_rows():
         if typ not in ("mapping", "list of mappings"):
             assert unit and doc, k                                # every key has a unit (or '-') and a meaning
 
 
 def test_controller_config_maps_names_onto_the_controllers(tmp_path):
-    pytest.importorskip("fwmav_swarm.control")
+    pytest.importorskip("fwmav_swarm.control.pid")
     s = load_scenario(write(tmp_path, {"control": {"pid": {"z_p": 0.07}, "sensing": {"mocap_rate": 100.0, "imu_enabled": True}}}))
     gains, mocap, imu = S.controller_config(s)
     assert gains.z_p == 0.07 and mocap.rate == 100.0 and imu.enabled is True

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from fwmav_swarm import measured, synth
+from fwmav_swarm.diagnose import measured, synth
 
 
 def test_writes_readable_data_and_truth(tmp_path):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from fwmav_swarm import EVENT_BITS
-from fwmav_swarm.scenario import Reward, Task, load_scenario
-from fwmav_swarm.task import FlowerField, Status, TaskModel, generate_flowers, initial_positions
-from fwmav_swarm.wind import WindField
+from fwmav_swarm.pollination.scenario import Reward, Task, load_scenario
+from fwmav_swarm.pollination.task import FlowerField, Status, TaskModel, generate_flowers, initial_positions
+from fwmav_swarm.pollination.wind import WindField
 
 DT = 0.05
 HOVER = 0.2  # Task().hover_height_m

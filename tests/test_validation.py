@@ -1,4 +1,4 @@
-"""The thesis reproduction checks of `fwmav-swarm validate` (fwmav_swarm.validation).
+"""The thesis reproduction checks of `fwmav-swarm validate` (fwmav_swarm.checks.thesis).
 
 Every result must pass, except the two below, which the model genuinely does not reproduce
 (each result's `detail` gives the numbers and the reason). They are strict xfails: if a model
@@ -9,7 +9,8 @@ import math
 
 import pytest
 
-from fwmav_swarm import validation as V
+from fwmav_swarm import checks as V
+from fwmav_swarm.checks import thesis as T
 
 # check name -> the results it returns, in order (the CLI and its users rely on these names)
 RESULTS = {
@@ -101,9 +102,9 @@ def test_prescribed_lift_states_the_pitch_time_course():
 
 def test_flip_fraction_of_the_tanh_pitch_law():
     # phi = tanh(k cos)/tanh(k): small kappa -> |cos| < 0.9 for 2 asin(0.9)/pi of the half-stroke
-    assert V._flip_fraction(1e-4) == pytest.approx(2 / math.pi * math.asin(0.9), rel=1e-4)
-    assert V._flip_fraction(2.0) == pytest.approx(0.46, abs=0.01)
-    assert V._flip_fraction(8.0) < V._flip_fraction(2.0)
+    assert T._flip_fraction(1e-4) == pytest.approx(2 / math.pi * math.asin(0.9), rel=1e-4)
+    assert T._flip_fraction(2.0) == pytest.approx(0.46, abs=0.01)
+    assert T._flip_fraction(8.0) < T._flip_fraction(2.0)
 
 
 def test_harmonic_fit_derivatives():
@@ -111,12 +112,12 @@ def test_harmonic_fit_derivatives():
     f = 20.0
     t = np.linspace(0.0, 0.2, 400, endpoint=False)
     y = (0.3 + 1.2 * np.sin(2 * np.pi * f * t + 0.4) + 0.1 * np.cos(6 * np.pi * f * t))[:, None]
-    c = V._harmonic_fit(t, y, f)
+    c = T._harmonic_fit(t, y, f)
     w = 2 * np.pi * f
     tt = np.array([0.0123])
-    assert V._harmonic_eval(c, tt, f)[0, 0] == pytest.approx(
+    assert T._harmonic_eval(c, tt, f)[0, 0] == pytest.approx(
         0.3 + 1.2 * np.sin(w * tt[0] + 0.4) + 0.1 * np.cos(3 * w * tt[0]), abs=1e-12)
-    assert V._harmonic_eval(c, tt, f, 1)[0, 0] == pytest.approx(
+    assert T._harmonic_eval(c, tt, f, 1)[0, 0] == pytest.approx(
         1.2 * w * np.cos(w * tt[0] + 0.4) - 0.3 * w * np.sin(3 * w * tt[0]), rel=1e-10)
-    assert V._harmonic_eval(c, tt, f, 2)[0, 0] == pytest.approx(
+    assert T._harmonic_eval(c, tt, f, 2)[0, 0] == pytest.approx(
         -1.2 * w * w * np.sin(w * tt[0] + 0.4) - 0.9 * w * w * np.cos(3 * w * tt[0]), rel=1e-10)

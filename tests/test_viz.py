@@ -7,10 +7,10 @@ import os
 import numpy as np
 import pytest
 
-from fwmav_swarm.recording import Recorder, load_recording
-from fwmav_swarm.scenario import load_scenario
+from fwmav_swarm.pollination.recording import Recorder, load_recording
+from fwmav_swarm.pollination.scenario import load_scenario
 from fwmav_swarm.swarm import Swarm, rotation_matrices
-from fwmav_swarm.task import TaskModel, generate_flowers
+from fwmav_swarm.pollination.task import TaskModel, generate_flowers
 from fwmav_swarm.viz import scene
 from fwmav_swarm.viz.playback import export_html, playback_commands
 from fwmav_swarm.viz.static import VIEWER_JS

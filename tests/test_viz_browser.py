@@ -99,7 +99,7 @@ def test_live_view_reaches_the_browser():
     """A browser connecting to the live view's server gets the scene and the latest frame; moving
     the vehicles 0.8 m towards -x moves them left in the picture."""
     from fwmav_swarm.swarm import Swarm
-    from fwmav_swarm.task import TaskModel, generate_flowers
+    from fwmav_swarm.pollination.task import TaskModel, generate_flowers
     from fwmav_swarm.viz import LiveView
 
     scn = small_scenario()
@@ -122,7 +122,7 @@ def test_live_view_reaches_the_browser():
 def test_slowed_playback_moves_the_wings_as_recorded(tmp_path):
     """Exported at 1/20 speed, the browser's wing rotations at two sample times half a wing beat
     apart are the recorded flap and pitch angles (and differ: the wings beat)."""
-    from fwmav_swarm.recording import load_recording
+    from fwmav_swarm.pollination.recording import load_recording
 
     scn = small_scenario()
     record_bench(tmp_path / "r.h5", scn, periods=12, mark_flowers=False)

@@ -45,7 +45,7 @@ examples:
 
 
 def _cmd_validate(args) -> int:
-    from . import validation
+    from . import checks as validation
 
     names = args.check or None
     known = [n for n, _ in validation.CHECKS]
@@ -130,7 +130,7 @@ def _cmd_calibrate(args) -> int:
 
     import numpy as np
 
-    from . import calibration as cal
+    from .control import calibration as cal
 
     v = _load_vehicle(args.file)
     if v is None:
@@ -178,7 +178,7 @@ def _cmd_calibrate(args) -> int:
 
 
 def _override(text: str) -> tuple[str, str]:
-    from .scenario import parse_override
+    from .pollination.scenario import parse_override
     try:
         return parse_override(text)
     except ValueError as e:
@@ -188,8 +188,8 @@ def _override(text: str) -> tuple[str, str]:
 def _cmd_run(args) -> int:
     from pathlib import Path
 
-    from .runner import prepare, run
-    from .scenario import ScenarioError
+    from .pollination.run import prepare, run
+    from .pollination.scenario import ScenarioError
 
     overrides = dict(args.set or [])
     if args.seed is not None:
@@ -214,7 +214,7 @@ def _cmd_run(args) -> int:
         print(f"error: {', '.join(needs_view)}: only with --view (the live meshcat view)", file=sys.stderr)
         return 2
     if args.view:
-        from .task import generate_flowers
+        from .pollination.task import generate_flowers
         from .viz import LiveView
         from .viz.server import MeshcatServerError
         try:
@@ -307,12 +307,12 @@ def _cmd_sweep(args) -> int:
 
 
 def _synth_kinds() -> dict:
-    from .synth import DESCRIPTIONS
+    from .diagnose.synth import DESCRIPTIONS
     return DESCRIPTIONS
 
 
 def _cmd_synth(args) -> int:
-    from . import synth
+    from .diagnose import synth
     from .vehicle import VehicleFileError
 
     try:
@@ -330,7 +330,7 @@ def _cmd_synth(args) -> int:
 def _cmd_diagnose(args) -> int:
     from pathlib import Path
 
-    from . import measured
+    from .diagnose import measured
     from .diagnose import report, workflow
     from .vehicle import VehicleFileError
 

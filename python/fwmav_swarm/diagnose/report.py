@@ -10,7 +10,7 @@ import numpy as np
 import yaml
 
 from .. import effects as fx
-from ..measured import write_atomic
+from .measured import write_atomic
 from .localize import N_PHASE_BINS, N_WINDOWS as N_TIME_WINDOWS, phase_profile
 from .workflow import EVIDENCE_MARGIN, INCLUSION_MARGIN, MIN_EFFECT, Result
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..engine_params import to_engine_params
-from ..measured import DRIVE_FIELDS, MeasuredData
+from .measured import DRIVE_FIELDS, MeasuredData
 from ..swarm import DEFAULT_DT, Swarm, euler_zyx
 from ..vehicle import Vehicle
 

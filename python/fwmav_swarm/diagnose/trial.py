@@ -12,7 +12,7 @@ from functools import lru_cache
 import numpy as np
 
 from .. import effects as fx
-from .. import synth
+from . import synth
 from . import workflow
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import effects as fx
-from ..measured import MeasuredData
+from .measured import MeasuredData
 from ..vehicle import Vehicle
 from . import localize
 from .scoring import GridFit, Problem, base_sse, bootstrap_weights, fold_weights, objective

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control import Controller
+from ..control.pid import Controller
 
 ACTION_DIMS = {"waypoint": 3, "wrench": 3, "drive": 4}
 ACTION_NAMES = {"waypoint": ("x", "y", "z"), "wrench": ("F_z", "tau_x", "tau_y"),

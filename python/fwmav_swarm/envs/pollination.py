@@ -2,7 +2,7 @@
 
 One `step` is one control period (`Scenario.control_dt`, one wing beat by default) for every agent:
 actions -> drive commands for all agents at once (`actions.ActionMapper`), then
-`runner.PeriodStepper.advance` (the same per-period core as `fwmav-swarm run`: one batched engine call
+`pollination.stepper.PeriodStepper.advance` (the same per-period core as `fwmav-swarm run`: one batched engine call
 over all vehicles, mocap frames from its snapshots, the task model on the stroke-averaged velocity), then
 observations from the sensed state (`observations.ObservationBuilder`). Nothing loops over agents
 except building the per-agent dicts.
@@ -17,9 +17,9 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from ..runner import PeriodStepper, _vehicle_hash, calibrate
-from ..scenario import Scenario, controller_config, load_scenario, scenario_from_dict
-from ..task import Status, generate_flowers
+from ..pollination.stepper import PeriodStepper, calibrate, vehicle_hash
+from ..pollination.scenario import Scenario, controller_config, load_scenario, scenario_from_dict
+from ..pollination.task import Status, generate_flowers
 from .actions import ACTION_DIMS, ActionMapper
 from .observations import Layout, ObservationBuilder
 
@@ -28,9 +28,9 @@ _CALIBRATIONS: dict = {}   # one calibration per (vehicle, variation seed, vehic
 
 
 def cached_calibration(scn: Scenario, vehicle):
-    """The scenario's calibration (runner.calibrate), computed once per process for the same vehicle
+    """The scenario's calibration (pollination.stepper.calibrate), computed once per process for the same vehicle
     file contents, variation seed and vehicle count."""
-    key = (_vehicle_hash(vehicle), scn.variation_seed, scn.swarm.n_vehicles, scn.dt)
+    key = (vehicle_hash(vehicle), scn.variation_seed, scn.swarm.n_vehicles, scn.dt)
     if key not in _CALIBRATIONS:
         _CALIBRATIONS[key] = calibrate(scn, vehicle, None, False, lambda msg: None)
     return _CALIBRATIONS[key]
@@ -77,7 +77,7 @@ class PollinationEnv(ParallelEnv):
         self.metadata = dict(self.metadata, render_fps=float(scn.simulation.control_rate_hz))
         self.vehicle = scn.load_vehicle()
         if calibration is not None:
-            from ..calibration import Calibration
+            from ..control.calibration import Calibration
             calibration = calibration if isinstance(calibration, Calibration) else Calibration.load(calibration)
             if calibration.n != scn.swarm.n_vehicles:
                 raise ValueError(f"calibration: holds {calibration.n} vehicles, the scenario has {scn.swarm.n_vehicles}")

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..recording import SUMMARY_KEYS
-from ..scenario import OVERRIDE_ALIASES, PACKAGE_SCENARIOS, REPO_SCENARIOS, Scenario, ScenarioError, resolve_scenario_path, scenario_from_dict
+from ..pollination.recording import SUMMARY_KEYS
+from ..pollination.scenario import OVERRIDE_ALIASES, PACKAGE_SCENARIOS, REPO_SCENARIOS, Scenario, ScenarioError, resolve_scenario_path, scenario_from_dict
 
 TOP_KEYS = ("name", "description", "scenario", "set", "grid", "list", "random", "seeds", "metrics", "plot",
             "retries", "keep_outputs")
@@ -33,7 +33,7 @@ DISTRIBUTIONS = {
     "integers": "[low, high]: an integer drawn uniformly, both ends included",
     "choice": "[a, b, ...]: one of the values, equally likely",
 }
-# summary.json numbers a sweep can plot besides SUMMARY_KEYS (written by runner.run as extras)
+# summary.json numbers a sweep can plot besides SUMMARY_KEYS (written by pollination.run.run as extras)
 EXTRA_METRICS = ("loop_realtime_factor", "vehicle_substeps_per_s", "time_on_hive_s", "allocator.sorties",
                  "allocator.hot_returns", "allocator.landings", "allocator.flowers_given_up")
 NON_NUMERIC = ("scenario", "seed", "fwmav_swarm_version", "created_utc")

@@ -1,4 +1,4 @@
-"""What one Ray task does: run one scenario (`runner.prepare` + `runner.run`) and return its summary.json.
+"""What one Ray task does: run one scenario (`pollination.run.prepare` + `pollination.run.run`) and return its summary.json.
 
 Runs in a Ray worker process, possibly on another machine: it gets the validated Scenario (pickled),
 runs it quietly (no progress bar; the run's printout is kept and returned), and hands back the
@@ -19,7 +19,7 @@ from pathlib import Path
 
 def run_scenario(scenario, run_dir: Path) -> dict:
     """Runs one validated scenario into run_dir and returns the summary.json it wrote."""
-    from ..runner import prepare, run
+    from ..pollination.run import prepare, run
 
     job = prepare(scenario, out_dir=run_dir, progress=False)
     job.log = lambda msg: None

@@ -54,7 +54,7 @@ class PlaybackInfo:
 
 
 def _flowers_of(rec):
-    from ..task import FlowerField
+    from ..pollination.task import FlowerField
     fl = rec.flowers
     return FlowerField(pos=np.asarray(fl["pos"], float).reshape(-1, 3), species=np.asarray(fl["species"], int),
                        radius=np.asarray(fl["radius"], float), dwell=np.asarray(fl["dwell"], float),
@@ -164,7 +164,7 @@ def _limit_c(rec) -> float:
 
 
 def _load(recording):
-    from ..recording import Recording, load_recording
+    from ..pollination.recording import Recording, load_recording
     if isinstance(recording, Recording):
         return recording
     if not Path(recording).is_file():

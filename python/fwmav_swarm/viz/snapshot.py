@@ -51,7 +51,7 @@ def render_rgb(scenario, flowers, swarm, task=None, width: int = 640, height: in
     right = pos - span * R[:, :, 1]
     alive = np.ones(len(pos), bool)
     if task is not None:
-        from ..task import ALIVE
+        from ..pollination.task import ALIVE
         alive = np.isin(task.status, [int(s) for s in ALIVE])
     px_per_m = width / (2 * hx)
     lw = max(1.0, 0.02 * px_per_m * 72 / dpi)

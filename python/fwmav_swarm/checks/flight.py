@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import missions as M
-from .control import IMU_GAINS
-from .sensing import ImuConfig
-from .validation import CheckResult
+from ..control.pid import IMU_GAINS
+from ..control.sensing import ImuConfig
+from .result import CheckResult
 
 N_SEEDS = 20
 _CACHE: dict = {}

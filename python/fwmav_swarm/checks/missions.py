@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _engine
-from .calibration import Calibration, Procedure, run_calibration
-from .control import Controller, Gains, Mission, fly, hold_and_release
-from .sensing import ImuConfig, MocapConfig, Sensors
-from .swarm import EVENT_BITS, Swarm
-from .vehicle import Vehicle
+from .. import _engine
+from ..control.calibration import Calibration, Procedure, run_calibration
+from ..control.pid import Controller, Gains, Mission, fly, hold_and_release
+from ..control.sensing import ImuConfig, MocapConfig, Sensors
+from ..swarm import EVENT_BITS, Swarm
+from ..vehicle import Vehicle
 
 HOVER_Z = 1.0  # [m] set point height (the thesis flew at 0.6-0.8 m above its floor; any height works here)
 # a faster calibration for the scenarios (fewer averaged strokes; same grid and discards)

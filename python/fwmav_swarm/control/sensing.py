@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .swarm import euler_zyx
+from ..swarm import euler_zyx
 
 
 @dataclass

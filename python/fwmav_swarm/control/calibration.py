@@ -34,9 +34,9 @@ from typing import Callable
 import numpy as np
 import yaml
 
-from .engine_params import to_engine_params
-from .swarm import DEFAULT_DT, Swarm
-from .vehicle import Vehicle
+from ..engine_params import to_engine_params
+from ..swarm import DEFAULT_DT, Swarm
+from ..vehicle import Vehicle
 
 FORMAT = "fwmav-swarm calibration 1"
 QUANTITIES = ("F_z", "tau_x", "tau_y")

@@ -19,28 +19,17 @@ result fails and its `detail` says why.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from . import _engine
-from .engine_params import to_engine_params
-from .swarm import DEFAULT_DT, Swarm, euler_zyx
-from .vehicle import Vehicle, beta_planform
+from .. import _engine
+from ..engine_params import to_engine_params
+from ..swarm import DEFAULT_DT, Swarm, euler_zyx
+from ..vehicle import Vehicle, beta_planform
+from .result import CheckResult
 
 BENCH_SUPPLY = 10.0  # [V] motor driver supply on the bench (sec. 4.6.5, MODEL_REFERENCE sec. 7)
-
-
-@dataclass
-class CheckResult:
-    name: str
-    value: float
-    target: float
-    tolerance: str  # human readable, e.g. "±15 %" or "≥ 5×"
-    unit: str
-    passed: bool
-    detail: str = ""
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -587,7 +576,7 @@ def check_pitch_oscillation() -> list[CheckResult]:
 
 
 # ---------------------------------------------------------------------------- registry
-CHECKS: list[tuple[str, Callable[[], list[CheckResult]]]] = [
+THESIS_CHECKS: list[tuple[str, Callable[[], list[CheckResult]]]] = [
     ("aero_coefficients", check_aero_coefficients),
     ("beta_planform", check_beta_planform),
     ("prescribed_lift", check_prescribed_lift),
@@ -595,33 +584,4 @@ CHECKS: list[tuple[str, Callable[[], list[CheckResult]]]] = [
     ("table3.2_proof_mass", check_table3_2),
     ("thermal_case_80C", check_thermal),
     ("pitch_oscillation", check_pitch_oscillation),
-    # flight control of chapter 6 (python/fwmav_swarm/flight_checks.py)
-    ("flight_open_loop", lambda: _flight_check("flight_open_loop")),
-    ("flight_hover", lambda: _flight_check("flight_hover")),
-    ("flight_waypoints", lambda: _flight_check("flight_waypoints")),
-    ("flight_gust", lambda: _flight_check("flight_gust")),
-    ("flight_thermal", lambda: _flight_check("flight_thermal")),
 ]
-
-
-def _flight_check(name: str) -> list[CheckResult]:
-    from .flight_checks import FLIGHT_CHECKS  # imported late: it builds on CheckResult
-    return dict(FLIGHT_CHECKS)[name]()
-
-
-def run_checks(names: list[str] | None = None,
-               progress: Callable[[str], None] | None = None) -> list[CheckResult]:
-    """Runs the named checks (all when None) in CHECKS order and returns their results."""
-    known = [n for n, _ in CHECKS]
-    if names is not None:
-        unknown = [n for n in names if n not in known]
-        if unknown:
-            raise ValueError(f"unknown check(s) {', '.join(map(repr, unknown))}; known checks: {', '.join(known)}")
-    results: list[CheckResult] = []
-    for name, fn in CHECKS:
-        if names is not None and name not in names:
-            continue
-        if progress is not None:
-            progress(name)
-        results.extend(fn())
-    return results

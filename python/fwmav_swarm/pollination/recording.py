@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
 from .scenario import Scenario, scenario_from_dict
 
 FORMAT = "fwmav-swarm recording"
@@ -126,7 +126,7 @@ class Recorder:
             raise
 
     def _init_file(self, flowers, chunk_frames: int) -> None:
-        from .swarm import EVENT_BITS
+        from ..swarm import EVENT_BITS
         from .task import Status
 
         f, scn = self.f, self.scenario

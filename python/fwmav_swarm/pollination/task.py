@@ -37,7 +37,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .scenario import Scenario, ScenarioError, Task, hex_spots
-from .swarm import EVENT_BITS
+from ..swarm import EVENT_BITS
 
 REWARD_TERMS = ("pollination", "delivery", "pickup", "visit", "collision", "crash", "burnout", "energy", "thermal", "alive")
 
@@ -161,7 +161,7 @@ def generate_flowers(scn: Scenario, seed: int | None = None) -> FlowerField:
 # ---------------------------------------------------------------------------------------------------- set-up helpers
 def resting_height(vehicle) -> float:
     """CoM height [m] of the vehicle resting upright on the ground (its lowest contact point at z = 0)."""
-    from .engine_params import contact_points
+    from ..engine_params import contact_points
     return float(-min(contact_points(vehicle)[2::3]))
 
 
@@ -211,7 +211,7 @@ def initial_positions(scn: Scenario, rest_height: float, seed: int | None = None
 
 def build_swarm(scn: Scenario, vehicle=None, threads: int | None = None):
     """The scenario's Swarm (free flight, its dt, variation seed and vehicle) at the start positions."""
-    from .swarm import Swarm
+    from ..swarm import Swarm
     v = vehicle if vehicle is not None else scn.load_vehicle()
     s = Swarm(v, n=scn.swarm.n_vehicles, mode="free", dt=scn.dt,
               threads=scn.simulation.threads if threads is None else threads, variation_seed=scn.variation_seed)
@@ -350,7 +350,7 @@ class TaskModel:
         (N,3) [m/s], case temperatures (N,2) [°C], engine event bits (N,) (fwmav_swarm.EVENT_BITS) and,
         optionally, the electrical power of both motors over the step (N,2) or (N,) [W] (e.g. the
         mean from Swarm.means()); returns this step's rewards and events."""
-        N, F = int(self.n_vehicles), self.flowers.n
+        N = int(self.n_vehicles)
         pos = np.asarray(pos, float).reshape(N, 3)
         vel = np.asarray(vel, float).reshape(N, 3)
         Tc = np.asarray(T_case, float).reshape(N, -1)

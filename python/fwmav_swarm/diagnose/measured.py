@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .units import to_si
+from ..units import to_si
 
 FORMAT_VERSION = 1
 EXPERIMENT_KINDS = ("bench", "proof_mass", "thermal", "hover")

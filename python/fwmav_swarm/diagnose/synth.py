@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import effects as fx
-from .diagnose.simulate import BENCH_SUPPLY, KIND_DT, PROOF_MASS_INERTIA, Design, simulate
+from .. import effects as fx
+from .simulate import BENCH_SUPPLY, KIND_DT, PROOF_MASS_INERTIA, Design, simulate
 from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write, write_atomic
-from .vehicle import Vehicle
+from ..vehicle import Vehicle
 
 
 @dataclass(frozen=True)

@@ -37,9 +37,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control import Controller
+from ..control.pid import Controller
 from .scenario import Scenario
-from .sensing import Measurement
+from ..control.sensing import Measurement
 from .task import FlowerField, TaskModel
 
 

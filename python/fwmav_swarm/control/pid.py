@@ -26,7 +26,7 @@ import numpy as np
 
 from .calibration import Calibration
 from .sensing import Measurement, Sensors
-from .swarm import Swarm, euler_zyx
+from ..swarm import Swarm, euler_zyx
 
 G = 9.81
 

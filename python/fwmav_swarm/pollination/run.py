@@ -1,0 +1,172 @@
+"""`fwmav-swarm run SCENARIO.yaml`: the pollination job (docs/cli.md, "run").
+
+    from fwmav_swarm.runner import prepare, run
+    job = prepare("pollination", {"seed": 2, "duration": 60}, out_dir="runs/x")   # validates, no output yet
+    summary = run(job)                                                              # writes into out_dir
+
+Per control period (one wing beat, `Scenario.control_dt`): the wind at every vehicle
+(`wind.WindField`), the latest measurement (`sensing.Sensors`, mocap frames taken between the
+control updates), the allocator (`allocator.BaselineAllocator`) moves the set points, the
+controller (`control.Controller`, each vehicle its own calibration) gives V_pp and V_b, the engine
+advances all vehicles, then the task model (`task.TaskModel`) judges the period from the true state
+and the recorder (`recording.Recorder`) writes every `Scenario.record_every` periods.
+
+Output files are written atomically (temp file + rename) into the output directory, which is only
+created once the scenario and every option have been validated.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario, ScenarioError, controller_config, load_scenario
+from .stepper import PeriodStepper, calibrate, save_calibration
+
+POLICIES = ("baseline", "hover", "none")
+
+
+@dataclass
+class Job:
+    scenario: Scenario
+    out_dir: Path
+    progress: bool = True
+    calibration: object | None = None      # a Calibration to use instead of calibrating (tests)
+    log: object = field(default=None)
+
+
+def default_out_dir(scn: Scenario) -> Path:
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{scn.name}-{stamp}"
+
+
+def prepare(scenario: str | Path | Scenario, overrides: dict | None = None, out_dir: str | Path | None = None,
+            progress: bool | None = None) -> Job:
+    """Loads and validates everything a run needs; raises ScenarioError (nothing written)."""
+    scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides or {})
+    errors = []
+    if scn.control.policy not in POLICIES:
+        errors.append(("control.policy", f"{scn.control.policy!r} is not supported by `run`; allowed: {', '.join(POLICIES)}"))
+    a = scn.control.allocator
+    if scn.control.policy == "baseline" and a.resume_case_c <= scn.world.ambient_temperature_c:
+        errors.append(("control.allocator.resume_case_c",
+                       f"must be above world.ambient_temperature_c ({scn.world.ambient_temperature_c:g} °C), "
+                       "otherwise a landed vehicle never cools enough to take off again"))
+    try:
+        controller_config(scn)
+    except ScenarioError as e:
+        errors.extend(e.errors)
+    if errors:
+        raise ScenarioError(scn.source_path, errors)
+    out = Path(out_dir) if out_dir is not None else (Path(scn.output.out_dir) if scn.output.out_dir else default_out_dir(scn))
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(scn.source_path, [("output.out_dir", f"{out} exists and is not a directory")])
+    return Job(scn, out, scn.output.progress if progress is None else bool(progress))
+
+
+# ---------------------------------------------------------------------------------------------------- the run
+def run(job: Job, view=None) -> dict:
+    """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json).
+    view: optional live view (fwmav_swarm.viz.LiveView or anything with update(t, swarm, task)),
+    updated after every control period."""
+    from .allocator import AllocatorParams, BaselineAllocator
+    from ..control.pid import Controller
+    from .recording import (Recorder, format_summary, load_recording, make_summary, plot_temperatures,
+                            plot_trajectories, write_summary)
+    from .task import generate_flowers
+
+    scn = job.scenario
+    say = job.log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    t_wall0 = time.perf_counter()
+    vehicle = scn.load_vehicle()
+    flowers = generate_flowers(scn)
+    out = job.out_dir
+    calib = job.calibration
+    if calib is None:
+        calib = calibrate(scn, vehicle, out, job.progress, say)
+    st = PeriodStepper(scn, vehicle, calib, flowers)
+    swarm, task, ctl = st.swarm, st.task, st.ctl
+    n = st.n
+    alloc = BaselineAllocator(ctl, task, st.home, AllocatorParams.from_scenario(scn, flowers))
+    cdt = st.control_dt
+    n_ctrl = scn.n_control_steps
+    out.mkdir(parents=True, exist_ok=True)
+    if job.calibration is None:
+        save_calibration(calib, out / "calibration.yaml")
+    rec_path = out / "recording.h5"
+    rec = Recorder(rec_path, scn, flowers, n_vehicles=n) if scn.output.record else None
+    bar = None
+    if job.progress:
+        from tqdm import tqdm
+        bar = tqdm(total=round(n_ctrl * cdt, 3), unit="sim s", desc=scn.name, leave=True, file=sys.stderr,
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")
+    t_loop0 = time.perf_counter()
+    try:
+        if rec is not None:
+            rec.record(0.0, swarm, task)
+            rec.sample_wings(0.0, swarm)
+        for k in range(n_ctrl):
+            t = st.t
+            m = st.measure()
+            alloc.update(m, t, cdt)
+            vpp, vb = ctl.update(m)
+            if not m.valid:  # no measurement yet: motors of the agents on the pad stay off
+                off = ctl.phase == Controller.OFF
+                vpp = np.where(off[:, None], 0.0, vpp)
+            res = st.advance(vpp, vb, rec)
+            alloc.notify(res.visits)
+            if rec is not None and (k + 1) % scn.record_every == 0:
+                rec.record((k + 1) * cdt, swarm, task)
+            if view is not None:
+                view.update((k + 1) * cdt, swarm, task)
+            if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl):
+                wall = time.perf_counter() - t_loop0
+                bar.n = round((k + 1) * cdt, 3)
+                bar.set_postfix_str(f"RTF {(k + 1) * cdt / max(wall, 1e-9):.2f}x, pollinated "
+                                    f"{task.n_pollinated}/{flowers.n}, visits {int(task.visits.sum())}, "
+                                    f"max case {swarm.T_case.max():.0f} °C", refresh=False)
+                bar.refresh()
+        if rec is not None:
+            rec.close()
+    except BaseException:
+        if rec is not None:
+            rec.abort()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    engine_s, k_sub, dt = st.engine_s, st.k_sub, st.dt
+    sim_s = n_ctrl * cdt
+    loop_wall = time.perf_counter() - t_loop0
+    wall = time.perf_counter() - t_wall0
+    extra = {
+        "policy": scn.control.policy,
+        "loop_wall_seconds": loop_wall,
+        "loop_realtime_factor": sim_s / loop_wall if loop_wall > 0 else None,
+        "engine_seconds": engine_s,
+        "vehicle_substeps_per_s": n * k_sub / loop_wall if loop_wall > 0 else None,
+        "dt_s": dt,
+        "control_dt_s": cdt,
+        "allocator": alloc.counts(),
+        "time_on_hive_s": float(task.time_on_hive_s.sum()),
+        "out_dir": str(out),
+    }
+    summary = make_summary(scn, task, sim_s, wall, extra)
+    if scn.output.plots and rec is not None:
+        r = load_recording(rec_path)
+        plot_trajectories(r, out / "trajectories.png")
+        plot_temperatures(r, out / "temperatures.png", limit_c=task.burnout_case_c)
+    if scn.output.summary:
+        summary["wall_seconds"] = time.perf_counter() - t_wall0
+        summary["realtime_factor"] = sim_s / summary["wall_seconds"]
+        write_summary(out / "summary.json", summary)
+    print(format_summary(summary))
+    print(f"loop real-time factor  {extra['loop_realtime_factor']:.3g} (engine {engine_s:.1f} s of "
+          f"{loop_wall:.1f} s), sorties {extra['allocator']['sorties']}, hot returns "
+          f"{extra['allocator']['hot_returns']}, landings {extra['allocator']['landings']}")
+    print(f"output: {out}")
+    return summary

@@ -1,0 +1,172 @@
+"""The per-control-period core shared by `fwmav-swarm run` (pollination.run) and the PettingZoo
+environment (fwmav_swarm.envs): each vehicle's calibration (cached in the output directory) and the
+`PeriodStepper`, which builds the scenario's swarm, task model, controller, sensors and wind and
+advances them one control period at a time."""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario, controller_config
+
+
+# ---------------------------------------------------------------------------------------------------- calibration
+def calibrate(scn: Scenario, vehicle, out_dir: Path | None, progress: bool, say) -> object:
+    """Each vehicle's own calibration (batched), cached as out_dir/calibration.yaml: reused when the
+    cached file is for the same vehicle, variation seed, vehicle count and procedure."""
+    from ..control.calibration import Calibration, run_calibration
+    from ..checks.missions import FAST_PROCEDURE
+
+    proc = FAST_PROCEDURE
+    n = scn.swarm.n_vehicles
+    cache = out_dir / "calibration.yaml" if out_dir is not None else None
+    if cache is not None and cache.exists():
+        try:
+            c = Calibration.load(cache)
+            if (c.n == n and c.variation_seed == scn.variation_seed and c.vehicle == vehicle.name
+                    and c.procedure.average_strokes == proc.average_strokes
+                    and c.meta.get("scenariovehicle_hash") == vehicle_hash(vehicle)):
+                say(f"calibration: reusing {cache}")
+                return c
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+    t0 = time.perf_counter()
+    say(f"calibrating {n} vehicle(s) on the virtual load cell (each its own, batched) ...")
+    c = run_calibration(vehicle, n_vehicles=n, variation_seed=scn.variation_seed, procedure=proc, progress=progress)
+    c.meta = dict(c.meta or {}, scenariovehicle_hash=vehicle_hash(vehicle))
+    say(f"calibration done in {time.perf_counter() - t0:.1f} s (V_trim {c.v_trim.mean():.3f} +- {c.v_trim.std():.3f} V)")
+    return c
+
+
+def vehicle_hash(vehicle) -> str:
+    import hashlib
+    import json
+    return hashlib.sha1(json.dumps(vehicle.p, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def save_calibration(c, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        c.save(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+# ---------------------------------------------------------------------------------------------------- stepping core
+class PeriodStepper:
+    """The per-control-period loop shared by `run` and the PettingZoo environment
+    (`fwmav_swarm.envs.pollination_v0`): builds the scenario's swarm, task model, controller, sensors
+    and wind, then advances one control period at a time.
+
+        st = PeriodStepper(scn, vehicle, calib)
+        m = st.measure()               # wind at every vehicle now, the latest Measurement (sensed state)
+        vpp, vb = st.ctl.update(m)     # ... or any other drive (V_pp, V_b per wing, (N, 2) [V])
+        res = st.advance(vpp, vb)      # one period for ALL vehicles; returns the task's StepResult
+
+    `advance` runs the engine over the period's substeps in a few batched calls (one per stretch
+    between motion-capture frames, every vehicle in each call), takes the mocap frames in between,
+    and judges the period with the task model on the stroke-averaged velocity. `engine_s` sums the
+    wall time spent inside `Swarm.step`."""
+
+    def __init__(self, scn: Scenario, vehicle, calib, flowers=None, duration_s: float | None = None):
+        from ..control.pid import Controller
+        from ..control.sensing import Sensors
+        from .task import TaskModel, build_swarm, generate_flowers
+        from .wind import WindField
+
+        if calib.n != scn.swarm.n_vehicles:
+            raise ValueError(f"calibration holds {calib.n} vehicles, the scenario has {scn.swarm.n_vehicles}")
+        gains, mocap, imu = controller_config(scn)
+        self.scn = scn
+        self.calib = calib
+        self.flowers = flowers if flowers is not None else generate_flowers(scn)
+        self.swarm = swarm = build_swarm(scn, vehicle)
+        self.n = swarm.n
+        self.home = swarm.pos.copy()
+        self.task = TaskModel.from_scenario(scn, self.flowers, vehicle)
+        self.ctl = Controller(calib, gains, setpoint=self.home)
+        self.sensors = Sensors(self.n, mocap, imu, seed=[int(scn.simulation.seed), 0x53454E53])  # "SENS"
+        self.wind = WindField(scn.world.wind, seed=scn.simulation.seed,
+                              duration_s=scn.simulation.duration_s if duration_s is None else duration_s,
+                              field_size_m=scn.world.field_size_m)
+        swarm.set_drive(vpp=0.0, vb=2.5, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
+        self.dt, self.substeps, self.control_dt = swarm.dt, scn.substeps, scn.control_dt
+        self.frame_dt = 1.0 / mocap.rate
+        self.next_frame = 0.0
+        self.k_sub = 0          # substeps done
+        self.k = 0              # control periods done
+        self.engine_s = 0.0     # [s] wall time inside Swarm.step
+        self.engine_calls = 0
+
+    def prime(self) -> None:
+        """Takes the mocap frame at t = 0 now (instead of at the start of the first `advance`), so that
+        a reading right after set-up holds the electronics' values; `advance` then does not take it again."""
+        if self.k_sub == 0 and self.next_frame == 0.0:
+            self.sensors.sample(self.swarm)
+            self.next_frame = self.frame_dt
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s] at the start of the next period."""
+        return self.k_sub * self.dt
+
+    def measure(self):
+        """Sets the wind at every vehicle for the coming period and returns the latest measurement."""
+        t = self.t
+        self.swarm.set_wind(self.wind.at(self.swarm.pos, t))
+        return self.sensors.read(t)
+
+    def advance(self, vpp, vb, rec=None):
+        """Drives every vehicle with (V_pp, V_b) for one control period in ONE engine call
+        (Swarm.step_sampled); returns the task's StepResult. The motion-capture frames that fall inside
+        the period, and the wing samples of `rec` (an optional recording.Recorder, at its
+        `next_wing_s` times, for slowed playback), are taken from the call's snapshots at the substeps
+        where splitting the call would have taken them."""
+        swarm, dt = self.swarm, self.dt
+        swarm.set_drive(vpp=vpp, vb=vb)
+        swarm.reset_accumulators()
+        p_start = swarm.pos.copy()
+        k0, end = self.k_sub, self.k_sub + self.substeps
+        # mocap frames: at the first substep boundary at or after each frame time
+        if k0 * dt >= self.next_frame - 1e-12:          # due now: the state before the call
+            self.sensors.sample(swarm)
+            self.next_frame += self.frame_dt
+        frames = []
+        while True:
+            kf = max(k0 + 1, int(np.ceil(self.next_frame / dt - 1e-9)))
+            if kf >= end:                                # due at the period's end: taken at the next start
+                break
+            frames.append(kf)
+            self.next_frame += self.frame_dt
+        wings = []
+        if rec is not None and rec.next_wing_s < np.inf:
+            tw = rec.next_wing_s
+            while True:
+                kw = max(k0 + 1, int(np.ceil(tw / dt - 1e-9)))
+                if kw > end:
+                    break
+                wings.append(kw)
+                tw = rec.next_wing_time(kw * dt)
+        at = sorted(set(frames) | set(wings))
+        te = time.perf_counter()
+        snaps = swarm.step_sampled(self.substeps, [k - k0 for k in at])
+        self.engine_s += time.perf_counter() - te
+        self.engine_calls += 1
+        row = {k: j for j, k in enumerate(at)}
+        for kf in frames:
+            self.sensors.sample_snapshot(snaps, row[kf])
+        for kw in wings:
+            j = row[kw]
+            rec.sample_wing_angles(kw * dt, snaps.theta[j], snaps.phi[j])
+        k_sub = end
+        self.k_sub = k_sub
+        self.k += 1
+        # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
+        # periodic wing-beat velocity (0.1-0.3 m/s, docs/control.md) is not movement over the flower
+        v_mean = (swarm.pos - p_start) / self.control_dt
+        return self.task.step(swarm.pos, v_mean, swarm.T_case, swarm.events, self.control_dt, swarm.means()["p_elec"])
