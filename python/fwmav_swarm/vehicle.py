@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.special import betainc
 
 from . import effects as fx
+from .files import read_yaml
 from .units import to_si
 
 DATA_DIR = Path(__file__).resolve().parent / "data" / "vehicles"
@@ -40,11 +40,7 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
 
 
 def _read_yaml(path: Path) -> dict:
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except yaml.YAMLError as e:
-        raise VehicleFileError(f"{path}: not valid YAML: {e}") from None
+    _, data = read_yaml(path, lambda m: VehicleFileError(f"{path}: {m}"))
     if not isinstance(data, dict):
         raise VehicleFileError(f"{path}: expected a mapping of sections at the top level")
     return data

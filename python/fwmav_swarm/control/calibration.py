@@ -35,6 +35,7 @@ import numpy as np
 import yaml
 
 from ..engine_params import to_engine_params
+from ..files import read_yaml
 from ..swarm import DEFAULT_DT, Swarm
 from ..vehicle import Vehicle
 
@@ -253,8 +254,7 @@ class Calibration:
 
     @classmethod
     def load(cls, path: str | Path) -> "Calibration":
-        with open(path) as f:
-            d = yaml.safe_load(f)
+        _, d = read_yaml(path, lambda m: ValueError(f"{path}: {m}"))
         if not isinstance(d, dict) or d.get("format") != FORMAT:
             raise ValueError(f"{path}: not a calibration file (expected format: {FORMAT!r})")
         if d.get("basis") != BASIS:

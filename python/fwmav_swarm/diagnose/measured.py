@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import csv
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from ..files import write_atomic
 from ..units import to_si
 
 FORMAT_VERSION = 1
@@ -285,22 +284,6 @@ def read(path: str | Path) -> MeasuredData:
 
 
 # ---------------------------------------------------------------------------- writing
-def write_atomic(path: Path, data: bytes | str) -> None:
-    """Writes `data` to `path` through a temp file in the same folder and a rename: never half-written."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write(data: MeasuredData, directory: str | Path, stem: str = "data", fmt: str = "csv") -> Path:
     """Writes DIR/STEM.csv or DIR/STEM.parquet (SI units in the column names) and DIR/STEM.yaml;
     returns the table's path."""

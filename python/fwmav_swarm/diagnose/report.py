@@ -2,15 +2,13 @@
 from __future__ import annotations
 
 import html
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from .. import effects as fx
-from .measured import write_atomic
+from ..files import save_figure_atomic, write_atomic
 from .localize import N_PHASE_BINS, N_WINDOWS as N_TIME_WINDOWS, phase_profile
 from .workflow import EVIDENCE_MARGIN, INCLUSION_MARGIN, MIN_EFFECT, Result
 
@@ -132,11 +130,7 @@ def write_report(res: Result, directory: Path, data_path: str) -> Path:
         figs.append(("residual_time.png", f"Mean residual over the thermal run in {len(windows)} windows, "
                                           "before and after", fig))
     for name, _, fig in figs:
-        fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".png")
-        os.close(fd)
-        fig.savefig(tmp, dpi=110)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private
-        os.replace(tmp, d / name)
+        save_figure_atomic(fig, d / name, dpi=110)
         plt.close(fig)
     body = [f"<h1>fwmav-swarm diagnose: {html.escape(data_path)}</h1>",
             f"<pre>{html.escape(summary(res))}</pre>"]

@@ -26,7 +26,8 @@ import numpy as np
 
 from .. import effects as fx
 from .simulate import BENCH_SUPPLY, KIND_DT, PROOF_MASS_INERTIA, Design, simulate
-from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write, write_atomic
+from ..files import write_atomic
+from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write
 from ..vehicle import Vehicle
 
 

@@ -34,6 +34,7 @@ import numpy as np
 
 from .. import __version__
 from .scenario import Scenario, scenario_from_dict
+from ..files import save_figure_atomic, write_json_atomic
 
 FORMAT = "fwmav-swarm recording"
 VERSION = 1
@@ -462,21 +463,7 @@ def _json_safe(x):
 
 def write_summary(path: str | Path, summary: dict) -> Path:
     """Writes summary.json atomically (temp file + rename); non-finite numbers become null."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w") as f:
-            json.dump(_json_safe(summary), f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
+    return write_json_atomic(path, _json_safe(summary))
 
 
 def read_summary(path: str | Path) -> dict:
@@ -510,16 +497,7 @@ def _plt():
 
 
 def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    return save_figure_atomic(fig, path, dpi=110)
 
 
 def plot_trajectories(rec: Recording, path: str | Path, max_vehicles: int = 400) -> Path:

@@ -4,13 +4,13 @@ environment (fwmav_swarm.envs): each vehicle's calibration (cached in the output
 advances them one control period at a time."""
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
 from .scenario import Scenario, controller_config
+from ..files import atomic_path
 
 
 # ---------------------------------------------------------------------------------------------------- calibration
@@ -48,13 +48,8 @@ def vehicle_hash(vehicle) -> str:
 
 
 def save_calibration(c, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         c.save(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 # ---------------------------------------------------------------------------------------------------- stepping core

@@ -10,8 +10,8 @@ leaves nothing behind and is simply run again; `finished` records are skipped on
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
+from .. import files
 
 
 def runs_dir(out_dir: Path) -> Path:
@@ -19,16 +19,7 @@ def runs_dir(out_dir: Path) -> Path:
 
 
 def write_json_atomic(path: Path, data) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w") as f:
-            json.dump(data, f, indent=2, allow_nan=False, default=str)
-            f.write("\n")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    files.write_json_atomic(path, data, allow_nan=False, default=str)
 
 
 def write_record(out_dir: Path, record: dict) -> None:

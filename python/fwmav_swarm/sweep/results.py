@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections import defaultdict
 from pathlib import Path
+from ..files import atomic_path, save_figure_atomic
 
 FIXED_COLUMNS = ("run_id", "status", "seed", "attempts", "error", "wall_seconds")
 
@@ -65,13 +65,8 @@ def write_table(records: list[dict], varied: list[str], path: Path) -> Path:
     table = pa.table({k: pa.array(v) for k, v in cols.items()}) if rs else \
         pa.table({k: pa.array([], pa.string()) for k in list(FIXED_COLUMNS) + list(varied)})
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 
@@ -172,14 +167,10 @@ def plot(records: list[dict], varied: list[str], metrics: list[str], x: str | No
                  + (f"; {n_failed} failed run(s) not shown" if n_failed else "") + ")", fontsize=9)
     fig.tight_layout()
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
     try:
-        fig.savefig(tmp, dpi=90)
-        os.replace(tmp, path)
+        save_figure_atomic(fig, path, dpi=90)
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

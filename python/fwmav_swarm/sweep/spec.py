@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ..files import read_yaml
 from ..pollination.recording import SUMMARY_KEYS
 from ..pollination.scenario import OVERRIDE_ALIASES, PACKAGE_SCENARIOS, REPO_SCENARIOS, Scenario, ScenarioError, resolve_scenario_path, scenario_from_dict
 
@@ -309,15 +310,8 @@ def load_sweep(path: str | Path) -> Sweep:
     raises SweepFileError."""
     path = resolve_sweep_path(path)
     src = str(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise SweepFileError(src, [("", f"cannot read the sweep file ({e.strerror}); give a path to a YAML file or "
-                                        f"a shipped sweep: {', '.join(shipped_sweeps()) or '(none found)'}")]) from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise SweepFileError(src, [("", f"not valid YAML: {e}")]) from None
+    hint = f"; give a path to a YAML file or a shipped sweep: {', '.join(shipped_sweeps()) or '(none found)'}"
+    _, raw = read_yaml(path, lambda m: SweepFileError(src, [("", m + (hint if m.startswith("cannot read") else ""))]))
     if not isinstance(raw, dict):
         raise SweepFileError(src, [("", f"expected a mapping with the keys {', '.join(TOP_KEYS)}, got {_show(raw)}")])
     return sweep_from_dict(raw, source_path=src)

@@ -14,6 +14,7 @@ import base64
 import html as _html
 import os
 from pathlib import Path
+from ..files import write_atomic
 
 VIEWER_JS = Path(os.path.dirname(__import__("meshcat").__file__)) / "viewer" / "dist" / "main.min.js"
 
@@ -110,12 +111,5 @@ def static_html(messages: list[bytes], title: str = "fwmav-swarm") -> str:
 def write_html(path: str | Path, text: str) -> Path:
     """Writes atomically (temp file beside the target, then rename)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    write_atomic(path, text)
     return path

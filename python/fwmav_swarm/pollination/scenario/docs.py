@@ -28,7 +28,7 @@ def schema_rows(cls=Scenario, prefix: str = "") -> list[tuple[str, str, str, str
             continue
         if origin is tuple and args and dataclasses.is_dataclass(args[0]):
             n = len(default) if default else 0
-            rows.append((key, f"list of mappings", "", f"{n} item(s)" if n else "[]", "", md.get("doc", "")))
+            rows.append((key, "list of mappings", "", f"{n} item(s)" if n else "[]", "", md.get("doc", "")))
             rows += schema_rows(args[0], key + "[].")
             continue
         dflt = yaml.safe_dump(to_plain(default), default_flow_style=True).strip().removesuffix("...").strip()

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ...files import read_yaml
 from .schema import POLICY_REF, Scenario, ScenarioError
 from .validator import Ctx, OverrideStr, build, show
 
@@ -255,14 +256,7 @@ def _apply_overrides(raw: dict, overrides: dict[str, Any], ctx: Ctx) -> None:
 def load_scenario(path_or_name: str | Path = DEFAULT_SCENARIO, overrides: dict[str, Any] | None = None) -> Scenario:
     """Reads, overrides and validates a scenario; raises ScenarioError listing every problem."""
     path = resolve_scenario_path(path_or_name)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ScenarioError(str(path), [("", f"cannot read: {e}")]) from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ScenarioError(str(path), [("", f"not valid YAML: {e}")]) from None
+    text, raw = read_yaml(path, lambda m: ScenarioError(str(path), [("", m)]))
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):
