@@ -97,7 +97,7 @@ def test_run_checks_rejects_unknown_names():
 
 def test_prescribed_lift_states_the_pitch_time_course():
     r = results_of("prescribed_lift")[0]
-    assert f"tanh({V.PITCH_KAPPA:g} cos" in r.detail and "d_w = 35 mm" in r.detail
+    assert f"tanh({T.PITCH_KAPPA:g} cos" in r.detail and "d_w = 35 mm" in r.detail
 
 
 def test_flip_fraction_of_the_tanh_pitch_law():

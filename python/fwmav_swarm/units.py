@@ -34,10 +34,3 @@ def to_si(value, unit: str, where: str = ""):
         return [float(v) * f for v in value]
     return float(value) * f
 
-
-def rpm_to_rad_s(rpm: float) -> float:
-    return rpm * 2.0 * math.pi / 60.0
-
-
-def rad_s_to_rpm(w: float) -> float:
-    return w * 60.0 / (2.0 * math.pi)

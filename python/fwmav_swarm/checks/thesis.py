@@ -28,8 +28,8 @@ from ..engine_params import to_engine_params
 from ..swarm import DEFAULT_DT, Swarm, euler_zyx
 from ..vehicle import Vehicle, beta_planform
 from .result import CheckResult
+from ..motor_driver import BENCH_SUPPLY_V, DRIVER_NEUTRAL_V, vpp_for_motor_vrms
 
-BENCH_SUPPLY = 10.0  # [V] motor driver supply on the bench (sec. 4.6.5, MODEL_REFERENCE sec. 7)
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -42,11 +42,6 @@ def _absolute(name: str, value: float, target: float, tol: float, unit: str, det
               tol_text: str | None = None) -> CheckResult:
     ok = bool(abs(value - target) <= tol)
     return CheckResult(name, float(value), float(target), tol_text or f"±{tol:g} {unit}".rstrip(), unit, ok, detail)
-
-
-def _vpp_for_motor_rms(v_rms: float, supply: float) -> float:
-    """Driver input pk-pk [V] for a sinusoidal motor voltage of v_rms (driver: 2.5 V = 0, ±2.5 V = ±supply)."""
-    return 2.0 * 2.5 * v_rms * math.sqrt(2.0) / supply
 
 
 def _harmonics(t: np.ndarray, f: float, nh: int) -> np.ndarray:
@@ -210,12 +205,12 @@ def check_resonance_sweep() -> list[CheckResult]:
     for aero in (1, 0):
         for fi in freqs:
             p = to_engine_params(v, "bench")
-            p.V_supply, p.aero_on = BENCH_SUPPLY, aero
+            p.V_supply, p.aero_on = BENCH_SUPPLY_V, aero
             params.append(p)
             F.append(fi)
     nf = len(freqs)
     s = Swarm(v, params=params)
-    s.set_drive(vpp=_vpp_for_motor_rms(SWEEP_V_RMS, BENCH_SUPPLY), vb=2.5, freq=np.array(F)[:, None], phase=0.0)
+    s.set_drive(vpp=vpp_for_motor_vrms(SWEEP_V_RMS, BENCH_SUPPLY_V), vb=DRIVER_NEUTRAL_V, freq=np.array(F)[:, None], phase=0.0)
     s.step(int(round(0.6 / s.dt)))
     s.reset_accumulators()
     lo = s.theta[:, 0].copy()
@@ -236,7 +231,7 @@ def check_resonance_sweep() -> list[CheckResult]:
     k26 = int(np.argmin(abs(freqs - f26)))
     flat = freqs[a_air >= 0.98 * a_air.max()]
     sweep = (f"sweep {freqs[0]:g}-{freqs[-1]:g} Hz, {nf} frequencies, {SWEEP_V_RMS} V RMS at the motor, "
-             f"{BENCH_SUPPLY:g} V bench supply; eq. 2.6 gives {f26:.2f} Hz "
+             f"{BENCH_SUPPLY_V:g} V bench supply; eq. 2.6 gives {f26:.2f} Hz "
              f"(J_m = {v.p['actuator']['rotor_inertia']:.3g} kg m^2, K_s = {v.p['actuator']['spring_stiffness']:.3g} N m/rad)")
     d_peak = (f"{sweep}. With aerodynamics the flap amplitude peaks at {f_peak:.2f} Hz ({a_air.max():.1f} deg pk-pk); "
               f"the curve is flat, within 2 % of its maximum from {flat.min():g} to {flat.max():g} Hz, and still "
@@ -280,13 +275,13 @@ def _proof_mass_batch(v: Vehicle, cases: list[dict], dt: float, settle: float = 
     for c in cases:
         p = to_engine_params(v, "bench", "proof_mass", c["I_pm"])
         p.hub_inertia = 0.0  # no wing base, flexure or offset rod: the proof mass replaces the wing assembly
-        p.J_m, p.b_m, p.V_supply = c["J_m"], [c["b_m"], c["b_m"]], BENCH_SUPPLY
+        p.J_m, p.b_m, p.V_supply = c["J_m"], [c["b_m"], c["b_m"]], BENCH_SUPPLY_V
         if not TABLE_3_2[c["col"]]["spring"]:
             p.K_s = 0.0
         params.append(p)
     s = Swarm(v, params=params, dt=dt)
     vrms_cmd = np.array([TABLE_3_2[c["col"]]["vrms"][0] for c in cases])
-    s.set_drive(vpp=_vpp_for_motor_rms(1.0, BENCH_SUPPLY) * vrms_cmd[:, None], vb=2.5, freq=TABLE_3_2_FREQ, phase=0.0)
+    s.set_drive(vpp=vpp_for_motor_vrms(1.0, BENCH_SUPPLY_V) * vrms_cmd[:, None], vb=DRIVER_NEUTRAL_V, freq=TABLE_3_2_FREQ, phase=0.0)
     s.step(int(round(settle / dt)))
     s.reset_accumulators()
     n = int(round(beats / TABLE_3_2_FREQ / dt))
@@ -506,7 +501,7 @@ def check_pitch_oscillation() -> list[CheckResult]:
     # 1. bench: lift and effective speed vs drive amplitude (clamped, the dampers make no difference)
     vpps = np.linspace(0.5, 4.5, 17)
     s = Swarm(v_on, n=len(vpps), mode="bench", dt=dt)
-    s.set_drive(vpp=vpps[:, None], vb=2.5, freq=FLIGHT_FREQ, phase=0.0)
+    s.set_drive(vpp=vpps[:, None], vb=DRIVER_NEUTRAL_V, freq=FLIGHT_FREQ, phase=0.0)
     s.step(int(round(0.6 / dt)))
     s.reset_accumulators()
     s.step(10 * n_beat)
@@ -523,7 +518,7 @@ def check_pitch_oscillation() -> list[CheckResult]:
     cases = [(v_on, trim[0]), (v_off, trim[1]), (v_on, v841), (v_off, v841)]
     s = Swarm([c[0] for c in cases], mode="free", dt=dt)
     s.reset(positions=[[0.0, 0.0, 1.0]] * len(cases))
-    s.set_drive(vpp=np.array([c[1] for c in cases])[:, None], vb=2.5, freq=FLIGHT_FREQ, phase=0.0)
+    s.set_drive(vpp=np.array([c[1] for c in cases])[:, None], vb=DRIVER_NEUTRAL_V, freq=FLIGHT_FREQ, phase=0.0)
     first, last = 1, 4  # window: beats 1, 2, 3
     pitch, theta = [], []
     for _ in range((last + 1) * n_beat):

@@ -38,6 +38,7 @@ from ..engine_params import to_engine_params
 from ..files import read_yaml
 from ..swarm import DEFAULT_DT, Swarm
 from ..vehicle import Vehicle
+from ..motor_driver import DRIVER_NEUTRAL_V
 
 FORMAT = "fwmav-swarm calibration 1"
 QUANTITIES = ("F_z", "tau_x", "tau_y")
@@ -50,7 +51,7 @@ WINGS = ("left", "right")
 def basis(vpp, vb) -> np.ndarray:
     """Quadratic basis [1, a, b, a^2, a b, b^2] with a = V_pp, b = V_b - 2.5; shape (..., 6)."""
     a = np.asarray(vpp, dtype=float)
-    b = np.asarray(vb, dtype=float) - 2.5
+    b = np.asarray(vb, dtype=float) - DRIVER_NEUTRAL_V
     a, b = np.broadcast_arrays(a, b)
     return np.stack([np.ones_like(a), a, b, a * a, a * b, b * b], -1)
 
@@ -58,7 +59,7 @@ def basis(vpp, vb) -> np.ndarray:
 def basis_grad(vpp, vb) -> tuple[np.ndarray, np.ndarray]:
     """d basis / d V_pp and d basis / d V_b, each (..., 6)."""
     a = np.asarray(vpp, dtype=float)
-    b = np.asarray(vb, dtype=float) - 2.5
+    b = np.asarray(vb, dtype=float) - DRIVER_NEUTRAL_V
     a, b = np.broadcast_arrays(a, b)
     z, o = np.zeros_like(a), np.ones_like(a)
     return (np.stack([z, o, z, 2 * a, b, z], -1), np.stack([z, z, o, z, a, 2 * b], -1))
@@ -161,7 +162,7 @@ class Calibration:
         return self.wing_wrench(vpp, vb).sum(1)
 
     def trim_wrench(self) -> np.ndarray:
-        return self.wrench(self.v_trim, np.full_like(self.v_trim, 2.5))
+        return self.wrench(self.v_trim, np.full_like(self.v_trim, DRIVER_NEUTRAL_V))
 
     def invert(self, F_z, tau_x, tau_y, iterations: int = 12) -> InversionResult:
         """Commands (V_pp per wing, common V_b) that produce the requested wrench per agent.
@@ -178,7 +179,7 @@ class Calibration:
                              (br[:, :, 0].max(1) - self.extrapolate_vb)[:, None]], 1)  # (N, 3)
         hi = np.concatenate([vr[:, :, 1] + self.extrapolate_vpp,
                              (br[:, :, 1].min(1) + self.extrapolate_vb)[:, None]], 1)
-        x = np.concatenate([self.v_trim, np.full((N, 1), 2.5)], 1)  # [vpp_L, vpp_R, vb]
+        x = np.concatenate([self.v_trim, np.full((N, 1), DRIVER_NEUTRAL_V)], 1)  # [vpp_L, vpp_R, vb]
         cf = self.coef
         for _ in range(iterations):
             vpp, vb = x[:, :2], np.repeat(x[:, 2:], 2, 1)
@@ -349,7 +350,7 @@ def find_trim(vehicle: Vehicle, params: list, proc: Procedure, weight: float, th
         vpp = np.zeros((len(slots), 2))
         w = np.tile(np.repeat([0, 1], K), N)
         vpp[np.arange(len(slots)), w] = vpp_wing.reshape(-1)
-        s.set_drive(vpp=vpp, vb=2.5, freq=proc.freq, current_loop=proc.current_loop)
+        s.set_drive(vpp=vpp, vb=DRIVER_NEUTRAL_V, freq=proc.freq, current_loop=proc.current_loop)
         r = _Runner(s, st + av, progress, "trim")
         m = r.average(st, av)
         r.close()
@@ -405,12 +406,12 @@ def run_calibration(vehicle: Vehicle | str = "thesis_3g2", n_vehicles: int = 1, 
     # reference: the other wing alone at trim
     vpp = np.zeros((S, 2))
     vpp[rows, other] = trim_slot[rows, other]
-    s.set_drive(vpp=vpp, vb=2.5, freq=proc.freq, current_loop=proc.current_loop)
+    s.set_drive(vpp=vpp, vb=DRIVER_NEUTRAL_V, freq=proc.freq, current_loop=proc.current_loop)
     ref = _wrench(r.average(st, av))
     P = len(grid)
     pts = np.zeros((S, P, 3)); pv = np.zeros((S, P)); pb = np.zeros((S, P))
     for j, (vbv, dv) in enumerate(grid):
-        vpp = np.zeros((S, 2)); vb = np.full((S, 2), 2.5)
+        vpp = np.zeros((S, 2)); vb = np.full((S, 2), DRIVER_NEUTRAL_V)
         vpp[rows, other] = trim_slot[rows, other]
         vpp[rows, sw] = trim_slot[rows, sw] + dv
         vb[rows, sw] = vbv
@@ -452,7 +453,7 @@ def verify_inversion(vehicle: Vehicle | str, calib: Calibration, fz_fractions=(0
     Returns requested and measured wrenches (M, 3) and the relative F_z errors."""
     N = calib.n
     trim = calib.trim_wrench()
-    top = calib.wrench(calib.vpp_range[:, :, 1], np.full((N, 2), 2.5))
+    top = calib.wrench(calib.vpp_range[:, :, 1], np.full((N, 2), DRIVER_NEUTRAL_V))
     reqs, owners = [], []
     for f in fz_fractions:
         w = trim.copy()

@@ -27,6 +27,7 @@ import numpy as np
 from .calibration import Calibration
 from .sensing import Measurement, Sensors
 from ..swarm import Swarm, euler_zyx
+from ..motor_driver import DRIVER_NEUTRAL_V
 
 G = 9.81
 
@@ -173,7 +174,7 @@ class Controller:
         dt = 0.0 if self.t_last is None else m.t - self.t_last
         self.t_last = m.t
         if not m.valid:
-            return self.trim_vpp.copy(), np.full((self.n, 2), 2.5)
+            return self.trim_vpp.copy(), np.full((self.n, 2), DRIVER_NEUTRAL_V)
         if self.case_guard is not None:
             hot = (m.T_case.max(1) >= self.case_guard) & (self.phase != self.OFF)
             if hot.any() and self.mission is None:
@@ -218,10 +219,10 @@ class Controller:
         vpp, vb = inv.vpp, inv.vb
         open_loop = ~self.enabled
         vpp = np.where(open_loop[:, None], self.trim_vpp, vpp)
-        vb = np.where(open_loop[:, None], 2.5, vb)
+        vb = np.where(open_loop[:, None], DRIVER_NEUTRAL_V, vb)
         off = self.phase == self.OFF
         vpp = np.where(off[:, None], 0.0, vpp)
-        vb = np.where(off[:, None], 2.5, vb)
+        vb = np.where(off[:, None], DRIVER_NEUTRAL_V, vb)
         return vpp, vb
 
 
@@ -242,7 +243,7 @@ def hold_and_release(swarm: Swarm, calib: Calibration, positions, spinup: float 
         cr, sr, cp, sp, cy, sy = np.cos(r / 2), np.sin(r / 2), np.cos(pch / 2), np.sin(pch / 2), np.cos(y / 2), np.sin(y / 2)
         swarm.quat[:] = np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
                                   cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], -1)
-    swarm.set_drive(vpp=calib.v_trim, vb=2.5, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
+    swarm.set_drive(vpp=calib.v_trim, vb=DRIVER_NEUTRAL_V, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
     dt = swarm.dt
     n_stroke = int(round(1.0 / (calib.procedure.freq * dt)))
     swarm.step(max(int(round(spinup / dt)) - n_stroke, 0))

@@ -20,9 +20,9 @@ from ..engine_params import to_engine_params
 from .measured import DRIVE_FIELDS, MeasuredData
 from ..swarm import DEFAULT_DT, Swarm, euler_zyx
 from ..vehicle import Vehicle
+from ..motor_driver import BENCH_SUPPLY_V, DRIVER_NEUTRAL_V
 
 HOVER_START_HEIGHT = 0.5  # [m]
-BENCH_SUPPLY = 10.0  # [V], bench motor driver supply (sec. 4.6.5)
 # engine substep per experiment kind [s]. The long thermal run uses 1 ms (43 substeps per 23 Hz beat):
 # over the first 5 s its current, flap angle and case temperature stay within 0.5 % RMS of the 0.2 ms
 # step, but the instantaneous load-cell force does not (39 % RMS: stopper impacts), so thermal
@@ -46,14 +46,14 @@ class Design:
     def from_data(cls, data: MeasuredData, vehicle: Vehicle) -> "Design":
         n = data.time.size
         drive = {f: np.zeros((n, 2)) for f in DRIVE_FIELDS}
-        drive["vb"][:] = 2.5
+        drive["vb"][:] = DRIVER_NEUTRAL_V
         for j, side in enumerate(("left", "right")):
             d = data.drive(side)
             if d is not None:
                 for f in DRIVE_FIELDS:
                     drive[f][:, j] = d[f]
         exp = data.meta.get("experiment", {})
-        default_supply = vehicle.p["actuator"]["supply_voltage"] if data.kind == "hover" else BENCH_SUPPLY
+        default_supply = vehicle.p["actuator"]["supply_voltage"] if data.kind == "hover" else BENCH_SUPPLY_V
         return cls(kind=data.kind, t=data.time.copy(), drive=drive,
                    supply=float(exp.get("supply_voltage", default_supply)),
                    proof_mass_inertia=float(exp.get("proof_mass_inertia", PROOF_MASS_INERTIA)),

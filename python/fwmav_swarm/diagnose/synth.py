@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from .. import effects as fx
-from .simulate import BENCH_SUPPLY, KIND_DT, PROOF_MASS_INERTIA, Design, simulate
+from .simulate import KIND_DT, PROOF_MASS_INERTIA, Design, simulate
 from ..files import write_atomic
 from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write
 from ..vehicle import Vehicle
+from ..motor_driver import BENCH_SUPPLY_V, vpp_for_motor_vrms
 
 
 @dataclass(frozen=True)
@@ -69,17 +70,12 @@ CHANNELS = {
 }
 
 
-def vpp_for_vrms(vrms: float, supply: float) -> float:
-    """Driver input pk-pk [V] for a sinusoidal motor voltage of vrms (2.5 V = 0, +-2.5 V = +-supply)."""
-    return 2.0 * 2.5 * vrms * math.sqrt(2.0) / supply
-
-
 def design(kind: str, vehicle: Vehicle) -> Design:
     """The drive schedule and sample times of one synthetic experiment."""
     if kind not in EXPERIMENT_KINDS:
         raise ValueError(f"--experiment: expected one of {', '.join(EXPERIMENT_KINDS)}, got {kind!r}")
     segs, rate = SEGMENTS[kind], SAMPLE_RATE[kind]
-    supply = vehicle.p["actuator"]["supply_voltage"] if kind == "hover" else BENCH_SUPPLY
+    supply = vehicle.p["actuator"]["supply_voltage"] if kind == "hover" else BENCH_SUPPLY_V
     t_end = sum(s.duration for s in segs)
     t = np.arange(int(round(t_end * rate))) / rate
     drive = {f: np.zeros((t.size, 2)) for f in DRIVE_FIELDS}
@@ -91,7 +87,7 @@ def design(kind: str, vehicle: Vehicle) -> Design:
         if kind == "hover":
             drive["vpp"][m] = HOVER_VPP
         else:
-            drive["vpp"][m, 0] = vpp_for_vrms(s.vrms, supply)  # half-system: the left actuator only
+            drive["vpp"][m, 0] = vpp_for_motor_vrms(s.vrms, supply)  # half-system: the left actuator only
         t0 += s.duration
     return Design(kind=kind, t=t, drive=drive, supply=supply,
                   proof_mass_inertia=PROOF_MASS_INERTIA if kind == "proof_mass" else 0.0, dt=KIND_DT[kind])

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..control.pid import Controller
+from ..motor_driver import DRIVER_NEUTRAL_V
 
 ACTION_DIMS = {"waypoint": 3, "wrench": 3, "drive": 4}
 ACTION_NAMES = {"waypoint": ("x", "y", "z"), "wrench": ("F_z", "tau_x", "tau_y"),
@@ -64,9 +65,9 @@ class ActionMapper:
         else:
             c = self.cfg
             vpp = np.clip(self.calib.v_trim + a[:, :2] * c.drive_vpp_span_v, 0.0, 10.0)
-            vb = np.clip(2.5 + a[:, 2:4] * c.drive_vb_span_v, 0.0, 5.0)
+            vb = np.clip(DRIVER_NEUTRAL_V + a[:, 2:4] * c.drive_vb_span_v, 0.0, 5.0)
         off = ~alive
-        return np.where(off[:, None], 0.0, vpp), np.where(off[:, None], 2.5, np.broadcast_to(vb, (n, 2)))
+        return np.where(off[:, None], 0.0, vpp), np.where(off[:, None], DRIVER_NEUTRAL_V, np.broadcast_to(vb, (n, 2)))
 
     def _waypoint(self, a, m, ctl: Controller, alive, dt):
         tgt = self.waypoint_target(a)
@@ -74,7 +75,7 @@ class ActionMapper:
         td = self.touchdown_z
         if not m.valid:   # no measurement yet: motors off
             ctl.phase[:] = Controller.OFF
-            return np.zeros((len(a), 2)), np.full((len(a), 2), 2.5)
+            return np.zeros((len(a), 2)), np.full((len(a), 2), DRIVER_NEUTRAL_V)
         pos = m.pos
         off = ctl.phase == Controller.OFF
         # take off (or restart after the first measurement): hold the sensed position, integrators reset

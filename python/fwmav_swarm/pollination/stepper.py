@@ -11,6 +11,7 @@ import numpy as np
 
 from .scenario import Scenario, controller_config
 from ..files import atomic_path
+from ..motor_driver import DRIVER_NEUTRAL_V
 
 
 # ---------------------------------------------------------------------------------------------------- calibration
@@ -89,7 +90,7 @@ class PeriodStepper:
         self.wind = WindField(scn.world.wind, seed=scn.simulation.seed,
                               duration_s=scn.simulation.duration_s if duration_s is None else duration_s,
                               field_size_m=scn.world.field_size_m)
-        swarm.set_drive(vpp=0.0, vb=2.5, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
+        swarm.set_drive(vpp=0.0, vb=DRIVER_NEUTRAL_V, freq=calib.procedure.freq, current_loop=calib.procedure.current_loop)
         self.dt, self.substeps, self.control_dt = swarm.dt, scn.substeps, scn.control_dt
         self.frame_dt = 1.0 / mocap.rate
         self.next_frame = 0.0

@@ -58,8 +58,9 @@ class LiveView:
         self._busy = False
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
+        self._shape = scene.scenario_shape(scenario)
         try:
-            for c in scene.static_commands(scenario, flowers, self.n):
+            for c in scene.static_commands(scenario, flowers, self.n, shape=self._shape):
                 self._send(c)
             if self.trails:
                 self._send(scene.set_object(f"{scene.ROOT}/trails", scene.trail_object([])))
@@ -188,7 +189,8 @@ class LiveView:
             for side, q, sgn in (("wl", wl[j], 1.0), ("wr", wr[j], -1.0)):
                 mw = np.eye(4)
                 mw[:3, :3] = _rotation_matrices(np.array([[q[3], q[0], q[1], q[2]]]))[0]
-                mw[:3, 3] = (scene.HINGE_M[0], sgn * scene.HINGE_M[1], scene.HINGE_M[2])
+                hx, hy, hz = self._shape.hinge_m
+                mw[:3, 3] = (hx, sgn * hy, hz)
                 self._send(set_transform(f"{ROOT}/vehicles/{v}/{v}_{side}", mw))
 
     def static_html(self) -> str:

@@ -20,6 +20,9 @@ per frame for the live view and one message for a whole playback, whatever the n
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import lru_cache
+
 import msgpack
 import numpy as np
 import umsgpack
@@ -33,9 +36,6 @@ ANIMATION_PATH = "/meshcat/zz_fwmav_animation"
 # ---------------------------------------------------------------------------------------------------- vehicle geometry
 # thesis vehicle (Table 6.1, sec. 5.4; docs/model.md "Frames and coordinates"), metres, body frame x fwd, y left, z up
 BODY_SIZE_M = (0.016, 0.024, 0.040)     # core: two GM15 gearmotors side by side, electronics (drawn as a box)
-HINGE_M = (0.0, 0.004, 0.010)           # left wing hinge (right: y mirrored)
-WING_OFFSET_M, WING_LENGTH_M, WING_CHORD_M = 0.035, 0.070, 0.0205
-DAMPER_SIDE_M, DAMPER_Z_M = 0.095, (0.065, -0.105)   # two crossed square plates, centred at these heights
 
 VEHICLE_RGB = (1.0, 0.45, 0.0)          # orange: body and dampers (unless coloured by case temperature)
 WING_RGB = (0.92, 0.96, 1.0)             # opaque: a transparent double-sided mesh costs two draw calls
@@ -50,6 +50,46 @@ FLOWER_HEAD_RADIUS_M = 0.05
 FLOWER_STATES = ("unvisited", "pollen_received", "pollinated")
 FLOWER_WHITE = (0.70, 0.35, 0.0)
 TEMP_RANGE_C = (25.0, 80.0)             # case-temperature colour scale: blue at ambient .. red at the limit
+
+
+@dataclass(frozen=True)
+class VehicleShape:
+    """What the view draws of a vehicle, read from its vehicle file (SI): the left wing hinge (right:
+    y mirrored), the wing's root offset, length and mean chord, and the dampers (side, centre
+    heights; none when the file has them disabled)."""
+    hinge_m: tuple[float, float, float]
+    wing_offset_m: float
+    wing_length_m: float
+    wing_chord_m: float
+    damper_side_m: float
+    damper_z_m: tuple[float, ...]
+
+    @property
+    def span_m(self) -> float:
+        """Shaft to wing tip [m]."""
+        return self.wing_offset_m + self.wing_length_m
+
+
+def vehicle_shape(vehicle=None) -> VehicleShape:
+    """The VehicleShape of a Vehicle (default: the shipped default vehicle)."""
+    if vehicle is None:
+        from ..vehicle import Vehicle
+        vehicle = Vehicle.load()
+    b, w, d = vehicle.p["body"], vehicle.p["wing"], vehicle.p["dampers"]
+    return VehicleShape((b["shaft_forward_offset"], b["shaft_lateral_offset"], b["hinge_height"]),
+                        w["offset"], w["length"], w["mean_chord"], d["plate_side"],
+                        (d["height_top"], d["height_bottom"]) if d["enabled"] else ())
+
+
+@lru_cache(maxsize=16)
+def _shape_of_file(path: str) -> VehicleShape:
+    from ..vehicle import Vehicle
+    return vehicle_shape(Vehicle.load(path))
+
+
+def scenario_shape(scenario) -> VehicleShape:
+    """The VehicleShape of a scenario's vehicle (read once per vehicle file)."""
+    return _shape_of_file(scenario.vehicle_path or scenario.swarm.vehicle)
 
 
 def _hex(rgb) -> int:
@@ -140,16 +180,17 @@ def flower_name(i: int) -> str:
     return f"f{i:04d}"
 
 
-def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
+def vehicle_commands(j: int, shape: VehicleShape, body_rgb=VEHICLE_RGB) -> list[dict]:
     """The objects of vehicle j in its body frame: body and dampers (one mesh, one draw call) and the
     two wings at their hinges."""
     v = vehicle_name(j)
     p = f"{ROOT}/vehicles/{v}"
-    s, t = DAMPER_SIDE_M, 0.0015
-    cen = [(0, 0, 0)] + [(0, 0, z) for z in DAMPER_Z_M for _ in (0, 1)]
-    siz = [BODY_SIZE_M] + [(s, t, s), (t, s, s)] * len(DAMPER_Z_M)
+    s, t = shape.damper_side_m, 0.0015
+    cen = [(0, 0, 0)] + [(0, 0, z) for z in shape.damper_z_m for _ in (0, 1)]
+    siz = [BODY_SIZE_M] + [(s, t, s), (t, s, s)] * len(shape.damper_z_m)
     cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes(cen, siz), body_rgb))]
-    r0, r1, c = WING_OFFSET_M, WING_OFFSET_M + WING_LENGTH_M, WING_CHORD_M
+    r0, r1, c = shape.wing_offset_m, shape.span_m, shape.wing_chord_m
+    hx, hy, hz = shape.hinge_m
     for side, sgn in (("wl", 1.0), ("wr", -1.0)):
         # wing frame at the hinge: span along +-y, chord down (-z) at zero flap and pitch; the
         # leading-edge spar runs from the shaft (r = 0) to the tip
@@ -158,14 +199,16 @@ def vehicle_commands(j: int, body_rgb=VEHICLE_RGB) -> list[dict]:
         V = np.concatenate([quad, spar_v])
         Fc = np.concatenate([np.array([[0, 1, 2], [0, 2, 3]]), spar_f + 4])
         wp = f"{p}/{v}_{side}"
-        cmds.append(set_transform(wp, translation(HINGE_M[0], sgn * HINGE_M[1], HINGE_M[2])))
+        cmds.append(set_transform(wp, translation(hx, sgn * hy, hz)))
         cmds.append(set_object(wp, _mesh(f"{v}_{side}_plate", V, Fc, WING_RGB)))
     return cmds
 
 
-def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True) -> list[dict]:
+def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True,
+                    shape: VehicleShape | None = None) -> list[dict]:
     """Field, hives, flowers (unvisited), the vehicles' objects and the camera; meshcat's own grid and
     axes hidden."""
+    shape = shape or scenario_shape(scenario)
     X, Y = (float(x) for x in scenario.world.field_size_m)
     cmds = [set_property("/Grid", "visible", False), set_property("/Axes", "visible", False)]
     cmds.append(set_object(f"{ROOT}/field", _primitive("field", g.Box([X, Y, 0.01]), FIELD_RGB,
@@ -187,7 +230,7 @@ def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True) 
         siz = np.stack([np.full(len(P), 0.01), np.full(len(P), 0.01), np.maximum(P[:, 2], 1e-3)], 1)
         cmds.append(set_object(f"{ROOT}/stems", _mesh("stems", *_boxes(cen, siz), STEM_RGB)))
     for j in range(int(n_vehicles)):
-        cmds += vehicle_commands(j)
+        cmds += vehicle_commands(j, shape)
     if camera:
         cmds += camera_commands(X, Y)
     return cmds
@@ -314,6 +357,6 @@ def pack(cmd: dict) -> bytes:
     return msgpack.packb(cmd, default=_ext)
 
 
-__all__ = ["ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",
+__all__ = ["VehicleShape", "vehicle_shape", "scenario_shape", "ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",
            "animation_command", "trail_object", "temperature_rgb", "flower_rgb", "flower_state", "species_rgb",
            "wing_quats_xyzw", "body_quat_xyzw", "pack", "set_object", "set_transform", "set_property"]

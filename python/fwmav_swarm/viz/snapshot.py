@@ -46,7 +46,7 @@ def render_rgb(scenario, flowers, swarm, task=None, width: int = 640, height: in
         ax.scatter(flowers.pos[:, 0], flowers.pos[:, 1], s=size_pt ** 2, c=rgb, edgecolors="k", linewidths=0.3, zorder=2)
     pos = np.asarray(swarm.pos, float)
     R = _rot(swarm.quat)
-    span = scene.WING_OFFSET_M + scene.WING_LENGTH_M
+    span = scene.scenario_shape(scenario).span_m
     left = pos + span * R[:, :, 1]
     right = pos - span * R[:, :, 1]
     alive = np.ones(len(pos), bool)
