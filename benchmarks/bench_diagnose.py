@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="comma-separated effect names (default: the whole library)")
     ap.add_argument("--no-effect-kinds", type=lambda s: s.split(","), default=None,
                     help="experiment kinds for the no-effect trials (default: the kinds the effects are tested in)")
-    ap.add_argument("-o", "--output", default="benchmarks/results/diagnose.json", help="JSON file of all trials")
+    ap.add_argument("-o", "--output", default="benchmarks/results/diagnose.json", help="JSON file of all trials (benchmarks/results/ is not committed; docs/diagnose.md holds the summary tables)")
     args = ap.parse_args(argv)
     for e in args.effects:
         fx.get(e)

@@ -1,4 +1,4 @@
-"""Flight scenarios of issue 3 with 20 seeds each, batched (python/fwmav_swarm/missions.py).
+"""Flight scenarios of chapter 6 with 20 seeds each, batched (python/fwmav_swarm/checks/missions.py).
 
 The long scenarios run once, in module-scoped fixtures, every seed an agent of one Swarm (each with
 its own motors, calibration, initial attitude and sensor noise). Numbers are printed with -s."""

@@ -1,4 +1,4 @@
-"""The discrepancy workflow on synthetic data (issue 6, "Must show").
+"""The discrepancy workflow on synthetic data (its identification, parameter and gap-closure guarantees).
 
 For every library effect, hidden at its typical magnitude in the experiment the library lists first
 for it, with 2 % noise: diagnose names that effect and no other, the held-out residual of the most

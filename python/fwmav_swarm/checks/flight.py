@@ -1,4 +1,4 @@
-"""Flight checks of issue 3 for `fwmav-swarm validate` (appended to validation.CHECKS).
+"""Flight checks of chapter 6 for `fwmav-swarm validate` (registered in checks.CHECKS).
 
 All checks share one set-up: 20 vehicles (variation seed 1), each calibrated on the virtual load
 cell, flown as 20 agents of one Swarm per scenario (python/fwmav_swarm/missions.py)."""

@@ -1,4 +1,4 @@
-"""Batched flight scenarios of issue 3 (used by tests/test_control_*.py and `fwmav-swarm validate`).
+"""Batched flight scenarios of chapter 6 (used by tests/test_control_*.py and `fwmav-swarm validate`).
 
 Every scenario runs all of its agents ("seeds": each agent has its own motors drawn with the
 variation seed, its own calibration, its own initial attitude and sensor noise) in ONE Swarm.
