@@ -286,8 +286,7 @@ class TaskModel:
     def from_scenario(cls, scn: Scenario, flowers: FlowerField | None = None, vehicle=None) -> "TaskModel":
         v = vehicle if vehicle is not None else scn.load_vehicle()
         t = scn.task
-        crash = t.impact_speed_mps if t.impact_speed_mps is not None else (
-            scn.world.ground.crash_speed_mps if scn.world.ground.crash_speed_mps is not None else v.p["ground"]["crash_speed"])
+        crash = scn.crash_speed_mps if scn.crash_speed_mps is not None else v.p["ground"]["crash_speed"]
         return cls(flowers=flowers if flowers is not None else generate_flowers(scn),
                    hives_xy=np.asarray([h.position_m for h in scn.hives], float),
                    hives_radius=np.asarray([h.radius_m for h in scn.hives], float),

@@ -311,6 +311,14 @@ class Scenario:
             return None
         return int(v.seed) if v.seed is not None else int(self.simulation.seed)
 
+    @property
+    def crash_speed_mps(self) -> float | None:
+        """The impact speed that counts as a crash [m/s] set by the scenario (`task.impact_speed_mps`,
+        else `world.ground.crash_speed_mps`), or None: the vehicle file's `ground.crash_speed` holds."""
+        if self.task.impact_speed_mps is not None:
+            return self.task.impact_speed_mps
+        return self.world.ground.crash_speed_mps
+
     def to_dict(self) -> dict:
         """The complete scenario with every default filled in (plain YAML types; loads back identically)."""
         return to_plain(self)
@@ -326,7 +334,7 @@ class Scenario:
         v.p["environment"]["air_density"] = self.world.air_density_kg_m3
         v.p["environment"]["ambient_temperature"] = self.world.ambient_temperature_c
         v.p["thermal"]["heatsink"] = bool(self.swarm.heatsink)
-        crash = self.task.impact_speed_mps if self.task.impact_speed_mps is not None else self.world.ground.crash_speed_mps
+        crash = self.crash_speed_mps
         if crash is not None:  # the engine's `crashed` event then uses the task's impact speed
             v.p["ground"]["crash_speed"] = crash
         if self.world.ground.friction is not None:
