@@ -51,7 +51,7 @@ def hold_actions(env) -> dict:
 
 def calibration(name: str, log):
     """The scenario's calibration, cached in CACHE/<scenario>/calibration.yaml between benchmark runs
-    (runner.calibrate reuses it only for the same vehicle, variation seed, count and procedure)."""
+    (pollination.stepper.calibrate reuses it only for the same vehicle, variation seed, count and procedure)."""
     from fwmav_swarm.pollination.run import _save_calibration, calibrate
     from fwmav_swarm.pollination.scenario import load_scenario
 

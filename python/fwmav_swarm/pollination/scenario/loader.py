@@ -42,7 +42,7 @@ def parse_override(text: str) -> tuple[str, str]:
 
 
 def controller_config(scn: Scenario):
-    """(Gains, MocapConfig, ImuConfig) of fwmav_swarm.control / fwmav_swarm.sensing with the scenario's
+    """(Gains, MocapConfig, ImuConfig) of fwmav_swarm.control.pid / fwmav_swarm.control.sensing with the scenario's
     `control.pid` and `control.sensing` applied by name: `control.pid.<field of Gains>`,
     `control.sensing.mocap_<field of MocapConfig>`, `control.sensing.imu_<field of ImuConfig>`.
     Unknown names raise ScenarioError listing the allowed ones (imported lazily: the controllers
@@ -75,7 +75,7 @@ def controller_config(scn: Scenario):
     for k in scn.control.sensing:
         if not (k.startswith("mocap_") or k.startswith("imu_")):
             errors.append((f"control.sensing.{k}", "sensing names start with mocap_ or imu_ (fields of "
-                                                   "fwmav_swarm.sensing.MocapConfig / ImuConfig)"))
+                                                   "fwmav_swarm.control.sensing.MocapConfig / ImuConfig)"))
     if errors:
         raise ScenarioError(scn.source_path, errors)
     return gains, mocap, imu

@@ -184,7 +184,7 @@ class Control:
     policy: str = _f("baseline", "-", "baseline (thermal-aware allocator), hover (take off and hold above the start spot at allocator.cruise_height_m), none (motors off), or 'module:callable' (a policy reference)")
     action_mode: str = _f("waypoint", "-", "environment actions: waypoint (target position for the PID stack), wrench (F_z, tau_x, tau_y), drive (V_pp, V_b per wing)", choices=("waypoint", "wrench", "drive"))
     pid: FreeForm = _f(factory=dict, doc="PID gains overriding the controller's defaults (names and SI units of fwmav_swarm.control.Gains); empty = defaults")
-    sensing: FreeForm = _f(factory=dict, doc="sensing parameters overriding the defaults by name: mocap_<field of fwmav_swarm.sensing.MocapConfig>, imu_<field of ImuConfig> (SI); empty = defaults")
+    sensing: FreeForm = _f(factory=dict, doc="sensing parameters overriding the defaults by name: mocap_<field of fwmav_swarm.control.sensing.MocapConfig>, imu_<field of ImuConfig> (SI); empty = defaults")
     allocator: Allocator = _f(factory=Allocator, doc="baseline policy parameters")
 
 
