@@ -110,6 +110,9 @@ def main() -> None:
           f"P_elec {r841['p_elec'][0]:.3f} W")
     print(f"    bench sweep vpp 0.5-4.5 V: max lift {1e3 * r['lift'].max():.1f} mN = {r['lift'].max() / G * 1e3:.2f} g-force "
           f"(lift/weight {r['lift'].max() / weights[0]:.2f} at 3.2 g), current there {r['current'][np.argmax(r['lift'])]:.3f} A")
+    ro = bench([v] * len(grid), grid, current_loop=False)
+    print(f"    same sweep, open-loop voltage drive: max lift {1e3 * ro['lift'].max():.1f} mN = {ro['lift'].max() / G * 1e3:.2f} g-force "
+          f"(lift/weight {ro['lift'].max() / weights[0]:.2f} at 3.2 g), stroke there {ro['stroke'][np.argmax(ro['lift'])]:.1f} deg")
     table46_scaling(ms)
     cases = [(21.0, 132.0), (FREQ, 109.7)] + [(FREQ, float(s)) for s in hp["stroke"]]
     L, P = prescribed_lift(cases)
