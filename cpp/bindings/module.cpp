@@ -4,9 +4,13 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <string>
+#include <vector>
+
 #include "fwmav/aero.hpp"
 #include "fwmav/dynamics.hpp"
 #include "fwmav/engine.hpp"
+#include "fwmav/fields.hpp"
 #include "fwmav/thermal.hpp"
 
 namespace py = pybind11;
@@ -20,29 +24,59 @@ py::array view(py::object owner, std::vector<T>& v, py::ssize_t n, py::ssize_t k
   return py::array_t<T>({n, k}, {(py::ssize_t)(k * sizeof(T)), (py::ssize_t)sizeof(T)}, v.data(), owner);
 }
 
-#define FWMAV_VIEW(name, k) \
-  .def_property_readonly(#name, [](py::object self) { \
-    Engine& e = self.cast<Engine&>(); return view(self, e.name, e.size(), k); })
+// Python-facing type names of the VehicleParams fields (PARAM_FIELDS[name]["type"]).
+constexpr const char* type_name(const int*) { return "int"; }
+constexpr const char* type_name(const double*) { return "double"; }
+constexpr const char* type_name(const ft::int2*) { return "int[2]"; }
+constexpr const char* type_name(const ft::real2*) { return "double[2]"; }
+constexpr const char* type_name(const ft::real3*) { return "double[3]"; }
+constexpr const char* type_name(const ft::real6*) { return "double[6]"; }
+constexpr const char* type_name(const ft::reals*) { return "list[double]"; }
+
+// DriveMode from the int codes the Python layer passes (0 sine, 1 volts, 2 current loop).
+DriveMode drive_mode(int code, const char* where) {
+  switch (code) {
+#define FWMAV_X(cpp, pyname, code, doc) case code: return DriveMode::cpp;
+    FWMAV_DRIVE_MODES(FWMAV_X)
+#undef FWMAV_X
+  }
+  throw py::value_error(std::string(where) + ": drive mode must be 0 (sine), 1 (volts) or 2 (current loop), got " +
+                        std::to_string(code));
+}
 
 }  // namespace
 
 PYBIND11_MODULE(_engine, m) {
   m.doc() = "fwmav-swarm batched C++ engine (thin bindings; see fwmav_swarm.swarm for the API)";
 
+  // ---- enums (fields.hpp tables); Python names are the public, stable ones
+  py::enum_<Mode>(m, "Mode", "Operating mode of one vehicle (VehicleParams.mode)")
+#define FWMAV_X(cpp, pyname, code, doc) .value(#pyname, Mode::cpp, doc)
+      FWMAV_MODES(FWMAV_X)
+#undef FWMAV_X
+      ;
+  py::enum_<WingModel>(m, "WingModel", "Wing model of one wing (VehicleParams.wing_model)")
+#define FWMAV_X(cpp, pyname, code, doc) .value(#pyname, WingModel::cpp, doc)
+      FWMAV_WING_MODELS(FWMAV_X)
+#undef FWMAV_X
+      ;
+  py::enum_<DriveMode>(m, "DriveMode", "How the motor voltage is set (Engine.set_drive_all's first array)")
+#define FWMAV_X(cpp, pyname, code, doc) .value(#pyname, DriveMode::cpp, doc)
+      FWMAV_DRIVE_MODES(FWMAV_X)
+#undef FWMAV_X
+      ;
+  py::enum_<Effect>(m, "Effect", "Library effects: index into VehicleParams.effects_on/_p0/_p1")
+#define FWMAV_X(name, doc) .value(#name, effect::name, doc)
+      FWMAV_EFFECTS(FWMAV_X)
+#undef FWMAV_X
+      ;
+  m.attr("N_EFFECTS") = kNumEffects;
+
   py::class_<VehicleParams> vp(m, "VehicleParams");
   vp.def(py::init<>())
-#define RW(f) .def_readwrite(#f, &VehicleParams::f)
-      RW(mode) RW(wing_model) RW(aero_on) RW(motor_connected) RW(gravity_on) RW(stoppers_on)
-      RW(rho) RW(g) RW(T_amb) RW(body_mass) RW(body_com) RW(body_inertia) RW(hinge) RW(n_strips)
-      RW(strip_r) RW(strip_chord) RW(strip_dr) RW(x0_hat) RW(cop_hat) RW(wing_mass) RW(wing_com)
-      RW(wing_inertia) RW(hub_inertia) RW(proof_mass_inertia) RW(pitch_inertia) RW(gear_ratio)
-      RW(gear_eff) RW(k_a) RW(R0) RW(T0) RW(J_m) RW(b_m) RW(K_s) RW(V_supply) RW(cl_kp) RW(cl_ki) RW(K_w) RW(b_w)
-      RW(phi_stop) RW(k_stop) RW(e_stop) RW(C1) RW(C23) RW(C23_heatsink) RW(R12_0) RW(R12_min)
-      RW(R4) RW(R_fin) RW(heatsink) RW(omega_filter_tau) RW(case_limit_c) RW(winding_limit_c)
-      RW(n_damper_plates) RW(damper_center) RW(damper_normal) RW(damper_area) RW(damper_cd)
-      RW(n_contacts) RW(contact_points) RW(ground_k) RW(ground_c) RW(ground_mu) RW(crash_speed)
-      RW(pk_freq) RW(pk_theta_amp) RW(pk_theta_mean) RW(pk_phi_amp) RW(pk_phi_sharpness)
-#undef RW
+#define FWMAV_X(type, name, unit, doc, ...) .def_readwrite(#name, &VehicleParams::name, doc " [" unit "]")
+      FWMAV_PARAM_FIELDS(FWMAV_X)
+#undef FWMAV_X
       .def_property("effects_on", [](const VehicleParams& p) { return p.effects.on; },
                     [](VehicleParams& p, const std::array<int, kNumEffects>& v) { p.effects.on = v; })
       .def_property("effects_p0", [](const VehicleParams& p) { return p.effects.p0; },
@@ -50,12 +84,30 @@ PYBIND11_MODULE(_engine, m) {
       .def_property("effects_p1", [](const VehicleParams& p) { return p.effects.p1; },
                     [](VehicleParams& p, const std::array<double, kNumEffects>& v) { p.effects.p1 = v; });
 
+  // ---- the field tables, for Python to read instead of copying
+  {
+    const VehicleParams defaults;
+    py::dict pf;  // name -> {type, unit, doc, default}
+#define FWMAV_X(type, name, unit, doc, ...)                                                  \
+    pf[#name] = py::dict(py::arg("type") = type_name(&defaults.name), py::arg("unit") = unit, py::arg("doc") = doc, \
+                         py::arg("default") = py::cast(defaults.name));
+    FWMAV_PARAM_FIELDS(FWMAV_X)
+#undef FWMAV_X
+    m.attr("PARAM_FIELDS") = pf;
+  }
+  py::dict layout, state_units;
+#define FWMAV_X(offset, name, width, unit, doc) \
+  layout[#name] = py::make_tuple(sx::offset, width); state_units[#name] = py::make_tuple(unit, doc);
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+  m.attr("STATE_LAYOUT") = layout;      // slot name -> (offset, width) in the state vector
+  m.attr("STATE_UNITS") = state_units;  // slot name -> (unit, doc)
   m.attr("N_STATE") = sx::kN;
   m.attr("MAX_STRIPS") = kMaxStrips;
   py::dict ev;
-  ev["diverged"] = (int)kEvDiverged; ev["case_limit"] = (int)kEvCaseLimit;
-  ev["winding_limit"] = (int)kEvWindingLimit; ev["ground_contact"] = (int)kEvGroundContact;
-  ev["landed"] = (int)kEvLanded; ev["crashed"] = (int)kEvCrashed; ev["stopper_hit"] = (int)kEvStopperHit;
+#define FWMAV_X(cpp, pyname, bit, doc) ev[#pyname] = (int)cpp;
+  FWMAV_EVENTS(FWMAV_X)
+#undef FWMAV_X
   m.attr("EVENT_BITS") = ev;
   py::dict sf;
   sf["time"] = py::make_tuple((int)Engine::kSnapTime, 1);
@@ -80,7 +132,7 @@ PYBIND11_MODULE(_engine, m) {
                          py::array_t<double> trev) {
     if (x.size() != sx::kN) throw py::value_error("x must have N_STATE entries");
     Drive d;
-    if (drive.contains("raw")) d.raw = drive["raw"].cast<int>();
+    if (drive.contains("raw")) d.mode = drive_mode(py::int_(drive["raw"]), "derivative");
     auto arr2 = [&](const char* k, double* dst) {
       if (drive.contains(k)) { auto v = drive[k].cast<std::vector<double>>(); dst[0] = v.at(0); dst[1] = v.at(1); } };
     arr2("vpp", d.vpp); arr2("vb", d.vb); arr2("freq", d.freq); arr2("phase", d.phase); arr2("v_raw", d.v_raw);
@@ -100,9 +152,12 @@ PYBIND11_MODULE(_engine, m) {
     out["stopper"] = o.stopper;
     out["contact"] = o.contact;
     return py::make_tuple(dx, out);
-  }, "Single state derivative (for tests against the NumPy reference).");
+  }, py::arg("params"), py::arg("drive"), py::arg("t"), py::arg("x"), py::arg("wake_t_rev"),
+     "Single state derivative (for tests against the NumPy reference): returns (dx, outputs dict). "
+     "drive: dict with optional raw (DriveMode or its int), vpp, vb, freq, phase, v_raw (2 each), wind (3).");
 
-  py::class_<Engine>(m, "Engine")
+  py::class_<Engine> engine(m, "Engine");
+  engine
       .def(py::init<std::vector<VehicleParams>, double>(), py::arg("params"), py::arg("dt"))
       .def_property_readonly("n", &Engine::size)
       .def_property("dt", &Engine::dt, &Engine::set_dt)
@@ -135,7 +190,7 @@ PYBIND11_MODULE(_engine, m) {
                            std::array<double, 2> v_raw, std::array<double, 3> wind) {
              if (i < 0 || i >= e.size()) throw py::index_error("vehicle index out of range");
              Drive& d = e.drive(i);
-             d.raw = raw;
+             d.mode = drive_mode(raw, "set_drive");
              for (int m = 0; m < 2; ++m) { d.vpp[m] = vpp[m]; d.vb[m] = vb[m]; d.freq[m] = freq[m]; d.phase[m] = phase[m]; d.v_raw[m] = v_raw[m]; }
              for (int j = 0; j < 3; ++j) d.wind[j] = wind[j];
            })
@@ -149,24 +204,28 @@ PYBIND11_MODULE(_engine, m) {
                throw py::value_error("set_drive_all: arrays must be (N,), (N,2) x5 and (N,3)");
              const int* r = raw.data();
              const double *a = vpp.data(), *b = vb.data(), *f = freq.data(), *ph = phase.data(), *vr = v_raw.data(), *w = wind.data();
-             for (py::ssize_t i = 0; i < n; ++i)
-               if (r[i] < 0 || r[i] > 2) throw py::value_error("set_drive_all: raw must be 0 (sine), 1 (volts) or 2 (current loop)");
+             std::vector<DriveMode> modes((size_t)n);
+             for (py::ssize_t i = 0; i < n; ++i) modes[(size_t)i] = drive_mode(r[i], "set_drive_all: raw");
              for (py::ssize_t i = 0; i < n; ++i) {
                Drive& d = e.drive((int)i);
-               d.raw = r[i];
+               d.mode = modes[(size_t)i];
                for (int m = 0; m < 2; ++m) { d.vpp[m] = a[2 * i + m]; d.vb[m] = b[2 * i + m]; d.freq[m] = f[2 * i + m]; d.phase[m] = ph[2 * i + m]; d.v_raw[m] = vr[2 * i + m]; }
                for (int j = 0; j < 3; ++j) d.wind[j] = w[3 * i + j];
              }
-           })
-      FWMAV_VIEW(time, 1) FWMAV_VIEW(pos, 3) FWMAV_VIEW(quat, 4) FWMAV_VIEW(vel, 3) FWMAV_VIEW(omega, 3)
-      FWMAV_VIEW(theta, 2) FWMAV_VIEW(phi, 2) FWMAV_VIEW(theta_dot, 2) FWMAV_VIEW(phi_dot, 2)
-      FWMAV_VIEW(T_w, 2) FWMAV_VIEW(T_c, 2) FWMAV_VIEW(omega_eff, 2) FWMAV_VIEW(drive_phase, 2)
-      FWMAV_VIEW(heave, 2) FWMAV_VIEW(heave_dot, 2) FWMAV_VIEW(wake_t_rev, 2)
-      FWMAV_VIEW(events, 1) FWMAV_VIEW(active, 1)
-      FWMAV_VIEW(cl_integral, 2) FWMAV_VIEW(cl_voltage, 2) FWMAV_VIEW(cl_i_ref, 2) FWMAV_VIEW(cl_i_meas, 2)
-      FWMAV_VIEW(voltage, 2) FWMAV_VIEW(current, 2) FWMAV_VIEW(p_elec, 2) FWMAV_VIEW(motor_torque, 2)
-      FWMAV_VIEW(p_aero, 1) FWMAV_VIEW(lc_force, 3) FWMAV_VIEW(lc_torque, 3) FWMAV_VIEW(wing_force, 6)
-      FWMAV_VIEW(acc_time, 1) FWMAV_VIEW(acc_lc_force, 3) FWMAV_VIEW(acc_lc_torque, 3)
-      FWMAV_VIEW(acc_wing_force, 6) FWMAV_VIEW(acc_p_elec, 2) FWMAV_VIEW(acc_current_sq, 2)
-      FWMAV_VIEW(acc_abs_theta_dot, 2) FWMAV_VIEW(acc_p_aero, 1);
+           });
+  // zero-copy numpy views of every per-vehicle buffer (fields.hpp tables): (N,) or (N, width)
+#define FWMAV_VIEW(name, k, doc) \
+  engine.def_property_readonly(#name, [](py::object self) { \
+    Engine& e = self.cast<Engine&>(); return view(self, e.name, e.size(), k); }, doc);
+#define FWMAV_X(offset, name, width, unit, doc) FWMAV_VIEW(name, width, doc " [" unit "]")
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+#define FWMAV_X(name, width, unit, doc) FWMAV_VIEW(name, width, doc " [" unit "]")
+  FWMAV_ENGINE_BUFFERS(FWMAV_X)
+  FWMAV_OUTPUT_BUFFERS(FWMAV_X)
+  FWMAV_ACCUMULATOR_BUFFERS(FWMAV_X)
+#undef FWMAV_X
+  FWMAV_VIEW(events, 1, "event bits per vehicle (EVENT_BITS)")
+  FWMAV_VIEW(active, 1, "1 while integrated, 0 once diverged")
+#undef FWMAV_VIEW
 }

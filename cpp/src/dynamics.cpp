@@ -88,7 +88,7 @@ struct Kin {
 
 // Gearbox efficiency, lowered by the gearbox_wear effect.
 double gearbox_efficiency(const VehicleParams& p) {
-  return p.gear_eff * (p.effects.on[kGearboxWear] ? 1.0 - p.effects.p0[kGearboxWear] : 1.0);
+  return p.gear_eff * (p.effects.on[effect::gearbox_wear] ? 1.0 - p.effects.p0[effect::gearbox_wear] : 1.0);
 }
 
 // Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
@@ -199,12 +199,12 @@ void assemble_rigid(const VehicleParams& p, const Kin& k, M10& M, V10& h, V10& G
 double spring_torque(const VehicleParams& p, double th) {
   double K = p.K_s;
   const Effects& e = p.effects;
-  if (e.on[kSpringAsymmetry]) K *= (th >= 0 ? 1.0 + 0.5 * e.p0[kSpringAsymmetry] : 1.0 - 0.5 * e.p0[kSpringAsymmetry]);
+  if (e.on[effect::spring_asymmetry]) K *= (th >= 0 ? 1.0 + 0.5 * e.p0[effect::spring_asymmetry] : 1.0 - 0.5 * e.p0[effect::spring_asymmetry]);
   double tau = -K * th;
-  if (e.on[kSpringLimitStiffening]) {
-    const double lim = e.p0[kSpringLimitStiffening];
+  if (e.on[effect::spring_deflection_limit]) {
+    const double lim = e.p0[effect::spring_deflection_limit];
     const double ex = std::abs(th) - lim;
-    if (ex > 0) tau -= e.p1[kSpringLimitStiffening] * p.K_s * ex * (th > 0 ? 1.0 : -1.0);
+    if (ex > 0) tau -= e.p1[effect::spring_deflection_limit] * p.K_s * ex * (th > 0 ? 1.0 : -1.0);
   }
   return tau;
 }
@@ -212,11 +212,11 @@ double spring_torque(const VehicleParams& p, double th) {
 double spring_energy(const VehicleParams& p, double th) {
   double K = p.K_s;
   const Effects& e = p.effects;
-  if (e.on[kSpringAsymmetry]) K *= (th >= 0 ? 1.0 + 0.5 * e.p0[kSpringAsymmetry] : 1.0 - 0.5 * e.p0[kSpringAsymmetry]);
+  if (e.on[effect::spring_asymmetry]) K *= (th >= 0 ? 1.0 + 0.5 * e.p0[effect::spring_asymmetry] : 1.0 - 0.5 * e.p0[effect::spring_asymmetry]);
   double E = 0.5 * K * th * th;
-  if (e.on[kSpringLimitStiffening]) {
-    const double ex = std::abs(th) - e.p0[kSpringLimitStiffening];
-    if (ex > 0) E += 0.5 * e.p1[kSpringLimitStiffening] * p.K_s * ex * ex;
+  if (e.on[effect::spring_deflection_limit]) {
+    const double ex = std::abs(th) - e.p0[effect::spring_deflection_limit];
+    if (ex > 0) E += 0.5 * e.p1[effect::spring_deflection_limit] * p.K_s * ex * ex;
   }
   return E;
 }
@@ -233,7 +233,7 @@ double stopper_torque(const VehicleParams& p, double ph, double phd, int& contac
   const double ex = std::abs(ph) - p.phi_stop;
   if (ex <= 0) return 0.0;
   contact = 1;
-  const double e = p.effects.on[kStopperRebound] ? p.effects.p0[kStopperRebound] : p.e_stop;
+  const double e = p.effects.on[effect::stopper_rebound] ? p.effects.p0[effect::stopper_rebound] : p.e_stop;
   const double c = 2.0 * restitution_damping_ratio(e) * std::sqrt(p.k_stop * std::max(p.pitch_inertia, 1e-30));
   const double sg = ph > 0 ? 1.0 : -1.0;
   const double push = p.k_stop * ex + c * sg * phd;  // along -sign(phi)
@@ -345,8 +345,8 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   bool add_on[2] = {false, false};
   if (p.aero_on) {
     const double Crot = rotational_coefficient(p.x0_hat);
-    const double Lf = ef.on[kTwistLiftFactor] ? ef.p0[kTwistLiftFactor] : 1.0;
-    const double Df = ef.on[kTwistLiftFactor] ? ef.p1[kTwistLiftFactor] : 1.0;
+    const double Lf = ef.on[effect::twist_lift_factor] ? ef.p0[effect::twist_lift_factor] : 1.0;
+    const double Df = ef.on[effect::twist_lift_factor] ? ef.p1[effect::twist_lift_factor] : 1.0;
     for (int i = 0; i < 2; ++i) {
       if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
       const WingFrame& w = k.w[i];
@@ -354,10 +354,10 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       const V3 Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
       const V3 omw = k.om + Om;
       double wake = 1.0;
-      if (ef.on[kWakeCapture]) {
+      if (ef.on[effect::wake_capture]) {
         const double f = presc ? p.pk_freq : std::max(d.freq[i], 1e-3);
-        const double tau = std::max(ef.p1[kWakeCapture] / f, 1e-6);
-        wake += ef.p0[kWakeCapture] * std::exp(-std::max(t - wake_t_rev[i], 0.0) / tau);
+        const double tau = std::max(ef.p1[effect::wake_capture] / f, 1e-6);
+        wake += ef.p0[effect::wake_capture] * std::exp(-std::max(t - wake_t_rev[i], 0.0) / tau);
       }
       // air-relative velocity of the axis point at span r: v0 + r v1
       const V3 v0 = k.v + k.om.cross(w.h) - k.windB;
@@ -436,14 +436,14 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   }
 
   // ---- stroke-plane compliance: vertical heave of each wing driven by its lift (sec. 2.4)
-  const bool heave_on = ef.on[kStrokePlaneCompliance] && p.wing_mass > 0;
+  const bool heave_on = ef.on[effect::stroke_plane_compliance] && p.wing_mass > 0;
   double heave_acc[2] = {0, 0};
   if (heave_on) {
-    const double wn = 2.0 * kPi * ef.p0[kStrokePlaneCompliance];
+    const double wn = 2.0 * kPi * ef.p0[effect::stroke_plane_compliance];
     for (int i = 0; i < 2; ++i) {
       const double z = x[sx::kHeave + i], zd = x[sx::kHeaveDot + i];
       const double Fz = wingF[i].z();
-      heave_acc[i] = Fz / p.wing_mass - wn * wn * z - 2.0 * ef.p1[kStrokePlaneCompliance] * wn * zd;
+      heave_acc[i] = Fz / p.wing_mass - wn * wn * z - 2.0 * ef.p1[effect::stroke_plane_compliance] * wn * zd;
       const V3 Fh(0, 0, -p.wing_mass * heave_acc[i]);  // inertial force of the heaving wing
       Q.segment<3>(0) += Fh;
       Q.segment<3>(3) += k.w[i].h.cross(Fh);
@@ -485,7 +485,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   const double eta = gearbox_efficiency(p);
   for (int i = 0; i < 2; ++i) {
     double V;
-    if (d.raw) {
+    if (d.mode != DriveMode::Sine) {
       // raw volts, or the voltage the current loop holds over this substep (set by the engine)
       V = std::clamp(d.v_raw[i], -p.V_supply, p.V_supply);
     } else {

@@ -26,10 +26,11 @@ void check_params(const VehicleParams& p, int i) {
     bad("damper arrays must match n_damper_plates");
   if (p.n_contacts < 0 || p.n_contacts > kMaxContacts) bad("n_contacts must be in [0, 8]");
   if ((int)p.contact_points.size() != 3 * p.n_contacts) bad("contact_points must have 3*n_contacts entries");
-  if (p.mode < 0 || p.mode > 2) bad("mode must be 0 (free), 1 (bench) or 2 (prescribed)");
+  if (p.mode < static_cast<int>(Mode::Free) || p.mode > static_cast<int>(Mode::Prescribed))
+    bad("mode must be 0 (free), 1 (bench) or 2 (prescribed)");
   if (!(p.R0 > 0) || !(p.C1 > 0) || !(p.C23 > 0) || !(p.R4 > 0) || !(p.omega_filter_tau > 0))
     bad("R0, C1, C23, R4 and omega_filter_tau must be positive");
-  if (p.mode == 0 && !(p.body_mass > 0)) bad("body_mass must be positive in free flight");
+  if (p.mode == static_cast<int>(Mode::Free) && !(p.body_mass > 0)) bad("body_mass must be positive in free flight");
 }
 
 }  // namespace
@@ -39,14 +40,14 @@ Engine::Engine(std::vector<VehicleParams> params, double dt) : n_((int)params.si
   set_dt(dt);
   for (int i = 0; i < n_; ++i) check_params(params_[i], i);
   auto z = [&](std::vector<double>& v, int k) { v.assign((size_t)n_ * k, 0.0); };
-  z(time, 1); z(pos, 3); z(quat, 4); z(vel, 3); z(omega, 3);
-  z(theta, 2); z(phi, 2); z(theta_dot, 2); z(phi_dot, 2); z(T_w, 2); z(T_c, 2);
-  z(omega_eff, 2); z(drive_phase, 2); z(heave, 2); z(heave_dot, 2); z(wake_t_rev, 2);
-  z(cl_integral, 2); z(cl_voltage, 2); z(cl_i_ref, 2); z(cl_i_meas, 2);
-  z(voltage, 2); z(current, 2); z(p_elec, 2); z(motor_torque, 2); z(p_aero, 1);
-  z(lc_force, 3); z(lc_torque, 3); z(wing_force, 6);
-  z(acc_time, 1); z(acc_lc_force, 3); z(acc_lc_torque, 3); z(acc_wing_force, 6);
-  z(acc_p_elec, 2); z(acc_current_sq, 2); z(acc_abs_theta_dot, 2); z(acc_p_aero, 1);
+#define FWMAV_X(offset, name, width, unit, doc) z(name, width);
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+#define FWMAV_X(name, width, unit, doc) z(name, width);
+  FWMAV_ENGINE_BUFFERS(FWMAV_X)
+  FWMAV_OUTPUT_BUFFERS(FWMAV_X)
+  FWMAV_ACCUMULATOR_BUFFERS(FWMAV_X)
+#undef FWMAV_X
   events.assign(n_, 0);
   active.assign(n_, 1);
   drive_.assign(n_, Drive{});
@@ -90,28 +91,19 @@ void Engine::reset_vehicle(int i, const double p0[3]) {
   active[i] = 1;
 }
 
+// The state vector x of vehicle i <-> its row in each slot's buffer (FWMAV_STATE_SLOTS).
 void Engine::gather(int i, double* x) const {
-  for (int j = 0; j < 3; ++j) { x[sx::kPos + j] = pos[3 * i + j]; x[sx::kVel + j] = vel[3 * i + j]; x[sx::kOmega + j] = omega[3 * i + j]; }
-  for (int j = 0; j < 4; ++j) x[sx::kQuat + j] = quat[4 * i + j];
-  for (int m = 0; m < 2; ++m) {
-    const int k = 2 * i + m;
-    x[sx::kTheta + m] = theta[k]; x[sx::kPhi + m] = phi[k];
-    x[sx::kThetaDot + m] = theta_dot[k]; x[sx::kPhiDot + m] = phi_dot[k];
-    x[sx::kTw + m] = T_w[k]; x[sx::kTc + m] = T_c[k]; x[sx::kOmegaEff + m] = omega_eff[k];
-    x[sx::kDrivePhase + m] = drive_phase[k]; x[sx::kHeave + m] = heave[k]; x[sx::kHeaveDot + m] = heave_dot[k];
-  }
+#define FWMAV_X(offset, name, width, unit, doc) \
+  for (int j = 0; j < width; ++j) x[sx::offset + j] = name[(size_t)width * i + j];
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
 }
 
 void Engine::scatter(int i, const double* x) {
-  for (int j = 0; j < 3; ++j) { pos[3 * i + j] = x[sx::kPos + j]; vel[3 * i + j] = x[sx::kVel + j]; omega[3 * i + j] = x[sx::kOmega + j]; }
-  for (int j = 0; j < 4; ++j) quat[4 * i + j] = x[sx::kQuat + j];
-  for (int m = 0; m < 2; ++m) {
-    const int k = 2 * i + m;
-    theta[k] = x[sx::kTheta + m]; phi[k] = x[sx::kPhi + m];
-    theta_dot[k] = x[sx::kThetaDot + m]; phi_dot[k] = x[sx::kPhiDot + m];
-    T_w[k] = x[sx::kTw + m]; T_c[k] = x[sx::kTc + m]; omega_eff[k] = x[sx::kOmegaEff + m];
-    drive_phase[k] = x[sx::kDrivePhase + m]; heave[k] = x[sx::kHeave + m]; heave_dot[k] = x[sx::kHeaveDot + m];
-  }
+#define FWMAV_X(offset, name, width, unit, doc) \
+  for (int j = 0; j < width; ++j) name[(size_t)width * i + j] = x[sx::offset + j];
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
 }
 
 namespace {
@@ -172,8 +164,8 @@ void Engine::step_vehicle(int i, int k, const int* at, int n_at, double* snap) {
   if (!active[i]) { fill_frozen(); return; }
   const VehicleParams& p = params_[i];
   Drive d = drive_[i];
-  const bool current_loop = d.raw == 2;
-  if (current_loop) d.raw = 1;  // derivative() sees the held voltage as raw volts
+  const bool current_loop = d.mode == DriveMode::CurrentLoop;
+  if (current_loop) d.mode = DriveMode::Volts;  // derivative() sees the held voltage as raw volts
   const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
   const bool free = p.mode == static_cast<int>(Mode::Free);
   double x[sx::kN], x0[sx::kN], xs[sx::kN], k1[sx::kN], k2[sx::kN], k3[sx::kN], k4[sx::kN];
@@ -286,8 +278,8 @@ void Engine::outputs_vehicle(int i) {
   gather(i, x);
   Outputs o;
   Drive d = drive_[i];
-  if (d.raw == 2) {  // the voltage the current loop holds now
-    d.raw = 1;
+  if (d.mode == DriveMode::CurrentLoop) {  // the voltage the current loop holds now
+    d.mode = DriveMode::Volts;
     d.v_raw[0] = cl_voltage[2 * i];
     d.v_raw[1] = cl_voltage[2 * i + 1];
   }
@@ -347,9 +339,9 @@ void Engine::compute_outputs(int n_threads) {
 }
 
 void Engine::reset_accumulators() {
-  for (auto* v : {&acc_time, &acc_lc_force, &acc_lc_torque, &acc_wing_force, &acc_p_elec,
-                  &acc_current_sq, &acc_abs_theta_dot, &acc_p_aero})
-    std::fill(v->begin(), v->end(), 0.0);
+#define FWMAV_X(name, width, unit, doc) std::fill(name.begin(), name.end(), 0.0);
+  FWMAV_ACCUMULATOR_BUFFERS(FWMAV_X)
+#undef FWMAV_X
 }
 
 double Engine::energy(int i) const {

@@ -5,7 +5,7 @@
 namespace fwmav {
 
 double winding_resistance(const VehicleParams& p, double T_w) {
-  if (p.effects.on[kWindingTempCoeff]) return p.R0 * (1.0 + p.effects.p0[kWindingTempCoeff] * (T_w - p.T0));
+  if (p.effects.on[effect::winding_temp_coeff]) return p.R0 * (1.0 + p.effects.p0[effect::winding_temp_coeff] * (T_w - p.T0));
   return p.R0;
 }
 
@@ -13,10 +13,10 @@ void thermal_rates(const VehicleParams& p, double current, double speed_rpm, dou
                    double T_c, double& dT_w, double& dT_c) {
   const double joule = current * current * winding_resistance(p, T_w);
   double R12 = p.R12_0;
-  if (p.effects.on[kSpeedConvection]) R12 -= p.effects.p0[kSpeedConvection] * speed_rpm;
+  if (p.effects.on[effect::speed_dependent_convection]) R12 -= p.effects.p0[effect::speed_dependent_convection] * speed_rpm;
   R12 = std::max(R12, p.R12_min);
   const double bushing =
-      p.effects.on[kBushingFrictionHeat] ? p.effects.p0[kBushingFrictionHeat] * speed_rpm : 0.0;
+      p.effects.on[effect::bushing_friction_heat] ? p.effects.p0[effect::bushing_friction_heat] * speed_rpm : 0.0;
   const double R_case = p.heatsink ? p.R4 * p.R_fin / (p.R4 + p.R_fin) : p.R4;
   const double C23 = p.heatsink ? p.C23_heatsink : p.C23;
   const double q12 = (T_w - T_c) / R12;

@@ -49,8 +49,8 @@ TEST_CASE("thermal rates vanish at the analytic steady state of the linear circu
 TEST_CASE("winding resistance follows eq. 3.4 and R12 is clamped at 1 K/W") {
   VehicleParams p = test_vehicle();
   CHECK(winding_resistance(p, 105.0) == doctest::Approx(12.5 * (1 + 3.42e-3 * 80)));
-  p.effects.on[kSpeedConvection] = 1;
-  p.effects.p0[kSpeedConvection] = 0.034;
+  p.effects.on[effect::speed_dependent_convection] = 1;
+  p.effects.p0[effect::speed_dependent_convection] = 0.034;
   double a, b;
   thermal_rates(p, 0.0, 5000.0, 30.0, 25.0, a, b);  // R12 would be negative at 5000 rpm
   CHECK(a == doctest::Approx(-(30.0 - 25.0) / 1.0 / p.C1));
@@ -58,8 +58,8 @@ TEST_CASE("winding resistance follows eq. 3.4 and R12 is clamped at 1 K/W") {
 
 TEST_CASE("heating to the case limit: heatsink about doubles the time") {
   VehicleParams p = test_vehicle();
-  p.effects.on[kSpeedConvection] = 1;
-  p.effects.p0[kSpeedConvection] = 0.034;
+  p.effects.on[effect::speed_dependent_convection] = 1;
+  p.effects.p0[effect::speed_dependent_convection] = 0.034;
   const double t1 = thermal_time_to_case_temp(p, 0.24, 841.0, 80.0, 600.0, 1e-3);
   p.heatsink = 1;
   const double t2 = thermal_time_to_case_temp(p, 0.24, 841.0, 80.0, 600.0, 1e-3);

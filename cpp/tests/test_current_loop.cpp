@@ -1,4 +1,4 @@
-// Current loop of sec. 6.2 (Drive.raw = 2): the digital PI and its effect in the engine.
+// Current loop of sec. 6.2 (DriveMode::CurrentLoop): the digital PI and its effect in the engine.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -38,12 +38,12 @@ TEST_CASE("current_loop_update: PI law, Ohm's-law set point, saturation and anti
 namespace {
 // RMS current and mean lift of a bench vehicle after settling, with hot or cold windings.
 struct BenchResult { double i_rms, i_ref_rms, lift; };
-BenchResult bench(int raw, double T_amb) {
+BenchResult bench(DriveMode mode, double T_amb) {
   VehicleParams p = test_vehicle(1);
   p.T_amb = T_amb;  // windings start (and stay near) T_amb: R = R0 (1 + alpha (T - T0))
   Engine e({p}, 2e-4);
   Drive& d = e.drive(0);
-  d.raw = raw;
+  d.mode = mode;
   for (int m = 0; m < 2; ++m) { d.vpp[m] = 1.2; d.vb[m] = 2.5; d.freq[m] = 22.0; }
   e.step(2500, 1);
   e.reset_accumulators();
@@ -59,8 +59,8 @@ BenchResult bench(int raw, double T_amb) {
 }  // namespace
 
 TEST_CASE("current loop: tracks V_cmd/R0 and holds current and lift when the windings are hot") {
-  const BenchResult ol_cold = bench(0, 25.0), ol_hot = bench(0, 85.0);
-  const BenchResult cl_cold = bench(2, 25.0), cl_hot = bench(2, 85.0);
+  const BenchResult ol_cold = bench(DriveMode::Sine, 25.0), ol_hot = bench(DriveMode::Sine, 85.0);
+  const BenchResult cl_cold = bench(DriveMode::CurrentLoop, 25.0), cl_hot = bench(DriveMode::CurrentLoop, 85.0);
   // R rises by alpha * 60 K = 20 %: open-loop current and lift fall
   CHECK(ol_hot.i_rms < 0.9 * ol_cold.i_rms);
   CHECK(ol_hot.lift < 0.9 * ol_cold.lift);
@@ -76,7 +76,7 @@ TEST_CASE("current loop: controller state is per motor, reset with the vehicle, 
   Engine e({p, p}, 2e-4);
   for (int i = 0; i < 2; ++i) {
     Drive& d = e.drive(i);
-    d.raw = i == 0 ? 2 : 0;
+    d.mode = i == 0 ? DriveMode::CurrentLoop : DriveMode::Sine;
     for (int m = 0; m < 2; ++m) { d.vpp[m] = 1.0; d.vb[m] = 2.5; d.freq[m] = 22.0; }
   }
   e.step(300, 1);

@@ -20,7 +20,7 @@ inline fwmav::VehicleParams test_vehicle(int mode = 1) {
   p.hub_inertia = 6e-8;
   p.pitch_inertia = 1.2e-8;
   p.b_m = {6e-6, 6e-6};
-  p.effects.on[fwmav::kWindingTempCoeff] = 1;
-  p.effects.p0[fwmav::kWindingTempCoeff] = 3.42e-3;
+  p.effects.on[fwmav::effect::winding_temp_coeff] = 1;
+  p.effects.p0[fwmav::effect::winding_temp_coeff] = 3.42e-3;
   return p;
 }

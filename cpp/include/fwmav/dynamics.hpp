@@ -2,40 +2,54 @@
 // two resonant actuators and their thermal nodes. Kane's method over generalized speeds
 // u = [v_body(3), omega_body(3), thetadot_L, phidot_L, thetadot_R, phidot_R]; see docs/model.md.
 #pragma once
+#include "fwmav/fields.hpp"
 #include "fwmav/params.hpp"
 
 namespace fwmav {
 
-// Layout of the per-vehicle continuous state vector.
+// Layout of the per-vehicle continuous state vector (FWMAV_STATE_SLOTS): sx::kPos, sx::kQuat, ...
+// are the slots' first indices, sx::kN the length.
 namespace sx {
-constexpr int kPos = 0;      // world position of the body-frame origin [m] (3)
-constexpr int kQuat = 3;     // attitude quaternion w, x, y, z (body -> world) (4)
-constexpr int kVel = 7;      // velocity of the origin in body coordinates [m/s] (3)
-constexpr int kOmega = 10;   // angular velocity in body coordinates [rad/s] (3)
-constexpr int kTheta = 13;   // flap angle L, R [rad]
-constexpr int kPhi = 15;     // pitch angle L, R [rad]
-constexpr int kThetaDot = 17;
-constexpr int kPhiDot = 19;
-constexpr int kTw = 21;      // winding temperature L, R [°C]
-constexpr int kTc = 23;      // case temperature L, R [°C]
-constexpr int kOmegaEff = 25;  // filtered |thetadot| (effective speed) L, R [rpm]
-constexpr int kDrivePhase = 27;  // drive oscillator phase L, R [rad]
-constexpr int kHeave = 29;   // vertical wing heave (stroke-plane compliance) L, R [m]
-constexpr int kHeaveDot = 31;
-constexpr int kN = 33;
+enum Slot : int {
+#define FWMAV_X(offset, name, width, unit, doc) slot_##name,
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+  kNumSlots
+};
+constexpr int kWidth[kNumSlots] = {
+#define FWMAV_X(offset, name, width, unit, doc) width,
+    FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+};
+constexpr int offset_of(int slot) {
+  int o = 0;
+  for (int j = 0; j < slot; ++j) o += kWidth[j];
+  return o;
+}
+#define FWMAV_X(offset, name, width, unit, doc) constexpr int offset = offset_of(slot_##name);
+FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+constexpr int kN = offset_of(kNumSlots);
 }  // namespace sx
 
+// How the motor voltage is set (FWMAV_DRIVE_MODES).
+enum class DriveMode : int {
+#define FWMAV_X(cpp, pyname, value, doc) cpp = value,
+  FWMAV_DRIVE_MODES(FWMAV_X)
+#undef FWMAV_X
+};
+
 // Drive command of one vehicle (held constant over a call to step()).
-// raw = 2 (current loop, sec. 6.2): the engine runs a digital PI per motor once per substep (its
-// state lives in Engine::cl_*) and passes the held voltage to derivative() as a raw-mode Drive.
+// DriveMode::CurrentLoop (sec. 6.2): the engine runs a digital PI per motor once per substep (its
+// state lives in Engine::cl_*) and passes the held voltage to derivative() as a DriveMode::Volts
+// drive.
 struct Drive {
-  int raw = 0;                           // 0: sinusoidal driver input (eq. 6.1), 1: raw motor volts,
-                                         // 2: eq. 6.1 through the closed current loop (sec. 6.2)
+  DriveMode mode = DriveMode::Sine;
   double vpp[2] = {0, 0};                // driver input peak-to-peak [V]
   double vb[2] = {2.5, 2.5};             // driver input bias [V] (2.5 = zero output)
   double freq[2] = {23, 23};             // [Hz]
   double phase[2] = {0, 0};              // phase offset [rad], wing coordinates
-  double v_raw[2] = {0, 0};              // motor voltage in raw mode [V]
+  double v_raw[2] = {0, 0};              // motor voltage in DriveMode::Volts [V]
   double wind[3] = {0, 0, 0};            // world-frame wind [m/s]
 };
 

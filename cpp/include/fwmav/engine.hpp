@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "fwmav/dynamics.hpp"
+#include "fwmav/fields.hpp"
 #include "fwmav/params.hpp"
 
 namespace fwmav {
@@ -37,38 +38,22 @@ class Engine {
   void set_params(int i, const VehicleParams& p);
   Drive& drive(int i) { return drive_[i]; }
 
-  // ---- state, structure-of-arrays over vehicles (row i = vehicle i)
-  std::vector<double> time;         // (N)      [s]
-  std::vector<double> pos;          // (N,3)    world position [m]
-  std::vector<double> quat;         // (N,4)    w x y z
-  std::vector<double> vel;          // (N,3)    body-frame velocity [m/s]
-  std::vector<double> omega;        // (N,3)    body-frame angular velocity [rad/s]
-  std::vector<double> theta, phi, theta_dot, phi_dot;  // (N,2) [rad], [rad/s]
-  std::vector<double> T_w, T_c;     // (N,2)    [°C]
-  std::vector<double> omega_eff;    // (N,2)    [rpm]
-  std::vector<double> drive_phase;  // (N,2)    [rad]
-  std::vector<double> heave, heave_dot;  // (N,2) [m], [m/s]
-  std::vector<double> wake_t_rev;   // (N,2)    time of last stroke reversal [s]
-  // ---- discrete current-loop state per motor (Drive.raw = 2), updated once per substep
-  std::vector<double> cl_integral;  // (N,2)    integral of the current error [A s]
-  std::vector<double> cl_voltage;   // (N,2)    voltage held over the last substep [V]
-  std::vector<double> cl_i_ref;     // (N,2)    last current set point V_cmd/R0 [A]
-  std::vector<double> cl_i_meas;    // (N,2)    last sensed current [A]
+  // ---- per-vehicle buffers, structure-of-arrays over vehicles (row i = vehicle i, width columns),
+  // one per row of the tables in fields.hpp:
+  // the continuous state, one buffer per slot (FWMAV_STATE_SLOTS: pos (N,3), quat (N,4), ...)
+#define FWMAV_X(offset, name, width, unit, doc) std::vector<double> name;
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+  // time, stroke reversals, discrete current-loop state (FWMAV_ENGINE_BUFFERS)
+  // instantaneous outputs at the current state (FWMAV_OUTPUT_BUFFERS)
+  // time integrals since reset_accumulators(), RK4-weighted (FWMAV_ACCUMULATOR_BUFFERS)
+#define FWMAV_X(name, width, unit, doc) std::vector<double> name;
+  FWMAV_ENGINE_BUFFERS(FWMAV_X)
+  FWMAV_OUTPUT_BUFFERS(FWMAV_X)
+  FWMAV_ACCUMULATOR_BUFFERS(FWMAV_X)
+#undef FWMAV_X
   std::vector<std::int32_t> events; // (N)      EventBits
   std::vector<std::int32_t> active; // (N)      0 once a vehicle diverged
-
-  // ---- instantaneous outputs at the current state
-  std::vector<double> voltage, current, p_elec, motor_torque;  // (N,2)
-  std::vector<double> p_aero;       // (N)
-  std::vector<double> lc_force, lc_torque;  // (N,3)
-  std::vector<double> wing_force;   // (N,6)
-
-  // ---- time integrals since reset_accumulators() (RK4-weighted, consistent with the integrator)
-  std::vector<double> acc_time;     // (N)
-  std::vector<double> acc_lc_force, acc_lc_torque;  // (N,3)
-  std::vector<double> acc_wing_force;  // (N,6)
-  std::vector<double> acc_p_elec, acc_current_sq, acc_abs_theta_dot;  // (N,2)
-  std::vector<double> acc_p_aero;   // (N)
 
  private:
   void gather(int i, double* x) const;
