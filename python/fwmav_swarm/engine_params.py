@@ -7,8 +7,10 @@ from . import _engine
 from . import effects as fx
 from .vehicle import Vehicle, wing_geometry
 
-MODES = {"free": 0, "bench": 1, "prescribed": 2}
-WING_MODELS = {"plate": 0, "proof_mass": 1}
+# name -> engine code, from the compiled enums (cpp/include/fwmav/fields.hpp, FWMAV_MODES and
+# FWMAV_WING_MODELS): "free", "bench", "prescribed"; "plate", "proof_mass"
+MODES: dict[str, int] = {name: int(v) for name, v in _engine.Mode.__members__.items()}
+WING_MODELS: dict[str, int] = {name: int(v) for name, v in _engine.WingModel.__members__.items()}
 
 
 def motor_friction(k_a: float, R0: float, N: float, eta: float, I0: float, I_gb: float) -> float:

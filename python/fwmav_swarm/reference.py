@@ -46,24 +46,40 @@ import math
 
 import numpy as np
 
+from . import _engine
 from .swarm import rotation_matrices  # plain quaternion algebra, shared with the Swarm API
 
-# index layout of the state vector (engine namespace sx)
-POS, QUAT, VEL, OMEGA = 0, 3, 7, 10
-THETA, PHI, THETA_DOT, PHI_DOT = 13, 15, 17, 19
-TW, TC, OMEGA_EFF, DRIVE_PHASE, HEAVE, HEAVE_DOT = 21, 23, 25, 27, 29, 31
-N_STATE = 33
+# Bookkeeping read from the compiled engine (cpp/include/fwmav/fields.hpp), not copied: the state
+# layout (first index of each slot), the mode / wing-model / drive codes, the effect indices and the
+# event bits. The equations below are this module's own.
+_SLOT = {name: off for name, (off, _w) in _engine.STATE_LAYOUT.items()}
+POS, QUAT, VEL, OMEGA = _SLOT["pos"], _SLOT["quat"], _SLOT["vel"], _SLOT["omega"]
+THETA, PHI, THETA_DOT, PHI_DOT = _SLOT["theta"], _SLOT["phi"], _SLOT["theta_dot"], _SLOT["phi_dot"]
+TW, TC, OMEGA_EFF, DRIVE_PHASE = _SLOT["T_w"], _SLOT["T_c"], _SLOT["omega_eff"], _SLOT["drive_phase"]
+HEAVE, HEAVE_DOT = _SLOT["heave"], _SLOT["heave_dot"]
+N_STATE = _engine.N_STATE
 
-FREE, BENCH, PRESCRIBED = 0, 1, 2
-PLATE, PROOF_MASS = 0, 1
+FREE, BENCH, PRESCRIBED = (int(_engine.Mode.free), int(_engine.Mode.bench), int(_engine.Mode.prescribed))
+PLATE, PROOF_MASS = int(_engine.WingModel.plate), int(_engine.WingModel.proof_mass)
+SINE, VOLTS, CURRENT_LOOP = (int(_engine.DriveMode.sine), int(_engine.DriveMode.volts),
+                             int(_engine.DriveMode.current_loop))
 
-# effect indices (cpp/include/fwmav/params.hpp, enum Effect; fwmav_swarm.effects)
-E_WINDING_TEMP, E_BUSHING_HEAT, E_SPEED_CONV, E_SPRING_ASYM, E_SPRING_LIMIT = 0, 1, 2, 3, 4
-E_GEAR_WEAR, E_HEAVE, E_TWIST, E_WAKE, E_REBOUND = 5, 6, 7, 8, 9
-N_EFFECTS = 10
+# effect indices (_engine.Effect; fwmav_swarm.effects)
+_EF = _engine.Effect
+E_WINDING_TEMP, E_BUSHING_HEAT, E_SPEED_CONV = (int(_EF.winding_temp_coeff), int(_EF.bushing_friction_heat),
+                                                int(_EF.speed_dependent_convection))
+E_SPRING_ASYM, E_SPRING_LIMIT, E_GEAR_WEAR = (int(_EF.spring_asymmetry), int(_EF.spring_deflection_limit),
+                                              int(_EF.gearbox_wear))
+E_HEAVE, E_TWIST, E_WAKE, E_REBOUND = (int(_EF.stroke_plane_compliance), int(_EF.twist_lift_factor),
+                                       int(_EF.wake_capture), int(_EF.stopper_rebound))
+N_EFFECTS = _engine.N_EFFECTS
 
-EVENT_BITS = {"diverged": 1, "case_limit": 2, "winding_limit": 4, "ground_contact": 8,
-              "landed": 16, "crashed": 32, "stopper_hit": 64}
+EVENT_BITS = dict(_engine.EVENT_BITS)
+
+# the scalar engine parameters (VehicleParams' int and double fields), except the array counts
+_INT_FIELDS = [k for k, f in _engine.PARAM_FIELDS.items() if f["type"] == "int" and not k.startswith("n_")]
+_SCALAR_FIELDS = [k for k, f in _engine.PARAM_FIELDS.items()
+                  if f["type"] in ("int", "double") and not k.startswith("n_")]
 
 _EYE3 = np.eye(3)
 
@@ -138,16 +154,9 @@ def params_to_arrays(params) -> dict:
     D = max(max(p.n_damper_plates for p in params), 1)
     C = max(max(p.n_contacts for p in params), 1)
     A: dict[str, np.ndarray] = {}
-    scalars = ["mode", "aero_on", "motor_connected", "gravity_on", "stoppers_on", "rho", "g", "T_amb",
-               "body_mass", "x0_hat", "cop_hat", "wing_mass", "hub_inertia", "proof_mass_inertia",
-               "pitch_inertia", "gear_ratio", "gear_eff", "R0", "T0", "J_m", "K_s", "V_supply", "cl_kp", "cl_ki", "K_w",
-               "b_w", "phi_stop", "k_stop", "e_stop", "C1", "C23", "C23_heatsink", "R12_0", "R12_min",
-               "R4", "R_fin", "heatsink", "omega_filter_tau", "case_limit_c", "winding_limit_c",
-               "damper_cd", "ground_k", "ground_c", "ground_mu", "crash_speed", "pk_freq",
-               "pk_theta_amp", "pk_theta_mean", "pk_phi_amp", "pk_phi_sharpness"]
-    for k in scalars:
+    for k in _SCALAR_FIELDS:
         A[k] = np.array([float(getattr(p, k)) for p in params])
-    for k in ("mode", "aero_on", "motor_connected", "gravity_on", "stoppers_on", "heatsink"):
+    for k in _INT_FIELDS:
         A[k] = A[k].astype(np.int64)
     A["wing_model"] = np.array([list(p.wing_model) for p in params], dtype=np.int64)
     A["k_a"] = np.array([list(p.k_a) for p in params], dtype=float)
@@ -221,14 +230,14 @@ class ReferenceSwarm:
         self.wake_t_rev = np.full((n, 2), -1e9)
         self.events = np.zeros(n, dtype=np.int32)
         self.active = np.ones(n, dtype=np.int32)
-        self.raw = np.zeros(n, dtype=np.int64)
+        self.raw = np.full(n, SINE, dtype=np.int64)  # drive mode per vehicle (_engine.DriveMode)
         self.vpp = np.zeros((n, 2))
         self.vb = np.full((n, 2), 2.5)
         self.freq = np.full((n, 2), 23.0)
         self.phase = np.zeros((n, 2))
         self.v_raw = np.zeros((n, 2))
         self.wind = np.zeros((n, 3))
-        # discrete current loop (drive raw = 2, sec. 6.2), as Engine::cl_*
+        # discrete current loop (drive mode CURRENT_LOOP, sec. 6.2), as Engine::cl_*
         self.cl_integral = np.zeros((n, 2))
         self.cl_voltage = np.zeros((n, 2))
         self.cl_i_ref = np.zeros((n, 2))
@@ -306,11 +315,11 @@ class ReferenceSwarm:
             self.freq = np.array(np.broadcast_to(freq, n2), dtype=float)
         if phase is not None:
             self.phase = np.array(np.broadcast_to(phase, n2), dtype=float)
-        self.raw[:] = np.where(getattr(self, "_current_loop", np.zeros(self.n, bool)), 2, 0)
+        self.raw[:] = np.where(getattr(self, "_current_loop", np.zeros(self.n, bool)), CURRENT_LOOP, SINE)
 
     def set_voltage(self, volts) -> None:
         self.v_raw = np.array(np.broadcast_to(volts, (self.n, 2)), dtype=float)
-        self.raw[:] = 1
+        self.raw[:] = VOLTS
 
     def set_wind(self, wind) -> None:
         self.wind = np.array(np.broadcast_to(wind, (self.n, 3)), dtype=float)
@@ -331,8 +340,8 @@ class ReferenceSwarm:
         Returns (dx (N,33), outputs dict of (N,...) arrays)."""
         x = np.asarray(x, dtype=float)
         # the current loop's held voltage reaches the motor as raw volts (as Engine::step_vehicle)
-        cl = self.raw == 2
-        raw = np.where(cl, 1, self.raw)
+        cl = self.raw == CURRENT_LOOP
+        raw = np.where(cl, VOLTS, self.raw)
         v_raw = np.where(cl[:, None], self.cl_voltage, self.v_raw)
         if idx is None:
             P = self.P
@@ -421,7 +430,7 @@ class ReferenceSwarm:
         """Digital PI per motor at the start of a substep (Engine::step_vehicle, current_loop_update):
         i_ref = V_cmd/R0, e = i_ref - i_meas, V = clip(V_cmd + kp e + ki int e, +-V_supply), the
         integral frozen while the output saturates in the direction of the error."""
-        cl = self.raw[act] == 2
+        cl = self.raw[act] == CURRENT_LOOP
         if not cl.any():
             return
         rows = act[cl]
@@ -773,7 +782,7 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
     Tw, Tc, weff = x[:, TW:TW + 2], x[:, TC:TC + 2], x[:, OMEGA_EFF:OMEGA_EFF + 2]
     Vs = P["V_supply"][:, None]
     u_in = 0.5 * vpp * np.sin(x[:, DRIVE_PHASE:DRIVE_PHASE + 2] + phase) + vb
-    V = np.where(raw[:, None] != 0, np.clip(v_raw, -Vs, Vs), np.clip((u_in - 2.5) / 2.5, -1.0, 1.0) * Vs)
+    V = np.where(raw[:, None] != SINE, np.clip(v_raw, -Vs, Vs), np.clip((u_in - 2.5) / 2.5, -1.0, 1.0) * Vs)
     Rwind = P["R0"][:, None] * np.where(eon[:, E_WINDING_TEMP][:, None],
                                         1.0 + ep0[:, E_WINDING_TEMP][:, None] * (Tw - P["T0"][:, None]), 1.0)
     Ng, ka = P["gear_ratio"][:, None], P["k_a"]

@@ -18,6 +18,7 @@ from .vehicle import Vehicle
 
 DEFAULT_DT = 2.0e-4  # [s]: 217 substeps per 23 Hz wing beat; chosen by tests/test_energy.py and tests/test_timestep.py
 EVENT_BITS: dict[str, int] = dict(_engine.EVENT_BITS)
+DriveMode = _engine.DriveMode  # sine (eq. 6.1), volts (raw motor volts), current_loop (sec. 6.2)
 
 
 class Snapshots:
@@ -89,7 +90,7 @@ class Swarm:
         self.threads = int(threads)
         self._e = _engine.Engine(params, float(dt))
         self.n = self._e.n
-        self._raw = np.zeros(self.n, dtype=np.int32)
+        self._raw = np.full(self.n, int(DriveMode.sine), dtype=np.int32)  # DriveMode per vehicle
         self._vpp = np.zeros((self.n, 2))
         self._vb = np.full((self.n, 2), 2.5)
         self._freq = np.full((self.n, 2), 23.0)
@@ -122,13 +123,13 @@ class Swarm:
             self._freq = _array("freq [Hz]", freq, n2, 0.0, 200.0)
         if phase is not None:
             self._phase = _array("phase [rad]", phase, n2, -100.0, 100.0)
-        self._raw[:] = np.where(self._current_loop, 2, 0)
+        self._raw[:] = np.where(self._current_loop, int(DriveMode.current_loop), int(DriveMode.sine))
         self._push_drive()
 
     def set_voltage(self, volts) -> None:
         """Raw motor terminal voltages [V], (N, 2); clipped by the driver at +-supply."""
         self._vraw = _array("volts [V]", volts, (self.n, 2), -100.0, 100.0)
-        self._raw[:] = 1
+        self._raw[:] = int(DriveMode.volts)
         self._push_drive()
 
     def set_wind(self, wind) -> None:
