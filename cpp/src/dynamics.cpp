@@ -1,7 +1,18 @@
 // Equations of motion of one vehicle (see docs/model.md for the derivation).
 #include "fwmav/dynamics.hpp"
 
+// Eigen's AVX-512 reductions trip GCC 12's -Wmaybe-uninitialized inside the compiler's own
+// intrinsics headers (the deliberate self-initialisation `__m256d __Y = __Y;` of _mm256_undefined_pd),
+// reported at the intrinsic's location even though that is a system header. Silenced for the
+// headers included here only; our own code below keeps every warning.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <Eigen/Dense>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 #include <algorithm>
 #include <cmath>
 
@@ -15,7 +26,6 @@ using V3 = Eigen::Vector3d;
 using M3 = Eigen::Matrix3d;
 using M10 = Eigen::Matrix<double, 10, 10>;
 using V10 = Eigen::Matrix<double, 10, 1>;
-using J310 = Eigen::Matrix<double, 3, 10>;
 
 // Geometry of wing i (0 = left, sigma = +1; 1 = right, sigma = -1) in the body frame.
 struct WingFrame {
@@ -60,22 +70,6 @@ M3 quat_to_R(const double* q) {
       2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
       2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
   return R;
-}
-
-// Partial velocities of a point of wing i at body position pt (relative position d from the hinge).
-J310 point_jacobian(const WingFrame& w, int i, const V3& pt, bool wing_point) {
-  J310 J = J310::Zero();
-  J.block<3, 3>(0, 0).setIdentity();
-  // omega x pt = -[pt]x omega
-  J(0, 4) = pt.z();  J(0, 5) = -pt.y();
-  J(1, 3) = -pt.z(); J(1, 5) = pt.x();
-  J(2, 3) = pt.y();  J(2, 4) = -pt.x();
-  if (wing_point) {
-    const V3 d = pt - w.h;
-    J.col(6 + 2 * i) = w.a.cross(d);
-    J.col(7 + 2 * i) = w.b.cross(d);
-  }
-  return J;
 }
 
 struct Kin {
@@ -316,126 +310,146 @@ void prescribed_kinematics(const VehicleParams& p, double t, double th[3], doubl
   ph[2] = A * kap * (sech2 * cdd - 2.0 * T * sech2 * kap * cd * cd);
 }
 
-void derivative(const VehicleParams& p, const Drive& d, double t, const double* x,
-                const double wake_t_rev[2], double* dx, Outputs& out) {
-  const bool free = p.mode == static_cast<int>(Mode::Free);
-  const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
-  Kin k;
-  double thdd_p[2] = {0, 0}, phdd_p[2] = {0, 0};
-  fill_kinematics(p, d, t, x, k, thdd_p, phdd_p);
+namespace {
 
-  M10 M;
-  V10 h, G;
-  assemble_rigid(p, k, M, h, G);
-  V10 Q = V10::Zero();
-  const Effects& ef = p.effects;
-  out.p_aero = 0.0;
-  out.contact = 0;
-  out.contact_speed = 0.0;
-  out.stopper = 0;
-  for (int j = 0; j < 6; ++j) out.wing_force[j] = 0.0;
+// ---- The force groups of derivative(), one function each, in the order derivative() applies
+// them (docs/model.md names the equation of each). Each adds its generalized forces to Q (and, for
+// the added mass, to M and h) over plain values: the parameters, the kinematics k, the state x.
 
-  // ---- aerodynamics of the wings: blade elements over spanwise strips (eq. 2.8-2.11).
-  // Strip forces enter the generalized forces through the total force and the moment about the
-  // hinge; the added mass (eq. 2.11) is affine in the strip position, so it enters the mass matrix
-  // through a 3x3 moment matrix of the strips (docs/model.md, "Added mass").
-  V3 wingF[2] = {V3::Zero(), V3::Zero()};
-  Eigen::Matrix<double, 8, 3> addB[2];  // over the wing's local speeds [v, omega, thetadot_i, phidot_i]
-  Eigen::Vector3d addE[2], addW1[2];
-  bool add_on[2] = {false, false};
-  if (p.aero_on) {
-    const double Crot = rotational_coefficient(p.x0_hat);
-    const double Lf = ef.on[effect::twist_lift_factor] ? ef.p0[effect::twist_lift_factor] : 1.0;
-    const double Df = ef.on[effect::twist_lift_factor] ? ef.p1[effect::twist_lift_factor] : 1.0;
-    for (int i = 0; i < 2; ++i) {
-      if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
-      const WingFrame& w = k.w[i];
-      const V3 Om = k.thd[i] * w.a + k.phd[i] * w.b;
-      const V3 Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
-      const V3 omw = k.om + Om;
-      double wake = 1.0;
-      if (ef.on[effect::wake_capture]) {
-        const double f = presc ? p.pk_freq : std::max(d.freq[i], 1e-3);
-        const double tau = std::max(ef.p1[effect::wake_capture] / f, 1e-6);
-        wake += ef.p0[effect::wake_capture] * std::exp(-std::max(t - wake_t_rev[i], 0.0) / tau);
-      }
-      // air-relative velocity of the axis point at span r: v0 + r v1
-      const V3 v0 = k.v + k.om.cross(w.h) - k.windB;
-      const V3 v1 = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
-      const V3 wc = omw.cross(w.c);  // velocity per unit chordwise offset
-      const double prate = k.phd[i] + w.b.dot(k.om);  // pitch rate of the plate relative to the air
-      V3 Ftot = V3::Zero(), Mh = V3::Zero();
-      double Wm[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-      for (int j = 0; j < p.n_strips; ++j) {
-        const double r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
-        const V3 vrel = v0 + r * v1;
-        const V3 vt = vrel - vrel.dot(w.s) * w.s;  // without the spanwise part
-        const double Ut = vt.norm();
-        const double zc = (p.cop_hat - p.x0_hat) * cj;
-        const double zm = (0.5 - p.x0_hat) * cj;
-        if (Ut > 1e-12) {
-          const double vn = w.n.dot(vt), vc = w.c.dot(vt);
-          const double alpha = std::atan2(std::abs(vn), std::abs(vc));
-          double CL, CD;
-          lift_drag_coefficients(alpha, CL, CD);
-          CL *= Lf;
-          CD *= Df;
-          const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
-          const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * wake;
-          const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10
-          const V3 F = Fn * w.n;
-          const V3 dcp = r * w.s + zc * w.c;
-          Ftot += F;
-          Mh += dcp.cross(F);
-          out.p_aero -= F.dot(vrel + zc * wc);
-        }
-        const double ma = p.rho * kPi * cj * cj * dr / 4.0;
-        const double e[3] = {1.0, r, zm};
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) Wm[a][b] += ma * e[a] * e[b];
-      }
-      Q.segment<3>(0) += Ftot;
-      Q.segment<3>(3) += w.h.cross(Ftot) + Mh;
-      Q(6 + 2 * i) += w.a.dot(Mh);
-      Q(7 + 2 * i) += w.b.dot(Mh);
-      wingF[i] = Ftot;
-      // added mass: row R_j = A0 + r_j A1 + z_j A2 of the normal velocity at the mid-chord point
-      Eigen::Matrix<double, 8, 3> B = Eigen::Matrix<double, 8, 3>::Zero();
-      B.block<3, 1>(0, 0) = w.n;
-      B.block<3, 1>(3, 0) = w.h.cross(w.n);
-      B.block<3, 1>(3, 1) = -w.sigma * w.c;
-      B(6, 1) = w.n.dot(w.t);
-      B.block<3, 1>(3, 2) = w.b;
-      B(6, 2) = w.n.dot(w.a.cross(w.c));
-      B(7, 2) = 1.0;
-      // velocity part of the normal acceleration, affine in the point offset d: e0 + r e1 + z e2
-      auto an0 = [&](const V3& dd) {
-        const V3 pp = w.h + dd;
-        const V3 am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pp)) + 2.0 * k.om.cross(Om.cross(dd)) +
-                       Omd0.cross(dd) + Om.cross(Om.cross(dd));
-        const V3 vm = k.v + k.om.cross(pp) + Om.cross(dd) - k.windB;
-        return w.n.dot(am0) + omw.cross(w.n).dot(vm);
-      };
-      const double e0 = an0(V3::Zero());
-      const Eigen::Vector3d E(e0, an0(w.s) - e0, an0(w.c) - e0);
-      Eigen::Matrix3d W;
-      W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
-      const Eigen::Matrix<double, 8, 3> BW = B * W;
-      const M8 m8 = BW * B.transpose();
-      const V8 h8 = BW * E;
-      const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
-      for (int r = 0; r < 8; ++r) {
-        h(idx[r]) += h8(r);
-        for (int c = 0; c < 8; ++c) M(idx[r], idx[c]) += m8(r, c);
-      }
-      addB[i] = B;
-      addE[i] = E;
-      addW1[i] = W.col(0);  // sum of m_j e_j
-      add_on[i] = true;
+// Blade elements of wing i (eq. 2.8-2.10): lift/drag and rotational force per spanwise strip.
+// Adds the wing's total force and moment about its hinge to Q, the aerodynamic power to p_aero,
+// and returns the total force in Ftot and the strips' added-mass moment matrix in Wm.
+// Angular velocity of wing i relative to the body (Om), its part of the angular acceleration at
+// u' = 0 (Omd0) and the wing's total angular velocity (omw).
+struct WingRates {
+  V3 Om, Omd0, omw;
+};
+
+WingRates wing_rates(const Kin& k, int i) {
+  const WingFrame& w = k.w[i];
+  WingRates r;
+  r.Om = k.thd[i] * w.a + k.phd[i] * w.b;
+  r.Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
+  r.omw = k.om + r.Om;
+  return r;
+}
+
+struct BladeElementInputs {
+  double Crot;    // rotational coefficient C_rot(x0_hat)
+  double Lf, Df;  // twist_lift_factor scales of C_L and C_D (1 when off)
+  double wake;    // wake_capture gain on the translational force (1 when off)
+};
+
+void blade_element_forces(const VehicleParams& p, const Kin& k, int i, const WingRates& wr,
+                          const BladeElementInputs& in, V10& Q, V3& Ftot, double Wm[3][3], double& p_aero) {
+  const WingFrame& w = k.w[i];
+  const V3& omw = wr.omw;
+  // air-relative velocity of the axis point at span r: v0 + r v1
+  const V3 v0 = k.v + k.om.cross(w.h) - k.windB;
+  const V3 v1 = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
+  const V3 wc = omw.cross(w.c);  // velocity per unit chordwise offset
+  const double prate = k.phd[i] + w.b.dot(k.om);  // pitch rate of the plate relative to the air
+  Ftot = V3::Zero();
+  V3 Mh = V3::Zero();
+  for (int j = 0; j < p.n_strips; ++j) {
+    const double r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
+    const V3 vrel = v0 + r * v1;
+    const V3 vt = vrel - vrel.dot(w.s) * w.s;  // without the spanwise part
+    const double Ut = vt.norm();
+    const double zc = (p.cop_hat - p.x0_hat) * cj;
+    const double zm = (0.5 - p.x0_hat) * cj;
+    if (Ut > 1e-12) {
+      const double vn = w.n.dot(vt), vc = w.c.dot(vt);
+      const double alpha = std::atan2(std::abs(vn), std::abs(vc));
+      double CL, CD;
+      lift_drag_coefficients(alpha, CL, CD);
+      CL *= in.Lf;
+      CD *= in.Df;
+      const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
+      const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * in.wake;
+      const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - in.Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10
+      const V3 F = Fn * w.n;
+      const V3 dcp = r * w.s + zc * w.c;
+      Ftot += F;
+      Mh += dcp.cross(F);
+      p_aero -= F.dot(vrel + zc * wc);
     }
+    const double ma = p.rho * kPi * cj * cj * dr / 4.0;
+    const double e[3] = {1.0, r, zm};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) Wm[a][b] += ma * e[a] * e[b];
   }
+  Q.segment<3>(0) += Ftot;
+  Q.segment<3>(3) += w.h.cross(Ftot) + Mh;
+  Q(6 + 2 * i) += w.a.dot(Mh);
+  Q(7 + 2 * i) += w.b.dot(Mh);
+}
 
-  // ---- stroke-plane compliance: vertical heave of each wing driven by its lift (sec. 2.4)
+// Wake capture (sec. 2.3): the translational force of wing i is raised after its last stroke
+// reversal at t_rev, decaying over a fraction of the period.
+double wake_capture_gain(const VehicleParams& p, const Drive& d, double t, double t_rev, int i, bool presc) {
+  const Effects& ef = p.effects;
+  double wake = 1.0;
+  if (ef.on[effect::wake_capture]) {
+    const double f = presc ? p.pk_freq : std::max(d.freq[i], 1e-3);
+    const double tau = std::max(ef.p1[effect::wake_capture] / f, 1e-6);
+    wake += ef.p0[effect::wake_capture] * std::exp(-std::max(t - t_rev, 0.0) / tau);
+  }
+  return wake;
+}
+
+// Added mass of wing i (eq. 2.11): -m_a a_n n at each strip's mid-chord point. a_n is affine in the
+// strip position, so the strips enter M and h through their 3x3 moment matrix Wm (docs/model.md,
+// "Added mass"). Keeps B, E and the strips' total added mass for the wing-force output.
+struct AddedMass {
+  Eigen::Matrix<double, 8, 3> B;  // over the wing's local speeds [v, omega, thetadot_i, phidot_i]
+  Eigen::Vector3d E, W1;
+  bool on = false;
+};
+
+void added_mass(const Kin& k, int i, const WingRates& wr, const double Wm[3][3], M10& M, V10& h, AddedMass& am) {
+  const WingFrame& w = k.w[i];
+  const V3 &Om = wr.Om, &Omd0 = wr.Omd0, &omw = wr.omw;
+  // row R_j = A0 + r_j A1 + z_j A2 of the normal velocity at the mid-chord point
+  Eigen::Matrix<double, 8, 3> B = Eigen::Matrix<double, 8, 3>::Zero();
+  B.block<3, 1>(0, 0) = w.n;
+  B.block<3, 1>(3, 0) = w.h.cross(w.n);
+  B.block<3, 1>(3, 1) = -w.sigma * w.c;
+  B(6, 1) = w.n.dot(w.t);
+  B.block<3, 1>(3, 2) = w.b;
+  B(6, 2) = w.n.dot(w.a.cross(w.c));
+  B(7, 2) = 1.0;
+  // velocity part of the normal acceleration, affine in the point offset d: e0 + r e1 + z e2
+  auto an0 = [&](const V3& dd) {
+    const V3 pp = w.h + dd;
+    const V3 am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pp)) + 2.0 * k.om.cross(Om.cross(dd)) +
+                   Omd0.cross(dd) + Om.cross(Om.cross(dd));
+    const V3 vm = k.v + k.om.cross(pp) + Om.cross(dd) - k.windB;
+    return w.n.dot(am0) + omw.cross(w.n).dot(vm);
+  };
+  const double e0 = an0(V3::Zero());
+  const Eigen::Vector3d E(e0, an0(w.s) - e0, an0(w.c) - e0);
+  Eigen::Matrix3d W;
+  W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
+  const Eigen::Matrix<double, 8, 3> BW = B * W;
+  const M8 m8 = BW * B.transpose();
+  const V8 h8 = BW * E;
+  const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
+  for (int r = 0; r < 8; ++r) {
+    h(idx[r]) += h8(r);
+    for (int c = 0; c < 8; ++c) M(idx[r], idx[c]) += m8(r, c);
+  }
+  am.B = B;
+  am.E = E;
+  am.W1 = W.col(0);  // sum of m_j e_j
+  am.on = true;
+}
+
+// Stroke-plane compliance (sec. 2.4, effect stroke_plane_compliance): vertical heave of each wing
+// driven by its lift; the heaving wing's inertial force acts on the body. Writes the heave rates.
+void stroke_plane_heave(const VehicleParams& p, const double* x, const Kin& k, const V3 wingF[2], V10& Q,
+                        double* dx) {
+  const Effects& ef = p.effects;
   const bool heave_on = ef.on[effect::stroke_plane_compliance] && p.wing_mass > 0;
   double heave_acc[2] = {0, 0};
   if (heave_on) {
@@ -449,8 +463,14 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       Q.segment<3>(3) += k.w[i].h.cross(Fh);
     }
   }
+  for (int i = 0; i < 2; ++i) {
+    dx[sx::kHeave + i] = heave_on ? x[sx::kHeaveDot + i] : 0.0;
+    dx[sx::kHeaveDot + i] = heave_on ? heave_acc[i] : 0.0;
+  }
+}
 
-  // ---- dampers: quadratic flat-plate drag at their centres (sec. 5.4)
+// Dampers (sec. 5.4): quadratic flat-plate drag at the plates' centres.
+void damper_forces(const VehicleParams& p, const Kin& k, V10& Q) {
   for (int j = 0; j < p.n_damper_plates; ++j) {
     const V3 pc(p.damper_center[3 * j], p.damper_center[3 * j + 1], p.damper_center[3 * j + 2]);
     const V3 nd(p.damper_normal[3 * j], p.damper_normal[3 * j + 1], p.damper_normal[3 * j + 2]);
@@ -460,63 +480,78 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
     Q.segment<3>(0) += F;
     Q.segment<3>(3) += pc.cross(F);
   }
+}
 
-  // ---- ground contact (free flight): penalty normal force with regularised Coulomb friction
-  if (free) {
-    const V3 X(x[sx::kPos], x[sx::kPos + 1], x[sx::kPos + 2]);
-    for (int j = 0; j < p.n_contacts; ++j) {
-      const V3 pc(p.contact_points[3 * j], p.contact_points[3 * j + 1], p.contact_points[3 * j + 2]);
-      const V3 pw = X + k.Rq * pc;
-      if (pw.z() >= 0) continue;
-      const V3 vw = k.Rq * (k.v + k.om.cross(pc));
-      out.contact = 1;
-      out.contact_speed = std::max(out.contact_speed, -vw.z());
-      const double Fn = std::max(0.0, -p.ground_k * pw.z() - p.ground_c * vw.z());
-      const double vtx = vw.x(), vty = vw.y();
-      const double vts = std::sqrt(vtx * vtx + vty * vty + 1e-4);  // 1 cm/s regularisation
-      const V3 Fw(-p.ground_mu * Fn * vtx / vts, -p.ground_mu * Fn * vty / vts, Fn);
-      const V3 FB = k.Rq.transpose() * Fw;
-      Q.segment<3>(0) += FB;
-      Q.segment<3>(3) += pc.cross(FB);
-    }
+// Ground contact (free flight): penalty normal force with regularised Coulomb friction per contact
+// point. Reports contact and the largest normal approach speed.
+void ground_forces(const VehicleParams& p, const double* x, const Kin& k, V10& Q, int& contact,
+                   double& contact_speed) {
+  const V3 X(x[sx::kPos], x[sx::kPos + 1], x[sx::kPos + 2]);
+  for (int j = 0; j < p.n_contacts; ++j) {
+    const V3 pc(p.contact_points[3 * j], p.contact_points[3 * j + 1], p.contact_points[3 * j + 2]);
+    const V3 pw = X + k.Rq * pc;
+    if (pw.z() >= 0) continue;
+    const V3 vw = k.Rq * (k.v + k.om.cross(pc));
+    contact = 1;
+    contact_speed = std::max(contact_speed, -vw.z());
+    const double Fn = std::max(0.0, -p.ground_k * pw.z() - p.ground_c * vw.z());
+    const double vtx = vw.x(), vty = vw.y();
+    const double vts = std::sqrt(vtx * vtx + vty * vty + 1e-4);  // 1 cm/s regularisation
+    const V3 Fw(-p.ground_mu * Fn * vtx / vts, -p.ground_mu * Fn * vty / vts, Fn);
+    const V3 FB = k.Rq.transpose() * Fw;
+    Q.segment<3>(0) += FB;
+    Q.segment<3>(3) += pc.cross(FB);
   }
+}
 
-  // ---- actuators (eq. 2.4), springs, flexures and stoppers
-  const double eta = gearbox_efficiency(p);
-  for (int i = 0; i < 2; ++i) {
-    double V;
-    if (d.mode != DriveMode::Sine) {
-      // raw volts, or the voltage the current loop holds over this substep (set by the engine)
-      V = std::clamp(d.v_raw[i], -p.V_supply, p.V_supply);
-    } else {
-      V = commanded_voltage(p, d, x, i);
-    }
-    const double Rw = winding_resistance(p, x[sx::kTw + i]);
-    double I = 0.0;
-    if (p.motor_connected) I = (V - p.k_a[i] * p.gear_ratio * k.thd[i]) / Rw;
-    else V = p.k_a[i] * p.gear_ratio * k.thd[i];  // open-circuit terminal voltage = back-EMF
-    const double tau_m = eta * p.gear_ratio * p.k_a[i] * I - p.b_m[i] * k.thd[i];
-    out.voltage[i] = V;
-    out.current[i] = I;
-    out.p_elec[i] = p.motor_connected ? V * I : 0.0;
-    out.motor_torque[i] = tau_m;
-    Q(6 + 2 * i) += tau_m + spring_torque(p, k.th[i]);
-    if (p.wing_model[i] != static_cast<int>(WingModel::ProofMass)) {
-      Q(7 + 2 * i) += -p.K_w * k.ph[i] - p.b_w * k.phd[i] + stopper_torque(p, k.ph[i], k.phd[i], out.stopper);
-    }
-    // thermal nodes and effective speed
-    double dTw, dTc;
-    thermal_rates(p, I, x[sx::kOmegaEff + i], x[sx::kTw + i], x[sx::kTc + i], dTw, dTc);
-    dx[sx::kTw + i] = dTw;
-    dx[sx::kTc + i] = dTc;
-    dx[sx::kOmegaEff + i] = (std::abs(k.thd[i]) * 30.0 / kPi - x[sx::kOmegaEff + i]) / p.omega_filter_tau;
-    dx[sx::kDrivePhase + i] = 2.0 * kPi * d.freq[i];
-    dx[sx::kHeave + i] = heave_on ? x[sx::kHeaveDot + i] : 0.0;
-    dx[sx::kHeaveDot + i] = heave_on ? heave_acc[i] : 0.0;
+// Actuator and driver of motor i (eq. 2.4, 6.1, sec. 4.6.5): terminal voltage, current and output
+// torque at flap rate thd; eta the (possibly worn) gearbox efficiency. Writes the motor outputs
+// and the drive oscillator's phase rate.
+struct Motor {
+  double I;      // current [A]
+  double tau_m;  // output torque without the rotor inertia [N m]
+};
+
+Motor actuator_and_driver(const VehicleParams& p, const Drive& d, const double* x, int i, double thd, double eta,
+                           Outputs& out, double* dx) {
+  double V;
+  if (d.mode != DriveMode::Sine) {
+    // raw volts, or the voltage the current loop holds over this substep (set by the engine)
+    V = std::clamp(d.v_raw[i], -p.V_supply, p.V_supply);
+  } else {
+    V = commanded_voltage(p, d, x, i);
   }
+  const double Rw = winding_resistance(p, x[sx::kTw + i]);
+  double I = 0.0;
+  if (p.motor_connected) I = (V - p.k_a[i] * p.gear_ratio * thd) / Rw;
+  else V = p.k_a[i] * p.gear_ratio * thd;  // open-circuit terminal voltage = back-EMF
+  const double tau_m = eta * p.gear_ratio * p.k_a[i] * I - p.b_m[i] * thd;
+  out.voltage[i] = V;
+  out.current[i] = I;
+  out.p_elec[i] = p.motor_connected ? V * I : 0.0;
+  out.motor_torque[i] = tau_m;
+  dx[sx::kDrivePhase + i] = 2.0 * kPi * d.freq[i];
+  return {I, tau_m};
+}
 
-  // ---- solve for the accelerations
-  V10 rhs = Q + G - h;
+// Flexure and stoppers on the pitch DOF (sec. 2.4, 5.3): -K_w phi - b_w phidot plus the stopper.
+double flexure_and_stopper_torque(const VehicleParams& p, double ph, double phd, int& stopper) {
+  return -p.K_w * ph - p.b_w * phd + stopper_torque(p, ph, phd, stopper);
+}
+
+// Thermal nodes of motor i (eq. 3.3-3.5) at current I, and its effective-speed filter.
+void motor_thermal_rates(const VehicleParams& p, const double* x, int i, double I, double thd, double* dx) {
+  double dTw, dTc;
+  thermal_rates(p, I, x[sx::kOmegaEff + i], x[sx::kTw + i], x[sx::kTc + i], dTw, dTc);
+  dx[sx::kTw + i] = dTw;
+  dx[sx::kTc + i] = dTc;
+  dx[sx::kOmegaEff + i] = (std::abs(thd) * 30.0 / kPi - x[sx::kOmegaEff + i]) / p.omega_filter_tau;
+}
+
+// Accelerations u' from M u' = rhs: the 10x10 system in free flight, the 4x4 wing block with the body
+// clamped (bench), the imposed ones in prescribed mode; proof-mass wings lock their pitch.
+V10 solve_accelerations(const VehicleParams& p, bool free, bool presc, M10& M, V10 rhs, const double thdd_p[2],
+                        const double phdd_p[2]) {
   V10 ud = V10::Zero();
   bool locked[10] = {false};
   for (int i = 0; i < 2; ++i)
@@ -534,25 +569,22 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       if (locked[j]) { Mw.row(j - 6).setZero(); Mw.col(j - 6).setZero(); Mw(j - 6, j - 6) = 1.0; rw(j - 6) = 0.0; }
     ud.segment<4>(6) = Mw.llt().solve(rw);
   }
+  return ud;
+}
 
-  // ---- load cell (clamped modes): wrench the vehicle applies to the clamp, gravity tared
+// Load cell (clamped modes): the wrench the vehicle applies to the clamp, gravity tared.
+void load_cell_wrench(bool free, const M10& M, const V10& h, const V10& Q, const V10& ud, Outputs& out) {
   if (!free) {
     const Eigen::Matrix<double, 6, 1> W = Q.segment<6>(0) - h.segment<6>(0) - M.block<6, 4>(0, 6) * ud.segment<4>(6);
     for (int j = 0; j < 3; ++j) { out.lc_force[j] = W(j); out.lc_torque[j] = W(3 + j); }
   } else {
     for (int j = 0; j < 3; ++j) { out.lc_force[j] = 0.0; out.lc_torque[j] = 0.0; }
   }
-  // aerodynamic force per wing including the added-mass force -sum m_j a_n,j n (eq. 2.11)
-  for (int i = 0; i < 2; ++i)
-    if (add_on[i]) {
-      V8 ul;
-      ul << ud.segment<6>(0), ud(6 + 2 * i), ud(7 + 2 * i);
-      wingF[i] -= addW1[i].dot(addB[i].transpose() * ul + addE[i]) * k.w[i].n;
-    }
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 3; ++j) out.wing_force[3 * i + j] = wingF[i](j);
+}
 
-  // ---- kinematic rates
+// Kinematic rates: position and attitude from the body speeds (free flight), wing angles and their
+// accelerations (not in prescribed mode, where the engine imposes them after each substep).
+void kinematic_rates(const double* x, const Kin& k, const V10& ud, bool free, bool presc, double* dx) {
   const double* q = x + sx::kQuat;
   if (free) {
     const V3 Xd = k.Rq * k.v;
@@ -564,7 +596,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
     dx[sx::kQuat + 3] = 0.5 * (q[0] * wz + q[1] * wy - q[2] * wx);
     for (int j = 0; j < 3; ++j) { dx[sx::kVel + j] = ud(j); dx[sx::kOmega + j] = ud(3 + j); }
   } else {
-    for (int j = 0; j < 13; ++j) dx[j] = 0.0;
+    for (int j = 0; j < sx::kTheta; ++j) dx[j] = 0.0;
   }
   for (int i = 0; i < 2; ++i) {
     if (presc) {
@@ -576,6 +608,76 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
       dx[sx::kPhiDot + i] = ud(7 + 2 * i);
     }
   }
+}
+
+}  // namespace
+
+// One evaluation of the equations of motion: kinematics, then each force group in turn into the
+// generalized forces Q (docs/model.md, one section per group), then M u' = Q + G - h.
+void derivative(const VehicleParams& p, const Drive& d, double t, const double* x,
+                const double wake_t_rev[2], double* dx, Outputs& out) {
+  const bool free = p.mode == static_cast<int>(Mode::Free);
+  const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
+  Kin k;
+  double thdd_p[2] = {0, 0}, phdd_p[2] = {0, 0};
+  fill_kinematics(p, d, t, x, k, thdd_p, phdd_p);
+
+  // rigid bodies: mass matrix, velocity terms, gravity (Kane's equations, eq. 2.1-2.3, 6.2)
+  M10 M;
+  V10 h, G;
+  assemble_rigid(p, k, M, h, G);
+  V10 Q = V10::Zero();
+  const Effects& ef = p.effects;
+  out.p_aero = 0.0;
+  out.contact = 0;
+  out.contact_speed = 0.0;
+  out.stopper = 0;
+  for (int j = 0; j < 6; ++j) out.wing_force[j] = 0.0;
+
+  // blade elements and added mass of each wing (eq. 2.8-2.11)
+  V3 wingF[2] = {V3::Zero(), V3::Zero()};
+  AddedMass am[2];
+  if (p.aero_on) {
+    BladeElementInputs in;
+    in.Crot = rotational_coefficient(p.x0_hat);
+    in.Lf = ef.on[effect::twist_lift_factor] ? ef.p0[effect::twist_lift_factor] : 1.0;
+    in.Df = ef.on[effect::twist_lift_factor] ? ef.p1[effect::twist_lift_factor] : 1.0;
+    for (int i = 0; i < 2; ++i) {
+      if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
+      const WingRates wr = wing_rates(k, i);
+      in.wake = wake_capture_gain(p, d, t, wake_t_rev[i], i, presc);
+      double Wm[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+      blade_element_forces(p, k, i, wr, in, Q, wingF[i], Wm, out.p_aero);
+      added_mass(k, i, wr, Wm, M, h, am[i]);
+    }
+  }
+  stroke_plane_heave(p, x, k, wingF, Q, dx);  // effect stroke_plane_compliance (sec. 2.4)
+  damper_forces(p, k, Q);                     // sec. 5.4
+  if (free) ground_forces(p, x, k, Q, out.contact, out.contact_speed);
+
+  // actuators and drivers (eq. 2.4, 6.1), springs, flexures and stoppers (sec. 2.4, 5.2, 5.3),
+  // thermal nodes (eq. 3.3-3.5)
+  const double eta = gearbox_efficiency(p);
+  for (int i = 0; i < 2; ++i) {
+    const Motor mo = actuator_and_driver(p, d, x, i, k.thd[i], eta, out, dx);
+    Q(6 + 2 * i) += mo.tau_m + spring_torque(p, k.th[i]);
+    if (p.wing_model[i] != static_cast<int>(WingModel::ProofMass))
+      Q(7 + 2 * i) += flexure_and_stopper_torque(p, k.ph[i], k.phd[i], out.stopper);
+    motor_thermal_rates(p, x, i, mo.I, k.thd[i], dx);
+  }
+
+  const V10 ud = solve_accelerations(p, free, presc, M, Q + G - h, thdd_p, phdd_p);
+  load_cell_wrench(free, M, h, Q, ud, out);
+  // aerodynamic force per wing including the added-mass force -sum m_j a_n,j n (eq. 2.11)
+  for (int i = 0; i < 2; ++i)
+    if (am[i].on) {
+      V8 ul;
+      ul << ud.segment<6>(0), ud(6 + 2 * i), ud(7 + 2 * i);
+      wingF[i] -= am[i].W1.dot(am[i].B.transpose() * ul + am[i].E) * k.w[i].n;
+    }
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 3; ++j) out.wing_force[3 * i + j] = wingF[i](j);
+  kinematic_rates(x, k, ud, free, presc, dx);
 }
 
 double mechanical_energy(const VehicleParams& p, const double* x) {
