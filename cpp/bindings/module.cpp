@@ -121,13 +121,16 @@ PYBIND11_MODULE(_engine, m) {
   m.attr("SNAP_FIELDS") = sf;   // name -> (first column, width) of step_sampled's snapshots
   m.attr("SNAP_WIDTH") = (int)Engine::kSnapWidth;
 
-  m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"));
-  m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"));
-  m.def("rotational_coefficient", &rotational_coefficient, py::arg("x0_hat"));
+  m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
+  m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");
+  m.def("rotational_coefficient", &rotational_coefficient, py::arg("x0_hat"), "C_rot = pi (0.75 - x0_hat) (eq. 2.10)");
   m.def("thermal_time_to_case_temp", &thermal_time_to_case_temp, py::arg("params"),
-        py::arg("current_rms"), py::arg("speed_rpm"), py::arg("T_stop"), py::arg("t_end"), py::arg("dt"));
+        py::arg("current_rms"), py::arg("speed_rpm"), py::arg("T_stop"), py::arg("t_end"), py::arg("dt"),
+        "Time [s] for the case to reach T_stop at a constant RMS current [A] and speed [rpm], or -1");
   m.def("thermal_rates", [](const VehicleParams& p, double I, double rpm, double Tw, double Tc) {
-    double a, b; thermal_rates(p, I, rpm, Tw, Tc, a, b); return py::make_tuple(a, b); });
+    double a, b; thermal_rates(p, I, rpm, Tw, Tc, a, b); return py::make_tuple(a, b); },
+    py::arg("params"), py::arg("current"), py::arg("speed_rpm"), py::arg("T_w"), py::arg("T_c"),
+    "(dT_w/dt, dT_c/dt) [K/s] of one motor's thermal nodes (eq. 3.3-3.5)");
   m.def("derivative", [](const VehicleParams& p, py::dict drive, double t, py::array_t<double> x,
                          py::array_t<double> trev) {
     if (x.size() != sx::kN) throw py::value_error("x must have N_STATE entries");
@@ -181,10 +184,11 @@ PYBIND11_MODULE(_engine, m) {
              e.compute_outputs(threads);
            }, py::arg("threads") = 0)
       .def("reset_accumulators", &Engine::reset_accumulators)
-      .def("reset_vehicle", [](Engine& e, int i, std::array<double, 3> p) { e.reset_vehicle(i, p.data()); })
-      .def("energy", &Engine::energy)
-      .def("params", &Engine::params, py::return_value_policy::copy)
-      .def("set_params", &Engine::set_params)
+      .def("reset_vehicle", [](Engine& e, int i, std::array<double, 3> p) { e.reset_vehicle(i, p.data()); },
+           py::arg("i"), py::arg("pos"), "vehicle i to rest, upright at pos [m], wings at zero, motors at ambient")
+      .def("energy", &Engine::energy, py::arg("i"), "mechanical energy of vehicle i [J]")
+      .def("params", &Engine::params, py::return_value_policy::copy, py::arg("i"), "a copy of vehicle i's parameters")
+      .def("set_params", &Engine::set_params, py::arg("i"), py::arg("params"))
       .def("set_drive", [](Engine& e, int i, int raw, std::array<double, 2> vpp, std::array<double, 2> vb,
                            std::array<double, 2> freq, std::array<double, 2> phase,
                            std::array<double, 2> v_raw, std::array<double, 3> wind) {
@@ -193,7 +197,8 @@ PYBIND11_MODULE(_engine, m) {
              d.mode = drive_mode(raw, "set_drive");
              for (int m = 0; m < 2; ++m) { d.vpp[m] = vpp[m]; d.vb[m] = vb[m]; d.freq[m] = freq[m]; d.phase[m] = phase[m]; d.v_raw[m] = v_raw[m]; }
              for (int j = 0; j < 3; ++j) d.wind[j] = wind[j];
-           })
+           }, py::arg("i"), py::arg("raw"), py::arg("vpp"), py::arg("vb"), py::arg("freq"), py::arg("phase"),
+           py::arg("v_raw"), py::arg("wind"), "drive of vehicle i; raw: DriveMode code (0 sine, 1 volts, 2 current loop)")
       .def("set_drive_all", [](Engine& e, py::array_t<int, py::array::c_style> raw,
                                py::array_t<double, py::array::c_style> vpp, py::array_t<double, py::array::c_style> vb,
                                py::array_t<double, py::array::c_style> freq, py::array_t<double, py::array::c_style> phase,
@@ -212,7 +217,8 @@ PYBIND11_MODULE(_engine, m) {
                for (int m = 0; m < 2; ++m) { d.vpp[m] = a[2 * i + m]; d.vb[m] = b[2 * i + m]; d.freq[m] = f[2 * i + m]; d.phase[m] = ph[2 * i + m]; d.v_raw[m] = vr[2 * i + m]; }
                for (int j = 0; j < 3; ++j) d.wind[j] = w[3 * i + j];
              }
-           });
+           }, py::arg("raw"), py::arg("vpp"), py::arg("vb"), py::arg("freq"), py::arg("phase"), py::arg("v_raw"),
+           py::arg("wind"), "drive of every vehicle: raw (N,) DriveMode codes, vpp/vb/freq/phase/v_raw (N,2), wind (N,3)");
   // zero-copy numpy views of every per-vehicle buffer (fields.hpp tables): (N,) or (N, width)
 #define FWMAV_VIEW(name, k, doc) \
   engine.def_property_readonly(#name, [](py::object self) { \
