@@ -82,7 +82,9 @@ def run() -> dict:
     p.reset_accumulators()
     p.step(217)
     record(out, "prescribed2", p)
-    # single derivative evaluations at a perturbed state (all outputs)
+    # single derivative evaluations at a perturbed state (all outputs). Slot offsets (3:7 quaternion,
+    # 21:25 temperatures) and drive codes (0 sine, 1 volts) are literals on purpose: the dump must
+    # also run on trees from before _engine.STATE_LAYOUT and DriveMode existed.
     for name, sw in (("free", s), ("bench", b), ("presc", p)):
         for i in range(sw.n):
             x = np.zeros(_engine.N_STATE)
