@@ -132,13 +132,7 @@ def test_drive_modes_reach_the_engine():
 
 
 # ------------------------------------------------------------------ no hand copies in the package
-# Hand copies left in modules this change does not own (the package reorganisation of issue 12
-# switches them to the exports): (file name, source line). Remove an entry when its line is fixed;
-# the test fails on any other hand copy, and on an entry that no longer matches.
-KNOWN_HAND_COPIES: set[tuple[str, str]] = {
-    ("control.py", "p.mode = 1"),
-    ("control.py", "p.mode = 0"),
-}
+KNOWN_HAND_COPIES: set[tuple[str, str]] = set()   # (file name, source line) of a tolerated hand copy: none
 
 
 def _engine_names() -> dict[str, set[str]]:

@@ -26,6 +26,7 @@ import numpy as np
 
 from .calibration import Calibration
 from .sensing import Measurement, Sensors
+from ..engine_params import MODES
 from ..swarm import Swarm, euler_zyx
 from ..motor_driver import DRIVER_NEUTRAL_V
 
@@ -235,7 +236,7 @@ def hold_and_release(swarm: Swarm, calib: Calibration, positions, spinup: float 
     n = swarm.n
     for i in range(n):  # once per flight, not per wing beat
         p = swarm.params(i)
-        p.mode = 1
+        p.mode = MODES["bench"]
         swarm.set_params(i, p)
     swarm.reset(positions=positions)
     if attitude_rpy is not None:
@@ -265,7 +266,7 @@ def hold_and_release(swarm: Swarm, calib: Calibration, positions, spinup: float 
     v0, w0 = v[-1] - v.mean(0), w[-1] - w.mean(0)
     for i in range(n):
         p = swarm.params(i)
-        p.mode = 0
+        p.mode = MODES["free"]
         swarm.set_params(i, p)
     swarm.vel[:] = v0
     swarm.omega[:] = w0
