@@ -336,7 +336,8 @@ WingRates wing_rates(const Kin& k, int i) {
 
 struct BladeElementInputs {
   double Crot;    // rotational coefficient C_rot(x0_hat)
-  double Lf, Df;  // twist_lift_factor scales of C_L and C_D (1 when off)
+  bool twist;     // twist_lift_factor on: the translational force's lift and drag parts are scaled
+  double Lf, Df;  // its lift and drag factors (L_correct, D_correct of Table 4.6)
   double wake;    // wake_capture gain on the translational force (1 when off)
 };
 
@@ -363,12 +364,19 @@ void blade_element_forces(const VehicleParams& p, const Kin& k, int i, const Win
       const double alpha = std::atan2(std::abs(vn), std::abs(vc));
       double CL, CD;
       lift_drag_coefficients(alpha, CL, CD);
-      CL *= in.Lf;
-      CD *= in.Df;
       const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
       const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * in.wake;
       const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - in.Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10
-      const V3 F = Fn * w.n;
+      V3 F = Fn * w.n;
+      if (in.twist) {
+        // twist_lift_factor (sec. 4.7.1, Table 4.6): the translational force splits into its drag
+        // part along the strip's air-relative velocity and its lift part across it; each is scaled
+        // by its own factor (L_correct, D_correct), the rotational force is left as it is
+        const V3 Ft = (-(vn >= 0 ? 1.0 : -1.0) * Ftr) * w.n;
+        const V3 ed = vt / Ut;
+        const V3 Fd = Ft.dot(ed) * ed;
+        F = in.Lf * (Ft - Fd) + in.Df * Fd - (in.Crot * p.rho * Ut * prate * cj * cj * dr) * w.n;
+      }
       const V3 dcp = r * w.s + zc * w.c;
       Ftot += F;
       Mh += dcp.cross(F);
@@ -640,8 +648,9 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   if (p.aero_on) {
     BladeElementInputs in;
     in.Crot = rotational_coefficient(p.x0_hat);
-    in.Lf = ef.on[effect::twist_lift_factor] ? ef.p0[effect::twist_lift_factor] : 1.0;
-    in.Df = ef.on[effect::twist_lift_factor] ? ef.p1[effect::twist_lift_factor] : 1.0;
+    in.twist = ef.on[effect::twist_lift_factor] != 0;
+    in.Lf = in.twist ? ef.p0[effect::twist_lift_factor] : 1.0;
+    in.Df = in.twist ? ef.p1[effect::twist_lift_factor] : 1.0;
     for (int i = 0; i < 2; ++i) {
       if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
       const WingRates wr = wing_rates(k, i);

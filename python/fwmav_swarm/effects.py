@@ -77,7 +77,7 @@ EFFECTS: tuple[EffectSpec, ...] = (
                (EffectParam("natural_frequency", "Hz", 60.0, (20.0, 200.0)),
                 EffectParam("damping_ratio", "-", 0.2, (0.01, 1.0)))),
     EffectSpec("twist_lift_factor",
-               "3D twist of flexible wings scales the effective lift and drag coefficients (sec. 4.7.1, Table 4.6).",
+               "Correction between the quasi-steady model and a real wing (sec. 4.7.1, Table 4.6 L_correct, D_correct): the translational force's lift part (across the strip's airflow) and drag part (along it) are scaled by their own factors; a drag factor > 1 costs power at the same lift.",
                ("bench", "hover"),
                (EffectParam("lift_factor", "-", 1.353, (0.5, 2.0)),
                 EffectParam("drag_factor", "-", 1.0, (0.5, 2.0)))),

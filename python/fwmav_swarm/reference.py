@@ -684,9 +684,7 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
         Uts = np.where(live, Ut, 1.0)
         vn, vc = _dot(vt, n4), _dot(vt, c4)
         alpha = np.arctan2(np.abs(vn), np.abs(vc))
-        lf = np.where(eon[:, E_TWIST], ep0[:, E_TWIST], 1.0)[:, None, None]
-        df = np.where(eon[:, E_TWIST], ep1[:, E_TWIST], 1.0)[:, None, None]
-        CL, CD = lf * lift_coefficient(alpha), df * drag_coefficient(alpha)
+        CL, CD = lift_coefficient(alpha), drag_coefficient(alpha)
         # eq. 2.9: U = speed of the mid-chord point along the translational velocity
         # pitch rate of the plate relative to the air: phidot plus the body's rotation about the
         # pitch axis (zero on the bench, where the thesis writes phidot)
@@ -704,6 +702,16 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
         Fn = np.where(vn >= 0, -F_tr, F_tr) - F_rot  # the air pushes against the normal velocity
         Fn = np.where(live, Fn, 0.0)
         F = Fn[..., None] * n4                       # (N,2,S,3)
+        if eon[:, E_TWIST].any():
+            # twist_lift_factor (sec. 4.7.1): the translational force's drag part (along vt) and lift
+            # part (across vt) scaled by L_correct and D_correct; the rotational force unscaled
+            Ft = np.where(live, np.where(vn >= 0, -F_tr, F_tr), 0.0)[..., None] * n4
+            ed = vt / Uts[..., None]
+            Fd = _dot(Ft, ed)[..., None] * ed
+            lf = ep0[:, E_TWIST][:, None, None, None]
+            df = ep1[:, E_TWIST][:, None, None, None]
+            Fr = -np.where(live, F_rot, 0.0)[..., None] * n4
+            F = np.where(eon[:, E_TWIST][:, None, None, None], lf * (Ft - Fd) + df * Fd + Fr, F)
         dcp = da + zc[..., None] * c4
         pcp = hinge[:, :, None] + dcp
         Vcp = Va + _cross(omw[:, :, None], zc[..., None] * c4)
