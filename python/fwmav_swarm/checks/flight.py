@@ -9,7 +9,7 @@ import numpy as np
 from . import missions as M
 from ..control.pid import IMU_GAINS
 from ..control.sensing import ImuConfig
-from .result import CheckResult
+from .result import CheckResult, relative
 
 N_SEEDS = 20
 _CACHE: dict = {}
@@ -84,13 +84,29 @@ def check_gust() -> list[CheckResult]:
 
 
 def check_thermal_flight() -> list[CheckResult]:
+    """The default vehicle's own closed-loop hover (20 calibrated vehicles) until a motor case reaches
+    80 °C, scored against the thesis's measured hover operating point (sec. 3.6.4-3.6.5, the shipped
+    figures `hover_current` and `hover_case_80c_time`), not against the model's own prediction."""
+    from ..diagnose.figures import load_figures
+
+    fig = load_figures("thesis")
     r = scenario("thermal")
-    err = np.abs(r["t_hit"] / r["predicted"] - 1)
-    return [CheckResult("flight_thermal_case_80C_vs_model", float(np.mean(r["t_hit"])), float(np.mean(r["predicted"])),
-                        "±5 % per seed", "s", bool(np.all(err < 0.05)),
-                        f"closed-loop hover until a case reaches 80 °C: {np.round(r['t_hit'], 1).tolist()} s; thermal model "
-                        f"alone at each hover's RMS current {np.round(r['i_rms'].max(1), 3).tolist()} A and speed: "
-                        f"{np.round(r['predicted'], 1).tolist()} s (thesis: 41 s at 0.24 A; the simulated hover draws less)")]
+    hot = np.argmax(r["i_rms"], 1)                      # the motor that reached 80 °C first draws more
+    i_hot = r["i_rms"][np.arange(len(hot)), hot]
+    rpm_hot = r["rpm"][np.arange(len(hot)), hot]
+    i_mean, t_mean, rpm_mean = float(np.mean(i_hot)), float(np.nanmean(r["t_hit"])), float(np.mean(rpm_hot))
+    consistent = np.abs(r["t_hit"] / r["predicted"] - 1)
+    fi, ft, fs = fig["hover_current"], fig["hover_case_80c_time"], fig["hover_effective_speed"]
+    detail = (f"vehicle {_setup().vehicle.name}, closed-loop hover at 1 m until a case reaches 80 °C, 20 seeds: "
+              f"RMS current {i_mean:.3f} A (seeds {i_hot.min():.3f}-{i_hot.max():.3f}), effective speed "
+              f"{rpm_mean:.0f} rpm, 80 °C after {t_mean:.1f} s (seeds {np.nanmin(r['t_hit']):.1f}-"
+              f"{np.nanmax(r['t_hit']):.1f} s). Thesis ({fi.source}): {fi.value:g} A, {fs.value:g} rpm, {ft.value:g} s. "
+              f"The thermal model alone at each hover's current and speed agrees with the flight within "
+              f"{100 * np.nanmax(consistent):.1f} %. The thesis's {fs.value:g} rpm is not reached: at that speed "
+              f"every lift figure of the thesis gives several times the vehicle's weight "
+              f"(docs/real-vehicle-evidence.md), so the speed is not scored.")
+    return [relative("hover_current", i_mean, fi.value, 0.20, "A", detail),
+            relative("hover_case_80c_time", t_mean, ft.value, 0.20, "s", detail)]
 
 
 FLIGHT_CHECKS = [

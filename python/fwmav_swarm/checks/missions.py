@@ -20,7 +20,7 @@ from ..control.calibration import Calibration, Procedure, run_calibration
 from ..control.pid import Controller, Gains, Mission, fly, hold_and_release
 from ..control.sensing import ImuConfig, MocapConfig, Sensors
 from ..swarm import EVENT_BITS, Swarm
-from ..vehicle import Vehicle
+from ..vehicle import DEFAULT_VEHICLE, Vehicle
 
 HOVER_Z = 1.0  # [m] set point height (the thesis flew at 0.6-0.8 m above its floor; any height works here)
 # a faster calibration for the scenarios (fewer averaged strokes; same grid and discards)
@@ -38,7 +38,7 @@ class Setup:
         return self.calib.n
 
 
-def setup(n: int = 20, seed: int = 1, vehicle: Vehicle | str = "thesis_3g2", procedure: Procedure | None = None,
+def setup(n: int = 20, seed: int = 1, vehicle: Vehicle | str = DEFAULT_VEHICLE, procedure: Procedure | None = None,
           heatsink: bool = False) -> Setup:
     v = vehicle if isinstance(vehicle, Vehicle) else Vehicle.load(vehicle)
     if heatsink:

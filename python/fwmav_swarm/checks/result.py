@@ -13,3 +13,14 @@ class CheckResult:
     unit: str
     passed: bool
     detail: str = ""
+
+
+def relative(name: str, value: float, target: float, frac: float, unit: str, detail: str = "") -> CheckResult:
+    ok = bool(abs(value - target) <= frac * abs(target))
+    return CheckResult(name, float(value), float(target), f"±{frac * 100:g} %", unit, ok, detail)
+
+
+def absolute(name: str, value: float, target: float, tol: float, unit: str, detail: str = "",
+              tol_text: str | None = None) -> CheckResult:
+    ok = bool(abs(value - target) <= tol)
+    return CheckResult(name, float(value), float(target), tol_text or f"±{tol:g} {unit}".rstrip(), unit, ok, detail)

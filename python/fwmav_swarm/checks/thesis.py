@@ -27,23 +27,13 @@ from .. import _engine
 from ..engine_params import to_engine_params
 from ..swarm import DEFAULT_DT, Swarm, euler_zyx
 from ..vehicle import Vehicle, beta_planform
-from .result import CheckResult
+from ..diagnose.figures import load_figures
+from .result import CheckResult, absolute, relative
 from ..motor_driver import BENCH_SUPPLY_V, DRIVER_NEUTRAL_V, vpp_for_motor_vrms
 
 
 
 # ---------------------------------------------------------------------------- helpers
-def _relative(name: str, value: float, target: float, frac: float, unit: str, detail: str = "") -> CheckResult:
-    ok = bool(abs(value - target) <= frac * abs(target))
-    return CheckResult(name, float(value), float(target), f"±{frac * 100:g} %", unit, ok, detail)
-
-
-def _absolute(name: str, value: float, target: float, tol: float, unit: str, detail: str = "",
-              tol_text: str | None = None) -> CheckResult:
-    ok = bool(abs(value - target) <= tol)
-    return CheckResult(name, float(value), float(target), tol_text or f"±{tol:g} {unit}".rstrip(), unit, ok, detail)
-
-
 def _harmonics(t: np.ndarray, f: float, nh: int) -> np.ndarray:
     w = 2.0 * math.pi * f
     cols = [np.ones_like(t)]
@@ -123,9 +113,9 @@ def check_beta_planform() -> list[CheckResult]:
     r1, p, q = beta_planform(0.5)
     d = "fwmav_swarm.beta_planform(0.5); Fig. 4.6 prints r1 = 0.4291, p = 1.1664, q = 1.5519"
     return [
-        _absolute("beta_r1_hat", r1, 0.4291, 5e-4, "-", d, "±5e-4"),
-        _absolute("beta_p", p, 1.1664, 5e-4, "-", d, "±5e-4"),
-        _absolute("beta_q", q, 1.5519, 5e-4, "-", d, "±5e-4"),
+        absolute("beta_r1_hat", r1, 0.4291, 5e-4, "-", d, "±5e-4"),
+        absolute("beta_p", p, 1.1664, 5e-4, "-", d, "±5e-4"),
+        absolute("beta_q", q, 1.5519, 5e-4, "-", d, "±5e-4"),
     ]
 
 
@@ -181,7 +171,7 @@ def check_prescribed_lift() -> list[CheckResult]:
               f"Lift per wing {1e3 * lift[0]:.1f} mN vs {1e3 * LIFT_TABLE_4_6:.1f} mN; drag (mean |horizontal force|) "
               f"{1e3 * horiz[0].mean():.1f} mN vs {1e3 * DRAG_TABLE_4_6:.1f} mN; aerodynamic power {power[0]:.3f} W vs "
               f"{POWER_TABLE_4_6:.3f} W per wing (Table 4.6 simulation column, d_w = 38 mm). Sensitivity: {sens}.")
-    return [_relative("prescribed_lift_per_wing", 1e3 * lift[0], 1e3 * LIFT_TABLE_4_6, 0.15, "mN", detail)]
+    return [relative("prescribed_lift_per_wing", 1e3 * lift[0], 1e3 * LIFT_TABLE_4_6, 0.15, "mN", detail)]
 
 
 # ---------------------------------------------------------------------------- 4. resonance sweep
@@ -247,23 +237,34 @@ def check_resonance_sweep() -> list[CheckResult]:
     return [
         CheckResult("resonance_eq2.6_frequency", f26, 22.0, "21–23 Hz", "Hz", bool(21.0 <= f26 <= 23.0),
                     f"{sweep}; sec. 4.7 found 21-23 Hz, Table 6.1 operates at 23 Hz."),
-        _absolute("resonance_amplitude_peak", f_peak, f26, 1.0, "Hz", d_peak + " " + amp_curve),
-        _absolute("resonance_current_minimum", f_imin, f26, 1.0, "Hz",
+        absolute("resonance_amplitude_peak", f_peak, f26, 1.0, "Hz", d_peak + " " + amp_curve),
+        absolute("resonance_current_minimum", f_imin, f26, 1.0, "Hz",
                   f"{sweep}. RMS current minimum at {f_imin:.2f} Hz ({1e3 * cur[:nf].min():.0f} mA). " + cur_curve),
-        _absolute("resonance_peak_in_vacuo", f_vac, f26, 1.0, "Hz",
+        absolute("resonance_peak_in_vacuo", f_vac, f26, 1.0, "Hz",
                   f"{sweep}. Aerodynamics off: amplitude peak {a_vac.max():.0f} deg pk-pk at {f_vac:.2f} Hz "
                   f"(electrical and friction damping only)."),
     ]
 
 
 # ---------------------------------------------------------------------------- 5. Table 3.2
-# Table 3.2 (proof mass, 20 Hz, maximal performance): value, spread
-TABLE_3_2 = {
-    "gm15": dict(label="GM15 alone", spring=False, torque=(4.04e-3, 2.00e-3), eff=(4.29, 0.45),
-                 amp=(100.0, 7.6), vrms=(4.53, 0.06), irms=(0.299, 0.016)),
-    "resonant": dict(label="resonant actuator", spring=True, torque=(11.87e-3, 0.57e-3), eff=(48.14, 1.6),
-                     amp=(154.7, 4.7), vrms=(4.70, 0.08), irms=(0.222, 0.006)),
-}
+# Table 3.2 (proof mass, 20 Hz, maximal performance): value, spread, read from the shipped thesis
+# figures (data/measured/thesis/figures.yaml). The GM15 amplitude is the data set's 52.65 deg, the
+# amplitude Table 3.3's effective speed of the same test (351 rpm) means; Table 3.2 prints 100 deg,
+# which no other number of the column agrees with (the figure's notes give the evidence).
+def _table_3_2() -> dict:
+    fig = load_figures("thesis")
+
+    def col(c: str) -> dict:
+        g = lambda n: (fig[f"t32_{c}_{n}"].value, fig[f"t32_{c}_{n}"].uncertainty)  # noqa: E731
+        tq = g("torque")
+        return dict(torque=(tq[0] * 1e-3, tq[1] * 1e-3), eff=g("efficiency"), amp=g("amplitude_pkpk"),
+                    vrms=g("vrms"), irms=g("irms"))
+
+    return {"gm15": dict(label="GM15 alone", spring=False, **col("gm15")),
+            "resonant": dict(label="resonant actuator", spring=True, **col("resonant"))}
+
+
+TABLE_3_2 = _table_3_2()
 TABLE_3_2_FREQ = 20.0  # [Hz]
 
 
@@ -403,22 +404,21 @@ def check_table3_2() -> list[CheckResult]:
         A = math.radians(t["amp"][0]) / 2.0
         own[k] = dict(I=t["torque"][0] / (A * w * w),
                       eta=100.0 * (t["torque"][0] * A * w / 2.0) / (2.0 * t["vrms"][0] * t["irms"][0]))
+    fig = load_figures("thesis")
+    gm_amp, t33 = fig["t32_gm15_amplitude_pkpk"], fig["t33_gm15_gearmotor_effective_speed"]
     inconsistent = (
-        f"Table 3.2 is not consistent with one sinusoidal load: tau = I alpha gives I = {own['gm15']['I']:.2g} kg m^2 "
-        f"from the GM15 column (4.04 N mm at 100 deg, 20 Hz) but {own['resonant']['I']:.2g} from the resonant column "
-        f"(11.87 N mm at 154.7 deg); fitted alone (coarse grid, 14 % steps in J) the GM15 column wants "
-        f"J_total ~ {alone['gm15'][1]:.2g} kg m^2 and b_m ~ {alone['gm15'][2]:.2g}, the resonant one "
-        f"~ {alone['resonant'][1]:.2g} kg m^2 and {alone['resonant'][2]:.2g}. With one proof mass the weighted fit "
-        f"follows the tighter resonant column; the GM15 torque ({1e3 * g['torque']:.2f} vs 4.04 N mm) and current "
-        f"({g['irms']:.3f} vs 0.299 A) then agree, but its amplitude ({g['amp']:.0f} vs 100 deg) does not: the thesis "
-        f"notes that for the gearmotor alone 'load position was not consistent and increasing the voltage above 4.5 V "
-        f"did not increase load amplitude' (sec. 3.4). The peak-power efficiency from each column's own torque, "
-        f"amplitude, voltage and current is {own['resonant']['eta']:.1f} % (table 48.14 %) for the resonant actuator "
-        f"but {own['gm15']['eta']:.1f} % (table 4.29 %) for the GM15.")
+        f"Table 3.2 prints the GM15 amplitude as {gm_amp.printed_value:g} deg; this check uses {gm_amp.value:g} deg, "
+        f"what Table 3.3's effective speed of the same test ({t33.value:g} rpm = 2 x pk-pk x 20 Hz) means. With "
+        f"{gm_amp.value:g} deg both columns give one sinusoidal load: tau = I alpha gives I = {own['gm15']['I']:.2g} kg m^2 "
+        f"from the GM15 column and {own['resonant']['I']:.2g} from the resonant column, and the column's own peak-power "
+        f"efficiency is {own['gm15']['eta']:.2f} % (printed 4.29 %; resonant {own['resonant']['eta']:.1f} %, printed "
+        f"48.14 %); with {gm_amp.printed_value:g} deg neither would hold. Fitted alone (coarse grid) the GM15 column "
+        f"wants J_total ~ {alone['gm15'][1]:.2g} kg m^2, b_m ~ {alone['gm15'][2]:.2g}, the resonant one "
+        f"~ {alone['resonant'][1]:.2g} kg m^2, {alone['resonant'][2]:.2g}.")
     fit_short = (f"fitted J_m = {J_m:.3g} kg m^2, b_m = {b_m:.3g} N m s/rad, I_pm = {I_pm:.3g} kg m^2 "
                  f"(J_total {J_tot:.3g} kg m^2, chi^2 {chi2:.1f}; details in table3.2_rotor_inertia)")
     out = [
-        _relative("table3.2_rotor_inertia", J_file, J_m, 0.15, "kg m^2",
+        relative("table3.2_rotor_inertia", J_file, J_m, 0.15, "kg m^2",
                   f"vehicle file actuator.rotor_inertia = {J_file:.3g} vs the fitted {J_m:.3g} kg m^2 (the proof-mass "
                   f"test has no wing hub: hub_inertia = 0). {fit}. {tab}. {inconsistent}"),
     ]
@@ -432,19 +432,25 @@ def check_table3_2() -> list[CheckResult]:
                  f"{fmt.format(ref)} {unit}")
             if row == "efficiency":
                 d += (f" (peak mechanical / peak electrical power; mean positive mechanical power / mean V I gives "
-                      f"{sim[k]['eta_mean']:.2f} %)")
+                      f"{sim[k]['eta_mean']:.2f} %). The efficiency is not fitted: the model draws "
+                      f"{sim[k]['irms']:.3f} A where the table measured {tgt['irms'][0]:g} A "
+                      f"({100 * (sim[k]['irms'] / tgt['irms'][0] - 1):+.0f} %) at {sim[k]['vrms']:.2f} V RMS and a torque "
+                      f"{100 * (sim[k]['torque'] / tgt['torque'][0] - 1):+.0f} % off the table's, which moves the "
+                      f"efficiency about in proportion")
             d += f"; {fit_short}."
             if k == "gm15":
                 d += " " + inconsistent
-            out.append(_relative(f"table3.2_{row}_{k}", val, ref, 0.15, unit, d))
+            out.append(relative(f"table3.2_{row}_{k}", val, ref, 0.15, unit, d))
     ratio_amp = res["amp"] / g["amp"]
     ratio_eta = res["eta"] / g["eta"]
     dv = abs(res["vrms"] - g["vrms"]) / g["vrms"]
     out += [
-        CheckResult("table3.2_amplitude_ratio", ratio_amp, 154.7 / 100.0, "> 1 at RMS voltages within 5 %", "-",
+        CheckResult("table3.2_amplitude_ratio", ratio_amp, TABLE_3_2["resonant"]["amp"][0] / TABLE_3_2["gm15"]["amp"][0],
+                    "> 1 at RMS voltages within 5 %", "-",
                     bool(ratio_amp > 1.0 and dv < 0.05),
                     f"resonant / GM15 pk-pk amplitude {res['amp']:.1f} / {g['amp']:.1f} deg at "
-                    f"{res['vrms']:.2f} / {g['vrms']:.2f} V RMS (thesis 154.7 / 100.0 deg at 4.70 / 4.53 V); {fit_short}."),
+                    f"{res['vrms']:.2f} / {g['vrms']:.2f} V RMS (thesis {TABLE_3_2['resonant']['amp'][0]:g} / "
+                    f"{TABLE_3_2['gm15']['amp'][0]:g} deg at 4.70 / 4.53 V, the GM15 amplitude from Table 3.3); {fit_short}."),
         CheckResult("table3.2_efficiency_ratio", ratio_eta, 48.14 / 4.29, "≥ 5×", "-", bool(ratio_eta >= 5.0),
                     f"resonant / GM15 efficiency {res['eta']:.1f} / {g['eta']:.2f} % (peak-power definition; with "
                     f"mean positive power / mean VI {res['eta_mean']:.1f} / {g['eta_mean']:.2f} % = "
@@ -465,7 +471,7 @@ def check_thermal() -> list[CheckResult]:
     for hs, target, name in ((0, 41.0, "thermal_case_80C"), (1, 83.0, "thermal_case_80C_heatsink")):
         p.heatsink = hs
         t = _engine.thermal_time_to_case_temp(p, 0.24, 841.0, 80.0, 3600.0, 0.01)
-        out.append(_relative(name, t, target, 0.10, "s",
+        out.append(relative(name, t, target, 0.10, "s",
                              f"thermal_time_to_case_temp(0.24 A, 841 rpm, 25 -> 80 degC, heatsink={hs}); "
                              f"effects on: {', '.join(on) or 'none'}"))
     return out
@@ -555,18 +561,17 @@ def check_pitch_oscillation() -> list[CheckResult]:
               f"Table 4.6, and the model needs only the stroke above to carry the weight), and without the dampers the vehicle weighs only "
               f"{1e3 * v_off.flight_mass():.2f} g, so the hover stroke and the wings' fore-aft forces that rock the "
               f"body are small; the oscillation grows about in proportion to the stroke.")
-    # The thesis's +-50 deg was seen at its own hover stroke (841 rpm effective speed, about 110 deg
-    # pk-pk). The model carries its weight with a much smaller stroke (its quasi-steady lift per
-    # stroke is high, Table 4.6), so the comparison is made at the thesis's stroke; the model's own
-    # hover-drive values are reported in the detail.
-    ratio = osc[3] / max(osc[2], 1e-12)
+    # Scored at the vehicle's own hover drive (lift = weight, with and without dampers): that is where
+    # the thesis flew. The thesis's 841 rpm point (about 110 deg pk-pk) is not a hover of the model
+    # (docs/real-vehicle-evidence.md); the oscillation there is reported in the detail only.
+    ratio = osc[1] / max(osc[0], 1e-12)
     return [
-        CheckResult("pitch_oscillation_no_dampers", osc[3], 50.0, "≥ ±10 deg", "deg", bool(osc[3] >= 10.0),
-                    f"at the thesis's hover stroke ({HOVER_SPEED:g} rpm): {describe(3)}; at the model's own hover drive "
-                    f"the oscillation is only +-{osc[1]:.2f} deg. " + detail),
+        CheckResult("pitch_oscillation_no_dampers", osc[1], 50.0, "≥ ±10 deg", "deg", bool(osc[1] >= 10.0),
+                    f"at the vehicle's own hover drive without dampers: {describe(1)}; at the thesis's "
+                    f"{HOVER_SPEED:g} rpm drive it would be +-{osc[3]:.2f} deg. " + detail),
         CheckResult("pitch_oscillation_damper_ratio", ratio, 5.0, "≥ 5×", "-", bool(ratio >= 5.0),
-                    f"no dampers / dampers = {osc[3]:.2f} / {osc[2]:.3f} deg at the {HOVER_SPEED:g} rpm drive "
-                    f"({osc[1] / max(osc[0], 1e-12):.0f}x at the hover drives). " + detail),
+                    f"no dampers / dampers = {osc[1]:.2f} / {osc[0]:.3f} deg at the hover drives "
+                    f"({osc[3] / max(osc[2], 1e-12):.0f}x at the {HOVER_SPEED:g} rpm drive). " + detail),
     ]
 
 
