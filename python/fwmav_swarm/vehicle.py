@@ -20,7 +20,8 @@ from .files import read_yaml
 from .units import to_si
 
 DATA_DIR = Path(__file__).resolve().parent / "data" / "vehicles"
-ROOT_VEHICLE = "thesis_3g2"   # the complete file (every key) that a file without `base:` extends
+BENCH_VEHICLE = "thesis_3g2"  # the thesis's Table 6.1 vehicle as modelled: the complete file (every key), which a
+#                               file without `base:` extends, and the vehicle of the bench and model checks
 DEFAULT_VEHICLE = "thesis_3g2"
 
 
@@ -80,8 +81,8 @@ def _load_raw(path: Path, depth: int = 0) -> dict:
     data = _read_yaml(path)
     base_name = data.get("base")
     if base_name is None:
-        if path.resolve() != resolve_vehicle_path(ROOT_VEHICLE).resolve():
-            base = _load_raw(resolve_vehicle_path(ROOT_VEHICLE), depth + 1)
+        if path.resolve() != resolve_vehicle_path(BENCH_VEHICLE).resolve():
+            base = _load_raw(resolve_vehicle_path(BENCH_VEHICLE), depth + 1)
             return _merge(base, data, path)
         return data
     base = _load_raw(resolve_vehicle_path(base_name), depth + 1)

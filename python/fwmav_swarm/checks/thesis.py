@@ -26,7 +26,7 @@ import numpy as np
 from .. import _engine
 from ..engine_params import to_engine_params
 from ..swarm import DEFAULT_DT, Swarm, euler_zyx
-from ..vehicle import Vehicle, beta_planform
+from ..vehicle import BENCH_VEHICLE, Vehicle, beta_planform
 from ..diagnose.figures import load_figures
 from .result import CheckResult, absolute, relative
 from ..motor_driver import BENCH_SUPPLY_V, DRIVER_NEUTRAL_V, vpp_for_motor_vrms
@@ -141,7 +141,7 @@ def check_prescribed_lift() -> list[CheckResult]:
     beat), a smooth, symmetric reversal like the Drosophila-like measured kinematics of Fig. 2.4
     ("rotation only slightly delayed"). kappa = 1 and 3 are simulated in the same batch and reported.
     The vehicle's own d_w (35 mm) is used; Table 4.6 used 38 mm (sec. 4.7), which raises lift."""
-    v = Vehicle.load()
+    v = Vehicle.load(BENCH_VEHICLE)
     f, amp, pitch = 21.0, math.radians(66.0), math.radians(45.0)
     kappas = [PITCH_KAPPA, 1.0, 3.0]
     steps_per_beat = 240
@@ -188,7 +188,7 @@ def check_resonance_sweep() -> list[CheckResult]:
     at f_n sqrt(1 - 2 zeta^2), below f_n, while its velocity peak and current minimum stay near f_n.
     Results: eq. 2.6 in 21-23 Hz; amplitude peak, current minimum and in-vacuo peak each within
     1 Hz of eq. 2.6."""
-    v = Vehicle.load()
+    v = Vehicle.load(BENCH_VEHICLE)
     f26 = v.resonance_frequency()
     freqs = np.arange(14.0, 30.0 + 1e-9, 0.5)
     params, F = [], []
@@ -359,7 +359,7 @@ def check_table3_2() -> list[CheckResult]:
     its own torque, amplitude, voltage and current: 1.007 W / 2.087 W = 48.2 %; and the
     "just over 1 W" of mechanical power in sec. 3.4). The mean positive mechanical power over the
     mean electrical power is reported in the detail."""
-    v = Vehicle.load()
+    v = Vehicle.load(BENCH_VEHICLE)
     a = v.p["actuator"]
     eta_N2 = a["gear_efficiency"] * a["gear_ratio"] ** 2
     dt_grid = 4.0e-4  # pure inertia, spring and motor: 125 RK4 substeps per 20 Hz cycle are ample
@@ -464,7 +464,7 @@ def check_thermal() -> list[CheckResult]:
     """Sec. 3.6.4-3.6.5: at the hover point (0.24 A, 841 rpm) from 25 degC the case reaches 80 degC in
     41 s, and in 83 s with the heatsink, using the engine's thermal model with the default vehicle's
     effects (winding temperature coefficient, bushing friction heat, speed-dependent convection)."""
-    v = Vehicle.load()
+    v = Vehicle.load(BENCH_VEHICLE)
     p = to_engine_params(v, "bench")
     on = [e for e, st in v.effects.items() if st["on"]]
     out = []
