@@ -63,6 +63,9 @@ simulation:
   duration_s: 180.0
   seed: 3
 
+task:
+  end_when_done: true               # stop once every flower is pollinated
+
 output:
   recording_rate_hz: 2.0        # 240 vehicles: keep the recording a few hundred MB at most
   record_wings: false

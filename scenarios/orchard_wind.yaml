@@ -64,6 +64,7 @@ simulation:
   seed: 2
 
 task:
+  end_when_done: true                    # stop once every flower is pollinated
   visit_speed_max_mps: 0.2               # gusts shake the hover: a slightly looser "slow enough"
   vertical_tolerance_m: 0.2
 

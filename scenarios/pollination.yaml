@@ -68,6 +68,7 @@ simulation:
   seed: 1
 
 task:
+  end_when_done: true              # stop once every flower is pollinated (summary.json end_reason)
   hover_height_m: 0.2               # CoM 0.2 m above the flower top: bottom dampers clear it by 5 cm
   vertical_tolerance_m: 0.15
   visit_speed_max_mps: 0.15         # "hovering": well below the 0.4 m/s transit speed

@@ -471,11 +471,18 @@ def read_summary(path: str | Path) -> dict:
         return json.load(f)
 
 
+# summary.json "end_reason" -> words
+END_REASONS = {"all_flowers_pollinated": "every flower pollinated (task.end_when_done)",
+               "duration": "the scenario's duration", "no_vehicle_left": "no vehicle left",
+               "interrupted": "interrupted"}
+
+
 def format_summary(s: dict) -> str:
     """The readable end-of-run summary."""
     lines = [
         f"scenario {s['scenario']} (seed {s['seed']}), {s['n_vehicles']} vehicles, "
-        f"{s['sim_seconds']:.1f} s simulated in {s['wall_seconds']:.1f} s (real-time factor {s['realtime_factor']:.3g})",
+        f"{s['sim_seconds']:.1f} s simulated in {s['wall_seconds']:.1f} s (real-time factor {s['realtime_factor']:.3g})"
+        + (f"; ended: {END_REASONS.get(s['end_reason'], s['end_reason'])}" if s.get("end_reason") else ""),
         f"flowers pollinated   {s['flowers_pollinated']} / {s['flowers_total']} "
         f"({100 * s.get('flowers_pollinated_fraction', 0):.0f} %, {s.get('flowers_pollinated_per_min', 0):.2f} per min)",
         f"visits               {s['visits']}",

@@ -109,6 +109,7 @@ def run(job: Job, view=None) -> dict:
         if rec is not None:
             rec.record(0.0, swarm, task)
             rec.sample_wings(0.0, swarm)
+        end_reason, k_done = "duration", n_ctrl
         for k in range(n_ctrl):
             t = st.t
             m = st.measure()
@@ -123,13 +124,25 @@ def run(job: Job, view=None) -> dict:
                 rec.record((k + 1) * cdt, swarm, task)
             if view is not None:
                 view.update((k + 1) * cdt, swarm, task)
-            if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl):
+            if not task.alive.any():
+                end_reason = "no_vehicle_left"
+            elif scn.task.end_when_done and flowers.n and task.n_pollinated == flowers.n:
+                end_reason = "all_flowers_pollinated"
+            done = end_reason != "duration"
+            if done:
+                k_done = k + 1
+                if rec is not None and (k + 1) % scn.record_every:
+                    rec.record((k + 1) * cdt, swarm, task)      # the last state, off the recording grid
+            if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl or done):
                 wall = time.perf_counter() - t_loop0
                 bar.n = round((k + 1) * cdt, 3)
                 bar.set_postfix_str(f"RTF {(k + 1) * cdt / max(wall, 1e-9):.2f}x, pollinated "
                                     f"{task.n_pollinated}/{flowers.n}, visits {int(task.visits.sum())}, "
-                                    f"max case {swarm.T_case.max():.0f} °C", refresh=False)
+                                    f"max case {swarm.T_case.max():.0f} °C (peak {float(task.peak_case_c.max()):.0f})",
+                                    refresh=False)
                 bar.refresh()
+            if done:
+                break
         if rec is not None:
             rec.close()
     except BaseException:
@@ -140,7 +153,7 @@ def run(job: Job, view=None) -> dict:
         if bar is not None:
             bar.close()
     engine_s, k_sub, dt = st.engine_s, st.k_sub, st.dt
-    sim_s = n_ctrl * cdt
+    sim_s = k_done * cdt
     loop_wall = time.perf_counter() - t_loop0
     wall = time.perf_counter() - t_wall0
     extra = {
@@ -151,6 +164,7 @@ def run(job: Job, view=None) -> dict:
         "vehicle_substeps_per_s": n * k_sub / loop_wall if loop_wall > 0 else None,
         "dt_s": dt,
         "control_dt_s": cdt,
+        "end_reason": end_reason,
         "allocator": alloc.counts(),
         "time_on_hive_s": float(task.time_on_hive_s.sum()),
         "out_dir": str(out),

@@ -12,6 +12,7 @@ from typing import Any
 
 import yaml
 
+from ...vehicle import DEFAULT_VEHICLE
 
 class ScenarioError(ValueError):
     """A scenario file (or override) is missing, malformed, or holds a disallowed value.
@@ -164,7 +165,7 @@ class Placement:
 @dataclass(frozen=True)
 class SwarmCfg:
     n_vehicles: int = _f(20, "-", "number of vehicles", 1, 10000)
-    vehicle: str = _f("thesis_3g2", "-", "vehicle parameter file: a shipped name (fwmav-swarm vehicle) or a path (relative to the scenario file)")
+    vehicle: str = _f(DEFAULT_VEHICLE, "-", "vehicle parameter file: a shipped name (fwmav-swarm vehicle) or a path (relative to the scenario file)")
     heatsink: bool = _f(False, "-", "fit the 0.97 g heatsink (sec. 3.6.5: doubles the case heat capacity)")
     variation: Variation = _f(factory=Variation, doc="vehicle-to-vehicle variation")
     placement: Placement = _f(factory=Placement, doc="initial placement")
@@ -194,7 +195,7 @@ class Simulation:
     dt_s: float = _f(2.0e-4, "s", "engine substep (ignored when substeps is set)", 1.0e-5, 2.0e-3)
     substeps: int | None = _f(None, "-", "substeps per control period; null = round(1 / (control_rate_hz dt_s)); when set, dt = 1 / (control_rate_hz substeps)", 1, 100000)
     control_rate_hz: float = _f(23.0, "Hz", "control updates per second (default one per 23 Hz wing beat, sec. 6.3)", 1.0, 1000.0)
-    duration_s: float = _f(300.0, "s", "simulated time", 0.0, 1.0e6)
+    duration_s: float = _f(300.0, "s", "simulated time (the run may end earlier: task.end_when_done)", 0.0, 1.0e6, lo_open=True)
     seed: int = _f(0, "-", "master seed: flower field, placement, wind, sensor noise, variation (unless swarm.variation.seed)", 0, 2**32 - 1)
     threads: int = _f(0, "-", "engine threads (0 = all cores)", 0, 1024)
 
@@ -229,6 +230,7 @@ class Task:
     burnout_case_c: float | None = _f(None, "°C", "case temperature that burns a motor out and ends the vehicle; null = the vehicle file's thermal.case_limit (80 °C)", 30.0, 200.0)
     burnout_on_winding_limit: bool = _f(True, "-", "the engine's winding_limit event (105 °C) also burns the vehicle out")
     landed_speed_mps: float = _f(0.05, "m/s", "a vehicle on a hive pad below this speed (or with the engine's landed event) is landed", 0.0, 5.0)
+    end_when_done: bool = _f(False, "-", "`run` ends once every flower is pollinated (summary.json end_reason: all_flowers_pollinated); it always ends when no vehicle is left")
     reward: Reward = _f(factory=Reward, doc="reward terms (sign included)")
 
 
