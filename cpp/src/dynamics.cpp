@@ -345,8 +345,7 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
   bool add_on[2] = {false, false};
   if (p.aero_on) {
     const double Crot = rotational_coefficient(p.x0_hat);
-    const double Lf = ef.on[kTwistLiftFactor] ? ef.p0[kTwistLiftFactor] : 1.0;
-    const double Df = ef.on[kTwistLiftFactor] ? ef.p1[kTwistLiftFactor] : 1.0;
+    const bool twist = ef.on[kTwistLiftFactor];  // see "twist_lift_factor" below
     for (int i = 0; i < 2; ++i) {
       if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
       const WingFrame& w = k.w[i];
@@ -378,12 +377,23 @@ void derivative(const VehicleParams& p, const Drive& d, double t, const double* 
           const double alpha = std::atan2(std::abs(vn), std::abs(vc));
           double CL, CD;
           lift_drag_coefficients(alpha, CL, CD);
-          CL *= Lf;
-          CD *= Df;
           const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
           const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * wake;
           const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10
-          const V3 F = Fn * w.n;
+          V3 F = Fn * w.n;
+          // ---- twist_lift_factor (Table 4.6's L_correct, D_correct; issue 13) -- BEGIN
+          // The translational force Ft (along n) is split into its drag part, along the strip's
+          // air-relative velocity vt, and its lift part (the rest, perpendicular to vt); they are
+          // scaled by the lift factor p0 and the drag factor p1. The rotational force (eq. 2.10)
+          // and the added mass are unchanged; the hinge torque and p_aero below use the new F.
+          if (twist) {
+            const V3 Ft = (-(vn >= 0 ? 1.0 : -1.0) * Ftr) * w.n;
+            const V3 uhat = vt / Ut;
+            const V3 Fd = Ft.dot(uhat) * uhat;
+            const double Frot = -Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.10, as in Fn
+            F = Frot * w.n + ef.p0[kTwistLiftFactor] * (Ft - Fd) + ef.p1[kTwistLiftFactor] * Fd;
+          }
+          // ---- twist_lift_factor -- END
           const V3 dcp = r * w.s + zc * w.c;
           Ftot += F;
           Mh += dcp.cross(F);

@@ -69,7 +69,7 @@ EFFECTS: tuple[EffectSpec, ...] = (
                (EffectParam("natural_frequency", "Hz", 60.0, (20.0, 200.0)),
                 EffectParam("damping_ratio", "-", 0.2, (0.01, 1.0)))),
     EffectSpec("twist_lift_factor", 7,
-               "3D twist of flexible wings scales the effective lift and drag coefficients (sec. 4.7.1, Table 4.6).",
+               "3D twist of flexible wings, or any lift/drag mismatch of the quasi-steady model, as the thesis's L_correct / D_correct (sec. 4.7.1, Table 4.6): each strip's translational force is split into lift (perpendicular to its air-relative velocity) and drag (along it), scaled by lift_factor and drag_factor; the rotational force and added mass are unchanged. A drag factor > 1 leaves lift unchanged and raises the aerodynamic power.",
                ("bench", "hover"),
                (EffectParam("lift_factor", "-", 1.353, (0.5, 2.0)),
                 EffectParam("drag_factor", "-", 1.0, (0.5, 2.0)))),

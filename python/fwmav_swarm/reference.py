@@ -675,9 +675,7 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
         Uts = np.where(live, Ut, 1.0)
         vn, vc = _dot(vt, n4), _dot(vt, c4)
         alpha = np.arctan2(np.abs(vn), np.abs(vc))
-        lf = np.where(eon[:, E_TWIST], ep0[:, E_TWIST], 1.0)[:, None, None]
-        df = np.where(eon[:, E_TWIST], ep1[:, E_TWIST], 1.0)[:, None, None]
-        CL, CD = lf * lift_coefficient(alpha), df * drag_coefficient(alpha)
+        CL, CD = lift_coefficient(alpha), drag_coefficient(alpha)
         # eq. 2.9: U = speed of the mid-chord point along the translational velocity
         # pitch rate of the plate relative to the air: phidot plus the body's rotation about the
         # pitch axis (zero on the bench, where the thesis writes phidot)
@@ -695,6 +693,19 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
         Fn = np.where(vn >= 0, -F_tr, F_tr) - F_rot  # the air pushes against the normal velocity
         Fn = np.where(live, Fn, 0.0)
         F = Fn[..., None] * n4                       # (N,2,S,3)
+        # ---- twist_lift_factor (Table 4.6's L_correct, D_correct; issue 13) -- BEGIN
+        # translational force split into drag (along vt) and lift (perpendicular to vt), scaled by
+        # p0 (lift) and p1 (drag); rotational force and added mass unchanged (cpp/src/dynamics.cpp)
+        tw = eon[:, E_TWIST]
+        if tw.any():
+            Ft = (np.where(live, np.where(vn >= 0, -F_tr, F_tr), 0.0))[..., None] * n4
+            uh = vt / Uts[..., None]
+            Fd = _dot(Ft, uh)[..., None] * uh
+            Fr = np.where(live, -F_rot, 0.0)[..., None] * n4
+            Ftw = (Fr + ep0[:, E_TWIST][:, None, None, None] * (Ft - Fd)
+                   + ep1[:, E_TWIST][:, None, None, None] * Fd)
+            F = np.where(tw[:, None, None, None], Ftw, F)
+        # ---- twist_lift_factor -- END
         dcp = da + zc[..., None] * c4
         pcp = hinge[:, :, None] + dcp
         Vcp = Va + _cross(omw[:, :, None], zc[..., None] * c4)
