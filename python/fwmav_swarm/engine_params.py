@@ -5,7 +5,7 @@ import numpy as np
 
 from . import _engine
 from . import effects as fx
-from .vehicle import Vehicle, wing_geometry
+from .vehicle import Vehicle, payload_parts, wing_geometry
 
 MODES = {"free": 0, "bench": 1, "prescribed": 2}
 WING_MODELS = {"plate": 0, "proof_mass": 1}
@@ -37,7 +37,7 @@ def damper_plates(v: Vehicle):
 
 
 def body_rigid(v: Vehicle, geom: dict):
-    """Mass, CoM and inertia (about the CoM) of the non-flapping body, dampers included if enabled.
+    """Mass, CoM and inertia (about the CoM) of the non-flapping body, dampers and payload included.
 
     The body-frame origin is the CoM of the complete vehicle (dampers on, wings at rest), as in
     Table 6.1 and sec. 5.4."""
@@ -55,6 +55,7 @@ def body_rigid(v: Vehicle, geom: dict):
             # plate with normal x: I_xx = m a^2/6, I_yy = I_zz = m a^2/12; normal y likewise
             parts.append((mp, np.array([0, 0, z]), np.diag([mp * a * a / 6, mp * a * a / 12, mp * a * a / 12])))
             parts.append((mp, np.array([0, 0, z]), np.diag([mp * a * a / 12, mp * a * a / 6, mp * a * a / 12])))
+    parts += payload_parts(v)  # flight payload: markers, tether, extra mass (vehicle.payload_parts)
     m = sum(p[0] for p in parts)
     c = sum(p[0] * p[1] for p in parts) / m
     I = np.zeros((3, 3))

@@ -190,6 +190,36 @@ class Vehicle:
                 raise VehicleFileError(f"{self.path}: {sec}.{k} must be in [0, 1]")
         if self.moving_wing_mass() * 2 + self.damper_mass() >= self.p["body"]["total_mass"]:
             raise VehicleFileError(f"{self.path}: wings and dampers weigh more than body.total_mass")
+        self._validate_payload()
+
+    PAYLOAD_KEYS = ("marker_count", "marker_mass_each", "marker_radius", "marker_height", "tether_attached",
+                    "tether_mass", "tether_height", "extra_mass", "extra_height")
+
+    def _validate_payload(self) -> None:
+        pl = self.p.get("payload")
+        if pl is None:
+            raise VehicleFileError(f"{self.path}: section 'payload' missing (keys: {', '.join(self.PAYLOAD_KEYS)})")
+        for k in self.PAYLOAD_KEYS:
+            if k not in pl:
+                raise VehicleFileError(f"{self.path}: payload.{k} missing (keys: {', '.join(self.PAYLOAD_KEYS)})")
+        n = pl["marker_count"]
+        if isinstance(n, bool) or not isinstance(n, (int, float)) or n != int(n) or not 0 <= n <= 50:
+            raise VehicleFileError(f"{self.path}: payload.marker_count: expected an integer in [0, 50], got {n!r}")
+        if not isinstance(pl["tether_attached"], bool):
+            raise VehicleFileError(f"{self.path}: payload.tether_attached: expected true or false, got "
+                                   f"{pl['tether_attached']!r}")
+        for k in ("marker_mass_each", "tether_mass", "extra_mass", "marker_radius"):
+            x = pl[k]
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not x >= 0:
+                raise VehicleFileError(f"{self.path}: payload.{k}: expected a number >= 0, got {x!r}")
+        for k in ("marker_height", "tether_height", "extra_height"):
+            x = pl[k]
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not abs(x) <= 0.5:
+                raise VehicleFileError(f"{self.path}: payload.{k}: expected a height within +-500 mm of the CoM, "
+                                       f"got {x!r} m")
+        if self.payload_mass() > 5 * self.p["body"]["total_mass"]:
+            raise VehicleFileError(f"{self.path}: payload weighs {1e3 * self.payload_mass():.3g} g, more than 5x "
+                                   f"body.total_mass: not a flyable vehicle")
 
     # ---------------------------------------------------------------- derived quantities
     def moving_wing_mass(self) -> float:
@@ -199,9 +229,14 @@ class Vehicle:
         return 2 * self.p["dampers"]["mass_each"]
 
     def flight_mass(self) -> float:
-        """Mass that flies [kg]: total mass, less the dampers when they are disabled."""
+        """Mass that flies [kg]: total mass, less the dampers when they are disabled, plus the payload."""
         m = self.p["body"]["total_mass"]
-        return m if self.p["dampers"]["enabled"] else m - self.damper_mass()
+        m = m if self.p["dampers"]["enabled"] else m - self.damper_mass()
+        return m + self.payload_mass()
+
+    def payload_mass(self) -> float:
+        """Markers, tether (if attached) and extra mass of the `payload` section [kg]."""
+        return sum(p[0] for p in payload_parts(self))
 
     def resonance_frequency(self) -> float:
         """Eq. 2.6: f = sqrt(K_s / (J_wing + J_hub + eta N^2 J_m)) / 2pi [Hz]."""
@@ -209,6 +244,24 @@ class Vehicle:
         a = self.p["actuator"]
         J = g["J_flap"] + self.p["wing"]["hub_inertia"] + a["gear_efficiency"] * a["gear_ratio"] ** 2 * a["rotor_inertia"]
         return math.sqrt(a["spring_stiffness"] / J) / (2 * math.pi)
+
+
+def payload_parts(v: Vehicle) -> list[tuple[float, np.ndarray, np.ndarray]]:
+    """Point masses of the flight payload as (mass [kg], body position [m], inertia about their own CoM
+    (zero)): marker_count markers evenly spaced on a horizontal circle of marker_radius at
+    marker_height, the tether at tether_height if attached, extra_mass at extra_height, all on the
+    body axis through the CoM of the Table 6.1 vehicle. Parts with zero mass are left out."""
+    pl = v.p["payload"]
+    out = []
+    n = int(pl["marker_count"])
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        out.append((pl["marker_mass_each"], np.array([pl["marker_radius"] * math.cos(a),
+                                                      pl["marker_radius"] * math.sin(a), pl["marker_height"]])))
+    if pl["tether_attached"]:
+        out.append((pl["tether_mass"], np.array([0.0, 0.0, pl["tether_height"]])))
+    out.append((pl["extra_mass"], np.array([0.0, 0.0, pl["extra_height"]])))
+    return [(float(m), c, np.zeros((3, 3))) for m, c in out if m > 0]
 
 
 def beta_planform(r2_hat: float) -> tuple[float, float, float]:

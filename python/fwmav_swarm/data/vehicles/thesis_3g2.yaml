@@ -74,6 +74,21 @@ ground:
   friction: {value: 0.6, unit: "-", source: "estimate: plastic on wood"}
   crash_speed: {value: 1.0, unit: m/s, source: "estimate: impact speed that breaks a wing or flexure"}
 
+# Flight payload (sec. 6.3): what the tracked, tethered flights carried beyond the Table 6.1 vehicle.
+# Added to the non-flapping body (mass, CoM, inertia; engine_params.body_rigid via
+# vehicle.payload_parts). This file is the bench vehicle of Table 6.1: no markers, no tether, no extra
+# mass. The flight configuration is thesis_3g2_flight.yaml.
+payload:
+  marker_count: {value: 0, unit: "-", source: "Table 6.1 vehicle without tracking markers (flights: 5, sec. 6.3)"}
+  marker_mass_each: {value: 0.15, unit: g, source: "sec. 6.3 (five 6.5 mm markers, 0.15 g each)"}
+  marker_radius: {value: 20.0, unit: mm, source: "estimate: markers spread around the body for tracking (Fig. 6.7), about the half-width of the motor frame plus the 6.5 mm marker; evenly spaced in the horizontal plane"}
+  marker_height: {value: 10.0, unit: mm, source: "estimate: on the frame at the wing-hinge height h_w (Table 6.1), above the dampers' CoM"}
+  tether_attached: {value: false, unit: "-", source: "Table 6.1 vehicle, no tether (flights: tethered, sec. 6.3)"}
+  tether_mass: {value: 0.35, unit: g, source: "sec. 6.3 (wires and physical tether, 0.35 g)"}
+  tether_height: {value: -20.0, unit: mm, source: "estimate: the wires leave the frame below the motors and hang to the ground; their weight is lumped at the attachment, 20 mm below the CoM"}
+  extra_mass: {value: 0.0, unit: g, source: "sec. 6.3's '6 % of the total system weight' implies 5.83 g, 1.5 g more than 3.2 g + markers + tether; unknown, 0 here (a diagnosis candidate)"}
+  extra_height: {value: 0.0, unit: mm, source: "estimate: unknown mass lumped at the CoM"}
+
 variation:
   unloaded_current_std: {value: 8.1, unit: mA, source: "sec. 3.2.1"}
   gearbox_current_std: {value: 6.5, unit: mA, source: "sec. 3.2.1"}
