@@ -327,6 +327,46 @@ def _cmd_synth(args) -> int:
     return 0
 
 
+def _is_figure_set(data: str) -> bool:
+    """A summary-figures set (docs/measured-data.md): a shipped set's name, a figures YAML file, or a
+    directory holding figures.yaml; anything else is a time-series record."""
+    from pathlib import Path
+
+    from .diagnose.figures import FIGURES_FILE, MEASURED_DIR
+    p = Path(data)
+    if p.is_dir():
+        return (p / FIGURES_FILE).is_file() and not any(p.glob("*.csv")) and not any(p.glob("*.parquet"))
+    if p.is_file():
+        return p.name == FIGURES_FILE
+    return (MEASURED_DIR / data / FIGURES_FILE).is_file()
+
+
+def _cmd_diagnose_figures(args) -> int:
+    """`diagnose SET` on summary figures (diagnose/figure_diagnosis.py)."""
+    from pathlib import Path
+
+    from .diagnose import figure_diagnosis, figure_report
+    from .diagnose.figures import FiguresFileError
+    from .files import write_atomic
+    from .vehicle import VehicleFileError
+
+    progress = None if (args.json or args.quiet) else (lambda m: print(f"  {m} ...", file=sys.stderr, flush=True))
+    try:
+        res = figure_diagnosis.run(args.data, args.vehicle, seed=args.seed, progress=progress)
+    except (ValueError, VehicleFileError, FiguresFileError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.repaired and res.named:
+        write_atomic(Path(args.repaired), figure_report.repaired_yaml(res))
+    if args.json:
+        print(json.dumps(res.as_json(), indent=2))
+    else:
+        print(figure_report.summary(res))
+        if args.repaired and res.named:
+            print(f"repaired vehicle file: {args.repaired}")
+    return 0
+
+
 def _cmd_diagnose(args) -> int:
     from pathlib import Path
 
@@ -334,12 +374,18 @@ def _cmd_diagnose(args) -> int:
     from .diagnose import report, workflow
     from .vehicle import VehicleFileError
 
+    if _is_figure_set(args.data):
+        return _cmd_diagnose_figures(args)
     try:
         data = measured.read(args.data)
         progress = None if (args.json or args.quiet) else (lambda m: print(f"  {m} ...", file=sys.stderr, flush=True))
         res = workflow.run(data, args.vehicle, seed=args.seed, progress=progress)
     except (ValueError, VehicleFileError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        msg = str(e)
+        if not Path(args.data).exists():
+            from .diagnose.figures import shipped_sets
+            msg += f"; or the name of a shipped summary-figures set: {', '.join(shipped_sets()) or '(none)'}"
+        print(f"error: {msg}", file=sys.stderr)
         return 2
     out_vehicle = Path(args.repaired) if args.repaired else (
         Path(args.report) if args.report else Path(data.path).parent) / "repaired_vehicle.yaml"
@@ -438,7 +484,10 @@ def build_parser() -> argparse.ArgumentParser:
                                     "residual RMS per channel before and after (fit and held-out) and writes the "
                                     "repaired vehicle file. Method and margins: docs/diagnose.md.")
     dg.add_argument("data", metavar="DATA",
-                    help="data set: a directory with data.csv (or data.parquet) + data.yaml, or a .csv/.parquet path")
+                    help="data set: a directory with data.csv (or data.parquet) + data.yaml, or a .csv/.parquet path; "
+                         "or summary figures: a shipped set's name (thesis), a figures.yaml or a directory holding one "
+                         "(figure diagnosis, docs/real-vehicle.md; --json adds 'figures': [{name, unit, measured, "
+                         "uncertainty, baseline, repaired, used_for}])")
     dg.add_argument("--vehicle", metavar="FILE", help="baseline vehicle file (default: the data's metadata, else baseline)")
     dg.add_argument("--json", action="store_true",
                     help='print {"named": [{"effect", "params", "ci", "evidence"}], "gap_before", "gap_after", '
