@@ -187,7 +187,8 @@ def _describe(figset, names, pred, fit) -> list[str]:
 
 
 def run(figures: str = "thesis", vehicle: str | Vehicle | None = None, seed: int = 0, progress=None,
-        max_rounds: int = MAX_ROUNDS) -> FigureResult:
+        max_rounds: int = MAX_ROUNDS, only: list[str] | None = None) -> FigureResult:
+    """The whole figure diagnosis. only: restrict the candidates to these names (tests, quick looks)."""
     say = progress or (lambda m: None)
     t0 = time.perf_counter()
     figset = load_figures(figures) if not isinstance(figures, FigureSet) else figures
@@ -214,6 +215,11 @@ def run(figures: str = "thesis", vehicle: str | Vehicle | None = None, seed: int
     cur_pred = dict(baseline)
     named, rounds, changes = [], [], {}
     cands = all_candidates(base)
+    if only is not None:
+        unknown = set(only) - {c.name for c in cands}
+        if unknown:
+            raise ValueError(f"unknown candidate(s) {', '.join(sorted(unknown))}; known: {', '.join(c.name for c in cands)}")
+        cands = [c for c in cands if c.name in only]
     named_cands: dict[str, tuple[Cand, float | None]] = {}
     verdict = ""
     last_grid = {}
