@@ -152,8 +152,8 @@ _CACHE: dict[tuple[str, str], dict[str, float]] = {}
 _FIELDS = None
 # engine fields that cannot act on a clamped vehicle (ground contact only in free flight; the load cell
 # force of a clamped body holds no body inertia term and gravity is tared). Every experiment here is clamped.
-_BENCH_IRRELEVANT = {"ground_k", "ground_c", "ground_mu", "crash_speed", "contact_points", "n_contacts",
-                     "body_mass", "body_com", "body_inertia"}   # clamped: the body does not move
+_BENCH_IRRELEVANT = {f for f in _engine.PARAM_FIELDS                 # clamped: the body does not move
+                     if f.startswith(("ground_", "body_")) or f in ("crash_speed", "contact_points", "n_contacts")}
 
 
 def clear_cache() -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import yaml
 
 from .. import effects as fx
-from .figure_diagnosis import EVIDENCE_MARGIN, FIT_FIGURES, FigureResult
+from .figure_diagnosis import EVIDENCE_MARGIN, FigureResult
 
 
 def summary(res: FigureResult) -> str:
