@@ -75,17 +75,18 @@ def _merge(base: dict, over: dict, path: Path) -> dict:
     return out
 
 
-def _load_raw(path: Path, depth: int = 0) -> dict:
+def load_raw(path: Path, depth: int = 0) -> dict:
+    """The entries ({value, unit, source} per key, as written) of a vehicle file merged over its bases."""
     if depth > 5:
         raise VehicleFileError(f"{path}: 'base' chain too deep (cycle?)")
     data = _read_yaml(path)
     base_name = data.get("base")
     if base_name is None:
         if path.resolve() != resolve_vehicle_path(BENCH_VEHICLE).resolve():
-            base = _load_raw(resolve_vehicle_path(BENCH_VEHICLE), depth + 1)
+            base = load_raw(resolve_vehicle_path(BENCH_VEHICLE), depth + 1)
             return _merge(base, data, path)
         return data
-    base = _load_raw(resolve_vehicle_path(base_name), depth + 1)
+    base = load_raw(resolve_vehicle_path(base_name), depth + 1)
     return _merge(base, data, path)
 
 
@@ -108,7 +109,7 @@ class Vehicle:
     @classmethod
     def load(cls, name_or_path: str | Path = DEFAULT_VEHICLE) -> "Vehicle":
         path = resolve_vehicle_path(name_or_path)
-        raw = _load_raw(path)
+        raw = load_raw(path)
         p: dict[str, dict[str, Any]] = {}
         src: dict[str, dict[str, str]] = {}
         for sec, entries in raw.items():

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..units import to_si
-from ..vehicle import Vehicle, VehicleFileError, _load_raw
+from ..vehicle import Vehicle, VehicleFileError, load_raw
 
 RELATIVE_RANGE = 0.5
 EXCLUDED = {"wing.n_strips": "numerical resolution of the blade-element sum, not a property of the vehicle"}
@@ -51,9 +51,9 @@ class Candidate:
 
 def _file_units(v: Vehicle) -> dict:
     try:
-        raw = _load_raw(Path(v.path))
+        raw = load_raw(Path(v.path))
     except (VehicleFileError, OSError, TypeError):
-        raw = _load_raw(Path(Vehicle.load().path))
+        raw = load_raw(Path(Vehicle.load().path))
     return {f"{s}.{k}": e.get("unit", "-") for s, d in raw.items() if isinstance(d, dict)
             for k, e in d.items() if isinstance(e, dict) and "unit" in e}
 
