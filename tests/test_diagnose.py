@@ -41,7 +41,10 @@ def test_names_hidden_effect(effect):
 
 
 @pytest.mark.parametrize("effect,values", [
-    ("twist_lift_factor", (1.353, 2.0)),        # drag factor toward Table 4.6's 2.6-3.7 (typical 1.0)
+    # drag factor away from its typical 1.0. Since the drag factor scales only the drag part (issue 13),
+    # 2.0 doubles the drag; the screen (first parameter only) then names spring stand-ins instead
+    # (docs/diagnose.md, "Second parameters"); 1.5 is what this test can require
+    ("twist_lift_factor", (1.353, 1.5)),
     ("wake_capture", (0.2, 0.25)),              # a slow-decaying wake (typical decay 0.1 period)
     ("stroke_plane_compliance", (60.0, 0.5)),   # a well-damped mount (typical 0.2)
 ])
