@@ -1,8 +1,8 @@
 # One vehicle hovering over a small pad: the smallest scenario (controller checks, RL training).
 # Two flowers of one species 0.6 m from the pad let a single vehicle complete a cross-pollination
-# (pick up at one, deliver to the other). 30 s: shorter than the 41 s in which a motor case reaches
-# 80 °C at the thesis's hover current (sec. 3.6.4; the simulated PID hover takes 144-159 s), so a
-# plain hover never ends in a burn-out, whatever the drive.
+# (pick up at one, deliver to the other). 30 s: shorter than the ~41 s in which a motor case reaches
+# 80 °C in a hover (sec. 3.6.4, and the default vehicle's own PID hover, validate hover_case_80c_time),
+# so a plain hover from ambient does not end in a burn-out.
 name: hover
 description: One vehicle, one pad, two flowers; hover and short hops.
 
@@ -22,7 +22,7 @@ hives:
 
 swarm:
   n_vehicles: 1
-  vehicle: thesis_3g2
+  vehicle: thesis_3g2_flight
   heatsink: false
   variation: {enabled: true}
   placement: {mode: hive, spacing_m: 0.3}

@@ -48,7 +48,7 @@ hives:
 
 swarm:
   n_vehicles: 240
-  vehicle: thesis_3g2
+  vehicle: thesis_3g2_flight
   heatsink: false
   variation: {enabled: true}
   placement: {mode: hive, spacing_m: 0.3}   # round robin over the four hives: 60 each

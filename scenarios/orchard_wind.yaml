@@ -48,7 +48,7 @@ hives:
 
 swarm:
   n_vehicles: 30
-  vehicle: thesis_3g2
+  vehicle: thesis_3g2_flight
   heatsink: true
   variation: {enabled: true}
   placement: {mode: hive, spacing_m: 0.3}

@@ -1,19 +1,17 @@
 # The default pollination scenario: 20 vehicles from one hive pollinate 120 flowers of two species
 # in four patches around it. Every key is documented in docs/scenarios.md (units in the key names).
 #
-# Why these numbers (the 3.2 g, 23 Hz vehicle of the thesis):
-# - it cruises at about 0.5 m/s and hovers only ~40 s before a motor case reaches 80 °C at the
-#   thesis's hover current (sec. 3.6.4: 41 s at 0.24 A from 25 °C; 83 s with the heatsink; the
-#   simulated PID hover draws less, 144-159 s, docs/control.md), then needs ~45 s on the pad to cool
-#   (case time constant C23 x (R4 || R_fin) = 0.381 J/K x 116 K/W = 44 s). A sortie is therefore
-#   ~40 s: the patches sit 2.5-4 m from the hive (~8 s each way at 0.4 m/s), leaving ~25 s for
-#   3-5 visits.
+# Why these numbers (the vehicle that flew, thesis_3g2_flight: 3.2 g, 23 Hz, docs/real-vehicle.md):
+# - it hovers on about 0.24 A, so a motor case goes from 25 to 80 °C in about 41 s (sec. 3.6.4, the
+#   thesis's measurement, which validate's hover_case_80c_time checks), and the winding still heats
+#   the case by ~4 K after the motors stop; on the pad the case cools with C23 x R4 = 0.381 J/K x
+#   155 K/W = 59 s. The allocator flies home so as to land before 70 °C (its estimate of the flight
+#   home at the sensed heating rate) and takes off again below 40 °C: ~20 s of flight per ~70 s cycle.
+# - so the flowers sit close to the pad: four patches whose centres are 2.2 m from the hive's centre
+#   (1.2 m from the pad's edge, ~3 s at 0.4 m/s), leaving ~10 s per sortie for 2-3 visits.
 # - wing span 2 x (35 + 70) mm = 0.21 m: flowers at least 0.3 m apart, so a vehicle dwelling at
 #   one flower does not overlap the next; vehicles start 0.3 m apart on the pad.
-# - 20 vehicles x ~3 cross-pollinations per sortie x ~6 sorties in 10 min >> the 60 flowers
-#   (half of 120) the issue asks for, with margin for slow approaches and thermal breaks.
-# - runtime: 20 vehicles x 5000 substeps/s of simulated time ~ 1e5 vehicle-substeps/s, about
-#   the engine's speed on 2 cores (docs/performance.md): ~1x real time, ~10 min per run.
+# - the run ends once every flower is pollinated (task.end_when_done), at the latest after 600 s.
 name: pollination
 description: 20 vehicles, one hive, 120 flowers of two species (clover, phacelia) in four patches.
 
@@ -33,19 +31,20 @@ flowers:
     - {name: clover, radius_m: 0.15, dwell_s: 2.0, pollen_capacity: 3.0, pollen_needed: 1.0}
     - {name: phacelia, radius_m: 0.15, dwell_s: 2.5, pollen_capacity: 3.0, pollen_needed: 1.0}
   patches:
-    # clover is low (0.2-0.35 m), phacelia taller (0.45-0.7 m); 30 flowers per 1.5 m disc
-    - {shape: disc, center_m: [3.5, 6.0], radius_m: 1.5, count: 30, species: [clover], height_m: [0.2, 0.35], min_spacing_m: 0.3}
-    - {shape: disc, center_m: [8.5, 6.0], radius_m: 1.5, count: 30, species: [clover], height_m: [0.2, 0.35], min_spacing_m: 0.3}
-    - {shape: disc, center_m: [6.0, 9.0], radius_m: 1.5, count: 30, species: [phacelia], height_m: [0.45, 0.7], min_spacing_m: 0.3}
-    - {shape: rect, center_m: [6.0, 2.5], size_m: [3.5, 2.0], count: 30, species: [phacelia, clover], fractions: [0.5, 0.5], height_m: [0.2, 0.7], min_spacing_m: 0.3}
-
+    # clover is low (0.2-0.35 m), phacelia taller (0.45-0.7 m); 30 flowers per 1.1 m disc, the discs
+    # 2.2 m from the hive centre (1.2 m from the pad's edge): the vehicle that flew has ~20 s of flight
+    # per cooling cycle (see the header), so the flowers must be close to the pad
+    - {shape: disc, center_m: [3.8, 6.0], radius_m: 1.1, count: 30, species: [clover], height_m: [0.2, 0.35], min_spacing_m: 0.3}
+    - {shape: disc, center_m: [8.2, 6.0], radius_m: 1.1, count: 30, species: [clover], height_m: [0.2, 0.35], min_spacing_m: 0.3}
+    - {shape: disc, center_m: [6.0, 8.2], radius_m: 1.1, count: 30, species: [phacelia], height_m: [0.45, 0.7], min_spacing_m: 0.3}
+    - {shape: rect, center_m: [6.0, 3.8], size_m: [2.4, 1.6], count: 30, species: [phacelia, clover], fractions: [0.5, 0.5], height_m: [0.2, 0.7], min_spacing_m: 0.3}
 hives:
   # 1.0 m pad: 0.3 m hexagonal spots hold 37 vehicles (20 needed); vehicles land here to cool
   - {name: hive, position_m: [6.0, 6.0], radius_m: 1.0}
 
 swarm:
   n_vehicles: 20
-  vehicle: thesis_3g2               # the thesis's flight vehicle (fwmav-swarm vehicle thesis_3g2)
+  vehicle: thesis_3g2_flight        # the vehicle that flew (docs/real-vehicle.md); thesis_3g2: the bench model
   heatsink: false                   # no heatsink: short sorties, thermal-aware returns
   variation: {enabled: true, seed: null}   # motor spreads of sec. 3.2.1, drawn from simulation.seed
   placement: {mode: hive, spacing_m: 0.3, height_m: null}   # resting on the pad
@@ -56,8 +55,8 @@ control:
   pid: {}                           # the controller's default gains (fwmav_swarm.control.pid.Gains)
   sensing: {}                       # default mocap / IMU model
   allocator:
-    return_case_c: 65.0             # 15 K below the 80 °C limit: ~10 s of flight home in hand
-    resume_case_c: 40.0             # ~45 s on the pad (case time constant 44 s)
+    return_case_c: 70.0             # be home before 70 °C: the winding still heats the case ~4 K after landing
+    resume_case_c: 40.0             # ~70 s on the pad from 74 °C (case time constant C23 R4 = 59 s)
     cruise_height_m: 1.0            # above the tallest flower (0.7 m) + hover height (0.2 m)
     cruise_speed_mps: 0.4           # below the ~0.5 m/s the vehicle can fly
 

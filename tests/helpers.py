@@ -6,7 +6,7 @@ import fwmav_swarm as fs
 
 def conservative_swarm(mode="bench", dt=fs.DEFAULT_DT, gravity=True, z0=100.0):
     """The default vehicle with aerodynamics (wings and dampers), damping, stoppers and the motor off."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=1, mode=mode, dt=dt)
     p = s.params(0)
     p.n_damper_plates, p.damper_center, p.damper_normal, p.damper_area = 0, [], [], []
@@ -30,7 +30,7 @@ def gravity_energy(s):
 
 
 def settle_bench(vehicle=None, n=1, vpp=2.2, freq=22.0, seconds=0.8, dt=fs.DEFAULT_DT, **kw):
-    v = vehicle or fs.Vehicle.load()
+    v = vehicle or fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=n, mode="bench", dt=dt, **kw)
     s.set_drive(vpp=vpp, vb=2.5, freq=freq)
     s.step(int(round(seconds / dt)))

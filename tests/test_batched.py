@@ -6,7 +6,7 @@ import fwmav_swarm as fs
 
 
 def make_batch(threads):
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     vs = []
     for i in range(6):
         vi = v.copy()
@@ -46,7 +46,7 @@ def test_batched_matches_single_vehicle_runs(threads):
 
 
 def test_vehicle_variation_is_seeded_and_spread():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     a = fs.Swarm(v, n=200, variation_seed=3)
     b = fs.Swarm(v, n=200, variation_seed=3)
     c = fs.Swarm(v, n=200)

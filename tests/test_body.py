@@ -9,7 +9,7 @@ import fwmav_swarm as fs
 
 def still_vehicle(gravity=True, wing_aero=False, z0=5.0):
     """Default vehicle with the wings held still (motor off, no wing aerodynamics)."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=1, mode="free")
     p = s.params(0)
     p.aero_on = int(wing_aero)
@@ -37,7 +37,7 @@ def test_damper_drag_matches_quadratic_decay():
     """Sliding sideways with gravity off, only the two plates facing the motion resist:
     m dv/dt = -1/2 rho C_D (2 A) v^2  =>  v(t) = v0 / (1 + k v0 t). The plates sit at unequal
     heights, so the drag also pitches the body; over the first 5 ms that is negligible."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=1, mode="free", wing_model="proof_mass", proof_mass_inertia=1e-7)
     p = s.params(0)
     p.motor_connected, p.gravity_on = 0, 0
@@ -58,7 +58,7 @@ def test_damper_drag_matches_quadratic_decay():
 
 
 def test_soft_touchdown_lands_and_hard_impact_crashes():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=2, mode="free")
     for i in range(2):
         p = s.params(i)

@@ -24,7 +24,7 @@ def test_fit_surface_recovers_a_quadratic_by_svd():
 
 def test_trim_lifts_half_the_weight_per_wing(calib):
     """Each wing alone at its V_trim lifts half the weight (measured again on the load cell)."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     N = calib.n
     vpp = np.zeros((2 * N, 2))
     for i in range(N):

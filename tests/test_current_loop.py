@@ -8,7 +8,7 @@ DT = fs.DEFAULT_DT
 
 
 def test_current_loop_tracks_ohms_law_set_point():
-    s = fs.Swarm(fs.Vehicle.load(), n=1, mode="bench")
+    s = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=1, mode="bench")
     s.set_drive(vpp=1.0, vb=2.5, freq=23.0, current_loop=True)
     s.step(2000)
     err, ref = [], []
@@ -26,7 +26,7 @@ def test_current_loop_tracks_ohms_law_set_point():
 
 
 def test_set_drive_keeps_and_switches_the_current_loop():
-    s = fs.Swarm(fs.Vehicle.load(), n=3, mode="bench")
+    s = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=3, mode="bench")
     s.set_drive(vpp=1.0, current_loop=[True, False, True])
     s.set_drive(vpp=1.1)  # keeps the choice
     assert list(s.current_loop) == [True, False, True]
@@ -39,7 +39,7 @@ def test_set_drive_keeps_and_switches_the_current_loop():
 
 
 def test_hot_windings_lose_lift_open_loop_but_not_in_the_current_loop():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=4, mode="bench")
     for i in (1, 3):  # windings at 85 degC: R up by 20 %
         p = s.params(i)
@@ -59,7 +59,7 @@ def test_hot_windings_lose_lift_open_loop_but_not_in_the_current_loop():
 def test_40s_hover_power_bench_run():
     """Issue 3: over 40 s at hover power, open-loop voltage drive loses lift as the motor heats,
     while the current loop holds mean lift within 2 %."""
-    s = fs.Swarm(fs.Vehicle.load(), n=2, mode="bench")
+    s = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=2, mode="bench")
     s.set_drive(vpp=np.array([[1.39], [0.93]]), vb=2.5, freq=23.0, current_loop=[False, True])
     s.step(int(round(0.5 / DT)))  # start-up transient
     n_win = int(round(23 / 23 / DT))  # 23 strokes = 1 s windows

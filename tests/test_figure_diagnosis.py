@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT / "benchmarks" / "real_vehicle"))
 
 
 def _at_mass(total_g: float) -> fs.Vehicle:
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     v.p["payload"]["extra_mass"] = total_g * 1e-3 - v.flight_mass()
     v.validate()
     return v
@@ -42,19 +42,19 @@ def test_hover_predictor_against_the_independent_bench_solver_and_the_evidence_p
 def test_table46_lift_and_tether_share_predictors():
     """Prescribed Table 4.6 kinematics: the evidence page's 89.4 mN per wing (twist_factor.py);
     the tether's share of the Table 6.1 vehicle plus the tether: 0.35 / 3.55 g."""
-    p = fm.predict([fs.Vehicle.load()], ["t46_rigid_lift_raw", "tether_weight_fraction"])
+    p = fm.predict([fs.Vehicle.load("thesis_3g2")], ["t46_rigid_lift_raw", "tether_weight_fraction"])
     assert abs(p["t46_rigid_lift_raw"][0] - 89.4) < 0.5
     assert abs(p["tether_weight_fraction"][0] - 100 * 0.35 / 3.55) < 1e-9
 
 
 def test_payload_adds_mass_to_the_body_and_validates():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     assert v.payload_mass() == 0.0
     v.p["payload"]["marker_count"] = 5
     v.p["payload"]["tether_attached"] = True
     assert abs(v.flight_mass() - 4.30e-3) < 1e-12          # 3.2 g + 5 x 0.15 g + 0.35 g (sec. 6.3)
     from fwmav_swarm.engine_params import to_engine_params
-    P0, P1 = to_engine_params(fs.Vehicle.load()), to_engine_params(v)
+    P0, P1 = to_engine_params(fs.Vehicle.load("thesis_3g2")), to_engine_params(v)
     assert abs((P1.body_mass - P0.body_mass) - 1.10e-3) < 1e-12
     assert P1.body_inertia[0] > P0.body_inertia[0]          # markers off the axis add roll inertia
     v.p["payload"]["marker_count"] = 2.5

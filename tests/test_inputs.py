@@ -9,7 +9,7 @@ import fwmav_swarm as fs
 
 @pytest.fixture(scope="module")
 def swarm():
-    return fs.Swarm(fs.Vehicle.load(), n=3, mode="bench")
+    return fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=3, mode="bench")
 
 
 def test_drive_shape_checked(swarm):
@@ -42,7 +42,7 @@ def test_step_count_checked(swarm):
 
 
 def test_constructor_arguments_checked():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     with pytest.raises(ValueError, match="n: expected a positive integer"):
         fs.Swarm(v, n=0)
     with pytest.raises(ValueError, match="dt"):
@@ -61,7 +61,7 @@ def test_reset_positions_checked(swarm):
 
 
 def test_engine_rejects_inconsistent_params():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=1)
     p = s.params(0)
     p.strip_r = p.strip_r[:-1]
@@ -78,7 +78,7 @@ def test_views_are_zero_copy(swarm):
 
 
 def test_diverging_vehicle_is_flagged_and_frozen():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=2, mode="bench")
     p = s.params(0)
     p.k_stop = 1e4  # absurdly stiff stopper: explicit RK4 blows up at the default dt

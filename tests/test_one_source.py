@@ -37,7 +37,7 @@ DERIVED_FIELDS = {
 
 
 def test_cpp_defaults_equal_the_default_vehicle():
-    built = to_engine_params(fs.Vehicle.load())
+    built = to_engine_params(fs.Vehicle.load("thesis_3g2"))
     default = _engine.VehicleParams()
     assert set(_engine.PARAM_FIELDS) >= DERIVED_FIELDS
     differ = []
@@ -70,7 +70,7 @@ def test_state_layout_is_contiguous_and_matches_the_engine_views():
         assert o == off, name
         off += w
     assert off == _engine.N_STATE == reference.N_STATE
-    e = fs.Swarm(fs.Vehicle.load(), n=3)._e
+    e = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=3)._e
     for name, (o, w) in layout.items():
         v = getattr(e, name)
         assert v.shape == ((3,) if w == 1 else (3, w)), name
@@ -117,7 +117,7 @@ def test_effect_switch_reaches_the_engine_by_name():
 
 
 def test_drive_modes_reach_the_engine():
-    s = fs.Swarm(fs.Vehicle.load(), n=2, mode="bench")
+    s = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=2, mode="bench")
     s.set_drive(vpp=1.0, current_loop=[True, False])
     assert list(s._raw) == [int(_engine.DriveMode.current_loop), int(_engine.DriveMode.sine)]
     s.set_voltage(1.0)

@@ -30,7 +30,7 @@ def rest_state(T=25.0):
 @pytest.mark.parametrize("t", [0.0031, 0.011, 0.0188, 0.024, 0.0405])
 def test_blade_element_matches_thesis_equations_2_8_to_2_11(t):
     """Prescribed kinematics: the engine's wing force equals eq. 2.8-2.11 summed over its strips."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     P = to_engine_params(v, mode="prescribed")
     th = np.zeros(3); ph = np.zeros(3)
     w = 2 * math.pi * P.pk_freq
@@ -80,7 +80,7 @@ def test_beta_planform_fig_4_6():
 
 
 def test_planform_area_and_moments():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     g = fs.wing_geometry(v, n_strips=32)
     w = v.p["wing"]
     assert g["area"] == pytest.approx(w["length"] * w["mean_chord"], rel=1e-12)
@@ -90,7 +90,7 @@ def test_planform_area_and_moments():
 
 
 def test_thermal_rates_match_table_3_5_circuit():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     P = to_engine_params(v)
     I, rpm, Tw, Tc = 0.24, 841.0, 60.0, 50.0
     dTw, dTc = _engine.thermal_rates(P, I, rpm, Tw, Tc)
@@ -142,7 +142,7 @@ def test_unloaded_current_reproduced():
 
 
 def test_driver_saturates_and_is_centred_at_2v5():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     P = to_engine_params(v, mode="bench")
     x = rest_state()
     _, out = _engine.derivative(P, {"vpp": [0.0, 0.0], "vb": [2.5, 2.5]}, 0.0, x, np.zeros(2))
@@ -154,7 +154,7 @@ def test_driver_saturates_and_is_centred_at_2v5():
 
 
 def test_current_and_lift_fall_as_windings_heat():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=2, mode="bench")
     s.set_drive(vpp=2.2, vb=2.5, freq=22.0)
     s.T_winding[1] = 85.0
@@ -168,7 +168,7 @@ def test_current_and_lift_fall_as_windings_heat():
 
 
 def test_symmetric_drive_gives_no_roll_or_yaw_on_the_load_cell():
-    s = fs.Swarm(fs.Vehicle.load(), n=1, mode="bench")
+    s = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=1, mode="bench")
     s.set_drive(vpp=2.2, vb=2.5, freq=22.0)
     s.step(int(0.5 / s.dt))
     s.reset_accumulators()
@@ -187,7 +187,7 @@ def test_symmetric_drive_gives_no_roll_or_yaw_on_the_load_cell():
 
 
 def test_stoppers_hold_the_pitch_near_45_degrees():
-    s = fs.Swarm(fs.Vehicle.load(), n=1, mode="bench")
+    s = fs.Swarm(fs.Vehicle.load("thesis_3g2"), n=1, mode="bench")
     s.set_drive(vpp=2.6, vb=2.5, freq=22.0)
     s.step(int(0.5 / s.dt))
     peak = 0.0
@@ -200,7 +200,7 @@ def test_stoppers_hold_the_pitch_near_45_degrees():
 
 def test_strip_count_converged():
     """Mean prescribed lift and aerodynamic power with the default strips are within 0.5 % of 32 strips."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     out = []
     for n in [int(v.p["wing"]["n_strips"]), 32]:
         P = to_engine_params(v, mode="prescribed", n_strips=n)

@@ -121,7 +121,7 @@ def heatsink(v: fs.Vehicle) -> fs.Vehicle:
 
 def make(case: str):
     """(swarm, reference) for a named case."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     kw = dict(n=3, dt=DT, threads=1, variation_seed=11)
     wind = None
     if case in ("free", "free_one_diverges"):
@@ -228,7 +228,7 @@ def test_comparison_detects_a_small_parameter_change():
 # worn gearbox efficiency in the reflected rotor inertia, and the body rotation in the pitch rate
 # of eq. 2.9/2.10. These set-ups exercise exactly those terms.
 def test_worn_gearbox_reflected_inertia_agrees():
-    v = fs.Vehicle.load().copy()
+    v = fs.Vehicle.load("thesis_3g2").copy()
     v.set_effect("gearbox_wear", True)
     s = fs.Swarm(v, n=1, mode="bench", dt=DT, threads=1)
     drive(s)
@@ -268,7 +268,7 @@ def random_states(rng, m, mode):
     ("prescribed", "plate", True), ("free", "proof_mass", True), ("bench", "proof_mass", False)])
 def test_single_derivative_matches_reference_at_random_states(mode, wing_model, effects_on):
     rng = np.random.default_rng(zlib.crc32(f"{mode}/{wing_model}/{effects_on}".encode()))
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     if effects_on:
         v = all_effects(v)
         v.set_effect("stopper_rebound", True, [0.6])
@@ -312,7 +312,7 @@ def test_single_derivative_matches_reference_at_random_states(mode, wing_model, 
 
 def test_reference_rejects_bad_dt():
     with pytest.raises(ValueError, match="dt"):
-        ReferenceSwarm([to_engine_params(fs.Vehicle.load())], 0.5)
+        ReferenceSwarm([to_engine_params(fs.Vehicle.load("thesis_3g2"))], 0.5)
 
 
 def test_current_loop_state_matches_reference():

@@ -5,7 +5,7 @@ import fwmav_swarm as fs
 
 
 def bench_means(dt, vpp=2.2, freq=23.0):
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=1, mode="bench", dt=dt)
     s.set_drive(vpp=vpp, vb=2.5, freq=freq)
     s.step(int(round(0.8 / dt)))

@@ -14,7 +14,7 @@ def _prescribed(cases, f=21.0, pp=132.0):
     (21 Hz, 132 deg pk-pk flap, 45 deg pitch), one Swarm for all cases."""
     vs = []
     for c in cases:
-        v = fs.Vehicle.load()
+        v = fs.Vehicle.load("thesis_3g2")
         if c is not None:
             v.effects["twist_lift_factor"] = {"on": True, "params": [float(c[0]), float(c[1])]}
         vs.append(v)
@@ -51,8 +51,8 @@ def test_drag_factor_keeps_lift_and_raises_power_lift_factor_scales_lift():
 
 def test_effect_off_is_bit_identical_to_the_model_without_the_effect_entry():
     """The effect switched off with factors set gives exactly the result of the plain vehicle."""
-    v0 = fs.Vehicle.load()
-    v1 = fs.Vehicle.load()
+    v0 = fs.Vehicle.load("thesis_3g2")
+    v1 = fs.Vehicle.load("thesis_3g2")
     v1.effects["twist_lift_factor"] = {"on": False, "params": [0.6, 1.9]}
     s = fs.Swarm([v0, v1], mode="bench")
     s.set_drive(vpp=1.2, vb=2.5, freq=23.0)

@@ -25,7 +25,7 @@ def test_every_parameter_has_unit_and_source():
 
 
 def test_thesis_table_6_1_values_in_si():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     assert v.p["body"]["total_mass"] == pytest.approx(3.2e-3)
     assert v.p["wing"]["length"] == pytest.approx(0.070)
     assert v.p["wing"]["offset"] == pytest.approx(0.035)
@@ -35,7 +35,7 @@ def test_thesis_table_6_1_values_in_si():
 
 
 def test_mass_adds_up_to_3g2():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     P = to_engine_params(v)
     assert P.body_mass + 2 * P.wing_mass == pytest.approx(3.2e-3, rel=1e-12)
     # CoM of the complete vehicle at rest is the body-frame origin (Table 6.1 geometry)
@@ -49,7 +49,7 @@ def test_mass_adds_up_to_3g2():
 
 
 def test_dampers_raise_pitch_inertia():
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     g = fs.wing_geometry(v)
     _, _, I_on = body_rigid(v, g)
     v.p["dampers"]["enabled"] = False
@@ -58,7 +58,7 @@ def test_dampers_raise_pitch_inertia():
 
 
 def test_resonance_eq_2_6_near_23hz():
-    f = fs.Vehicle.load().resonance_frequency()
+    f = fs.Vehicle.load("thesis_3g2").resonance_frequency()
     assert 21.0 < f < 25.0
 
 
@@ -66,7 +66,7 @@ def test_baseline_has_every_effect_off():
     v = fs.Vehicle.load("baseline")
     P = to_engine_params(v)
     assert sum(P.effects_on) == 0
-    d = to_engine_params(fs.Vehicle.load())
+    d = to_engine_params(fs.Vehicle.load("thesis_3g2"))
     on = [e.name for e in effects.EFFECTS if d.effects_on[e.index]]
     assert on == ["winding_temp_coeff", "bushing_friction_heat", "speed_dependent_convection"]
 

@@ -33,8 +33,8 @@ examples:
   fwmav-swarm validate
   fwmav-swarm validate --json --check thermal_case_80C
   fwmav-swarm effects --json
-  fwmav-swarm vehicle thesis_3g2
-  fwmav-swarm calibrate thesis_3g2 -o calib.yaml --n-vehicles 20 --seed 1
+  fwmav-swarm vehicle thesis_3g2_flight      # the default (flight) vehicle; thesis_3g2: the bench model
+  fwmav-swarm calibrate thesis_3g2_flight -o calib.yaml --n-vehicles 20 --seed 1
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
   fwmav-swarm view runs/p1/recording.h5 --speed 0.05 --from 30 --to 32
   fwmav-swarm export-html runs/p1/recording.h5 -o run.html
@@ -410,6 +410,8 @@ def _cmd_diagnose(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .vehicle import DEFAULT_VEHICLE
+
     p = argparse.ArgumentParser(prog="fwmav-swarm", description=DESCRIPTION,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -430,7 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     ve = sub.add_parser("vehicle", help="show a vehicle file in SI with sources",
                         description="Loads a vehicle YAML file (a path, or a shipped name such as thesis_3g2), "
                                     "validates it and prints every parameter in SI with its source.")
-    ve.add_argument("file", nargs="?", default="thesis_3g2", help="vehicle YAML path or shipped name")
+    ve.add_argument("file", nargs="?", default=DEFAULT_VEHICLE, help=f"vehicle YAML path or shipped name (default {DEFAULT_VEHICLE})")
     ve.set_defaults(func=_cmd_vehicle)
     c = sub.add_parser("calibrate", help="load-cell calibration of the wing drive (sec. 6.2)",
                        description="Runs the thesis's calibration on the virtual load cell for N vehicles at once "

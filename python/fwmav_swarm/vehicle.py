@@ -22,7 +22,7 @@ from .units import to_si
 DATA_DIR = Path(__file__).resolve().parent / "data" / "vehicles"
 BENCH_VEHICLE = "thesis_3g2"  # the thesis's Table 6.1 vehicle as modelled: the complete file (every key), which a
 #                               file without `base:` extends, and the vehicle of the bench and model checks
-DEFAULT_VEHICLE = "thesis_3g2"
+DEFAULT_VEHICLE = "thesis_3g2_flight"  # the vehicle that flew: the bench vehicle with what `diagnose thesis` named
 
 
 class VehicleFileError(ValueError):

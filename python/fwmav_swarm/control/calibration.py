@@ -37,7 +37,7 @@ import yaml
 from ..engine_params import to_engine_params
 from ..files import read_yaml
 from ..swarm import DEFAULT_DT, Swarm
-from ..vehicle import Vehicle
+from ..vehicle import DEFAULT_VEHICLE, Vehicle
 from ..motor_driver import DRIVER_NEUTRAL_V
 
 FORMAT = "fwmav-swarm calibration 1"
@@ -373,7 +373,7 @@ def find_trim(vehicle: Vehicle, params: list, proc: Procedure, weight: float, th
     return fine[..., 0] + (half - lf[..., 0]) / slope
 
 
-def run_calibration(vehicle: Vehicle | str = "thesis_3g2", n_vehicles: int = 1, variation_seed: int | None = None,
+def run_calibration(vehicle: Vehicle | str = DEFAULT_VEHICLE, n_vehicles: int = 1, variation_seed: int | None = None,
                     procedure: Procedure | None = None, threads: int = 0, progress: bool = False,
                     log: Callable[[str], None] | None = None) -> Calibration:
     """Calibrates n_vehicles vehicles on the virtual load cell (see the module docstring)."""

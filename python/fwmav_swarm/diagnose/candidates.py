@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..units import to_si
-from ..vehicle import Vehicle, VehicleFileError, load_raw
+from ..vehicle import BENCH_VEHICLE, Vehicle, VehicleFileError, load_raw, resolve_vehicle_path
 
 RELATIVE_RANGE = 0.5
 EXCLUDED = {"wing.n_strips": "numerical resolution of the blade-element sum, not a property of the vehicle"}
@@ -53,7 +53,7 @@ def _file_units(v: Vehicle) -> dict:
     try:
         raw = load_raw(Path(v.path))
     except (VehicleFileError, OSError, TypeError):
-        raw = load_raw(Path(Vehicle.load().path))
+        raw = load_raw(resolve_vehicle_path(BENCH_VEHICLE))
     return {f"{s}.{k}": e.get("unit", "-") for s, d in raw.items() if isinstance(d, dict)
             for k, e in d.items() if isinstance(e, dict) and "unit" in e}
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import effects as fx
-from ..vehicle import Vehicle
+from ..vehicle import BENCH_VEHICLE, Vehicle
 from . import candidates as cmod
 from . import figure_models as fm
 from .figure_weights import weight
@@ -193,7 +193,7 @@ def run(figures: str = "thesis", vehicle: str | Vehicle | None = None, seed: int
     t0 = time.perf_counter()
     figset = load_figures(figures) if not isinstance(figures, FigureSet) else figures
     fm.check_units(figset)
-    base = vehicle if isinstance(vehicle, Vehicle) else Vehicle.load(vehicle or "thesis_3g2")
+    base = vehicle if isinstance(vehicle, Vehicle) else Vehicle.load(vehicle or BENCH_VEHICLE)
     rng = np.random.default_rng(seed)
     sim = [f.name for f in figset if f.name in fm.PREDICTORS and f.scorable and weight(f)[0] > 0]
     fit = [n for n in sim if n in FIT_FIGURES]

@@ -21,7 +21,10 @@ agent between phases:
   flower height + `task.hover_height_m`; short hops between flowers go straight.
 - Dwell: the set point holds at the flower until the task model registers the visit (the agent's
   "pollen sensor"), at most `dwell_timeout_s` beyond the flower's dwell time.
-- Thermal: when a sensed motor case reaches `return_case_c` the agent gives up its flower, flies
+- Thermal: each agent tracks how fast its hotter sensed motor case heats (a first-order filter of
+  the sensed rate, `rate_tau_s`) and how long the flight home would take from where it is (climb,
+  transit at the cruise speed, descent, plus `home_margin_s`). When the case, extrapolated over
+  that flight at that rate, would pass `return_case_c`, the agent gives up its flower, flies
   home to its own spot on the hive pad, descends at `land_speed_mps` and cuts its motors at the
   sensed height `touchdown_z_m` (the feet are 0.153 m below the CoM); on the pad the engine's
   thermal model keeps running, and the agent takes off again when both sensed cases are below
@@ -45,7 +48,9 @@ from .task import FlowerField, TaskModel
 
 @dataclass
 class AllocatorParams:
-    return_case_c: float = 65.0      # [°C] fly home when the hotter sensed case reaches this
+    return_case_c: float = 65.0      # [°C] be home before the hotter sensed case reaches this
+    home_margin_s: float = 3.0       # [s] added to the estimated flight home
+    rate_tau_s: float = 2.0          # [s] time constant of the filtered case heating rate
     resume_case_c: float = 40.0      # [°C] take off again when both sensed cases are below this
     cruise_height_m: float = 1.0     # [m] transit height (lowest layer)
     cruise_speed_mps: float = 0.4    # [m/s] speed of the set point along a transit
@@ -113,6 +118,9 @@ class BaselineAllocator:
         self.landings = np.zeros(n, np.int64)
         self.given_up = 0
         self._t = 0.0
+        self._hot_prev = None               # last sensed hotter-case temperature [°C] and its time
+        self._t_prev = 0.0
+        self.heat_rate = np.zeros(n)        # [K/s] filtered heating rate of the hotter sensed case
         ctl.phase[:] = Controller.OFF
         ctl.setpoint[:] = self.home
         ctl.sp_vel[:] = 0.0
@@ -192,6 +200,16 @@ class BaselineAllocator:
         self.t_state[i] = t
         self.deadline[i] = np.inf
 
+    def time_home(self, pos: np.ndarray) -> np.ndarray:
+        """(N,) [s] the flight from `pos` (N, 3) home to each agent's pad spot along _go_home's path:
+        climb to the cruise height, transit, descent to land_start_z_m, final descent, plus the margin."""
+        p = self.p
+        c = np.maximum(self.cruise, pos[:, 2])
+        d_xy = np.hypot(*(pos[:, :2] - self.home[:, :2]).T)
+        return ((c - pos[:, 2]) / p.climb_speed_mps + d_xy / p.cruise_speed_mps
+                + (c - p.land_start_z_m) / p.climb_speed_mps
+                + max(p.land_start_z_m - p.touchdown_z_m, 0.0) / p.land_speed_mps + p.home_margin_s)
+
     def _take_off(self, idx: np.ndarray, m: Measurement) -> None:
         ctl = self.ctl
         ctl.phase[idx] = Controller.HOVER
@@ -214,6 +232,10 @@ class BaselineAllocator:
             return
         pos = m.pos
         hot = m.T_case.max(axis=1)
+        if self._hot_prev is not None and t > self._t_prev:
+            a = min(1.0, (t - self._t_prev) / p.rate_tau_s)
+            self.heat_rate += a * ((hot - self._hot_prev) / (t - self._t_prev) - self.heat_rate)
+        self._hot_prev, self._t_prev = hot.copy(), t
         # agents out of the game: motors off
         dead = ~task.alive & (self.state != self.DEAD)
         if dead.any():
@@ -231,7 +253,8 @@ class BaselineAllocator:
             self.given_up += 1
         # --- too hot: go home
         flying = np.isin(self.state, (self.OUT, self.DWELL, self.HOLD))
-        go_home = flying & (hot >= p.return_case_c)
+        hot_at_home = hot + np.maximum(self.heat_rate, 0.0) * self.time_home(pos)
+        go_home = flying & ((hot >= p.return_case_c) | (hot_at_home >= p.return_case_c))
         self.returns_hot += go_home
         for i in np.flatnonzero(go_home):
             self._go_home(int(i), pos[i], t)

@@ -174,7 +174,7 @@ class SwarmCfg:
 # ---- control
 @dataclass(frozen=True)
 class Allocator:
-    return_case_c: float = _f(65.0, "°C", "baseline policy: fly back to the hive when the hotter motor case reaches this", 30.0, 120.0)
+    return_case_c: float = _f(65.0, "°C", "baseline policy: fly back to the hive so as to be home before the hotter motor case reaches this (the case extrapolated at its sensed heating rate over the flight home)", 30.0, 120.0)
     resume_case_c: float = _f(40.0, "°C", "baseline policy: take off again once both cases have cooled to this", 20.0, 120.0)
     cruise_height_m: float | None = _f(None, "m", "transit height; null = highest flower + task.hover_height_m + 0.3 m", 0.1, 50.0)
     cruise_speed_mps: float = _f(0.4, "m/s", "transit speed of the waypoint set point", 0.01, 3.0)
