@@ -55,8 +55,9 @@ control:
   pid: {}                           # the controller's default gains (fwmav_swarm.control.pid.Gains)
   sensing: {}                       # default mocap / IMU model
   allocator:
-    return_case_c: 70.0             # be home before 70 °C: the winding still heats the case ~4 K after landing
-    resume_case_c: 40.0             # ~70 s on the pad from 74 °C (case time constant C23 R4 = 59 s)
+    return_case_c: 70.0             # land before 70 °C: the winding still heats the case ~5-8 K after landing
+    resume_case_c: 40.0             # ~70 s on the ground from 75 °C (case time constant C23 R4 = 59 s)
+    cool_in_field: true             # land to cool beside the flowers: no transit to the hive per cycle
     cruise_height_m: 1.0            # above the tallest flower (0.7 m) + hover height (0.2 m)
     cruise_speed_mps: 0.4           # below the ~0.5 m/s the vehicle can fly
 

@@ -28,7 +28,10 @@ agent between phases:
   home to its own spot on the hive pad, descends at `land_speed_mps` and cuts its motors at the
   sensed height `touchdown_z_m` (the feet are 0.153 m below the CoM); on the pad the engine's
   thermal model keeps running, and the agent takes off again when both sensed cases are below
-  `resume_case_c`.
+  `resume_case_c`. With `cool_in_field` the agent instead lands where it is, on the ground beside
+  the flowers (a spot at least `field_clearance_m` from every flower and every other agent's spot),
+  cools there and flies on from there: no transit to the hive and back per cooling cycle. It goes
+  home to the hive when nothing is left to do.
 
 Control decisions use only the controller's `sensing.Measurement` (sensed position, case
 temperatures), the agent's own pollen load and the task's visit notification; per-event work
@@ -50,6 +53,8 @@ from .task import FlowerField, TaskModel
 class AllocatorParams:
     return_case_c: float = 65.0      # [°C] be home before the hotter sensed case reaches this
     home_margin_s: float = 3.0       # [s] added to the estimated flight home
+    cool_in_field: bool = False      # land to cool on the ground where the agent is, not on the hive
+    field_clearance_m: float = 0.3   # [m] a field landing spot's distance from flowers and other spots
     rate_tau_s: float = 2.0          # [s] time constant of the filtered case heating rate
     resume_case_c: float = 40.0      # [°C] take off again when both sensed cases are below this
     cruise_height_m: float = 1.0     # [m] transit height (lowest layer)
@@ -79,6 +84,7 @@ class AllocatorParams:
         cruise = a.cruise_height_m if a.cruise_height_m is not None else top + scn.task.hover_height_m + 0.3
         pol = policy or scn.control.policy
         return cls(return_case_c=a.return_case_c, resume_case_c=a.resume_case_c, cruise_height_m=float(cruise),
+                   cool_in_field=a.cool_in_field,
                    cruise_speed_mps=a.cruise_speed_mps, hover_height_m=scn.task.hover_height_m,
                    seek_flowers=pol == "baseline", fly=pol != "none")
 
@@ -93,7 +99,8 @@ class BaselineAllocator:
         self.p = params or AllocatorParams()
         n = ctl.n
         self.n = n
-        self.home = np.asarray(home, float).reshape(n, 3).copy()       # pad spots (resting CoM)
+        self.hive_home = np.asarray(home, float).reshape(n, 3).copy()  # pad spots (resting CoM)
+        self.home = self.hive_home.copy()   # where the agent lands next: its pad spot or a field spot
         fl = task.flowers
         self.fpoint = np.c_[fl.pos[:, :2], fl.pos[:, 2] + self.p.hover_height_m]  # (F, 3) hover points
         self.state = np.full(n, self.PAD, np.int64)
@@ -189,9 +196,41 @@ class BaselineAllocator:
         self.t_state[i] = t
         self.deadline[i] = t + length + p.transit_timeout_s
 
+    def _field_spot(self, i: int, pos: np.ndarray) -> np.ndarray:
+        """A ground spot near `pos` at least field_clearance_m from every flower and from every other
+        agent's landing spot (rings of 8 points, 0.15 m apart, nearest first)."""
+        c = self.p.field_clearance_m
+        fl = self.task.flowers.pos[:, :2]
+        others = np.delete(self.home[:, :2], i, axis=0)
+        for r in np.arange(0.0, 2.01, 0.15):
+            ang = np.arange(8) * (np.pi / 4) if r > 0 else np.zeros(1)
+            cand = pos[:2] + r * np.stack([np.cos(ang), np.sin(ang)], 1)
+            ok = np.ones(len(cand), bool)
+            if len(fl):
+                ok &= np.min(np.linalg.norm(cand[:, None] - fl[None], axis=2), axis=1) >= c
+            if len(others):
+                ok &= np.min(np.linalg.norm(cand[:, None] - others[None], axis=2), axis=1) >= c
+            if ok.any():
+                return cand[np.flatnonzero(ok)[0]]
+        return self.hive_home[i, :2]
+
+    def _land_here(self, i: int, pos: np.ndarray, t: float) -> None:
+        """Land to cool on the ground near `pos` (cool_in_field)."""
+        p = self.p
+        self._release([i])
+        xy = self._field_spot(i, pos)
+        self.home[i] = [xy[0], xy[1], self.hive_home[i, 2]]
+        z = max(pos[2], p.land_start_z_m)
+        self._set_path(i, [[pos[0], pos[1], z], [xy[0], xy[1], z], [xy[0], xy[1], p.land_start_z_m]],
+                       [p.climb_speed_mps, p.cruise_speed_mps, p.climb_speed_mps])
+        self.state[i] = self.RETURN
+        self.t_state[i] = t
+        self.deadline[i] = np.inf
+
     def _go_home(self, i: int, pos: np.ndarray, t: float) -> None:
         p = self.p
         self._release([i])
+        self.home[i] = self.hive_home[i]
         h = self.home[i]
         c = max(self.cruise[i], pos[2])
         self._set_path(i, [[pos[0], pos[1], c], [h[0], h[1], c], [h[0], h[1], p.land_start_z_m]],
@@ -204,6 +243,10 @@ class BaselineAllocator:
         """(N,) [s] the flight from `pos` (N, 3) home to each agent's pad spot along _go_home's path:
         climb to the cruise height, transit, descent to land_start_z_m, final descent, plus the margin."""
         p = self.p
+        if p.cool_in_field:   # straight down beside the flowers (at most a short sideways step)
+            z = np.maximum(pos[:, 2], p.land_start_z_m)
+            return ((z - p.land_start_z_m) / p.climb_speed_mps + p.field_clearance_m / p.cruise_speed_mps
+                    + max(p.land_start_z_m - p.touchdown_z_m, 0.0) / p.land_speed_mps + p.home_margin_s)
         c = np.maximum(self.cruise, pos[:, 2])
         d_xy = np.hypot(*(pos[:, :2] - self.home[:, :2]).T)
         return ((c - pos[:, 2]) / p.climb_speed_mps + d_xy / p.cruise_speed_mps
@@ -257,7 +300,10 @@ class BaselineAllocator:
         go_home = flying & ((hot >= p.return_case_c) | (hot_at_home >= p.return_case_c))
         self.returns_hot += go_home
         for i in np.flatnonzero(go_home):
-            self._go_home(int(i), pos[i], t)
+            if p.cool_in_field and p.seek_flowers:
+                self._land_here(int(i), pos[i], t)
+            else:
+                self._go_home(int(i), pos[i], t)
         # --- next flower (after a visit or a timeout)
         need = (done | late) & ~go_home
         if need.any():
@@ -279,7 +325,9 @@ class BaselineAllocator:
                     if f < 0:
                         ready[i] = False
                         continue
-                    self._go_flower(int(i), f, pos[i], t, from_pad=True)
+                    in_field = bool(np.any(self.home[i, :2] != self.hive_home[i, :2]))
+                    far = float(np.hypot(*(self.fpoint[f, :2] - pos[i, :2]))) > p.hop_direct_m
+                    self._go_flower(int(i), f, pos[i], t, from_pad=far or not in_field)
                 else:
                     h = pos[i]
                     self._set_path(int(i), [[h[0], h[1], self.cruise[i]]], [p.climb_speed_mps])

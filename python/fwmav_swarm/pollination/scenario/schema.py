@@ -174,10 +174,11 @@ class SwarmCfg:
 # ---- control
 @dataclass(frozen=True)
 class Allocator:
-    return_case_c: float = _f(65.0, "°C", "baseline policy: fly back to the hive so as to be home before the hotter motor case reaches this (the case extrapolated at its sensed heating rate over the flight home)", 30.0, 120.0)
+    return_case_c: float = _f(65.0, "°C", "baseline policy: fly back to land (on the hive, or in the field with cool_in_field) before the hotter motor case reaches this (the case extrapolated at its sensed heating rate over the flight to the landing spot)", 30.0, 120.0)
     resume_case_c: float = _f(40.0, "°C", "baseline policy: take off again once both cases have cooled to this", 20.0, 120.0)
     cruise_height_m: float | None = _f(None, "m", "transit height; null = highest flower + task.hover_height_m + 0.3 m", 0.1, 50.0)
     cruise_speed_mps: float = _f(0.4, "m/s", "transit speed of the waypoint set point", 0.01, 3.0)
+    cool_in_field: bool = _f(False, "-", "baseline policy: land to cool on the ground beside the flowers (clear of them and of the other vehicles) and fly on from there, instead of flying back to the hive; home to the hive when nothing is left")
 
 
 @dataclass(frozen=True)
