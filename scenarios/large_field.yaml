@@ -56,7 +56,7 @@ swarm:
 control:
   policy: baseline
   action_mode: waypoint
-  allocator: {cruise_height_m: 1.0, cruise_speed_mps: 0.4}
+  allocator: {return_case_c: 70.0, resume_case_c: 40.0, cruise_height_m: 1.0, cruise_speed_mps: 0.4, cool_in_field: true}
 
 simulation:
   control_rate_hz: 23.0

@@ -56,7 +56,7 @@ swarm:
 control:
   policy: baseline
   action_mode: waypoint
-  allocator: {return_case_c: 62.0, resume_case_c: 38.0, cruise_height_m: 3.0, cruise_speed_mps: 0.4}
+  allocator: {return_case_c: 62.0, resume_case_c: 38.0, cruise_height_m: 3.0, cruise_speed_mps: 0.4, cool_in_field: true}
 
 simulation:
   control_rate_hz: 23.0

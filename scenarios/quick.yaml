@@ -27,6 +27,7 @@ swarm:
 control:
   policy: baseline
   action_mode: waypoint
+  allocator: {return_case_c: 70.0, resume_case_c: 40.0, cool_in_field: true}   # as in pollination.yaml
 
 simulation:
   control_rate_hz: 23.0
