@@ -30,8 +30,8 @@ agent between phases:
   thermal model keeps running, and the agent takes off again when both sensed cases are below
   `resume_case_c`. With `cool_in_field` the agent instead lands where it is, on the ground beside
   the flowers (a spot at least `field_clearance_m` from every flower and every other agent's spot),
-  cools there and flies on from there: no transit to the hive and back per cooling cycle. It goes
-  home to the hive when nothing is left to do.
+  cools there and flies on from there: no transit to the hive and back per cooling cycle; with
+  nothing to do it lands where it is too and waits there.
 
 Control decisions use only the controller's `sensing.Measurement` (sensed position, case
 temperatures), the agent's own pollen load and the task's visit notification; per-event work
@@ -312,6 +312,8 @@ class BaselineAllocator:
             f = self._choose(int(i), pos[i], t) if p.seek_flowers else -1
             if f >= 0:
                 self._go_flower(int(i), f, pos[i], t, from_pad=False)
+            elif p.cool_in_field:   # nothing to do now: land where it is and wait (cooling) for a flower
+                self._land_here(int(i), pos[i], t)
             else:
                 self._go_home(int(i), pos[i], t)
         # --- take off from the pad when cool

@@ -178,7 +178,7 @@ class Allocator:
     resume_case_c: float = _f(40.0, "°C", "baseline policy: take off again once both cases have cooled to this", 20.0, 120.0)
     cruise_height_m: float | None = _f(None, "m", "transit height; null = highest flower + task.hover_height_m + 0.3 m", 0.1, 50.0)
     cruise_speed_mps: float = _f(0.4, "m/s", "transit speed of the waypoint set point", 0.01, 3.0)
-    cool_in_field: bool = _f(False, "-", "baseline policy: land to cool on the ground beside the flowers (clear of them and of the other vehicles) and fly on from there, instead of flying back to the hive; home to the hive when nothing is left")
+    cool_in_field: bool = _f(False, "-", "baseline policy: land to cool on the ground beside the flowers (clear of them and of the other vehicles) and fly on from there, instead of flying back to the hive; with nothing to do it lands where it is and waits")
 
 
 @dataclass(frozen=True)
