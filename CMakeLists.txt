@@ -36,7 +36,10 @@ endif()
 add_library(fwmav_core STATIC cpp/src/dynamics.cpp cpp/src/engine.cpp cpp/src/thermal.cpp)
 target_include_directories(fwmav_core PUBLIC cpp/include)
 target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
-target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra)
+# -ffp-contract=off: no fused multiply-adds the source does not ask for, so that the one-lane and the
+# kLanes-lane instantiations of the equations of motion (cpp/include/fwmav/pack.hpp) round alike and
+# give bitwise the same trajectories (tests/test_lanes.py); its cost is measured in docs/performance.md.
+target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=off)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(fwmav_core PUBLIC OpenMP::OpenMP_CXX)
 endif()
@@ -56,9 +59,15 @@ if(FWMAV_BUILD_TESTS)
   enable_testing()
   find_package(doctest REQUIRED)
   add_executable(fwmav_tests cpp/tests/test_main.cpp cpp/tests/test_aero_thermal.cpp cpp/tests/test_dynamics.cpp
-               cpp/tests/test_current_loop.cpp)
+               cpp/tests/test_current_loop.cpp cpp/tests/test_lanes.cpp)
   target_include_directories(fwmav_tests PRIVATE cpp/tests)
   target_link_libraries(fwmav_tests PRIVATE fwmav_core doctest::doctest)
   include(doctest)
   doctest_discover_tests(fwmav_tests)
+endif()
+
+# Instruction-count benchmark (benchmarks/cpp/bench_substeps.cpp, for callgrind; docs/performance.md)
+if(FWMAV_BUILD_TESTS)
+  add_executable(bench_substeps benchmarks/cpp/bench_substeps.cpp)
+  target_link_libraries(bench_substeps PRIVATE fwmav_core)
 endif()

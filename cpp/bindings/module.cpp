@@ -164,6 +164,10 @@ PYBIND11_MODULE(_engine, m) {
       .def(py::init<std::vector<VehicleParams>, double>(), py::arg("params"), py::arg("dt"))
       .def_property_readonly("n", &Engine::size)
       .def_property("dt", &Engine::dt, &Engine::set_dt)
+      .def_property("lanes", &Engine::lanes, &Engine::set_lanes,
+                    "vehicles integrated together in SIMD lanes: 1 or Engine.max_lanes (a speed setting; "
+                    "the trajectories do not depend on it)")
+      .def_property_readonly_static("max_lanes", [](py::object) { return Engine::max_lanes(); })
       .def("step", [](Engine& e, int k, int threads) {
              py::gil_scoped_release nogil;
              e.step(k, threads);

@@ -1,4 +1,10 @@
-// Equations of motion of one vehicle (see docs/model.md for the derivation).
+// Equations of motion of one vehicle (see docs/model.md for the derivation), written once over a
+// lane type T = Pack<W> (cpp/include/fwmav/pack.hpp): lane l of every value belongs to vehicle l of
+// a lane group. Instantiated for Pack<1> (the scalar API of dynamics.hpp, and the engine's
+// lanes = 1) and Pack<kLanes> (the engine's lane groups). Per-vehicle branches are lane masks:
+// a term that applies to some lanes only is computed for the group and kept with select() where
+// its mask is set; `if (any(mask))` skips it when no lane needs it. Both keep lane l's numbers
+// independent of the other lanes, bit for bit.
 #include "fwmav/dynamics.hpp"
 
 // Eigen's AVX-512 reductions trip GCC 12's -Wmaybe-uninitialized inside the compiler's own
@@ -17,119 +23,144 @@
 #include <cmath>
 
 #include "fwmav/aero.hpp"
-#include "fwmav/thermal.hpp"
+#include "fwmav/lanes.hpp"
+#include "fwmav/thermal_lanes.hpp"
 
 namespace fwmav {
 namespace {
 
-using V3 = Eigen::Vector3d;
-using M3 = Eigen::Matrix3d;
-using M10 = Eigen::Matrix<double, 10, 10>;
-using V10 = Eigen::Matrix<double, 10, 1>;
+template <class T> using V3 = Eigen::Matrix<T, 3, 1>;
+template <class T> using M3 = Eigen::Matrix<T, 3, 3>;
+template <class T> using M10 = Eigen::Matrix<T, 10, 10>;
+template <class T> using V10 = Eigen::Matrix<T, 10, 1>;
+template <class T> using M8 = Eigen::Matrix<T, 8, 8>;
+template <class T> using V8 = Eigen::Matrix<T, 8, 1>;
+template <class T> using Msk = typename T::Mask;
+
+template <class T> inline Msk<T> is_on(T flag) { return flag != T(0.0); }
+template <class T, int R, int C>
+inline Eigen::Matrix<T, R, C> select_m(Msk<T> m, const Eigen::Matrix<T, R, C>& a, const Eigen::Matrix<T, R, C>& b) {
+  Eigen::Matrix<T, R, C> r;
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < C; ++j) r(i, j) = select(m, a(i, j), b(i, j));
+  return r;
+}
+template <class T> inline T effect_on_value(const LaneParams<T>& p, int e) { return p.effects.on[e]; }
+template <class T> inline Msk<T> effect_on(const LaneParams<T>& p, int e) { return is_on(p.effects.on[e]); }
 
 // Geometry of wing i (0 = left, sigma = +1; 1 = right, sigma = -1) in the body frame.
+template <class T>
 struct WingFrame {
   double sigma;
-  V3 h;  // shaft point
-  V3 a;  // flap axis (positive theta moves the wing forward)
-  V3 s;  // outward span direction
-  V3 b;  // pitch axis (= sigma * s)
-  V3 t;  // forward stroke direction (= a x s)
-  V3 c;  // chord direction, leading edge -> trailing edge
-  V3 n;  // plate normal (= b x c)
-  M3 R;  // columns s, c, n: wing coordinates -> body
+  V3<T> h;  // shaft point
+  V3<T> a;  // flap axis (positive theta moves the wing forward)
+  V3<T> s;  // outward span direction
+  V3<T> b;  // pitch axis (= sigma * s)
+  V3<T> t;  // forward stroke direction (= a x s)
+  V3<T> c;  // chord direction, leading edge -> trailing edge
+  V3<T> n;  // plate normal (= b x c)
+  M3<T> R;  // columns s, c, n: wing coordinates -> body
 };
 
-WingFrame wing_frame(const VehicleParams& p, int i, double th, double ph) {
-  WingFrame w;
+template <class T>
+WingFrame<T> wing_frame(const LaneParams<T>& p, int i, T th, T ph) {
+  WingFrame<T> w;
   w.sigma = (i == 0) ? 1.0 : -1.0;
-  w.h = V3(p.hinge[0], w.sigma * p.hinge[1], p.hinge[2]);
-  const double ct = std::cos(th), st = std::sin(th), cp = std::cos(ph), sp = std::sin(ph);
-  w.a = V3(0, 0, -w.sigma);
-  w.s = V3(st, w.sigma * ct, 0);
+  w.h = V3<T>(p.hinge[0], w.sigma * p.hinge[1], p.hinge[2]);
+  T ct, st, cp, sp;
+  sincos(th, st, ct);
+  sincos(ph, sp, cp);
+  w.a = V3<T>(T(0.0), T(0.0), T(-w.sigma));
+  w.s = V3<T>(st, w.sigma * ct, T(0.0));
   w.b = w.sigma * w.s;
-  w.t = V3(ct, -w.sigma * st, 0);
-  w.c = V3(-sp * ct, w.sigma * sp * st, -cp);
-  w.n = V3(-cp * ct, w.sigma * cp * st, sp);
+  w.t = V3<T>(ct, -w.sigma * st, T(0.0));
+  w.c = V3<T>(-sp * ct, w.sigma * sp * st, -cp);
+  w.n = V3<T>(-cp * ct, w.sigma * cp * st, sp);
   w.R.col(0) = w.s;
   w.R.col(1) = w.c;
   w.R.col(2) = w.n;
   return w;
 }
 
-M3 sym3(const std::array<double, 6>& I) {
-  M3 m;
+template <class T>
+M3<T> sym3(const std::array<T, 6>& I) {
+  M3<T> m;
   m << I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2];
   return m;
 }
 
-M3 quat_to_R(const double* q) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  M3 R;
-  R << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
+template <class T>
+M3<T> quat_to_R(const T* q) {
+  const T w = q[0], x = q[1], y = q[2], z = q[3];
+  M3<T> R;
+  R << 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+      2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
+      2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y);
   return R;
 }
 
+template <class T>
 struct Kin {
-  WingFrame w[2];
-  double th[2], ph[2], thd[2], phd[2];
-  V3 v, om, gB, windB;
-  M3 Rq;
-  V10 u;
+  WingFrame<T> w[2];
+  T th[2], ph[2], thd[2], phd[2];
+  V3<T> v, om, gB, windB;
+  M3<T> Rq;
+  V10<T> u;
 };
 
 // Gearbox efficiency, lowered by the gearbox_wear effect.
-double gearbox_efficiency(const VehicleParams& p) {
-  return p.gear_eff * (p.effects.on[effect::gearbox_wear] ? 1.0 - p.effects.p0[effect::gearbox_wear] : 1.0);
+template <class T>
+T gearbox_efficiency(const LaneParams<T>& p) {
+  return p.gear_eff * select(effect_on(p, effect::gearbox_wear), T(1.0) - p.effects.p0[effect::gearbox_wear], T(1.0));
 }
 
 // Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
 // Generalized inertia of rigid parts, written block by block over the local speeds
 // [v(3), omega(3), thetadot_i, phidot_i] of one wing (the body uses the first six only).
-using M8 = Eigen::Matrix<double, 8, 8>;
-using V8 = Eigen::Matrix<double, 8, 1>;
 
 // Point mass m at body position pc with flap/pitch partials c1, c2 of its velocity; a0 its
 // acceleration at u' = 0; f an applied force (gravity) at the point.
-inline void add_point_mass(M8& M, V8& h, V8& G, double m, const V3& pc, const V3& c1, const V3& c2,
-                           const V3& a0, const V3& f) {
-  const double pp = pc.squaredNorm();
-  M.block<3, 3>(0, 0).diagonal().array() += m;
-  M3 px;
-  px << 0, -pc.z(), pc.y(), pc.z(), 0, -pc.x(), -pc.y(), pc.x(), 0;
-  M.block<3, 3>(0, 3) -= m * px;
-  M.block<3, 3>(3, 0) += m * px;
-  M.block<3, 3>(3, 3) += m * (pp * M3::Identity() - pc * pc.transpose());
-  const V3 pc1 = pc.cross(c1), pc2 = pc.cross(c2);
-  M.block<3, 1>(0, 6) += m * c1; M.block<1, 3>(6, 0) += m * c1.transpose();
-  M.block<3, 1>(0, 7) += m * c2; M.block<1, 3>(7, 0) += m * c2.transpose();
-  M.block<3, 1>(3, 6) += m * pc1; M.block<1, 3>(6, 3) += m * pc1.transpose();
-  M.block<3, 1>(3, 7) += m * pc2; M.block<1, 3>(7, 3) += m * pc2.transpose();
+template <class T>
+inline void add_point_mass(M8<T>& M, V8<T>& h, V8<T>& G, T m, const V3<T>& pc, const V3<T>& c1, const V3<T>& c2,
+                           const V3<T>& a0, const V3<T>& f) {
+  const T pp = pc.squaredNorm();
+  for (int j = 0; j < 3; ++j) M(j, j) += m;
+  M3<T> px;
+  px << T(0.0), -pc.z(), pc.y(), pc.z(), T(0.0), -pc.x(), -pc.y(), pc.x(), T(0.0);
+  M.template block<3, 3>(0, 3) -= m * px;
+  M.template block<3, 3>(3, 0) += m * px;
+  M.template block<3, 3>(3, 3) += m * (pp * M3<T>::Identity() - pc * pc.transpose());
+  const V3<T> pc1 = pc.cross(c1), pc2 = pc.cross(c2);
+  M.template block<3, 1>(0, 6) += m * c1; M.template block<1, 3>(6, 0) += m * c1.transpose();
+  M.template block<3, 1>(0, 7) += m * c2; M.template block<1, 3>(7, 0) += m * c2.transpose();
+  M.template block<3, 1>(3, 6) += m * pc1; M.template block<1, 3>(6, 3) += m * pc1.transpose();
+  M.template block<3, 1>(3, 7) += m * pc2; M.template block<1, 3>(7, 3) += m * pc2.transpose();
   M(6, 6) += m * c1.dot(c1);
   M(6, 7) += m * c1.dot(c2); M(7, 6) += m * c1.dot(c2);
   M(7, 7) += m * c2.dot(c2);
-  const V3 ma0 = m * a0;
-  h.segment<3>(0) += ma0; h.segment<3>(3) += pc.cross(ma0); h(6) += c1.dot(ma0); h(7) += c2.dot(ma0);
-  G.segment<3>(0) += f; G.segment<3>(3) += pc.cross(f); G(6) += c1.dot(f); G(7) += c2.dot(f);
+  const V3<T> ma0 = m * a0;
+  h.template segment<3>(0) += ma0; h.template segment<3>(3) += pc.cross(ma0); h(6) += c1.dot(ma0); h(7) += c2.dot(ma0);
+  G.template segment<3>(0) += f; G.template segment<3>(3) += pc.cross(f); G(6) += c1.dot(f); G(7) += c2.dot(f);
 }
 
 // Rotational inertia I (about the part's CoM, body axes) with angular partials [I3, a, b]; tau0 =
 // I alpha0 + omega_part x I omega_part.
-inline void add_rotational_inertia(M8& M, V8& h, const M3& I, const V3& a, const V3& b, const V3& tau0) {
-  const V3 Ia = I * a, Ib = I * b;
-  M.block<3, 3>(3, 3) += I;
-  M.block<3, 1>(3, 6) += Ia; M.block<1, 3>(6, 3) += Ia.transpose();
-  M.block<3, 1>(3, 7) += Ib; M.block<1, 3>(7, 3) += Ib.transpose();
+template <class T>
+inline void add_rotational_inertia(M8<T>& M, V8<T>& h, const M3<T>& I, const V3<T>& a, const V3<T>& b,
+                                   const V3<T>& tau0) {
+  const V3<T> Ia = I * a, Ib = I * b;
+  M.template block<3, 3>(3, 3) += I;
+  M.template block<3, 1>(3, 6) += Ia; M.template block<1, 3>(6, 3) += Ia.transpose();
+  M.template block<3, 1>(3, 7) += Ib; M.template block<1, 3>(7, 3) += Ib.transpose();
   M(6, 6) += a.dot(Ia);
   M(6, 7) += a.dot(Ib); M(7, 6) += a.dot(Ib);
   M(7, 7) += b.dot(Ib);
-  h.segment<3>(3) += tau0; h(6) += a.dot(tau0); h(7) += b.dot(tau0);
+  h.template segment<3>(3) += tau0; h(6) += a.dot(tau0); h(7) += b.dot(tau0);
 }
 
 // Adds a wing's local 8x8 block to the 10-DOF system (rows 0..5 and 6+2i, 7+2i).
-inline void scatter8(M10& M, V10& h, V10& G, const M8& m8, const V8& h8, const V8& g8, int i) {
+template <class T>
+inline void scatter8(M10<T>& M, V10<T>& h, V10<T>& G, const M8<T>& m8, const V8<T>& h8, const V8<T>& g8, int i) {
   const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
   for (int r = 0; r < 8; ++r) {
     h(idx[r]) += h8(r);
@@ -138,176 +169,186 @@ inline void scatter8(M10& M, V10& h, V10& G, const M8& m8, const V8& h8, const V
   }
 }
 
-// Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
-void assemble_rigid(const VehicleParams& p, const Kin& k, M10& M, V10& h, V10& G) {
+// Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF). A part a
+// lane does not have (the plate of a proof-mass wing) enters that lane with zero mass and inertia.
+template <class T>
+void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, M10<T>& M, V10<T>& h, V10<T>& G) {
   M.setZero();
   h.setZero();
   G.setZero();
-  const V3& v = k.v;
-  const V3& om = k.om;
-  const V3 zero = V3::Zero();
+  const V3<T>& v = k.v;
+  const V3<T>& om = k.om;
+  const V3<T> zero = V3<T>::Zero();
   // core body (with dampers folded in by the Python layer)
   {
-    M8 m8 = M8::Zero();
-    V8 h8 = V8::Zero(), g8 = V8::Zero();
-    const V3 pb(p.body_com[0], p.body_com[1], p.body_com[2]);
-    const M3 I = sym3(p.body_inertia);
-    add_point_mass(m8, h8, g8, p.body_mass, pb, zero, zero, om.cross(v) + om.cross(om.cross(pb)), p.body_mass * k.gB);
-    add_rotational_inertia(m8, h8, I, zero, zero, om.cross(I * om));
-    M.block<6, 6>(0, 0) += m8.block<6, 6>(0, 0);
-    h.segment<6>(0) += h8.segment<6>(0);
-    G.segment<6>(0) += g8.segment<6>(0);
+    M8<T> m8 = M8<T>::Zero();
+    V8<T> h8 = V8<T>::Zero(), g8 = V8<T>::Zero();
+    const V3<T> pb(p.body_com[0], p.body_com[1], p.body_com[2]);
+    const M3<T> I = sym3(p.body_inertia);
+    add_point_mass<T>(m8, h8, g8, p.body_mass, pb, zero, zero, om.cross(v) + om.cross(om.cross(pb)), p.body_mass * k.gB);
+    add_rotational_inertia<T>(m8, h8, I, zero, zero, om.cross(I * om));
+    M.template block<6, 6>(0, 0) += m8.template block<6, 6>(0, 0);
+    h.template segment<6>(0) += h8.template segment<6>(0);
+    G.template segment<6>(0) += g8.template segment<6>(0);
   }
   for (int i = 0; i < 2; ++i) {
-    const WingFrame& w = k.w[i];
-    const V3 Om = k.thd[i] * w.a + k.phd[i] * w.b;
-    const V3 Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
-    const bool proof = p.wing_model[i] == static_cast<int>(WingModel::ProofMass);
-    M8 m8 = M8::Zero();
-    V8 h8 = V8::Zero(), g8 = V8::Zero();
-    // hub: flap-only inertia about the shaft axis (plus the proof mass in that mode)
-    const double Jh = p.hub_inertia + (proof ? p.proof_mass_inertia : 0.0);
-    if (Jh > 0) {
-      const M3 I = Jh * w.a * w.a.transpose();
-      const V3 omh = om + k.thd[i] * w.a;
-      add_rotational_inertia(m8, h8, I, w.a, zero, I * om.cross(k.thd[i] * w.a) + omh.cross(I * omh));
+    const WingFrame<T>& w = k.w[i];
+    const V3<T> Om = k.thd[i] * w.a + k.phd[i] * w.b;
+    const V3<T> Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
+    const Msk<T> proof = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
+    M8<T> m8 = M8<T>::Zero();
+    V8<T> h8 = V8<T>::Zero(), g8 = V8<T>::Zero();
+    // hub: flap-only inertia about the shaft axis (plus the proof mass in that mode); a zero
+    // inertia adds zeros
+    const T Jh = p.hub_inertia + select(proof, p.proof_mass_inertia, T(0.0));
+    {
+      const M3<T> I = Jh * w.a * w.a.transpose();
+      const V3<T> omh = om + k.thd[i] * w.a;
+      add_rotational_inertia<T>(m8, h8, I, w.a, zero, I * om.cross(k.thd[i] * w.a) + omh.cross(I * omh));
     }
     // reflected rotor inertia (eq. 2.4), through the same (possibly worn) gearbox as the torque
     m8(6, 6) += gearbox_efficiency(p) * p.gear_ratio * p.gear_ratio * p.J_m;
-    if (!proof && p.wing_mass > 0) {
-      // wing plate
-      const V3 d = w.R * V3(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
-      const V3 pc = w.h + d;
-      const M3 I = w.R * sym3(p.wing_inertia) * w.R.transpose();
-      const V3 omw = om + Om;
-      const V3 a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
-                    Omd0.cross(d) + Om.cross(Om.cross(d));
-      const V3 al0 = Omd0 + om.cross(Om);
-      add_point_mass(m8, h8, g8, p.wing_mass, pc, w.a.cross(d), w.b.cross(d), a0, p.wing_mass * k.gB);
-      add_rotational_inertia(m8, h8, I, w.a, w.b, I * al0 + omw.cross(I * omw));
+    const Msk<T> plate = !proof && p.wing_mass > T(0.0);
+    if (any(plate)) {
+      // wing plate (zero mass and inertia in the lanes without one)
+      const T mw = select(plate, p.wing_mass, T(0.0));
+      const V3<T> d = w.R * V3<T>(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
+      const V3<T> pc = w.h + d;
+      const M3<T> I = select_m<T, 3, 3>(plate, M3<T>(w.R * sym3(p.wing_inertia) * w.R.transpose()), M3<T>::Zero());
+      const V3<T> omw = om + Om;
+      const V3<T> a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
+                       Omd0.cross(d) + Om.cross(Om.cross(d));
+      const V3<T> al0 = Omd0 + om.cross(Om);
+      add_point_mass<T>(m8, h8, g8, mw, pc, w.a.cross(d), w.b.cross(d), a0, mw * k.gB);
+      add_rotational_inertia<T>(m8, h8, I, w.a, w.b, I * al0 + omw.cross(I * omw));
     }
     scatter8(M, h, G, m8, h8, g8, i);
   }
 }
 
-double spring_torque(const VehicleParams& p, double th) {
-  double K = p.K_s;
-  const Effects& e = p.effects;
-  if (e.on[effect::spring_asymmetry]) K *= (th >= 0 ? 1.0 + 0.5 * e.p0[effect::spring_asymmetry] : 1.0 - 0.5 * e.p0[effect::spring_asymmetry]);
-  double tau = -K * th;
-  if (e.on[effect::spring_deflection_limit]) {
-    const double lim = e.p0[effect::spring_deflection_limit];
-    const double ex = std::abs(th) - lim;
-    if (ex > 0) tau -= e.p1[effect::spring_deflection_limit] * p.K_s * ex * (th > 0 ? 1.0 : -1.0);
-  }
+template <class T>
+T spring_torque(const LaneParams<T>& p, T th) {
+  const auto& e = p.effects;
+  const T a = e.p0[effect::spring_asymmetry];
+  const T K = p.K_s * select(effect_on(p, effect::spring_asymmetry),
+                             select(th >= T(0.0), T(1.0) + 0.5 * a, T(1.0) - 0.5 * a), T(1.0));
+  T tau = -K * th;
+  const T ex = abs(th) - e.p0[effect::spring_deflection_limit];
+  const Msk<T> lim = effect_on(p, effect::spring_deflection_limit) && ex > T(0.0);
+  tau = select(lim, tau - e.p1[effect::spring_deflection_limit] * p.K_s * ex * select(th > T(0.0), T(1.0), T(-1.0)), tau);
   return tau;
 }
 
-double spring_energy(const VehicleParams& p, double th) {
-  double K = p.K_s;
-  const Effects& e = p.effects;
-  if (e.on[effect::spring_asymmetry]) K *= (th >= 0 ? 1.0 + 0.5 * e.p0[effect::spring_asymmetry] : 1.0 - 0.5 * e.p0[effect::spring_asymmetry]);
-  double E = 0.5 * K * th * th;
-  if (e.on[effect::spring_deflection_limit]) {
-    const double ex = std::abs(th) - e.p0[effect::spring_deflection_limit];
-    if (ex > 0) E += 0.5 * e.p1[effect::spring_deflection_limit] * p.K_s * ex * ex;
-  }
+template <class T>
+T spring_energy(const LaneParams<T>& p, T th) {
+  const auto& e = p.effects;
+  const T a = e.p0[effect::spring_asymmetry];
+  const T K = p.K_s * select(effect_on(p, effect::spring_asymmetry),
+                             select(th >= T(0.0), T(1.0) + 0.5 * a, T(1.0) - 0.5 * a), T(1.0));
+  T E = 0.5 * K * th * th;
+  const T ex = abs(th) - e.p0[effect::spring_deflection_limit];
+  const Msk<T> lim = effect_on(p, effect::spring_deflection_limit) && ex > T(0.0);
+  E = select(lim, E + 0.5 * e.p1[effect::spring_deflection_limit] * p.K_s * ex * ex, E);
   return E;
 }
 
-double restitution_damping_ratio(double e) {
-  e = std::clamp(e, 1e-6, 1.0);
-  const double l = std::log(e);
-  return -l / std::sqrt(kPi * kPi + l * l);
+template <class T>
+T restitution_damping_ratio(T e) {
+  e = clamp(e, T(1e-6), T(1.0));
+  const T l = log(e);
+  return -l / sqrt(kPi * kPi + l * l);
 }
 
-// Stopper torque on the pitch DOF (penalty contact, pushes only).
-double stopper_torque(const VehicleParams& p, double ph, double phd, int& contact) {
-  if (!p.stoppers_on) return 0.0;
-  const double ex = std::abs(ph) - p.phi_stop;
-  if (ex <= 0) return 0.0;
-  contact = 1;
-  const double e = p.effects.on[effect::stopper_rebound] ? p.effects.p0[effect::stopper_rebound] : p.e_stop;
-  const double c = 2.0 * restitution_damping_ratio(e) * std::sqrt(p.k_stop * std::max(p.pitch_inertia, 1e-30));
-  const double sg = ph > 0 ? 1.0 : -1.0;
-  const double push = p.k_stop * ex + c * sg * phd;  // along -sign(phi)
-  return -sg * std::max(push, 0.0);
+// Stopper torque on the pitch DOF (penalty contact, pushes only); sets `contact` in the lanes
+// where a stopper touches.
+template <class T>
+T stopper_torque(const LaneParams<T>& p, T ph, T phd, Msk<T>& contact) {
+  const T ex = abs(ph) - p.phi_stop;
+  const Msk<T> on = is_on(p.stoppers_on) && ex > T(0.0);
+  if (!any(on)) return T(0.0);
+  contact = contact || on;
+  const T e = select(effect_on(p, effect::stopper_rebound), p.effects.p0[effect::stopper_rebound], p.e_stop);
+  const T c = 2.0 * restitution_damping_ratio(e) * sqrt(p.k_stop * max(p.pitch_inertia, T(1e-30)));
+  const T sg = select(ph > T(0.0), T(1.0), T(-1.0));
+  const T push = p.k_stop * ex + c * sg * phd;  // along -sign(phi)
+  return select(on, -sg * max(push, T(0.0)), T(0.0));
 }
 
-void fill_kinematics(const VehicleParams& p, const Drive& d, double t, const double* x, Kin& k,
-                     double thdd_presc[2], double phdd_presc[2]) {
-  const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
-  const bool clamped = p.mode != static_cast<int>(Mode::Free);
+template <class T>
+void fill_kinematics(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T* x, Kin<T>& k, T thdd_presc[2],
+                     T phdd_presc[2]) {
+  const Msk<T> presc = p.mode == T((double)static_cast<int>(Mode::Prescribed));
+  const Msk<T> clamped = p.mode != T((double)static_cast<int>(Mode::Free));
+  T th[3] = {0.0, 0.0, 0.0}, ph[3] = {0.0, 0.0, 0.0};
+  if (any(presc)) prescribed_kinematics_lanes(p, t, th, ph);
   for (int i = 0; i < 2; ++i) {
-    if (presc) {
-      double th[3], ph[3];
-      prescribed_kinematics(p, t, th, ph);
-      k.th[i] = th[0]; k.thd[i] = th[1]; thdd_presc[i] = th[2];
-      k.ph[i] = ph[0]; k.phd[i] = ph[1]; phdd_presc[i] = ph[2];
-    } else {
-      k.th[i] = x[sx::kTheta + i];
-      k.thd[i] = x[sx::kThetaDot + i];
-      k.ph[i] = x[sx::kPhi + i];
-      k.phd[i] = x[sx::kPhiDot + i];
-      if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) { k.ph[i] = 0; k.phd[i] = 0; }
-    }
+    const Msk<T> proof = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
+    k.th[i] = select(presc, th[0], x[sx::kTheta + i]);
+    k.thd[i] = select(presc, th[1], x[sx::kThetaDot + i]);
+    k.ph[i] = select(presc, ph[0], select(proof, T(0.0), x[sx::kPhi + i]));
+    k.phd[i] = select(presc, ph[1], select(proof, T(0.0), x[sx::kPhiDot + i]));
+    thdd_presc[i] = select(presc, th[2], T(0.0));
+    phdd_presc[i] = select(presc, ph[2], T(0.0));
     k.w[i] = wing_frame(p, i, k.th[i], k.ph[i]);
   }
-  if (clamped) {
-    k.v.setZero();
-    k.om.setZero();
-  } else {
-    k.v = V3(x[sx::kVel], x[sx::kVel + 1], x[sx::kVel + 2]);
-    k.om = V3(x[sx::kOmega], x[sx::kOmega + 1], x[sx::kOmega + 2]);
+  for (int j = 0; j < 3; ++j) {
+    k.v(j) = select(clamped, T(0.0), x[sx::kVel + j]);
+    k.om(j) = select(clamped, T(0.0), x[sx::kOmega + j]);
   }
   k.Rq = quat_to_R(x + sx::kQuat);
-  k.gB = p.gravity_on ? V3(k.Rq.transpose() * V3(0, 0, -p.g)) : V3::Zero();
-  k.windB = k.Rq.transpose() * V3(d.wind[0], d.wind[1], d.wind[2]);
+  const V3<T> g = k.Rq.transpose() * V3<T>(T(0.0), T(0.0), -p.g);
+  for (int j = 0; j < 3; ++j) k.gB(j) = select(is_on(p.gravity_on), g(j), T(0.0));
+  k.windB = k.Rq.transpose() * V3<T>(d.wind[0], d.wind[1], d.wind[2]);
   k.u << k.v, k.om, k.thd[0], k.phd[0], k.thd[1], k.phd[1];
 }
 
 }  // namespace
 
-double commanded_voltage(const VehicleParams& p, const Drive& d, const double* x, int m) {
-  const double uin = 0.5 * d.vpp[m] * std::sin(x[sx::kDrivePhase + m] + d.phase[m]) + d.vb[m];
-  return std::clamp((uin - 2.5) / 2.5, -1.0, 1.0) * p.V_supply;  // motor driver (sec. 4.6.5)
+template <class T>
+T commanded_voltage_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, const T* x, int m) {
+  T sn, cs;
+  sincos(x[sx::kDrivePhase + m] + d.phase[m], sn, cs);
+  const T uin = 0.5 * d.vpp[m] * sn + d.vb[m];
+  return clamp((uin - 2.5) / 2.5, T(-1.0), T(1.0)) * p.V_supply;  // motor driver (sec. 4.6.5)
 }
 
-double motor_current(const VehicleParams& p, const double* x, int m, double v) {
-  if (!p.motor_connected) return 0.0;
-  const double V = std::clamp(v, -p.V_supply, p.V_supply);
-  return (V - p.k_a[m] * p.gear_ratio * x[sx::kThetaDot + m]) / winding_resistance(p, x[sx::kTw + m]);
+template <class T>
+T motor_current_lanes(const LaneParams<T>& p, const T* x, int m, T v) {
+  const T V = clamp(v, -p.V_supply, p.V_supply);
+  const T I = (V - p.k_a[m] * p.gear_ratio * x[sx::kThetaDot + m]) / winding_resistance_lanes(p, x[sx::kTw + m]);
+  return select(is_on(p.motor_connected), I, T(0.0));
 }
 
-double current_loop_update(double v_cmd, double r_nominal, double i_meas, double kp, double ki,
-                           double v_supply, double dt, double& integral, double& i_ref) {
+template <class T>
+T current_loop_update_lanes(T v_cmd, T r_nominal, T i_meas, T kp, T ki, T v_supply, T dt, T& integral, T& i_ref) {
   i_ref = v_cmd / r_nominal;  // Ohm's law with the nominal resistance (sec. 6.2)
-  const double e = i_ref - i_meas;
-  const double trial = integral + e * dt;
-  const double v_trial = v_cmd + kp * e + ki * trial;
+  const T e = i_ref - i_meas;
+  const T trial = integral + e * dt;
+  const T v_trial = v_cmd + kp * e + ki * trial;
   // anti-windup by conditional integration: no integration while the output would saturate in the
   // direction the error pushes it
-  if ((v_trial > v_supply && e > 0) || (v_trial < -v_supply && e < 0))
-    return std::clamp(v_cmd + kp * e + ki * integral, -v_supply, v_supply);
-  integral = trial;
-  return std::clamp(v_trial, -v_supply, v_supply);
+  const Msk<T> hold = (v_trial > v_supply && e > T(0.0)) || (v_trial < -v_supply && e < T(0.0));
+  integral = select(hold, integral, trial);
+  return select(hold, clamp(v_cmd + kp * e + ki * integral, -v_supply, v_supply), clamp(v_trial, -v_supply, v_supply));
 }
 
-void prescribed_kinematics(const VehicleParams& p, double t, double th[3], double ph[3]) {
-  const double w = 2.0 * kPi * p.pk_freq;
-  const double s = std::sin(w * t), c = std::cos(w * t);
+template <class T>
+void prescribed_kinematics_lanes(const LaneParams<T>& p, T t, T th[3], T ph[3]) {
+  const T w = 2.0 * kPi * p.pk_freq;
+  T s, c;
+  sincos(w * t, s, c);
   th[0] = p.pk_theta_mean + p.pk_theta_amp * s;
   th[1] = p.pk_theta_amp * w * c;
   th[2] = -p.pk_theta_amp * w * w * s;
   // phi = A tanh(kappa cos(wt)) / tanh(kappa): pitched back (phi > 0) on the forward stroke.
-  const double kap = p.pk_phi_sharpness;
-  const double A = p.pk_phi_amp / std::tanh(kap);
-  const double T = std::tanh(kap * c);
-  const double sech2 = 1.0 - T * T;
-  const double cd = -w * s, cdd = -w * w * c;  // derivatives of cos(wt)
-  ph[0] = A * T;
+  const T kap = p.pk_phi_sharpness;
+  const T A = p.pk_phi_amp / tanh(kap);
+  const T Th = tanh(kap * c);
+  const T sech2 = 1.0 - Th * Th;
+  const T cd = -w * s, cdd = -w * w * c;  // derivatives of cos(wt)
+  ph[0] = A * Th;
   ph[1] = A * sech2 * kap * cd;
-  ph[2] = A * kap * (sech2 * cdd - 2.0 * T * sech2 * kap * cd * cd);
+  ph[2] = A * kap * (sech2 * cdd - 2.0 * Th * sech2 * kap * cd * cd);
 }
 
 namespace {
@@ -316,132 +357,162 @@ namespace {
 // them (docs/model.md names the equation of each). Each adds its generalized forces to Q (and, for
 // the added mass, to M and h) over plain values: the parameters, the kinematics k, the state x.
 
-// Blade elements of wing i (eq. 2.8-2.10): lift/drag and rotational force per spanwise strip.
-// Adds the wing's total force and moment about its hinge to Q, the aerodynamic power to p_aero,
-// and returns the total force in Ftot and the strips' added-mass moment matrix in Wm.
 // Angular velocity of wing i relative to the body (Om), its part of the angular acceleration at
 // u' = 0 (Omd0) and the wing's total angular velocity (omw).
+template <class T>
 struct WingRates {
-  V3 Om, Omd0, omw;
+  V3<T> Om, Omd0, omw;
 };
 
-WingRates wing_rates(const Kin& k, int i) {
-  const WingFrame& w = k.w[i];
-  WingRates r;
+template <class T>
+WingRates<T> wing_rates(const Kin<T>& k, int i) {
+  const WingFrame<T>& w = k.w[i];
+  WingRates<T> r;
   r.Om = k.thd[i] * w.a + k.phd[i] * w.b;
   r.Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
   r.omw = k.om + r.Om;
   return r;
 }
 
+template <class T>
 struct BladeElementInputs {
-  double Crot;    // rotational coefficient C_rot(x0_hat)
-  bool twist;     // twist_lift_factor on: the translational force's lift and drag parts are scaled
-  double Lf, Df;  // its lift and drag factors (L_correct, D_correct of Table 4.6)
-  double wake;    // wake_capture gain on the translational force (1 when off)
+  T Crot;         // rotational coefficient C_rot(x0_hat)
+  Msk<T> twist;   // twist_lift_factor on: the translational force's lift and drag parts are scaled
+  T Lf, Df;       // its lift and drag factors (L_correct, D_correct of Table 4.6)
+  T wake;         // wake_capture gain on the translational force (1 when off)
+  Msk<T> wing;    // lanes where this wing has aerodynamics (aero on, plate model)
 };
 
-void blade_element_forces(const VehicleParams& p, const Kin& k, int i, const WingRates& wr,
-                          const BladeElementInputs& in, V10& Q, V3& Ftot, double Wm[3][3], double& p_aero) {
-  const WingFrame& w = k.w[i];
-  const V3& omw = wr.omw;
+// Blade elements of wing i (eq. 2.8-2.10): lift/drag and rotational force per spanwise strip.
+// Adds the wing's total force and moment about its hinge to Q, the aerodynamic power to p_aero,
+// and returns the total force in Ftot. Lanes outside in.wing, and strips beyond a lane's
+// n_strips, contribute nothing. (The strips' added-mass moments depend on the parameters only:
+// LaneParams::strip_moments, prepared once per lane group by prepare_lanes.)
+template <class T>
+void blade_element_forces(const LaneParams<T>& p, const Kin<T>& k, int i, const WingRates<T>& wr,
+                          const BladeElementInputs<T>& in, V10<T>& Q, V3<T>& Ftot_out, T& p_aero) {
+  const WingFrame<T>& w = k.w[i];
   // air-relative velocity of the axis point at span r: v0 + r v1
-  const V3 v0 = k.v + k.om.cross(w.h) - k.windB;
-  const V3 v1 = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
-  const V3 wc = omw.cross(w.c);  // velocity per unit chordwise offset
-  const double prate = k.phd[i] + w.b.dot(k.om);  // pitch rate of the plate relative to the air
-  Ftot = V3::Zero();
-  V3 Mh = V3::Zero();
-  for (int j = 0; j < p.n_strips; ++j) {
-    const double r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
-    const V3 vrel = v0 + r * v1;
-    const V3 vt = vrel - vrel.dot(w.s) * w.s;  // without the spanwise part
-    const double Ut = vt.norm();
-    const double zc = (p.cop_hat - p.x0_hat) * cj;
-    const double zm = (0.5 - p.x0_hat) * cj;
-    if (Ut > 1e-12) {
-      const double vn = w.n.dot(vt), vc = w.c.dot(vt);
-      const double alpha = std::atan2(std::abs(vn), std::abs(vc));
-      double CL, CD;
-      lift_drag_coefficients(alpha, CL, CD);
-      const double U = Ut + prate * zm * vn / Ut;  // eq. 2.9
-      const double Ftr = 0.5 * p.rho * U * U * cj * dr * std::sqrt(CL * CL + CD * CD) * in.wake;
-      const double Fn = -(vn >= 0 ? 1.0 : -1.0) * Ftr - in.Crot * p.rho * Ut * prate * cj * cj * dr;  // eq. 2.8, 2.10
-      V3 F = Fn * w.n;
-      if (in.twist) {
-        // twist_lift_factor (sec. 4.7.1, Table 4.6): the translational force splits into its drag
-        // part along the strip's air-relative velocity and its lift part across it; each is scaled
-        // by its own factor (L_correct, D_correct), the rotational force is left as it is
-        const V3 Ft = (-(vn >= 0 ? 1.0 : -1.0) * Ftr) * w.n;
-        const V3 ed = vt / Ut;
-        const V3 Fd = Ft.dot(ed) * ed;
-        F = in.Lf * (Ft - Fd) + in.Df * Fd - (in.Crot * p.rho * Ut * prate * cj * cj * dr) * w.n;
+  const V3<T> v0e = k.v + k.om.cross(w.h) - k.windB;
+  const V3<T> v1e = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
+  const V3<T> wce = wr.omw.cross(w.c);  // velocity per unit chordwise offset
+  const T prate = k.phd[i] + w.b.dot(k.om);  // pitch rate of the plate relative to the air
+  const bool any_twist = any(in.twist);
+  // the strip loop over plain lane values (x, y, z components), so that they stay in registers
+  const T v0[3] = {v0e(0), v0e(1), v0e(2)}, v1[3] = {v1e(0), v1e(1), v1e(2)}, wc[3] = {wce(0), wce(1), wce(2)};
+  const T es[3] = {w.s(0), w.s(1), w.s(2)}, en[3] = {w.n(0), w.n(1), w.n(2)}, ec[3] = {w.c(0), w.c(1), w.c(2)};
+  T Ft3[3] = {T(0.0), T(0.0), T(0.0)}, Mh[3] = {T(0.0), T(0.0), T(0.0)};
+  const T zc_hat = p.cop_hat - p.x0_hat, zm_hat = 0.5 - p.x0_hat;
+  for (int j = 0; j < p.max_strips; ++j) {
+    const Msk<T> strip = in.wing && T((double)j) < p.n_strips;
+    const T r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
+    T vrel[3], vt[3];
+    for (int a = 0; a < 3; ++a) vrel[a] = v0[a] + r * v1[a];
+    const T vs = vrel[0] * es[0] + vrel[1] * es[1] + vrel[2] * es[2];
+    for (int a = 0; a < 3; ++a) vt[a] = vrel[a] - vs * es[a];  // without the spanwise part
+    const T Ut = sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
+    const T zc = zc_hat * cj;
+    const T zm = zm_hat * cj;
+    const Msk<T> flow = strip && Ut > T(1e-12);
+    if (!any(flow)) continue;
+    const T vn = en[0] * vt[0] + en[1] * vt[1] + en[2] * vt[2];
+    const T vc = ec[0] * vt[0] + ec[1] * vt[1] + ec[2] * vt[2];
+    const T alpha = atan2_pos(abs(vn), abs(vc));
+    T CL, CD;
+    lift_drag_coefficients(alpha, CL, CD);
+    const T U = Ut + prate * zm * vn / Ut;  // eq. 2.9
+    const T Ftr = 0.5 * p.rho * U * U * cj * dr * sqrt(CL * CL + CD * CD) * in.wake;
+    const T sgn = select(vn >= T(0.0), T(1.0), T(-1.0));
+    const T Frot = in.Crot * p.rho * Ut * prate * cj * cj * dr;
+    const T Fn = -sgn * Ftr - Frot;  // eq. 2.8, 2.10
+    T F[3];
+    for (int a = 0; a < 3; ++a) F[a] = Fn * en[a];
+    if (any_twist) {
+      // twist_lift_factor (sec. 4.7.1, Table 4.6): the translational force splits into its drag
+      // part along the strip's air-relative velocity and its lift part across it; each is scaled
+      // by its own factor (L_correct, D_correct), the rotational force is left as it is
+      T Ft[3], ed[3];
+      for (int a = 0; a < 3; ++a) { Ft[a] = (-sgn * Ftr) * en[a]; ed[a] = vt[a] / Ut; }
+      const T fd = Ft[0] * ed[0] + Ft[1] * ed[1] + Ft[2] * ed[2];
+      for (int a = 0; a < 3; ++a) {
+        const T Fd = fd * ed[a];
+        F[a] = select(in.twist, in.Lf * (Ft[a] - Fd) + in.Df * Fd - Frot * en[a], F[a]);
       }
-      const V3 dcp = r * w.s + zc * w.c;
-      Ftot += F;
-      Mh += dcp.cross(F);
-      p_aero -= F.dot(vrel + zc * wc);
     }
-    const double ma = p.rho * kPi * cj * cj * dr / 4.0;
-    const double e[3] = {1.0, r, zm};
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) Wm[a][b] += ma * e[a] * e[b];
+    T dcp[3];
+    for (int a = 0; a < 3; ++a) dcp[a] = r * es[a] + zc * ec[a];
+    const T M3c[3] = {dcp[1] * F[2] - dcp[2] * F[1], dcp[2] * F[0] - dcp[0] * F[2], dcp[0] * F[1] - dcp[1] * F[0]};
+    T pw = T(0.0);
+    for (int a = 0; a < 3; ++a) {
+      Ft3[a] = select(flow, Ft3[a] + F[a], Ft3[a]);
+      Mh[a] = select(flow, Mh[a] + M3c[a], Mh[a]);
+      pw += F[a] * (vrel[a] + zc * wc[a]);
+    }
+    p_aero = select(flow, p_aero - pw, p_aero);
   }
-  Q.segment<3>(0) += Ftot;
-  Q.segment<3>(3) += w.h.cross(Ftot) + Mh;
-  Q(6 + 2 * i) += w.a.dot(Mh);
-  Q(7 + 2 * i) += w.b.dot(Mh);
+  const V3<T> Ftot(Ft3[0], Ft3[1], Ft3[2]), Mhv(Mh[0], Mh[1], Mh[2]);
+  Ftot_out = Ftot;
+  const V3<T> Qm = w.h.cross(Ftot) + Mhv;
+  for (int j = 0; j < 3; ++j) {
+    Q(j) = select(in.wing, Q(j) + Ftot(j), Q(j));
+    Q(3 + j) = select(in.wing, Q(3 + j) + Qm(j), Q(3 + j));
+  }
+  Q(6 + 2 * i) = select(in.wing, Q(6 + 2 * i) + w.a.dot(Mhv), Q(6 + 2 * i));
+  Q(7 + 2 * i) = select(in.wing, Q(7 + 2 * i) + w.b.dot(Mhv), Q(7 + 2 * i));
 }
 
 // Wake capture (sec. 2.3): the translational force of wing i is raised after its last stroke
 // reversal at t_rev, decaying over a fraction of the period.
-double wake_capture_gain(const VehicleParams& p, const Drive& d, double t, double t_rev, int i, bool presc) {
-  const Effects& ef = p.effects;
-  double wake = 1.0;
-  if (ef.on[effect::wake_capture]) {
-    const double f = presc ? p.pk_freq : std::max(d.freq[i], 1e-3);
-    const double tau = std::max(ef.p1[effect::wake_capture] / f, 1e-6);
-    wake += ef.p0[effect::wake_capture] * std::exp(-std::max(t - t_rev, 0.0) / tau);
-  }
-  return wake;
+template <class T>
+T wake_capture_gain(const LaneParams<T>& p, const LaneDrive<T>& d, T t, T t_rev, int i, Msk<T> presc) {
+  const auto& ef = p.effects;
+  const Msk<T> on = effect_on(p, effect::wake_capture);
+  if (!any(on)) return T(1.0);
+  const T f = select(presc, p.pk_freq, max(d.freq[i], T(1e-3)));
+  const T tau = max(ef.p1[effect::wake_capture] / f, T(1e-6));
+  return select(on, 1.0 + ef.p0[effect::wake_capture] * exp(-max(t - t_rev, T(0.0)) / tau), T(1.0));
 }
 
 // Added mass of wing i (eq. 2.11): -m_a a_n n at each strip's mid-chord point. a_n is affine in the
 // strip position, so the strips enter M and h through their 3x3 moment matrix Wm (docs/model.md,
-// "Added mass"). Keeps B, E and the strips' total added mass for the wing-force output.
+// "Added mass"). Keeps B, E and the strips' total added mass for the wing-force output. Lanes
+// without aerodynamics on this wing have Wm = 0 and so add nothing.
+template <class T>
 struct AddedMass {
-  Eigen::Matrix<double, 8, 3> B;  // over the wing's local speeds [v, omega, thetadot_i, phidot_i]
-  Eigen::Vector3d E, W1;
+  Eigen::Matrix<T, 8, 3> B;  // over the wing's local speeds [v, omega, thetadot_i, phidot_i]
+  V3<T> E, W1;
   bool on = false;
 };
 
-void added_mass(const Kin& k, int i, const WingRates& wr, const double Wm[3][3], M10& M, V10& h, AddedMass& am) {
-  const WingFrame& w = k.w[i];
-  const V3 &Om = wr.Om, &Omd0 = wr.Omd0, &omw = wr.omw;
+template <class T>
+void added_mass(const Kin<T>& k, int i, const WingRates<T>& wr, const T Wm[3][3], M10<T>& M, V10<T>& h,
+                AddedMass<T>& am) {
+  const WingFrame<T>& w = k.w[i];
+  const V3<T> &Om = wr.Om, &Omd0 = wr.Omd0, &omw = wr.omw;
   // row R_j = A0 + r_j A1 + z_j A2 of the normal velocity at the mid-chord point
-  Eigen::Matrix<double, 8, 3> B = Eigen::Matrix<double, 8, 3>::Zero();
-  B.block<3, 1>(0, 0) = w.n;
-  B.block<3, 1>(3, 0) = w.h.cross(w.n);
-  B.block<3, 1>(3, 1) = -w.sigma * w.c;
+  Eigen::Matrix<T, 8, 3> B = Eigen::Matrix<T, 8, 3>::Zero();
+  B.template block<3, 1>(0, 0) = w.n;
+  B.template block<3, 1>(3, 0) = w.h.cross(w.n);
+  B.template block<3, 1>(3, 1) = -w.sigma * w.c;
   B(6, 1) = w.n.dot(w.t);
-  B.block<3, 1>(3, 2) = w.b;
+  B.template block<3, 1>(3, 2) = w.b;
   B(6, 2) = w.n.dot(w.a.cross(w.c));
-  B(7, 2) = 1.0;
+  B(7, 2) = T(1.0);
   // velocity part of the normal acceleration, affine in the point offset d: e0 + r e1 + z e2
-  auto an0 = [&](const V3& dd) {
-    const V3 pp = w.h + dd;
-    const V3 am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pp)) + 2.0 * k.om.cross(Om.cross(dd)) +
-                   Omd0.cross(dd) + Om.cross(Om.cross(dd));
-    const V3 vm = k.v + k.om.cross(pp) + Om.cross(dd) - k.windB;
-    return w.n.dot(am0) + omw.cross(w.n).dot(vm);
+  auto an0 = [&](const V3<T>& dd) {
+    const V3<T> pp = w.h + dd;
+    const V3<T> am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pp)) + 2.0 * k.om.cross(Om.cross(dd)) +
+                      Omd0.cross(dd) + Om.cross(Om.cross(dd));
+    const V3<T> vm = k.v + k.om.cross(pp) + Om.cross(dd) - k.windB;
+    return T(w.n.dot(am0) + omw.cross(w.n).dot(vm));
   };
-  const double e0 = an0(V3::Zero());
-  const Eigen::Vector3d E(e0, an0(w.s) - e0, an0(w.c) - e0);
-  Eigen::Matrix3d W;
+  const T e0 = an0(V3<T>::Zero());
+  const V3<T> E(e0, an0(w.s) - e0, an0(w.c) - e0);
+  M3<T> W;
   W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
-  const Eigen::Matrix<double, 8, 3> BW = B * W;
-  const M8 m8 = BW * B.transpose();
-  const V8 h8 = BW * E;
+  const Eigen::Matrix<T, 8, 3> BW = B.lazyProduct(W);
+  const M8<T> m8 = BW.lazyProduct(B.transpose());
+  const V8<T> h8 = BW.lazyProduct(E);
   const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
   for (int r = 0; r < 8; ++r) {
     h(idx[r]) += h8(r);
@@ -455,166 +526,234 @@ void added_mass(const Kin& k, int i, const WingRates& wr, const double Wm[3][3],
 
 // Stroke-plane compliance (sec. 2.4, effect stroke_plane_compliance): vertical heave of each wing
 // driven by its lift; the heaving wing's inertial force acts on the body. Writes the heave rates.
-void stroke_plane_heave(const VehicleParams& p, const double* x, const Kin& k, const V3 wingF[2], V10& Q,
-                        double* dx) {
-  const Effects& ef = p.effects;
-  const bool heave_on = ef.on[effect::stroke_plane_compliance] && p.wing_mass > 0;
-  double heave_acc[2] = {0, 0};
-  if (heave_on) {
-    const double wn = 2.0 * kPi * ef.p0[effect::stroke_plane_compliance];
+template <class T>
+void stroke_plane_heave(const LaneParams<T>& p, const T* x, const Kin<T>& k, const V3<T> wingF[2], V10<T>& Q, T* dx) {
+  const auto& ef = p.effects;
+  const Msk<T> heave_on = effect_on(p, effect::stroke_plane_compliance) && p.wing_mass > T(0.0);
+  T heave_acc[2] = {T(0.0), T(0.0)};
+  if (any(heave_on)) {
+    const T wn = 2.0 * kPi * ef.p0[effect::stroke_plane_compliance];
     for (int i = 0; i < 2; ++i) {
-      const double z = x[sx::kHeave + i], zd = x[sx::kHeaveDot + i];
-      const double Fz = wingF[i].z();
-      heave_acc[i] = Fz / p.wing_mass - wn * wn * z - 2.0 * ef.p1[effect::stroke_plane_compliance] * wn * zd;
-      const V3 Fh(0, 0, -p.wing_mass * heave_acc[i]);  // inertial force of the heaving wing
-      Q.segment<3>(0) += Fh;
-      Q.segment<3>(3) += k.w[i].h.cross(Fh);
+      const T z = x[sx::kHeave + i], zd = x[sx::kHeaveDot + i];
+      const T Fz = wingF[i].z();
+      heave_acc[i] = select(heave_on, Fz / p.wing_mass - wn * wn * z - 2.0 * ef.p1[effect::stroke_plane_compliance] * wn * zd,
+                            T(0.0));
+      const V3<T> Fh(T(0.0), T(0.0), -p.wing_mass * heave_acc[i]);  // inertial force of the heaving wing
+      const V3<T> Mh = k.w[i].h.cross(Fh);
+      for (int j = 0; j < 3; ++j) {
+        Q(j) = select(heave_on, Q(j) + Fh(j), Q(j));
+        Q(3 + j) = select(heave_on, Q(3 + j) + Mh(j), Q(3 + j));
+      }
     }
   }
   for (int i = 0; i < 2; ++i) {
-    dx[sx::kHeave + i] = heave_on ? x[sx::kHeaveDot + i] : 0.0;
-    dx[sx::kHeaveDot + i] = heave_on ? heave_acc[i] : 0.0;
+    dx[sx::kHeave + i] = select(heave_on, x[sx::kHeaveDot + i], T(0.0));
+    dx[sx::kHeaveDot + i] = heave_acc[i];
   }
 }
 
 // Dampers (sec. 5.4): quadratic flat-plate drag at the plates' centres.
-void damper_forces(const VehicleParams& p, const Kin& k, V10& Q) {
-  for (int j = 0; j < p.n_damper_plates; ++j) {
-    const V3 pc(p.damper_center[3 * j], p.damper_center[3 * j + 1], p.damper_center[3 * j + 2]);
-    const V3 nd(p.damper_normal[3 * j], p.damper_normal[3 * j + 1], p.damper_normal[3 * j + 2]);
-    const V3 vrel = k.v + k.om.cross(pc) - k.windB;
-    const double vn = nd.dot(vrel);
-    const V3 F = -0.5 * p.rho * p.damper_cd * p.damper_area[j] * std::abs(vn) * vn * nd;
-    Q.segment<3>(0) += F;
-    Q.segment<3>(3) += pc.cross(F);
+template <class T>
+void damper_forces(const LaneParams<T>& p, const Kin<T>& k, V10<T>& Q) {
+  for (int j = 0; j < p.max_dampers; ++j) {
+    const Msk<T> on = T((double)j) < p.n_damper_plates;
+    const V3<T> pc(p.damper_center[3 * j], p.damper_center[3 * j + 1], p.damper_center[3 * j + 2]);
+    const V3<T> nd(p.damper_normal[3 * j], p.damper_normal[3 * j + 1], p.damper_normal[3 * j + 2]);
+    const V3<T> vrel = k.v + k.om.cross(pc) - k.windB;
+    const T vn = nd.dot(vrel);
+    const V3<T> F = (-0.5 * p.rho * p.damper_cd * p.damper_area[j] * abs(vn) * vn) * nd;
+    const V3<T> Mf = pc.cross(F);
+    for (int a = 0; a < 3; ++a) {
+      Q(a) = select(on, Q(a) + F(a), Q(a));
+      Q(3 + a) = select(on, Q(3 + a) + Mf(a), Q(3 + a));
+    }
   }
 }
 
-// Ground contact (free flight): penalty normal force with regularised Coulomb friction per contact
-// point. Reports contact and the largest normal approach speed.
-void ground_forces(const VehicleParams& p, const double* x, const Kin& k, V10& Q, int& contact,
-                   double& contact_speed) {
-  const V3 X(x[sx::kPos], x[sx::kPos + 1], x[sx::kPos + 2]);
-  for (int j = 0; j < p.n_contacts; ++j) {
-    const V3 pc(p.contact_points[3 * j], p.contact_points[3 * j + 1], p.contact_points[3 * j + 2]);
-    const V3 pw = X + k.Rq * pc;
-    if (pw.z() >= 0) continue;
-    const V3 vw = k.Rq * (k.v + k.om.cross(pc));
-    contact = 1;
-    contact_speed = std::max(contact_speed, -vw.z());
-    const double Fn = std::max(0.0, -p.ground_k * pw.z() - p.ground_c * vw.z());
-    const double vtx = vw.x(), vty = vw.y();
-    const double vts = std::sqrt(vtx * vtx + vty * vty + 1e-4);  // 1 cm/s regularisation
-    const V3 Fw(-p.ground_mu * Fn * vtx / vts, -p.ground_mu * Fn * vty / vts, Fn);
-    const V3 FB = k.Rq.transpose() * Fw;
-    Q.segment<3>(0) += FB;
-    Q.segment<3>(3) += pc.cross(FB);
+// Ground contact (free flight, lanes `free`): penalty normal force with regularised Coulomb
+// friction per contact point. Reports contact and the largest normal approach speed.
+template <class T>
+void ground_forces(const LaneParams<T>& p, const T* x, const Kin<T>& k, Msk<T> free, V10<T>& Q, Msk<T>& contact,
+                   T& contact_speed) {
+  const V3<T> X(x[sx::kPos], x[sx::kPos + 1], x[sx::kPos + 2]);
+  for (int j = 0; j < p.max_contacts; ++j) {
+    const V3<T> pc(p.contact_points[3 * j], p.contact_points[3 * j + 1], p.contact_points[3 * j + 2]);
+    const V3<T> pw = X + k.Rq * pc;
+    const Msk<T> touch = free && T((double)j) < p.n_contacts && pw.z() < T(0.0);
+    if (!any(touch)) continue;
+    const V3<T> vw = k.Rq * (k.v + k.om.cross(pc));
+    contact = contact || touch;
+    contact_speed = select(touch, max(contact_speed, -vw.z()), contact_speed);
+    const T Fn = max(T(0.0), -p.ground_k * pw.z() - p.ground_c * vw.z());
+    const T vtx = vw.x(), vty = vw.y();
+    const T vts = sqrt(vtx * vtx + vty * vty + 1e-4);  // 1 cm/s regularisation
+    const V3<T> Fw(-p.ground_mu * Fn * vtx / vts, -p.ground_mu * Fn * vty / vts, Fn);
+    const V3<T> FB = k.Rq.transpose() * Fw;
+    const V3<T> MB = pc.cross(FB);
+    for (int a = 0; a < 3; ++a) {
+      Q(a) = select(touch, Q(a) + FB(a), Q(a));
+      Q(3 + a) = select(touch, Q(3 + a) + MB(a), Q(3 + a));
+    }
   }
 }
 
 // Actuator and driver of motor i (eq. 2.4, 6.1, sec. 4.6.5): terminal voltage, current and output
 // torque at flap rate thd; eta the (possibly worn) gearbox efficiency. Writes the motor outputs
 // and the drive oscillator's phase rate.
+template <class T>
 struct Motor {
-  double I;      // current [A]
-  double tau_m;  // output torque without the rotor inertia [N m]
+  T I;      // current [A]
+  T tau_m;  // output torque without the rotor inertia [N m]
 };
 
-Motor actuator_and_driver(const VehicleParams& p, const Drive& d, const double* x, int i, double thd, double eta,
-                           Outputs& out, double* dx) {
-  double V;
-  if (d.mode != DriveMode::Sine) {
-    // raw volts, or the voltage the current loop holds over this substep (set by the engine)
-    V = std::clamp(d.v_raw[i], -p.V_supply, p.V_supply);
-  } else {
-    V = commanded_voltage(p, d, x, i);
-  }
-  const double Rw = winding_resistance(p, x[sx::kTw + i]);
-  double I = 0.0;
-  if (p.motor_connected) I = (V - p.k_a[i] * p.gear_ratio * thd) / Rw;
-  else V = p.k_a[i] * p.gear_ratio * thd;  // open-circuit terminal voltage = back-EMF
-  const double tau_m = eta * p.gear_ratio * p.k_a[i] * I - p.b_m[i] * thd;
+template <class T>
+Motor<T> actuator_and_driver(const LaneParams<T>& p, const LaneDrive<T>& d, const T* x, int i, T thd, T eta,
+                             LaneOutputs<T>& out, T* dx) {
+  // sine command, or raw volts / the voltage the current loop holds over this substep (engine)
+  T V = select(is_on(d.sine), commanded_voltage_lanes(p, d, x, i), clamp(d.v_raw[i], -p.V_supply, p.V_supply));
+  const T Rw = winding_resistance_lanes(p, x[sx::kTw + i]);
+  const Msk<T> conn = is_on(p.motor_connected);
+  const T I = select(conn, (V - p.k_a[i] * p.gear_ratio * thd) / Rw, T(0.0));
+  V = select(conn, V, p.k_a[i] * p.gear_ratio * thd);  // open-circuit terminal voltage = back-EMF
+  const T tau_m = eta * p.gear_ratio * p.k_a[i] * I - p.b_m[i] * thd;
   out.voltage[i] = V;
   out.current[i] = I;
-  out.p_elec[i] = p.motor_connected ? V * I : 0.0;
+  out.p_elec[i] = select(conn, V * I, T(0.0));
   out.motor_torque[i] = tau_m;
   dx[sx::kDrivePhase + i] = 2.0 * kPi * d.freq[i];
   return {I, tau_m};
 }
 
 // Flexure and stoppers on the pitch DOF (sec. 2.4, 5.3): -K_w phi - b_w phidot plus the stopper.
-double flexure_and_stopper_torque(const VehicleParams& p, double ph, double phd, int& stopper) {
+template <class T>
+T flexure_and_stopper_torque(const LaneParams<T>& p, T ph, T phd, Msk<T>& stopper) {
   return -p.K_w * ph - p.b_w * phd + stopper_torque(p, ph, phd, stopper);
 }
 
 // Thermal nodes of motor i (eq. 3.3-3.5) at current I, and its effective-speed filter.
-void motor_thermal_rates(const VehicleParams& p, const double* x, int i, double I, double thd, double* dx) {
-  double dTw, dTc;
-  thermal_rates(p, I, x[sx::kOmegaEff + i], x[sx::kTw + i], x[sx::kTc + i], dTw, dTc);
+template <class T>
+void motor_thermal_rates(const LaneParams<T>& p, const T* x, int i, T I, T thd, T* dx) {
+  T dTw, dTc;
+  thermal_rates_lanes(p, I, x[sx::kOmegaEff + i], x[sx::kTw + i], x[sx::kTc + i], dTw, dTc);
   dx[sx::kTw + i] = dTw;
   dx[sx::kTc + i] = dTc;
-  dx[sx::kOmegaEff + i] = (std::abs(thd) * 30.0 / kPi - x[sx::kOmegaEff + i]) / p.omega_filter_tau;
+  dx[sx::kOmegaEff + i] = (abs(thd) * 30.0 / kPi - x[sx::kOmegaEff + i]) / p.omega_filter_tau;
+}
+
+// Solves A y = b for a symmetric positive definite n x n A (Cholesky A = L L^T, per lane; only the
+// lower triangle of A is read). Written out for packs: Eigen's LLT needs scalar comparisons.
+template <class T, int n, class MA, class VB>
+Eigen::Matrix<T, n, 1> spd_solve(const MA& A, const VB& b) {
+  T L[n][n];
+  T inv_d[n];
+  for (int j = 0; j < n; ++j) {
+    T s = A(j, j);
+    for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k];
+    const T d = sqrt(s);
+    inv_d[j] = 1.0 / d;
+    L[j][j] = d;
+    for (int i = j + 1; i < n; ++i) {
+      T a = A(i, j);
+      for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
+      L[i][j] = a * inv_d[j];
+    }
+  }
+  Eigen::Matrix<T, n, 1> y;
+  for (int i = 0; i < n; ++i) {  // L z = b
+    T s = b(i);
+    for (int k = 0; k < i; ++k) s -= L[i][k] * y(k);
+    y(i) = s * inv_d[i];
+  }
+  for (int i = n - 1; i >= 0; --i) {  // L^T y = z
+    T s = y(i);
+    for (int k = i + 1; k < n; ++k) s -= L[k][i] * y(k);
+    y(i) = s * inv_d[i];
+  }
+  return y;
 }
 
 // Accelerations u' from M u' = rhs: the 10x10 system in free flight, the 4x4 wing block with the body
-// clamped (bench), the imposed ones in prescribed mode; proof-mass wings lock their pitch.
-V10 solve_accelerations(const VehicleParams& p, bool free, bool presc, M10& M, V10 rhs, const double thdd_p[2],
-                        const double phdd_p[2]) {
-  V10 ud = V10::Zero();
-  bool locked[10] = {false};
-  for (int i = 0; i < 2; ++i)
-    if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) locked[7 + 2 * i] = true;
-  if (free) {
-    for (int j = 0; j < 10; ++j)
-      if (locked[j]) { M.row(j).setZero(); M.col(j).setZero(); M(j, j) = 1.0; rhs(j) = 0.0; }
-    ud = M.llt().solve(rhs);  // M is symmetric positive definite
-  } else if (presc) {
-    ud(6) = thdd_p[0]; ud(7) = phdd_p[0]; ud(8) = thdd_p[1]; ud(9) = phdd_p[1];
-  } else {
-    Eigen::Matrix4d Mw = M.block<4, 4>(6, 6);
-    Eigen::Vector4d rw = rhs.segment<4>(6);
-    for (int j = 6; j < 10; ++j)
-      if (locked[j]) { Mw.row(j - 6).setZero(); Mw.col(j - 6).setZero(); Mw(j - 6, j - 6) = 1.0; rw(j - 6) = 0.0; }
-    ud.segment<4>(6) = Mw.llt().solve(rw);
+// clamped (bench), the imposed ones in prescribed mode; proof-mass wings lock their pitch. Each
+// lane takes the solve of its mode.
+template <class T>
+V10<T> solve_accelerations(const LaneParams<T>& p, Msk<T> free, Msk<T> presc, M10<T>& M, V10<T> rhs,
+                           const T thdd_p[2], const T phdd_p[2]) {
+  V10<T> ud = V10<T>::Zero();
+  Msk<T> locked[10];
+  for (int j = 0; j < 10; ++j) locked[j] = Msk<T>(false);
+  for (int i = 0; i < 2; ++i) locked[7 + 2 * i] = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
+  const Msk<T> bench = !free && !presc;
+  if (any(free)) {
+    M10<T> Mf = M;
+    V10<T> rf = rhs;
+    for (int j = 7; j < 10; j += 2) {
+      if (!any(locked[j])) continue;
+      for (int c = 0; c < 10; ++c) {
+        Mf(j, c) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(j, c));
+        Mf(c, j) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(c, j));
+      }
+      rf(j) = select(locked[j], T(0.0), rf(j));
+    }
+    const V10<T> uf = spd_solve<T, 10>(Mf, rf);  // M is symmetric positive definite
+    for (int j = 0; j < 10; ++j) ud(j) = select(free, uf(j), ud(j));
+  }
+  if (any(presc)) {
+    ud(6) = select(presc, thdd_p[0], ud(6)); ud(7) = select(presc, phdd_p[0], ud(7));
+    ud(8) = select(presc, thdd_p[1], ud(8)); ud(9) = select(presc, phdd_p[1], ud(9));
+  }
+  if (any(bench)) {
+    Eigen::Matrix<T, 4, 4> Mw = M.template block<4, 4>(6, 6);
+    Eigen::Matrix<T, 4, 1> rw = rhs.template segment<4>(6);
+    for (int j = 6; j < 10; ++j) {
+      if (!any(locked[j])) continue;
+      for (int c = 0; c < 4; ++c) {
+        Mw(j - 6, c) = select(locked[j], T(c == j - 6 ? 1.0 : 0.0), Mw(j - 6, c));
+        Mw(c, j - 6) = select(locked[j], T(c == j - 6 ? 1.0 : 0.0), Mw(c, j - 6));
+      }
+      rw(j - 6) = select(locked[j], T(0.0), rw(j - 6));
+    }
+    const Eigen::Matrix<T, 4, 1> uw = spd_solve<T, 4>(Mw, rw);
+    for (int j = 0; j < 4; ++j) ud(6 + j) = select(bench, uw(j), ud(6 + j));
   }
   return ud;
 }
 
 // Load cell (clamped modes): the wrench the vehicle applies to the clamp, gravity tared.
-void load_cell_wrench(bool free, const M10& M, const V10& h, const V10& Q, const V10& ud, Outputs& out) {
-  if (!free) {
-    const Eigen::Matrix<double, 6, 1> W = Q.segment<6>(0) - h.segment<6>(0) - M.block<6, 4>(0, 6) * ud.segment<4>(6);
-    for (int j = 0; j < 3; ++j) { out.lc_force[j] = W(j); out.lc_torque[j] = W(3 + j); }
+template <class T>
+void load_cell_wrench(Msk<T> free, const M10<T>& M, const V10<T>& h, const V10<T>& Q, const V10<T>& ud,
+                      LaneOutputs<T>& out) {
+  if (!all(free)) {
+    const Eigen::Matrix<T, 6, 1> W =
+        Q.template segment<6>(0) - h.template segment<6>(0) - M.template block<6, 4>(0, 6).lazyProduct(ud.template segment<4>(6));
+    for (int j = 0; j < 3; ++j) {
+      out.lc_force[j] = select(free, T(0.0), W(j));
+      out.lc_torque[j] = select(free, T(0.0), W(3 + j));
+    }
   } else {
-    for (int j = 0; j < 3; ++j) { out.lc_force[j] = 0.0; out.lc_torque[j] = 0.0; }
+    for (int j = 0; j < 3; ++j) { out.lc_force[j] = T(0.0); out.lc_torque[j] = T(0.0); }
   }
 }
 
 // Kinematic rates: position and attitude from the body speeds (free flight), wing angles and their
 // accelerations (not in prescribed mode, where the engine imposes them after each substep).
-void kinematic_rates(const double* x, const Kin& k, const V10& ud, bool free, bool presc, double* dx) {
-  const double* q = x + sx::kQuat;
-  if (free) {
-    const V3 Xd = k.Rq * k.v;
-    for (int j = 0; j < 3; ++j) dx[sx::kPos + j] = Xd(j);
-    const double wx = k.om.x(), wy = k.om.y(), wz = k.om.z();
-    dx[sx::kQuat + 0] = 0.5 * (-q[1] * wx - q[2] * wy - q[3] * wz);
-    dx[sx::kQuat + 1] = 0.5 * (q[0] * wx + q[2] * wz - q[3] * wy);
-    dx[sx::kQuat + 2] = 0.5 * (q[0] * wy - q[1] * wz + q[3] * wx);
-    dx[sx::kQuat + 3] = 0.5 * (q[0] * wz + q[1] * wy - q[2] * wx);
-    for (int j = 0; j < 3; ++j) { dx[sx::kVel + j] = ud(j); dx[sx::kOmega + j] = ud(3 + j); }
-  } else {
-    for (int j = 0; j < sx::kTheta; ++j) dx[j] = 0.0;
-  }
+template <class T>
+void kinematic_rates(const T* x, const Kin<T>& k, const V10<T>& ud, Msk<T> free, Msk<T> presc, T* dx) {
+  const T* q = x + sx::kQuat;
+  const V3<T> Xd = k.Rq * k.v;
+  const T wx = k.om.x(), wy = k.om.y(), wz = k.om.z();
+  T r[sx::kTheta];
+  for (int j = 0; j < 3; ++j) r[sx::kPos + j] = Xd(j);
+  r[sx::kQuat + 0] = 0.5 * (-q[1] * wx - q[2] * wy - q[3] * wz);
+  r[sx::kQuat + 1] = 0.5 * (q[0] * wx + q[2] * wz - q[3] * wy);
+  r[sx::kQuat + 2] = 0.5 * (q[0] * wy - q[1] * wz + q[3] * wx);
+  r[sx::kQuat + 3] = 0.5 * (q[0] * wz + q[1] * wy - q[2] * wx);
+  for (int j = 0; j < 3; ++j) { r[sx::kVel + j] = ud(j); r[sx::kOmega + j] = ud(3 + j); }
+  for (int j = 0; j < sx::kTheta; ++j) dx[j] = select(free, r[j], T(0.0));
   for (int i = 0; i < 2; ++i) {
-    if (presc) {
-      dx[sx::kTheta + i] = dx[sx::kPhi + i] = dx[sx::kThetaDot + i] = dx[sx::kPhiDot + i] = 0.0;
-    } else {
-      dx[sx::kTheta + i] = k.thd[i];
-      dx[sx::kPhi + i] = k.phd[i];
-      dx[sx::kThetaDot + i] = ud(6 + 2 * i);
-      dx[sx::kPhiDot + i] = ud(7 + 2 * i);
-    }
+    dx[sx::kTheta + i] = select(presc, T(0.0), k.thd[i]);
+    dx[sx::kPhi + i] = select(presc, T(0.0), k.phd[i]);
+    dx[sx::kThetaDot + i] = select(presc, T(0.0), ud(6 + 2 * i));
+    dx[sx::kPhiDot + i] = select(presc, T(0.0), ud(7 + 2 * i));
   }
 }
 
@@ -622,99 +761,203 @@ void kinematic_rates(const double* x, const Kin& k, const V10& ud, bool free, bo
 
 // One evaluation of the equations of motion: kinematics, then each force group in turn into the
 // generalized forces Q (docs/model.md, one section per group), then M u' = Q + G - h.
-void derivative(const VehicleParams& p, const Drive& d, double t, const double* x,
-                const double wake_t_rev[2], double* dx, Outputs& out) {
-  const bool free = p.mode == static_cast<int>(Mode::Free);
-  const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
-  Kin k;
-  double thdd_p[2] = {0, 0}, phdd_p[2] = {0, 0};
+template <class T>
+void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T* x, const T wake_t_rev[2], T* dx,
+                      LaneOutputs<T>& out) {
+  const Msk<T> free = p.mode == T((double)static_cast<int>(Mode::Free));
+  const Msk<T> presc = p.mode == T((double)static_cast<int>(Mode::Prescribed));
+  Kin<T> k;
+  T thdd_p[2], phdd_p[2];
   fill_kinematics(p, d, t, x, k, thdd_p, phdd_p);
 
   // rigid bodies: mass matrix, velocity terms, gravity (Kane's equations, eq. 2.1-2.3, 6.2)
-  M10 M;
-  V10 h, G;
+  M10<T> M;
+  V10<T> h, G;
   assemble_rigid(p, k, M, h, G);
-  V10 Q = V10::Zero();
-  const Effects& ef = p.effects;
-  out.p_aero = 0.0;
-  out.contact = 0;
-  out.contact_speed = 0.0;
-  out.stopper = 0;
-  for (int j = 0; j < 6; ++j) out.wing_force[j] = 0.0;
+  V10<T> Q = V10<T>::Zero();
+  const auto& ef = p.effects;
+  out.p_aero = T(0.0);
+  out.contact = Msk<T>(false);
+  out.contact_speed = T(0.0);
+  out.stopper = Msk<T>(false);
 
   // blade elements and added mass of each wing (eq. 2.8-2.11)
-  V3 wingF[2] = {V3::Zero(), V3::Zero()};
-  AddedMass am[2];
-  if (p.aero_on) {
-    BladeElementInputs in;
-    in.Crot = rotational_coefficient(p.x0_hat);
-    in.twist = ef.on[effect::twist_lift_factor] != 0;
-    in.Lf = in.twist ? ef.p0[effect::twist_lift_factor] : 1.0;
-    in.Df = in.twist ? ef.p1[effect::twist_lift_factor] : 1.0;
+  V3<T> wingF[2] = {V3<T>::Zero(), V3<T>::Zero()};
+  AddedMass<T> am[2];
+  {
+    BladeElementInputs<T> in;
+    in.Crot = kPi * (0.75 - p.x0_hat);  // rotational_coefficient (aero.hpp)
+    in.twist = effect_on(p, effect::twist_lift_factor);
+    in.Lf = select(in.twist, ef.p0[effect::twist_lift_factor], T(1.0));
+    in.Df = select(in.twist, ef.p1[effect::twist_lift_factor], T(1.0));
     for (int i = 0; i < 2; ++i) {
-      if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
-      const WingRates wr = wing_rates(k, i);
+      in.wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
+      if (!any(in.wing)) continue;
+      const WingRates<T> wr = wing_rates(k, i);
       in.wake = wake_capture_gain(p, d, t, wake_t_rev[i], i, presc);
-      double Wm[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-      blade_element_forces(p, k, i, wr, in, Q, wingF[i], Wm, out.p_aero);
-      added_mass(k, i, wr, Wm, M, h, am[i]);
+      blade_element_forces(p, k, i, wr, in, Q, wingF[i], out.p_aero);
+      added_mass(k, i, wr, p.strip_moments[i], M, h, am[i]);
     }
   }
   stroke_plane_heave(p, x, k, wingF, Q, dx);  // effect stroke_plane_compliance (sec. 2.4)
   damper_forces(p, k, Q);                     // sec. 5.4
-  if (free) ground_forces(p, x, k, Q, out.contact, out.contact_speed);
+  if (any(free)) ground_forces(p, x, k, free, Q, out.contact, out.contact_speed);
 
   // actuators and drivers (eq. 2.4, 6.1), springs, flexures and stoppers (sec. 2.4, 5.2, 5.3),
   // thermal nodes (eq. 3.3-3.5)
-  const double eta = gearbox_efficiency(p);
+  const T eta = gearbox_efficiency(p);
   for (int i = 0; i < 2; ++i) {
-    const Motor mo = actuator_and_driver(p, d, x, i, k.thd[i], eta, out, dx);
+    const Motor<T> mo = actuator_and_driver(p, d, x, i, k.thd[i], eta, out, dx);
     Q(6 + 2 * i) += mo.tau_m + spring_torque(p, k.th[i]);
-    if (p.wing_model[i] != static_cast<int>(WingModel::ProofMass))
-      Q(7 + 2 * i) += flexure_and_stopper_torque(p, k.ph[i], k.phd[i], out.stopper);
+    const Msk<T> plate = p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
+    Msk<T> stop(false);
+    const T tp = flexure_and_stopper_torque(p, k.ph[i], k.phd[i], stop);
+    Q(7 + 2 * i) = select(plate, Q(7 + 2 * i) + tp, Q(7 + 2 * i));
+    out.stopper = out.stopper || (stop && plate);
     motor_thermal_rates(p, x, i, mo.I, k.thd[i], dx);
   }
 
-  const V10 ud = solve_accelerations(p, free, presc, M, Q + G - h, thdd_p, phdd_p);
+  const V10<T> ud = solve_accelerations(p, free, presc, M, V10<T>(Q + G - h), thdd_p, phdd_p);
   load_cell_wrench(free, M, h, Q, ud, out);
   // aerodynamic force per wing including the added-mass force -sum m_j a_n,j n (eq. 2.11)
   for (int i = 0; i < 2; ++i)
     if (am[i].on) {
-      V8 ul;
-      ul << ud.segment<6>(0), ud(6 + 2 * i), ud(7 + 2 * i);
-      wingF[i] -= am[i].W1.dot(am[i].B.transpose() * ul + am[i].E) * k.w[i].n;
+      V8<T> ul;
+      ul << ud.template segment<6>(0), ud(6 + 2 * i), ud(7 + 2 * i);
+      wingF[i] -= am[i].W1.dot(am[i].B.transpose().lazyProduct(ul) + am[i].E) * k.w[i].n;
     }
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 3; ++j) out.wing_force[3 * i + j] = wingF[i](j);
   kinematic_rates(x, k, ud, free, presc, dx);
 }
 
-double mechanical_energy(const VehicleParams& p, const double* x) {
-  Drive d;
-  Kin k;
-  double a[2], b[2];
-  fill_kinematics(p, d, 0.0, x, k, a, b);
-  M10 M;
-  V10 h, G;
+template <class T>
+T mechanical_energy_lanes(const LaneParams<T>& p, const T* x) {
+  LaneDrive<T> d;
+  d.set_lane(0, Drive{});
+  for (int l = 1; l < T::width; ++l) d.set_lane(l, Drive{});
+  Kin<T> k;
+  T a[2], b[2];
+  fill_kinematics(p, d, T(0.0), x, k, a, b);
+  M10<T> M;
+  V10<T> h, G;
   assemble_rigid(p, k, M, h, G);
-  double E = 0.5 * k.u.dot(M * k.u);
+  T E = 0.5 * k.u.dot(M.lazyProduct(k.u));
   for (int i = 0; i < 2; ++i) {
     E += spring_energy(p, k.th[i]);
-    if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
-    E += 0.5 * p.K_w * k.ph[i] * k.ph[i];
-    const double ex = std::abs(k.ph[i]) - p.phi_stop;
-    if (p.stoppers_on && ex > 0) E += 0.5 * p.k_stop * ex * ex;
+    const Msk<T> plate = p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
+    const T ex = abs(k.ph[i]) - p.phi_stop;
+    T Ew = 0.5 * p.K_w * k.ph[i] * k.ph[i];
+    Ew = select(is_on(p.stoppers_on) && ex > T(0.0), Ew + 0.5 * p.k_stop * ex * ex, Ew);
+    E = select(plate, E + Ew, E);
   }
-  if (p.gravity_on) {
-    const V3 X(x[sx::kPos], x[sx::kPos + 1], x[sx::kPos + 2]);
-    auto pe = [&](double m, const V3& pb) { return m * p.g * (X + k.Rq * pb).z(); };
-    E += pe(p.body_mass, V3(p.body_com[0], p.body_com[1], p.body_com[2]));
-    for (int i = 0; i < 2; ++i) {
-      if (p.wing_model[i] == static_cast<int>(WingModel::ProofMass)) continue;
-      E += pe(p.wing_mass, k.w[i].h + k.w[i].R * V3(p.wing_com[0], p.wing_com[1], p.wing_com[2]));
+  const V3<T> X(x[sx::kPos], x[sx::kPos + 1], x[sx::kPos + 2]);
+  auto pe = [&](T m, const V3<T>& pb) { return T(m * p.g * (X + k.Rq * pb).z()); };
+  T Eg = pe(p.body_mass, V3<T>(p.body_com[0], p.body_com[1], p.body_com[2]));
+  for (int i = 0; i < 2; ++i) {
+    const Msk<T> plate = p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
+    Eg = select(plate, Eg + pe(p.wing_mass, V3<T>(k.w[i].h + k.w[i].R * V3<T>(p.wing_com[0], p.wing_com[1], p.wing_com[2]))), Eg);
+  }
+  return select(is_on(p.gravity_on), E + Eg, E);
+}
+
+// The strips' added-mass moment matrix of each wing, sum_j m_a,j e_j e_j^T with e_j = (1, r_j,
+// z_j) (eq. 2.11; docs/model.md, "Added mass"), over the lanes where the wing has aerodynamics.
+template <class T>
+void prepare_lanes(LaneParams<T>& p) {
+  for (int i = 0; i < 2; ++i) {
+    const Msk<T> wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
+    T (&Wm)[3][3] = p.strip_moments[i];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) Wm[a][b] = T(0.0);
+    for (int j = 0; j < p.max_strips; ++j) {
+      const Msk<T> strip = wing && T((double)j) < p.n_strips;
+      const T r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
+      const T zm = (0.5 - p.x0_hat) * cj;
+      const T ma = p.rho * kPi * cj * cj * dr / 4.0;
+      const T e[3] = {T(1.0), r, zm};
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) Wm[a][b] = select(strip, Wm[a][b] + ma * e[a] * e[b], Wm[a][b]);
     }
   }
-  return E;
+}
+
+// ---- instantiations: one lane and kLanes lanes
+#define FWMAV_INSTANTIATE(T)                                                                                 \
+  template void prepare_lanes<T>(LaneParams<T>&);                                                            \
+  template void derivative_lanes<T>(const LaneParams<T>&, const LaneDrive<T>&, T, const T*, const T[2], T*,  \
+                                    LaneOutputs<T>&);                                                        \
+  template T mechanical_energy_lanes<T>(const LaneParams<T>&, const T*);                                     \
+  template T motor_current_lanes<T>(const LaneParams<T>&, const T*, int, T);                                 \
+  template T commanded_voltage_lanes<T>(const LaneParams<T>&, const LaneDrive<T>&, const T*, int);           \
+  template void prescribed_kinematics_lanes<T>(const LaneParams<T>&, T, T[3], T[3]);                         \
+  template T current_loop_update_lanes<T>(T, T, T, T, T, T, T, T&, T&);
+FWMAV_INSTANTIATE(Pack<1>)
+#if 1
+FWMAV_INSTANTIATE(Pack<kLanes>)
+#endif
+#undef FWMAV_INSTANTIATE
+
+// ---- the scalar API (dynamics.hpp): the same code at one lane
+using P1 = Pack<1>;
+namespace {
+LaneParams<P1> one_lane(const VehicleParams& p) {
+  LaneParams<P1> lp;
+  lp.set_lane(0, p);
+  prepare_lanes(lp);
+  return lp;
+}
+void load(const double* x, P1* X) {
+  for (int j = 0; j < sx::kN; ++j) X[j] = P1(x[j]);
+}
+}  // namespace
+
+double commanded_voltage(const VehicleParams& p, const Drive& d, const double* x, int m) {
+  LaneDrive<P1> ld;
+  ld.set_lane(0, d);
+  P1 X[sx::kN];
+  load(x, X);
+  return commanded_voltage_lanes(one_lane(p), ld, X, m)[0];
+}
+
+double motor_current(const VehicleParams& p, const double* x, int m, double v) {
+  P1 X[sx::kN];
+  load(x, X);
+  return motor_current_lanes(one_lane(p), X, m, P1(v))[0];
+}
+
+double current_loop_update(double v_cmd, double r_nominal, double i_meas, double kp, double ki,
+                           double v_supply, double dt, double& integral, double& i_ref) {
+  P1 in(integral), ir(i_ref);
+  const P1 v = current_loop_update_lanes(P1(v_cmd), P1(r_nominal), P1(i_meas), P1(kp), P1(ki), P1(v_supply), P1(dt), in, ir);
+  integral = in[0];
+  i_ref = ir[0];
+  return v[0];
+}
+
+void prescribed_kinematics(const VehicleParams& p, double t, double th[3], double ph[3]) {
+  P1 a[3], b[3];
+  prescribed_kinematics_lanes(one_lane(p), P1(t), a, b);
+  for (int j = 0; j < 3; ++j) { th[j] = a[j][0]; ph[j] = b[j][0]; }
+}
+
+void derivative(const VehicleParams& p, const Drive& d, double t, const double* x,
+                const double wake_t_rev[2], double* dx, Outputs& out) {
+  LaneDrive<P1> ld;
+  ld.set_lane(0, d);
+  P1 X[sx::kN], DX[sx::kN];
+  load(x, X);
+  const P1 tr[2] = {P1(wake_t_rev[0]), P1(wake_t_rev[1])};
+  LaneOutputs<P1> lo;
+  derivative_lanes(one_lane(p), ld, P1(t), X, tr, DX, lo);
+  for (int j = 0; j < sx::kN; ++j) dx[j] = DX[j][0];
+  lo.get_lane(0, out);
+}
+
+double mechanical_energy(const VehicleParams& p, const double* x) {
+  P1 X[sx::kN];
+  load(x, X);
+  return mechanical_energy_lanes(one_lane(p), X)[0];
 }
 
 }  // namespace fwmav

@@ -1,5 +1,7 @@
 #include "fwmav/engine.hpp"
 
+#include "fwmav/lanes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -35,7 +37,8 @@ void check_params(const VehicleParams& p, int i) {
 
 }  // namespace
 
-Engine::Engine(std::vector<VehicleParams> params, double dt) : n_((int)params.size()), dt_(dt), params_(std::move(params)) {
+Engine::Engine(std::vector<VehicleParams> params, double dt)
+    : n_((int)params.size()), dt_(dt), lanes_(kLanes), params_(std::move(params)) {
   if (n_ < 1) throw std::invalid_argument("an engine needs at least one vehicle");
   set_dt(dt);
   for (int i = 0; i < n_; ++i) check_params(params_[i], i);
@@ -53,6 +56,14 @@ Engine::Engine(std::vector<VehicleParams> params, double dt) : n_((int)params.si
   drive_.assign(n_, Drive{});
   const double origin[3] = {0, 0, 0};
   for (int i = 0; i < n_; ++i) reset_vehicle(i, origin);
+}
+
+int Engine::max_lanes() { return kLanes; }
+
+void Engine::set_lanes(int lanes) {
+  if (lanes != 1 && lanes != kLanes)
+    throw std::invalid_argument("lanes must be 1 or " + std::to_string(kLanes) + " (Engine.max_lanes)");
+  lanes_ = lanes;
 }
 
 void Engine::set_dt(double dt) {
@@ -121,21 +132,6 @@ bool state_ok(const double* x) {
   return true;
 }
 
-// Adds w * outputs to the accumulators of vehicle i.
-struct Acc {
-  double lcf[3] = {0, 0, 0}, lct[3] = {0, 0, 0}, wf[6] = {0, 0, 0, 0, 0, 0};
-  double pe[2] = {0, 0}, i2[2] = {0, 0}, athd[2] = {0, 0}, pa = 0;
-  void add(const Outputs& o, const double* x, double w) {
-    for (int j = 0; j < 3; ++j) { lcf[j] += w * o.lc_force[j]; lct[j] += w * o.lc_torque[j]; }
-    for (int j = 0; j < 6; ++j) wf[j] += w * o.wing_force[j];
-    for (int m = 0; m < 2; ++m) {
-      pe[m] += w * o.p_elec[m];
-      i2[m] += w * o.current[m] * o.current[m];
-      athd[m] += w * std::abs(x[sx::kThetaDot + m]);
-    }
-    pa += w * o.p_aero;
-  }
-};
 }  // namespace
 
 void Engine::write_snapshot(int i, double t, const double* x, const double cur[2], double* row) const {
@@ -152,126 +148,228 @@ void Engine::write_snapshot(int i, double t, const double* x, const double cur[2
   }
 }
 
-void Engine::step_vehicle(int i, int k, const int* at, int n_at, double* snap) {
+template <int W>
+void Engine::step_group(int first, int k, const int* at, int n_at, double* snap) {
+  using T = Pack<W>;
+  using M = typename T::Mask;
+  const int nl = std::min(W, n_ - first);  // real lanes; the others repeat vehicle `first`, unused
+  int idx[W];
+  bool live[W], dead0[W];  // integrating; inactive from the start of the call
+  for (int l = 0; l < W; ++l) {
+    idx[l] = first + (l < nl ? l : 0);
+    live[l] = l < nl && active[idx[l]];
+    dead0[l] = l < nl && !active[idx[l]];
+  }
+  const auto snap_row = [&](int j, int i) { return snap + ((long)j * n_ + i) * kSnapWidth; };
   int next_at = 0;  // index of the next snapshot to write
-  const auto snap_row = [&](int j) { return snap + ((long)j * n_ + i) * kSnapWidth; };
-  const auto fill_frozen = [&]() {  // remaining snapshots of an inactive vehicle: its frozen state
-    if (next_at >= n_at) return;
-    double xf[sx::kN];
-    gather(i, xf);
-    for (; next_at < n_at; ++next_at) write_snapshot(i, time[i], xf, &current[2 * i], snap_row(next_at));
+  bool any_live = false;
+  for (int l = 0; l < nl; ++l) any_live = any_live || live[l];
+  if (!any_live) {  // every vehicle of the group inactive: its frozen state in the snapshots
+    for (int l = 0; l < nl && n_at > 0; ++l) {
+      double xf[sx::kN];
+      gather(idx[l], xf);
+      for (int j = 0; j < n_at; ++j) write_snapshot(idx[l], time[idx[l]], xf, &current[2 * idx[l]], snap_row(j, idx[l]));
+    }
+    return;
+  }
+  // hot copies of the group's parameters and drives (lanes.hpp)
+  LaneParams<T> p;
+  LaneDrive<T> d;
+  bool cl_lane[W];
+  bool any_cl = false;
+  for (int l = 0; l < W; ++l) {
+    p.set_lane(l, params_[idx[l]]);
+    Drive dl = drive_[idx[l]];
+    cl_lane[l] = l < nl && dl.mode == DriveMode::CurrentLoop;
+    any_cl = any_cl || (cl_lane[l] && live[l]);
+    if (dl.mode == DriveMode::CurrentLoop) dl.mode = DriveMode::Volts;  // derivative sees the held voltage
+    d.set_lane(l, dl);
+  }
+  prepare_lanes(p);
+  const M free = p.mode == T((double)static_cast<int>(Mode::Free));
+  const M presc = p.mode == T((double)static_cast<int>(Mode::Prescribed));
+  const bool any_free = any(free), any_presc = any(presc);
+  // state, time, stroke reversals, current-loop state of the group (lane l = vehicle idx[l])
+  T x[sx::kN], x0[sx::kN], xs[sx::kN], k1[sx::kN], k2[sx::kN], k3[sx::kN], k4[sx::kN];
+  T t, trev[2], cli[2], clv[2], clr[2], clm[2];
+  for (int l = 0; l < W; ++l) {
+    const int i = idx[l];
+    double xl[sx::kN];
+    gather(i, xl);
+    for (int j = 0; j < sx::kN; ++j) x[j].set(l, xl[j]);
+    t.set(l, time[i]);
+    for (int m = 0; m < 2; ++m) {
+      trev[m].set(l, wake_t_rev[2 * i + m]);
+      cli[m].set(l, cl_integral[2 * i + m]); clv[m].set(l, cl_voltage[2 * i + m]);
+      clr[m].set(l, cl_i_ref[2 * i + m]); clm[m].set(l, cl_i_meas[2 * i + m]);
+    }
+  }
+  const auto mask_of = [](const bool* b) {
+    M r(false);
+    for (int l = 0; l < W; ++l) lset(r.m, l, std::int64_t(b[l] ? -1 : 0));
+    return r;
   };
-  if (!active[i]) { fill_frozen(); return; }
-  const VehicleParams& p = params_[i];
-  Drive d = drive_[i];
-  const bool current_loop = d.mode == DriveMode::CurrentLoop;
-  if (current_loop) d.mode = DriveMode::Volts;  // derivative() sees the held voltage as raw volts
-  const bool presc = p.mode == static_cast<int>(Mode::Prescribed);
-  const bool free = p.mode == static_cast<int>(Mode::Free);
-  double x[sx::kN], x0[sx::kN], xs[sx::kN], k1[sx::kN], k2[sx::kN], k3[sx::kN], k4[sx::kN];
-  gather(i, x);
-  double t = time[i];
-  double* trev = &wake_t_rev[2 * i];
+  M live_m = mask_of(live);
+  const M cl_m = mask_of(cl_lane);
   const double h = dt_;
-  Outputs o1, o2, o3, o4;
-  Acc acc;
+  LaneOutputs<T> o1, o2, o3, o4;
+  // RK4-weighted integrals of the outputs, this call
+  T a_lcf[3], a_lct[3], a_wf[6], a_pe[2], a_i2[2], a_athd[2], a_pa(0.0), a_t(0.0);
+  for (int j = 0; j < 3; ++j) a_lcf[j] = a_lct[j] = T(0.0);
+  for (int j = 0; j < 6; ++j) a_wf[j] = T(0.0);
+  for (int m = 0; m < 2; ++m) a_pe[m] = a_i2[m] = a_athd[m] = T(0.0);
+  const auto acc_add = [&](const LaneOutputs<T>& o, const T* xx, double w) {
+    for (int j = 0; j < 3; ++j) {
+      a_lcf[j] = select(live_m, a_lcf[j] + w * o.lc_force[j], a_lcf[j]);
+      a_lct[j] = select(live_m, a_lct[j] + w * o.lc_torque[j], a_lct[j]);
+    }
+    for (int j = 0; j < 6; ++j) a_wf[j] = select(live_m, a_wf[j] + w * o.wing_force[j], a_wf[j]);
+    for (int m = 0; m < 2; ++m) {
+      a_pe[m] = select(live_m, a_pe[m] + w * o.p_elec[m], a_pe[m]);
+      a_i2[m] = select(live_m, a_i2[m] + w * o.current[m] * o.current[m], a_i2[m]);
+      a_athd[m] = select(live_m, a_athd[m] + w * abs(xx[sx::kThetaDot + m]), a_athd[m]);
+    }
+    a_pa = select(live_m, a_pa + w * o.p_aero, a_pa);
+  };
+  // snapshots after this substep: live lanes and lanes that diverged during the call at their
+  // (restored) state, lanes inactive from the start at their frozen state and stored current
+  const auto write_snaps = [&](int upto_s) {
+    LaneOutputs<T> os;
+    T dxs[sx::kN];
+    derivative_lanes(p, d, t, x, trev, dxs, os);
+    for (; next_at < n_at && at[next_at] <= upto_s; ++next_at)
+      for (int l = 0; l < nl; ++l) {
+        double xl[sx::kN], cur[2];
+        for (int j = 0; j < sx::kN; ++j) xl[j] = x[j][l];
+        for (int m = 0; m < 2; ++m) cur[m] = dead0[l] ? current[2 * idx[l] + m] : os.current[m][l];
+        write_snapshot(idx[l], t[l], xl, cur, snap_row(next_at, idx[l]));
+      }
+  };
   for (int s = 0; s < k; ++s) {
     std::copy(x, x + sx::kN, x0);
-    if (current_loop) {
+    if (any_cl) {
       // digital PI per motor, sampled at the start of the substep, output held (zero-order hold)
-      const Drive& dc = drive_[i];
+      const M on = cl_m && live_m;
       for (int m = 0; m < 2; ++m) {
-        const int km = 2 * i + m;
-        const double i_meas = motor_current(p, x, m, cl_voltage[km]);
-        const double v_cmd = commanded_voltage(p, dc, x, m);
-        cl_voltage[km] = current_loop_update(v_cmd, p.R0, i_meas, p.cl_kp, p.cl_ki, p.V_supply, h,
-                                             cl_integral[km], cl_i_ref[km]);
-        cl_i_meas[km] = i_meas;
-        d.v_raw[m] = cl_voltage[km];
+        const T i_meas = motor_current_lanes(p, x, m, clv[m]);
+        const T v_cmd = commanded_voltage_lanes(p, d, x, m);
+        T integ = cli[m], iref = clr[m];
+        const T v = current_loop_update_lanes(v_cmd, p.R0, i_meas, p.cl_kp, p.cl_ki, p.V_supply, T(h), integ, iref);
+        cli[m] = select(on, integ, cli[m]);
+        clr[m] = select(on, iref, clr[m]);
+        clv[m] = select(on, v, clv[m]);
+        clm[m] = select(on, i_meas, clm[m]);
+        d.v_raw[m] = select(on, clv[m], d.v_raw[m]);
       }
     }
-    derivative(p, d, t, x, trev, k1, o1);
+    const T th(t + 0.5 * h), t1(t + h);
+    derivative_lanes(p, d, t, x, trev, k1, o1);
     for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k1[j];
-    derivative(p, d, t + 0.5 * h, xs, trev, k2, o2);
+    derivative_lanes(p, d, th, xs, trev, k2, o2);
     for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k2[j];
-    derivative(p, d, t + 0.5 * h, xs, trev, k3, o3);
+    derivative_lanes(p, d, th, xs, trev, k3, o3);
     for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + h * k3[j];
-    derivative(p, d, t + h, xs, trev, k4, o4);
+    derivative_lanes(p, d, t1, xs, trev, k4, o4);
     for (int j = 0; j < sx::kN; ++j) x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-    if (free) {
-      double nq = 0;
+    if (any_free) {
+      T nq(0.0);
       for (int j = 0; j < 4; ++j) nq += x[sx::kQuat + j] * x[sx::kQuat + j];
-      nq = 1.0 / std::sqrt(nq);
-      for (int j = 0; j < 4; ++j) x[sx::kQuat + j] *= nq;
+      nq = 1.0 / sqrt(nq);
+      for (int j = 0; j < 4; ++j) x[sx::kQuat + j] = select(free, x[sx::kQuat + j] * nq, x[sx::kQuat + j]);
     }
-    if (presc) {
-      double th[3], ph[3];
-      prescribed_kinematics(p, t + h, th, ph);
+    if (any_presc) {
+      T pth[3], pph[3];
+      prescribed_kinematics_lanes(p, t1, pth, pph);
       for (int m = 0; m < 2; ++m) {
-        x[sx::kTheta + m] = th[0]; x[sx::kThetaDot + m] = th[1];
-        x[sx::kPhi + m] = ph[0]; x[sx::kPhiDot + m] = ph[1];
+        x[sx::kTheta + m] = select(presc, pth[0], x[sx::kTheta + m]);
+        x[sx::kThetaDot + m] = select(presc, pth[1], x[sx::kThetaDot + m]);
+        x[sx::kPhi + m] = select(presc, pph[0], x[sx::kPhi + m]);
+        x[sx::kPhiDot + m] = select(presc, pph[1], x[sx::kPhiDot + m]);
       }
     }
-    if (!state_ok(x)) {
-      std::copy(x0, x0 + sx::kN, x);
-      events[i] |= kEvDiverged;
-      active[i] = 0;
-      break;
+    // divergence, per lane: the vehicle is put back to the start of the substep and frozen; its
+    // lane keeps being computed (on the frozen state) and discarded, its neighbours are unaffected
+    any_live = false;
+    for (int l = 0; l < nl; ++l) {
+      if (!live[l]) continue;
+      double xl[sx::kN];
+      for (int j = 0; j < sx::kN; ++j) xl[j] = x[j][l];
+      if (!state_ok(xl)) {
+        live[l] = false;
+        events[idx[l]] |= kEvDiverged;
+        active[idx[l]] = 0;
+      }
+      any_live = any_live || live[l];
     }
-    acc.add(o1, x0, h / 6.0);
+    live_m = mask_of(live);
+    for (int j = 0; j < sx::kN; ++j) x[j] = select(live_m, x[j], x0[j]);
+    acc_add(o1, x0, h / 6.0);
     // RK4-weighted integral of the outputs over the step, each stage with its own state
     {
-      double tmp[sx::kN];
+      T tmp[sx::kN];
       for (int j = 0; j < sx::kN; ++j) tmp[j] = x0[j] + 0.5 * h * k1[j];
-      acc.add(o2, tmp, h / 3.0);
+      acc_add(o2, tmp, h / 3.0);
       for (int j = 0; j < sx::kN; ++j) tmp[j] = x0[j] + 0.5 * h * k2[j];
-      acc.add(o3, tmp, h / 3.0);
-      acc.add(o4, xs, h / 6.0);
+      acc_add(o3, tmp, h / 3.0);
+      acc_add(o4, xs, h / 6.0);
     }
-    acc_time[i] += h;
-    // stroke reversal times (wake capture) and events
-    for (int m = 0; m < 2; ++m) {
-      if ((x0[sx::kThetaDot + m] > 0) != (x[sx::kThetaDot + m] > 0)) trev[m] = t + h;
-      if (x[sx::kTc + m] > p.case_limit_c) events[i] |= kEvCaseLimit;
-      if (x[sx::kTw + m] > p.winding_limit_c) events[i] |= kEvWindingLimit;
-    }
-    if (o1.stopper) events[i] |= kEvStopperHit;
-    if (free) {
-      if (o1.contact) {
-        if (!(events[i] & kEvGroundContact) && o1.contact_speed > p.crash_speed) events[i] |= kEvCrashed;
-        events[i] |= kEvGroundContact;
-        double sp = 0, sw = 0;
-        for (int j = 0; j < 3; ++j) { sp += x[sx::kVel + j] * x[sx::kVel + j]; sw += x[sx::kOmega + j] * x[sx::kOmega + j]; }
-        if (sp < 0.05 * 0.05 && sw < 0.5 * 0.5) events[i] |= kEvLanded; else events[i] &= ~kEvLanded;
-      } else {
-        events[i] &= ~(kEvGroundContact | kEvLanded);
+    a_t = select(live_m, a_t + h, a_t);
+    // stroke reversal times (wake capture) and events, per vehicle
+    for (int l = 0; l < nl; ++l) {
+      if (!live[l]) continue;
+      const int i = idx[l];
+      const VehicleParams& pv = params_[i];
+      for (int m = 0; m < 2; ++m) {
+        if ((x0[sx::kThetaDot + m][l] > 0) != (x[sx::kThetaDot + m][l] > 0)) trev[m].set(l, t1[l]);
+        if (x[sx::kTc + m][l] > pv.case_limit_c) events[i] |= kEvCaseLimit;
+        if (x[sx::kTw + m][l] > pv.winding_limit_c) events[i] |= kEvWindingLimit;
+      }
+      if (o1.stopper[l]) events[i] |= kEvStopperHit;
+      if (pv.mode == static_cast<int>(Mode::Free)) {
+        if (o1.contact[l]) {
+          if (!(events[i] & kEvGroundContact) && o1.contact_speed[l] > pv.crash_speed) events[i] |= kEvCrashed;
+          events[i] |= kEvGroundContact;
+          double sp = 0, sw = 0;
+          for (int j = 0; j < 3; ++j) {
+            sp += x[sx::kVel + j][l] * x[sx::kVel + j][l];
+            sw += x[sx::kOmega + j][l] * x[sx::kOmega + j][l];
+          }
+          if (sp < 0.05 * 0.05 && sw < 0.5 * 0.5) events[i] |= kEvLanded; else events[i] &= ~kEvLanded;
+        } else {
+          events[i] &= ~(kEvGroundContact | kEvLanded);
+        }
       }
     }
-    t += h;
-    if (next_at < n_at && s + 1 == at[next_at]) {  // snapshot after this substep
-      Outputs os;
-      double dxs[sx::kN];
-      derivative(p, d, t, x, trev, dxs, os);
-      for (; next_at < n_at && at[next_at] == s + 1; ++next_at) write_snapshot(i, t, x, os.current, snap_row(next_at));
+    t = select(live_m, t1, t);
+    if (next_at < n_at && s + 1 == at[next_at]) write_snaps(s + 1);
+    if (!any_live) break;  // the whole group diverged: the remaining snapshots below
+  }
+  if (next_at < n_at) write_snaps(k);
+  for (int l = 0; l < nl; ++l) {
+    const int i = idx[l];
+    double xl[sx::kN];
+    for (int j = 0; j < sx::kN; ++j) xl[j] = x[j][l];
+    scatter(i, xl);
+    time[i] = t[l];
+    for (int m = 0; m < 2; ++m) {
+      wake_t_rev[2 * i + m] = trev[m][l];
+      cl_integral[2 * i + m] = cli[m][l]; cl_voltage[2 * i + m] = clv[m][l];
+      cl_i_ref[2 * i + m] = clr[m][l]; cl_i_meas[2 * i + m] = clm[m][l];
     }
+    acc_time[i] += a_t[l];
+    for (int j = 0; j < 3; ++j) { acc_lc_force[3 * i + j] += a_lcf[j][l]; acc_lc_torque[3 * i + j] += a_lct[j][l]; }
+    for (int j = 0; j < 6; ++j) acc_wing_force[6 * i + j] += a_wf[j][l];
+    for (int m = 0; m < 2; ++m) {
+      acc_p_elec[2 * i + m] += a_pe[m][l];
+      acc_current_sq[2 * i + m] += a_i2[m][l];
+      acc_abs_theta_dot[2 * i + m] += a_athd[m][l];
+    }
+    acc_p_aero[i] += a_pa[l];
   }
-  scatter(i, x);
-  time[i] = t;
-  if (next_at < n_at) {  // diverged during the call: the restored state for the remaining snapshots
-    Outputs os;
-    double dxs[sx::kN];
-    derivative(p, d, t, x, trev, dxs, os);
-    for (; next_at < n_at; ++next_at) write_snapshot(i, t, x, os.current, snap_row(next_at));
-  }
-  for (int j = 0; j < 3; ++j) { acc_lc_force[3 * i + j] += acc.lcf[j]; acc_lc_torque[3 * i + j] += acc.lct[j]; }
-  for (int j = 0; j < 6; ++j) acc_wing_force[6 * i + j] += acc.wf[j];
-  for (int m = 0; m < 2; ++m) {
-    acc_p_elec[2 * i + m] += acc.pe[m];
-    acc_current_sq[2 * i + m] += acc.i2[m];
-    acc_abs_theta_dot[2 * i + m] += acc.athd[m];
-  }
-  acc_p_aero[i] += acc.pa;
 }
+
+template void Engine::step_group<1>(int, int, const int*, int, double*);
+template void Engine::step_group<kLanes>(int, int, const int*, int, double*);
 
 void Engine::outputs_vehicle(int i) {
   double x[sx::kN], dx[sx::kN];
@@ -306,13 +404,23 @@ static int resolve_threads(int n_threads) {
 
 void Engine::step(int k, int n_threads) {
   if (k < 0) throw std::invalid_argument("number of substeps must be >= 0");
+  step_all(k, nullptr, 0, nullptr, n_threads);
+  compute_outputs(n_threads);
+}
+
+// Lane groups of lanes_ vehicles, split across the threads.
+void Engine::step_all(int k, const int* at, int n_at, double* snap, int n_threads) {
   const int nt = resolve_threads(n_threads);
   // small calls (few vehicles or few substeps) stay on one thread: waking the team costs more
   const bool parallel = nt > 1 && (long)n_ * (long)k >= 2000;
+  const int W = lanes_;
+  const int ng = (n_ + W - 1) / W;
 #pragma omp parallel for schedule(static) num_threads(nt) if (parallel)
-  for (int i = 0; i < n_; ++i) step_vehicle(i, k);
+  for (int g = 0; g < ng; ++g) {
+    if (W == 1) step_group<1>(g, k, at, n_at, snap);
+    else step_group<kLanes>(g * kLanes, k, at, n_at, snap);
+  }
   (void)nt;
-  compute_outputs(n_threads);
 }
 
 void Engine::step_sampled(int k, const std::vector<int>& at, int n_threads, double* snap) {
@@ -322,12 +430,7 @@ void Engine::step_sampled(int k, const std::vector<int>& at, int n_threads, doub
     if (j > 0 && at[j] < at[j - 1]) throw std::invalid_argument("snapshot substeps must be ascending");
   }
   if (!at.empty() && snap == nullptr) throw std::invalid_argument("no snapshot buffer");
-  const int nt = resolve_threads(n_threads);
-  const bool parallel = nt > 1 && (long)n_ * (long)k >= 2000;
-  const int n_at = static_cast<int>(at.size());
-#pragma omp parallel for schedule(static) num_threads(nt) if (parallel)
-  for (int i = 0; i < n_; ++i) step_vehicle(i, k, at.data(), n_at, snap);
-  (void)nt;
+  step_all(k, at.data(), static_cast<int>(at.size()), snap, n_threads);
   compute_outputs(n_threads);
 }
 

@@ -797,6 +797,7 @@ class VehicleParams:
     def x0_hat(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class Engine:
+    max_lanes: typing.ClassVar[int]  # value = 8
     def __init__(self, params: collections.abc.Sequence[VehicleParams], dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     def compute_outputs(self, threads: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
@@ -921,6 +922,14 @@ class Engine:
         ...
     @dt.setter
     def dt(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lanes(self) -> int:
+        """
+        vehicles integrated together in SIMD lanes: 1 or Engine.max_lanes (a speed setting; the trajectories do not depend on it)
+        """
+    @lanes.setter
+    def lanes(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def events(self) -> numpy.ndarray:

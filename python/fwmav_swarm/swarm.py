@@ -58,12 +58,17 @@ class Swarm:
 
     vehicles: one Vehicle for all, or a list of N; mode: "free" | "bench" | "prescribed";
     wing_model: "plate" | "proof_mass"; variation_seed: sample each vehicle's motor friction and
-    speed from the spreads of sec. 3.2.1; dt: substep [s]; threads: 0 = all cores.
+    speed from the spreads of sec. 3.2.1; dt: substep [s]; threads: 0 = all cores; lanes:
+    vehicles integrated together in SIMD lanes, 1 or Swarm.MAX_LANES (None = the widest; a speed
+    setting, the trajectories are bitwise the same).
     """
+
+    MAX_LANES = _engine.Engine.max_lanes
 
     def __init__(self, vehicles: Vehicle | list[Vehicle] | str | os.PathLike, n: int | None = None, mode: str = "free",
                  wing_model: str = "plate", proof_mass_inertia: float = 0.0, dt: float = DEFAULT_DT,
-                 threads: int = 0, variation_seed: int | None = None, params: list | None = None):
+                 threads: int = 0, variation_seed: int | None = None, params: list | None = None,
+                 lanes: int | None = None):
         if params is None:
             if isinstance(vehicles, (str, os.PathLike)):  # a shipped vehicle name or a YAML path
                 vehicles = Vehicle.load(vehicles)
@@ -89,6 +94,10 @@ class Swarm:
         self.mode = mode
         self.threads = int(threads)
         self._e = _engine.Engine(params, float(dt))
+        if lanes is not None:
+            if lanes not in (1, self.MAX_LANES):
+                raise ValueError(f"lanes: expected 1 or {self.MAX_LANES}, got {lanes!r}")
+            self._e.lanes = int(lanes)
         self.n = self._e.n
         self._raw = np.full(self.n, int(DriveMode.sine), dtype=np.int32)  # DriveMode per vehicle
         self._vpp = np.zeros((self.n, 2))
@@ -176,6 +185,17 @@ class Swarm:
     @property
     def dt(self) -> float:
         return self._e.dt
+
+    @property
+    def lanes(self) -> int:
+        """Vehicles integrated together in SIMD lanes (1 or Swarm.MAX_LANES)."""
+        return self._e.lanes
+
+    @lanes.setter
+    def lanes(self, value: int) -> None:
+        if value not in (1, self.MAX_LANES):
+            raise ValueError(f"lanes: expected 1 or {self.MAX_LANES}, got {value!r}")
+        self._e.lanes = int(value)
 
     @dt.setter
     def dt(self, value: float) -> None:

@@ -18,7 +18,9 @@ inline double drag_coefficient(double alpha) {
 // Both coefficients at once for alpha in [0, pi/2], from degree-18 Chebyshev expansions of the two
 // formulas above (max deviation 1.3e-15 for C_L and 7.5e-15 for C_D over the interval, checked in
 // cpp/tests): the blade-element loop calls this instead of two libm calls per strip.
-inline void lift_drag_coefficients(double alpha, double& CL, double& CD) {
+// A template so that the lane code (T = Pack<W>, pack.hpp) evaluates the same polynomial.
+template <class T>
+inline void lift_drag_coefficients(T alpha, T& CL, T& CD) {
   static constexpr double cl[19] = {0.8783392911298448, 0.04288542333592023, -0.8689196509539044,
       -0.006076857490413897, 0.055926093210303486, 0.0002258405283880371, -0.0013589020549002258,
       -3.875570060686927e-06, 1.7364728697247988e-05, 3.833255154815275e-08, -1.3693097633257038e-07,
@@ -29,12 +31,12 @@ inline void lift_drag_coefficients(double alpha, double& CL, double& CD) {
       -0.00011898612308695804, -1.6940031058834244e-06, 1.0779209913897903e-06, 1.2238604235311582e-08,
       -6.35701888790071e-09, -6.004248560331187e-11, 2.6354532591342735e-11, 2.1435484965973285e-13,
       -7.988931154039547e-14, 7.47939721852737e-16, 1.0751633501633095e-15, 7.47939721852737e-16};
-  const double x = 4.0 * alpha / kPi - 1.0;  // [0, pi/2] -> [-1, 1]
-  double t0 = 1.0, t1 = x;
+  const T x = 4.0 * alpha / kPi - 1.0;  // [0, pi/2] -> [-1, 1]
+  T t0 = 1.0, t1 = x;
   CL = cl[0] + cl[1] * x;
   CD = cd[0] + cd[1] * x;
   for (int k = 2; k < 19; ++k) {
-    const double t2 = 2.0 * x * t1 - t0;
+    const T t2 = 2.0 * x * t1 - t0;
     CL += cl[k] * t2;
     CD += cd[k] * t2;
     t0 = t1;

@@ -17,6 +17,11 @@ class Engine {
   int size() const { return n_; }
   double dt() const { return dt_; }
   void set_dt(double dt);
+  // Vehicles integrated together in SIMD lanes (a lane group): 1 or max_lanes(). Trajectories do
+  // not depend on it (cpp/include/fwmav/pack.hpp); it is a speed setting.
+  int lanes() const { return lanes_; }
+  void set_lanes(int lanes);
+  static int max_lanes();
 
   // Advances every active vehicle by k substeps of dt using n_threads threads (0 = all cores).
   void step(int k, int n_threads);
@@ -58,12 +63,16 @@ class Engine {
  private:
   void gather(int i, double* x) const;
   void scatter(int i, const double* x);
-  void step_vehicle(int i, int k, const int* at = nullptr, int n_at = 0, double* snap = nullptr);
+  // Advances the lane group of vehicles first .. first+W-1 (fewer at the end of the swarm).
+  template <int W>
+  void step_group(int first, int k, const int* at, int n_at, double* snap);
+  void step_all(int k, const int* at, int n_at, double* snap, int n_threads);
   void write_snapshot(int i, double t, const double* x, const double cur[2], double* row) const;
   void outputs_vehicle(int i);
 
   int n_;
   double dt_;
+  int lanes_;
   std::vector<VehicleParams> params_;
   std::vector<Drive> drive_;
 };

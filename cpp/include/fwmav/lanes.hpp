@@ -1,0 +1,138 @@
+// Lane-group data of the hot loop: the parameters, drive commands and outputs of W vehicles, one
+// Pack<W> per scalar (structure of arrays over the lanes).
+//
+// Hot / cold split (as Box2D v3 keeps a solver-only SoA copy of its bodies): VehicleParams (one
+// struct per vehicle, params.hpp) stays the master copy — what set_params, the Python accessors
+// and the event thresholds read. The integrator gathers a LaneParams<Pack<W>> for each lane group
+// once per step() call (a few thousand doubles, amortised over the call's substeps) and the
+// derivative reads only that: each parameter of the W vehicles is one aligned vector load, with
+// no per-vehicle pointer chasing (std::vector members) inside the 4 x substeps derivative calls.
+// Integer parameters (mode, switches, counts) are held as doubles so that comparing them yields a
+// lane mask directly; the variable-length arrays (strips, damper plates, contact points) are
+// padded to kMaxLaneArray and their loops run to the group's largest count, masked per lane.
+#pragma once
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include "fwmav/dynamics.hpp"
+#include "fwmav/fields.hpp"
+#include "fwmav/pack.hpp"
+#include "fwmav/params.hpp"
+
+namespace fwmav {
+
+constexpr int kMaxLaneArray = 32;  // >= kMaxStrips, 3 * kMaxDamperPlates, 3 * kMaxContacts
+static_assert(kMaxLaneArray >= kMaxStrips && kMaxLaneArray >= 3 * kMaxDamperPlates && kMaxLaneArray >= 3 * kMaxContacts);
+
+template <class T, class F> struct LaneField;
+template <class T> struct LaneField<T, int> { using type = T; };
+template <class T> struct LaneField<T, double> { using type = T; };
+template <class T> struct LaneField<T, ft::int2> { using type = std::array<T, 2>; };
+template <class T> struct LaneField<T, ft::real2> { using type = std::array<T, 2>; };
+template <class T> struct LaneField<T, ft::real3> { using type = std::array<T, 3>; };
+template <class T> struct LaneField<T, ft::real6> { using type = std::array<T, 6>; };
+template <class T> struct LaneField<T, ft::reals> { using type = std::array<T, kMaxLaneArray>; };
+
+namespace lane_detail {
+template <class T> inline void put(T& d, int l, double v) { d.set(l, v); }
+template <class T> inline void put(T& d, int l, int v) { d.set(l, (double)v); }
+template <class T, std::size_t N, class S>
+inline void put(std::array<T, N>& d, int l, const std::array<S, N>& v) {
+  for (std::size_t j = 0; j < N; ++j) d[j].set(l, (double)v[j]);
+}
+template <class T>
+inline void put(std::array<T, kMaxLaneArray>& d, int l, const std::vector<double>& v) {
+  for (int j = 0; j < kMaxLaneArray; ++j) d[j].set(l, j < (int)v.size() ? v[j] : 0.0);
+}
+}  // namespace lane_detail
+
+template <class T>
+struct LaneParams {
+#define FWMAV_X(ftype, name, unit, doc, ...) typename LaneField<T, ftype>::type name;
+  FWMAV_PARAM_FIELDS(FWMAV_X)
+#undef FWMAV_X
+  struct {
+    std::array<T, kNumEffects> on, p0, p1;
+  } effects;
+  // loop bounds of the group: the largest count over its lanes
+  int max_strips = 0, max_dampers = 0, max_contacts = 0;
+  // derived from the parameters once per group (prepare_lanes): the strips' added-mass moments
+  // per wing
+  T strip_moments[2][3][3];
+
+  // Lane l <- vehicle p.
+  void set_lane(int l, const VehicleParams& p) {
+    using lane_detail::put;
+#define FWMAV_X(ftype, name, unit, doc, ...) put(name, l, p.name);
+    FWMAV_PARAM_FIELDS(FWMAV_X)
+#undef FWMAV_X
+    for (int e = 0; e < kNumEffects; ++e) {
+      effects.on[e].set(l, (double)p.effects.on[e]);
+      effects.p0[e].set(l, p.effects.p0[e]);
+      effects.p1[e].set(l, p.effects.p1[e]);
+    }
+    if (l == 0) max_strips = max_dampers = max_contacts = 0;
+    max_strips = std::max(max_strips, p.n_strips);
+    max_dampers = std::max(max_dampers, p.n_damper_plates);
+    max_contacts = std::max(max_contacts, p.n_contacts);
+  }
+};
+
+template <class T>
+struct LaneDrive {
+  T sine;  // 1: DriveMode::Sine, 0: the voltage v_raw (raw volts or the current loop's held voltage)
+  T vpp[2], vb[2], freq[2], phase[2], v_raw[2], wind[3];
+  void set_lane(int l, const Drive& d) {
+    sine.set(l, d.mode == DriveMode::Sine ? 1.0 : 0.0);
+    for (int m = 0; m < 2; ++m) {
+      vpp[m].set(l, d.vpp[m]); vb[m].set(l, d.vb[m]); freq[m].set(l, d.freq[m]);
+      phase[m].set(l, d.phase[m]); v_raw[m].set(l, d.v_raw[m]);
+    }
+    for (int j = 0; j < 3; ++j) wind[j].set(l, d.wind[j]);
+  }
+};
+
+// Outputs of one derivative evaluation, per lane (the lane version of Outputs).
+template <class T>
+struct LaneOutputs {
+  using M = typename T::Mask;
+  T voltage[2], current[2], p_elec[2], p_aero, lc_force[3], lc_torque[3], wing_force[6], motor_torque[2];
+  M contact;
+  T contact_speed;
+  M stopper;
+  void get_lane(int l, Outputs& o) const {
+    for (int m = 0; m < 2; ++m) {
+      o.voltage[m] = voltage[m][l]; o.current[m] = current[m][l]; o.p_elec[m] = p_elec[m][l];
+      o.motor_torque[m] = motor_torque[m][l];
+    }
+    o.p_aero = p_aero[l];
+    for (int j = 0; j < 3; ++j) { o.lc_force[j] = lc_force[j][l]; o.lc_torque[j] = lc_torque[j][l]; }
+    for (int j = 0; j < 6; ++j) o.wing_force[j] = wing_force[j][l];
+    o.contact = contact[l];
+    o.contact_speed = contact_speed[l];
+    o.stopper = stopper[l];
+  }
+};
+
+// Fills the derived members of p after its lanes are set.
+template <class T>
+void prepare_lanes(LaneParams<T>& p);
+
+// The equations of motion over a lane group (cpp/src/dynamics.cpp, instantiated for Pack<1> and
+// Pack<kLanes>). x, dx: sx::kN packs.
+template <class T>
+void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T* x, const T wake_t_rev[2], T* dx,
+                      LaneOutputs<T>& out);
+template <class T>
+T mechanical_energy_lanes(const LaneParams<T>& p, const T* x);
+template <class T>
+T motor_current_lanes(const LaneParams<T>& p, const T* x, int m, T v);
+template <class T>
+T commanded_voltage_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, const T* x, int m);
+template <class T>
+void prescribed_kinematics_lanes(const LaneParams<T>& p, T t, T th[3], T ph[3]);
+template <class T>
+T current_loop_update_lanes(T v_cmd, T r_nominal, T i_meas, T kp, T ki, T v_supply, T dt, T& integral, T& i_ref);
+
+}  // namespace fwmav
