@@ -36,6 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from doc_sections import write_section  # noqa: E402
 
 NS = (1, 10, 100, 1000, 10000)
+W = fs.Swarm.MAX_LANES      # vehicles per SIMD lane group (the engine's default)
 THREADS = (1, 2)
 CHUNK_SIM_S = 0.25          # at most this much simulated time between resets [s]
 REF_LIMIT_S = 60.0          # skip a reference measurement that would take longer than this [s]
@@ -51,8 +52,8 @@ def _start_positions(n: int) -> np.ndarray:
 
 
 class _Cpp:
-    def __init__(self, n: int, threads: int, dt: float):
-        self.s = fs.Swarm(fs.Vehicle.load(), n=n, mode="free", dt=dt, threads=threads)
+    def __init__(self, n: int, threads: int, dt: float, lanes: int):
+        self.s = fs.Swarm(fs.Vehicle.load(), n=n, mode="free", dt=dt, threads=threads, lanes=lanes)
         self.n, self.dt = n, dt
         self.reset()
 
@@ -138,10 +139,11 @@ def run(quick: bool, log=print) -> list[dict]:
     results = []
     ref_per_sub = None       # wall seconds per vehicle-substep of the reference at the last N
     for n in NS:
-        for th in THREADS:
-            m = measure(_Cpp(n, th, dt), target, repeats)
-            results.append({"n": n, "impl": "cpp", "threads": th, **m})
-            log(f"  cpp    N={n:>5} threads={th}: {m['vehicle_substeps_per_s']:.3g} vehicle-substeps/s")
+        for lanes in ((W, 1) if n == 1000 else (W,)):   # lanes = 1 (no SIMD across vehicles) at N = 1000
+            for th in THREADS:
+                m = measure(_Cpp(n, th, dt, lanes), target, repeats)
+                results.append({"n": n, "impl": "cpp", "threads": th, "lanes": lanes, "dt": dt, **m})
+                log(f"  cpp    N={n:>5} threads={th} lanes={lanes}: {m['vehicle_substeps_per_s']:.3g} vehicle-substeps/s")
         # predicted time of the smallest reference measurement (0.5 s, or one substep if longer),
         # from the previous N and linear scaling in N
         predicted = max(0.5, ref_per_sub * n) if ref_per_sub is not None else 0.5
@@ -149,12 +151,12 @@ def run(quick: bool, log=print) -> list[dict]:
         if m is not None:
             ref_per_sub = m["wall_s"] / m["substeps"] / n
         if m is None:
-            results.append({"n": n, "impl": "numpy", "threads": 1, "skipped": True,
+            results.append({"n": n, "impl": "numpy", "threads": 1, "lanes": None, "dt": dt, "skipped": True,
                             "vehicle_substeps_per_s": None, "realtime_factor": None,
                             "note": f"skipped: one measurement would take more than {REF_LIMIT_S:.0f} s"})
             log(f"  numpy  N={n:>5}: skipped (> {REF_LIMIT_S:.0f} s)")
         else:
-            results.append({"n": n, "impl": "numpy", "threads": 1, **m})
+            results.append({"n": n, "impl": "numpy", "threads": 1, "lanes": None, "dt": dt, **m})
             log(f"  numpy  N={n:>5}:           {m['vehicle_substeps_per_s']:.3g} vehicle-substeps/s")
     return results
 
@@ -179,23 +181,25 @@ def machine() -> dict:
             "loadavg": load}
 
 
-def _find(results, n, impl, threads=None):
+def _find(results, n, impl, threads=None, lanes=None):
     for r in results:
-        if r["n"] == n and r["impl"] == impl and (threads is None or r["threads"] == threads):
+        if r["n"] == n and r["impl"] == impl and (threads is None or r["threads"] == threads) and \
+                (impl != "cpp" or r["lanes"] == (W if lanes is None else lanes)):
             return r
     return None
 
 
 def table(results) -> str:
-    lines = ["| N | implementation | threads | substeps per run | wall [s], best (median) of runs | vehicle-substeps/s | real-time factor |",
-             "|---:|---|---:|---:|---:|---:|---:|"]
+    lines = ["| N | implementation | threads | lanes | dt [ms] | substeps per run | wall [s], best (median) of runs | vehicle-substeps/s | real-time factor |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         impl = "C++ engine" if r["impl"] == "cpp" else "NumPy reference"
         if r.get("skipped"):
-            lines.append(f"| {r['n']} | {impl} | {r['threads']} | – | – | {r['note']} | – |")
+            lines.append(f"| {r['n']} | {impl} | {r['threads']} | – | {r['dt'] * 1e3:g} | – | – | {r['note']} | – |")
             continue
         note = f" ({r['inactive']} vehicles inactive!)" if r.get("inactive") else ""
-        lines.append(f"| {r['n']} | {impl} | {r['threads']} | {r['substeps']} | "
+        lanes = r["lanes"] if r["lanes"] is not None else "–"
+        lines.append(f"| {r['n']} | {impl} | {r['threads']} | {lanes} | {r['dt'] * 1e3:g} | {r['substeps']} | "
                      f"{r['wall_s']:.2f} ({r['wall_s_median']:.2f}) of {r['repeats']} | "
                      f"{r['vehicle_substeps_per_s']:.3g}{note} | {r['realtime_factor']:.3g} |")
     return "\n".join(lines)
@@ -223,7 +227,13 @@ def verdicts(results) -> list[str]:
                    f"on 1 thread {s1:.3g}×.")
     tsc = [(_find(results, n, "cpp", 2), _find(results, n, "cpp", 1)) for n in NS]
     sc = ", ".join(f"N={n}: {a['vehicle_substeps_per_s'] / b['vehicle_substeps_per_s']:.2f}×" for n, (a, b) in zip(NS, tsc))
-    out.append(f"- Speed-up from 1 to 2 threads: {sc}.")
+    out.append(f"- Speed-up from 1 to 2 threads (lanes = {W}): {sc}.")
+    l1 = _find(results, 1000, "cpp", 2, lanes=1)
+    l1t = _find(results, 1000, "cpp", 1, lanes=1)
+    if l1 is not None and l1t is not None:
+        out.append(f"- Lanes across vehicles at N = 1000: lanes = {W} is {c2['vehicle_substeps_per_s'] / l1['vehicle_substeps_per_s']:.2f}× "
+                   f"lanes = 1 on 2 threads ({l1['vehicle_substeps_per_s']:.3g} vehicle-substeps/s with lanes = 1), "
+                   f"{c1['vehicle_substeps_per_s'] / l1t['vehicle_substeps_per_s']:.2f}× on 1 thread.")
     return out
 
 
@@ -240,7 +250,9 @@ Measured by `benchmarks/bench_engine.py` (command: `{command}`), {info['date']}.
 
 Set-up: the default vehicle (`Vehicle.load()`) in free flight, each vehicle starting at rest 1 m
 above the ground, drive V_pp = {VPP} V, V_b = {VB} V, f = {FREQ:g} Hz, default substep
-dt = {fs.DEFAULT_DT * 1e3:g} ms (RK4). `vehicle-substeps/s` = N × substeps ÷ wall seconds;
+dt = {fs.DEFAULT_DT * 1e3:g} ms (RK4). `lanes`: vehicles integrated together in SIMD lanes
+(`Swarm(..., lanes=...)`; {W} is the default on this CPU, 1 = one vehicle at a time, for
+comparison). `vehicle-substeps/s` = N × substeps ÷ wall seconds;
 `real-time factor` = simulated seconds ÷ wall seconds, both from the fastest of the repeated runs
 (the machine is shared, so the least disturbed run is the best estimate of the code's speed; the
 median is shown beside it). Substeps are taken in chunks of at most
@@ -248,8 +260,7 @@ median is shown beside it). Substeps are taken in chunks of at most
 timed region), so that every vehicle stays active and in flight during the measurement. The C++
 engine is `Swarm(..., threads=1|2)`; the NumPy reference is `fwmav_swarm.reference.ReferenceSwarm`
 (vectorised over vehicles, wings and strips; one process). The engine is built as `pip install .`
-builds it: -O3 and -march=native (CMake option `FWMAV_NATIVE`, on by default; about 12 % faster
-here than without it). {skip_txt}
+builds it: -O3, -march=native (CMake option `FWMAV_NATIVE`, on by default) and -ffp-contract=off. {skip_txt}
 
 ### Machine
 
@@ -285,7 +296,7 @@ def main(argv=None) -> int:
         load0 = (float("nan"),) * 3
     results = run(a.quick, log)
     if a.json:
-        keys = ("n", "impl", "threads", "vehicle_substeps_per_s", "realtime_factor")
+        keys = ("n", "impl", "threads", "lanes", "dt", "vehicle_substeps_per_s", "realtime_factor")
         print(json.dumps({"results": [{k: r.get(k) for k in keys} | ({"note": r["note"]} if r.get("skipped") else {})
                                       for r in results]}, indent=1))
         return 0

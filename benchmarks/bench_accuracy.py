@@ -1,0 +1,141 @@
+"""Accuracy of the engine's numerics against the same engine at a quarter of the step, and its speed,
+side by side for candidate substeps (issue 14; the definition is fwmav_swarm.checks.accuracy).
+
+    python benchmarks/bench_accuracy.py            # table, and writes docs/performance.md
+    python benchmarks/bench_accuracy.py --json     # {"results": [...]} on stdout only
+
+Per candidate dt: the four errors of checks.accuracy.compare (8 vehicles with sampled motor
+spreads, one lane group) and the engine's speed at N = 1000, 2 threads, default lanes (best of 3
+runs of 0.1 s simulated; the machine is shared), as vehicle-substeps/s and real-time factor.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import fwmav_swarm as fs
+from fwmav_swarm.checks.accuracy import BOUNDS, compare
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from doc_sections import write_section  # noqa: E402
+
+CANDIDATES = (2.0e-4, 4.0e-4, 5.0e-4, 8.0e-4)
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "performance.md"
+N_SPEED = 1000
+
+
+def speed(dt: float, n: int = N_SPEED, threads: int = 2, repeats: int = 3) -> dict:
+    s = fs.Swarm(fs.Vehicle.load(), n=n, mode="free", dt=dt, threads=threads)
+    k = max(1, int(round(0.1 / dt)))
+    best = float("inf")
+    for _ in range(repeats):
+        p = np.zeros((n, 3))
+        p[:, 2] = 1.0
+        s.reset(positions=p)
+        s.set_drive(vpp=2.0, vb=2.5, freq=23.0)
+        t0 = time.perf_counter()
+        s.step(k)
+        best = min(best, time.perf_counter() - t0)
+    vs = n * k / best
+    return {"vehicle_substeps_per_s": vs, "realtime_factor": k * dt / best, "lanes": s.lanes}
+
+
+def run(log=print) -> list[dict]:
+    out = []
+    for dt in CANDIDATES:
+        r = compare(dt)
+        r.update(speed(dt))
+        out.append(r)
+        e = r["errors"]
+        log(f"  dt = {dt * 1e3:g} ms: lift {e['lift_rel']:.2e}, amplitude {e['amplitude_rel']:.2e}, case "
+            f"{e['case_temp_K']:.2e} K, position {e['position_m'] * 1e3:.3g} mm -> "
+            f"{'passes' if r['passes'] else 'fails'}; {r['realtime_factor']:.3g}x real time at N = {N_SPEED}")
+    return out
+
+
+def table(rows) -> str:
+    mark = lambda r, k, s: f"{s}{'' if r['within'][k] else ' ✗'}"
+    lines = ["| dt [ms] | mean lift, 10 beats | flap amplitude | case temp. after 10 s | position after 2 s | passes | "
+             "vehicle-substeps/s (N = 1000, 2 threads) | real-time factor |",
+             "|---:|---:|---:|---:|---:|:---:|---:|---:|",
+             f"| bound | {BOUNDS['lift_rel'] * 100:g} % | {BOUNDS['amplitude_rel'] * 100:g} % | {BOUNDS['case_temp_K']:g} K | "
+             f"{BOUNDS['position_m'] * 1e3:g} mm | | | |"]
+    for r in rows:
+        e = r["errors"]
+        lines.append(f"| {r['dt'] * 1e3:g} | {mark(r, 'lift_rel', f'{e['lift_rel'] * 100:.3f} %')} | "
+                     f"{mark(r, 'amplitude_rel', f'{e['amplitude_rel'] * 100:.3f} %')} | "
+                     f"{mark(r, 'case_temp_K', f'{e['case_temp_K']:.4f} K')} | "
+                     f"{mark(r, 'position_m', f'{e['position_m'] * 1e3:.3g} mm')} | {'yes' if r['passes'] else 'no'} | "
+                     f"{r['vehicle_substeps_per_s']:.3g} | {r['realtime_factor']:.3g} |")
+    return "\n".join(lines)
+
+
+def verdict(rows) -> str:
+    passing = [r["dt"] for r in rows if r["passes"]]
+    pos = {r["dt"]: r["errors"]["position_m"] for r in rows}
+    dts = sorted(pos)
+    orders = ", ".join(f"{np.log(pos[b] / pos[a]) / np.log(b / a):.1f} between {a * 1e3:g} and {b * 1e3:g} ms"
+                       for a, b in zip(dts, dts[1:]))
+    three = [r["dt"] for r in rows if all(v for k, v in r["within"].items() if k != "position_m")]
+    if passing:
+        head = f"**The largest passing candidate is {max(passing) * 1e3:g} ms.**"
+    else:
+        head = (f"**No candidate passes the position bound, not even {min(dts) * 1e3:g} ms (the default)**: the body "
+                f"position after 2 s of uncontrolled, tumbling free flight converges with an observed order of "
+                f"{orders} (RK4 would give 4: the forcing is non-smooth — the pitch stoppers' penalty contact, "
+                f"the ground-contact switch), so 1 mm at 2 s would need a much smaller step.")
+    return (head + f" The other three figures pass up to {max(three) * 1e3:g} ms." if three else head) + (
+        f" The issue's rule (the default substep is the largest that passes) selects none, so the default "
+        f"stays {fs.DEFAULT_DT * 1e3:g} ms." if not passing else "")
+
+
+def write_doc(rows, load0, load1) -> None:
+    ref = rows[0]
+    text = f"""## Accuracy of the substep (issue 14)
+
+Measured by `benchmarks/bench_accuracy.py`, {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')};
+load average {load0[0]:.2f} at the start, {load1[0]:.2f} at the end (the machine is shared: the
+speed columns are the best of 3 short runs).
+
+Definition (`fwmav_swarm.checks.accuracy`, also `tests/test_accuracy.py`): 8 vehicles (the default
+vehicle with sampled motor spreads, one lane group) from bench_engine.py's start state, each run at
+dt and at dt / 4 with the same engine; per vehicle the error of the mean lift over 10 wing beats
+(both wings' vertical aerodynamic force), of the flap amplitude over the 10th beat, of the hotter
+case temperature after 10 s (body clamped: an uncontrolled vehicle does not stay aloft for 10 s) and
+of the body position after 2 s of free flight; the worst vehicle is shown. Reference values (at
+{ref['dt'] / 4 * 1e3:g} ms): lift {ref['lift_N'] * 1e3:.2f} mN, amplitude {ref['amplitude_rad']:.3f} rad, case
+{ref['case_temp_C']:.2f} °C, rise after 2 s {ref['rise_2s_m']:.2f} m (the uncontrolled vehicle climbs and tumbles).
+
+{table(rows)}
+
+✗ = outside its bound. {verdict(rows)}
+"""
+    write_section(DOC, "accuracy", text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    log = (lambda *x: print(*x, file=sys.stderr)) if a.json else print
+    load0 = os.getloadavg()
+    rows = run(log)
+    if a.json:
+        print(json.dumps({"results": rows}, indent=1))
+        return 0
+    print(table(rows))
+    write_doc(rows, load0, os.getloadavg())
+    print(f"wrote {DOC.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
