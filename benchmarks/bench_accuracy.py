@@ -70,10 +70,12 @@ def table(rows) -> str:
              f"{BOUNDS['position_m'] * 1e3:g} mm | | | |"]
     for r in rows:
         e = r["errors"]
-        lines.append(f"| {r['dt'] * 1e3:g} | {mark(r, 'lift_rel', f'{e['lift_rel'] * 100:.3f} %')} | "
-                     f"{mark(r, 'amplitude_rel', f'{e['amplitude_rel'] * 100:.3f} %')} | "
-                     f"{mark(r, 'case_temp_K', f'{e['case_temp_K']:.4f} K')} | "
-                     f"{mark(r, 'position_m', f'{e['position_m'] * 1e3:.3g} mm')} | {'yes' if r['passes'] else 'no'} | "
+        lift = f"{e['lift_rel'] * 100:.3f} %"
+        amp = f"{e['amplitude_rel'] * 100:.3f} %"
+        tc = f"{e['case_temp_K']:.4f} K"
+        pos = f"{e['position_m'] * 1e3:.3g} mm"
+        lines.append(f"| {r['dt'] * 1e3:g} | {mark(r, 'lift_rel', lift)} | {mark(r, 'amplitude_rel', amp)} | "
+                     f"{mark(r, 'case_temp_K', tc)} | {mark(r, 'position_m', pos)} | {'yes' if r['passes'] else 'no'} | "
                      f"{r['vehicle_substeps_per_s']:.3g} | {r['realtime_factor']:.3g} |")
     return "\n".join(lines)
 
@@ -90,8 +92,9 @@ def verdict(rows) -> str:
     else:
         head = (f"**No candidate passes the position bound, not even {min(dts) * 1e3:g} ms (the default)**: the body "
                 f"position after 2 s of uncontrolled, tumbling free flight converges with an observed order of "
-                f"{orders} (RK4 would give 4: the forcing is non-smooth — the pitch stoppers' penalty contact, "
-                f"the ground-contact switch), so 1 mm at 2 s would need a much smaller step.")
+                f"{orders} (RK4 would give 4; not investigated further — suspects are the non-smooth terms: the "
+                f"pitch stoppers' penalty contact, the ground-contact switch), so 1 mm at 2 s would need a much "
+                f"smaller step.")
     return (head + f" The other three figures pass up to {max(three) * 1e3:g} ms." if three else head) + (
         f" The issue's rule (the default substep is the largest that passes) selects none, so the default "
         f"stays {fs.DEFAULT_DT * 1e3:g} ms." if not passing else "")

@@ -89,15 +89,17 @@ class _Ref:
 
 def _timed_run(sim, k_total: int, chunk: int) -> tuple[float, int]:
     """Advances k_total substeps in chunks, resetting between chunks; returns (wall s, inactive)."""
-    wall, done, inactive = 0.0, 0, 0
+    wall, cpu, done, inactive = 0.0, 0.0, 0, 0
     while done < k_total:
         k = min(chunk, k_total - done)
         sim.reset()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sim.step(k)
         wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
         inactive = max(inactive, sim.inactive())
         done += k
+    _timed_run.cpu = cpu                                # CPU seconds of the process (all threads)
     return wall, inactive
 
 
@@ -115,21 +117,25 @@ def measure(sim, target_s: float, repeats: int = 1) -> dict:
         k *= 4
     per_sub = wall / k
     k_run = max(1, int(round(target_s / per_sub)))
-    walls = []
+    walls, cpus = [], []
     inactive = 0
     for _ in range(repeats):
         wall, ina = _timed_run(sim, k_run, chunk)
         if wall < 0.5:                                  # the pilot was optimistic: longer
             k_run = max(k_run + 1, int(round(k_run * 0.7 / wall)))
-            walls = []
+            walls, cpus = [], []
             wall, ina = _timed_run(sim, k_run, chunk)
         walls.append(wall)
+        cpus.append(_timed_run.cpu)
         inactive = max(inactive, ina)
     wall = min(walls)                                   # the least disturbed repeat
+    cpu = min(cpus)
     return {"substeps": k_run, "wall_s": wall, "wall_s_median": float(np.median(walls)),
             "repeats": len(walls), "inactive": inactive,
             "vehicle_substeps_per_s": sim.n * k_run / wall,
-            "realtime_factor": k_run * sim.dt / wall}
+            "realtime_factor": k_run * sim.dt / wall,
+            # per CPU-second of the process: what a core delivers when the machine is shared
+            "cpu_s": cpu, "vehicle_substeps_per_cpu_s": sim.n * k_run / cpu if cpu > 0 else None}
 
 
 def run(quick: bool, log=print) -> list[dict]:
@@ -190,18 +196,19 @@ def _find(results, n, impl, threads=None, lanes=None):
 
 
 def table(results) -> str:
-    lines = ["| N | implementation | threads | lanes | dt [ms] | substeps per run | wall [s], best (median) of runs | vehicle-substeps/s | real-time factor |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| N | implementation | threads | lanes | dt [ms] | substeps per run | wall [s], best (median) of runs | vehicle-substeps/s | real-time factor | vehicle-substeps per CPU-s |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         impl = "C++ engine" if r["impl"] == "cpp" else "NumPy reference"
         if r.get("skipped"):
-            lines.append(f"| {r['n']} | {impl} | {r['threads']} | – | {r['dt'] * 1e3:g} | – | – | {r['note']} | – |")
+            lines.append(f"| {r['n']} | {impl} | {r['threads']} | – | {r['dt'] * 1e3:g} | – | – | {r['note']} | – | – |")
             continue
         note = f" ({r['inactive']} vehicles inactive!)" if r.get("inactive") else ""
         lanes = r["lanes"] if r["lanes"] is not None else "–"
         lines.append(f"| {r['n']} | {impl} | {r['threads']} | {lanes} | {r['dt'] * 1e3:g} | {r['substeps']} | "
                      f"{r['wall_s']:.2f} ({r['wall_s_median']:.2f}) of {r['repeats']} | "
-                     f"{r['vehicle_substeps_per_s']:.3g}{note} | {r['realtime_factor']:.3g} |")
+                     f"{r['vehicle_substeps_per_s']:.3g}{note} | {r['realtime_factor']:.3g} | "
+                     f"{r['vehicle_substeps_per_cpu_s']:.3g} |")
     return "\n".join(lines)
 
 
@@ -253,7 +260,8 @@ above the ground, drive V_pp = {VPP} V, V_b = {VB} V, f = {FREQ:g} Hz, default s
 dt = {fs.DEFAULT_DT * 1e3:g} ms (RK4). `lanes`: vehicles integrated together in SIMD lanes
 (`Swarm(..., lanes=...)`; {W} is the default on this CPU, 1 = one vehicle at a time, for
 comparison). `vehicle-substeps/s` = N × substeps ÷ wall seconds;
-`real-time factor` = simulated seconds ÷ wall seconds, both from the fastest of the repeated runs
+`real-time factor` = simulated seconds ÷ wall seconds; `per CPU-s` = N × substeps ÷ the process's CPU
+seconds (all its threads), the figure least disturbed by other jobs on a shared machine; both from the fastest of the repeated runs
 (the machine is shared, so the least disturbed run is the best estimate of the code's speed; the
 median is shown beside it). Substeps are taken in chunks of at most
 {CHUNK_SIM_S:g} s of simulated time, with the swarm put back at its start between chunks (outside the
@@ -296,7 +304,7 @@ def main(argv=None) -> int:
         load0 = (float("nan"),) * 3
     results = run(a.quick, log)
     if a.json:
-        keys = ("n", "impl", "threads", "lanes", "dt", "vehicle_substeps_per_s", "realtime_factor")
+        keys = ("n", "impl", "threads", "lanes", "dt", "vehicle_substeps_per_s", "realtime_factor", "vehicle_substeps_per_cpu_s")
         print(json.dumps({"results": [{k: r.get(k) for k in keys} | ({"note": r["note"]} if r.get("skipped") else {})
                                       for r in results]}, indent=1))
         return 0

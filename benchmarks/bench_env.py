@@ -52,14 +52,14 @@ def hold_actions(env) -> dict:
 def calibration(name: str, log):
     """The scenario's calibration, cached in CACHE/<scenario>/calibration.yaml between benchmark runs
     (pollination.stepper.calibrate reuses it only for the same vehicle, variation seed, count and procedure)."""
-    from fwmav_swarm.pollination.run import _save_calibration, calibrate
+    from fwmav_swarm.pollination.stepper import calibrate, save_calibration
     from fwmav_swarm.pollination.scenario import load_scenario
 
     scn = load_scenario(name)
     d = CACHE / scn.name
     d.mkdir(parents=True, exist_ok=True)
     c = calibrate(scn, scn.load_vehicle(), d, False, log)
-    _save_calibration(c, d / "calibration.yaml")
+    save_calibration(c, d / "calibration.yaml")
     return c
 
 

@@ -417,8 +417,14 @@ void Engine::step_all(int k, const int* at, int n_at, double* snap, int n_thread
   const int ng = (n_ + W - 1) / W;
 #pragma omp parallel for schedule(static) num_threads(nt) if (parallel)
   for (int g = 0; g < ng; ++g) {
-    if (W == 1) step_group<1>(g, k, at, n_at, snap);
-    else step_group<kLanes>(g * kLanes, k, at, n_at, snap);
+    const int first = g * W, nl = std::min(W, n_ - first);
+    // a group costs about kLanes / 3.7 one-lane evaluations (docs/performance.md): a tail of one or
+    // two vehicles is cheaper one lane at a time (same trajectories either way)
+    if (W == 1 || nl <= 2) {
+      for (int i = first; i < first + nl; ++i) step_group<1>(i, k, at, n_at, snap);
+    } else {
+      step_group<kLanes>(first, k, at, n_at, snap);
+    }
   }
   (void)nt;
 }

@@ -186,6 +186,12 @@ class Swarm:
     def dt(self) -> float:
         return self._e.dt
 
+    @dt.setter
+    def dt(self, value: float) -> None:
+        if not (isinstance(value, (float, int)) and 0 < value <= 0.01):
+            raise ValueError(f"dt: expected a substep in (0, 0.01] s, got {value!r}")
+        self._e.dt = float(value)
+
     @property
     def lanes(self) -> int:
         """Vehicles integrated together in SIMD lanes (1 or Swarm.MAX_LANES)."""
@@ -196,12 +202,6 @@ class Swarm:
         if value not in (1, self.MAX_LANES):
             raise ValueError(f"lanes: expected 1 or {self.MAX_LANES}, got {value!r}")
         self._e.lanes = int(value)
-
-    @dt.setter
-    def dt(self, value: float) -> None:
-        if not (isinstance(value, (float, int)) and 0 < value <= 0.01):
-            raise ValueError(f"dt: expected a substep in (0, 0.01] s, got {value!r}")
-        self._e.dt = float(value)
 
     def params(self, i: int):
         return self._e.params(int(i))
