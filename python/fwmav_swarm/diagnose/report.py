@@ -8,21 +8,39 @@ import numpy as np
 import yaml
 
 from .. import effects as fx
+from . import candidates as pc
 from ..files import save_figure_atomic, write_atomic
 from .localize import N_PHASE_BINS, N_WINDOWS as N_TIME_WINDOWS, phase_profile
 from .workflow import EVIDENCE_MARGIN, INCLUSION_MARGIN, MIN_EFFECT, Result
 
 
 def repaired_yaml(res: Result, data_path: str) -> str:
-    effects = {}
-    for n in res.named:
+    """The baseline vehicle file with every named change: library effects switched on at their fitted
+    parameters, `estimate:` parameters (key paths) at their fitted value in the file's unit with a
+    `source:` citing this diagnosis."""
+    effects, sections = {}, {}
+    for i, n in enumerate(res.named):
+        if pc.is_key_path(n["effect"]):
+            sec, key = n["effect"].split(".", 1)
+            v = float(n["params"][key])
+            ci = n["ci"].get(key)
+            ev = n["evidence"]
+            src = (f"fwmav-swarm diagnose {data_path}, round {i + 1}: fitted to the {res.kind} record = {v:.4g} "
+                   f"{n['unit']}" + (f" [{ci[0]:.4g}, {ci[1]:.4g}] (95 % block bootstrap)" if ci else "")
+                   + f"; evidence {ev['delta_bic_half']:.1f}, inclusion {ev['inclusion_probability']:.2f}; "
+                   f"was {res.vehicle.sources[sec][key]}")
+            sections.setdefault(sec, {})[key] = {"value": float(f"{v:.6g}"), "unit": n["unit"], "source": src}
+            continue
         e = fx.get(n["effect"])
         effects[n["effect"]] = {"enabled": True, "params": [float(n["params"][q.name]) for q in e.params]}
     doc = {"base": str(Path(res.vehicle.path).resolve()), "name": res.repaired.name,
-           "description": f"{res.vehicle.name} with the effects named by fwmav-swarm diagnose from {data_path}",
-           "effects": effects}
-    return ("# Written by fwmav-swarm diagnose; params in the order of `fwmav-swarm effects`.\n"
-            + yaml.safe_dump(doc, sort_keys=False))
+           "description": f"{res.vehicle.name} with the effects and parameters named by fwmav-swarm diagnose "
+                          f"from {data_path}", **sections}
+    if effects:
+        doc["effects"] = effects
+    return ("# Written by fwmav-swarm diagnose; effect params in the order of `fwmav-swarm effects`; vehicle\n"
+            "# parameters (SECTION: KEY) in the file's unit.\n"
+            + yaml.safe_dump(doc, sort_keys=False, width=200))
 
 
 def write_repaired(res: Result, path: Path, data_path: str) -> Path:
@@ -47,11 +65,16 @@ def summary(res: Result) -> str:
         for p in rd["pairs"]:
             lines.append(f"    pair fit {p['effects'][0]} + {p['effects'][1]}: evidence {p['evidence']:.1f}")
     lines.append(f"verdict: {res.verdict}")
+    if res.parameters is not None:
+        lines.append(f"estimate: parameters of the vehicle file fitted beside the library effects: "
+                     f"{', '.join(res.parameters) or 'none'}")
+        if res.inert:
+            lines.append(f"  no influence on this experiment at either end of their ranges (not fitted): {', '.join(res.inert)}")
     for n in res.named:
-        e = fx.get(n["effect"])
+        units = [n["unit"]] if "unit" in n else [q.unit for q in fx.get(n["effect"]).params]
         ps = ", ".join(f"{k} = {v:.4g}" + (f" [{n['ci'][k][0]:.4g}, {n['ci'][k][1]:.4g}] (95 % bootstrap)" if k in n["ci"]
                                              else " (held at typical)") for k, v in n["params"].items())
-        lines.append(f"  {n['effect']}: {ps}; units {', '.join(q.unit for q in e.params)}")
+        lines.append(f"  {n['effect']}: {ps}; units {', '.join(units)}")
     lines.append(f"    {'channel':14s} {'fit before':>11s} {'fit after':>11s} {'held-out before':>16s} {'held-out after':>15s}")
     for c in res.channels:
         lines.append(f"    {c:14s} {res.gap_before[c]:11.4g} {res.gap_after[c]:11.4g} {res.heldout_before[c]:16.4g} "

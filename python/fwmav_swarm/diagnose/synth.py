@@ -4,6 +4,9 @@ Simulates one experiment with chosen library effects switched on ("hidden") rela
 baseline vehicle file, adds measurement noise (a fraction of each channel's RMS, Gaussian,
 independent per sample), and writes the data set (measured.py format) plus `truth.json`, which
 records the hidden effects and their parameters. The diagnose workflow never reads truth.json.
+A vehicle parameter can be hidden too, by its key path (`wing.plate_mass=0.1`: the value in the unit
+the vehicle file gives, here g); truth.json records it as {effect: key path, params: {key: value},
+unit, file_value}, the form in which diagnose names it.
 
 Experiment kinds (every record starts at rest, ambient temperature, at t = 0):
     bench       half-system (left actuator and wing) clamped to the six-axis load cell, 10 V
@@ -28,7 +31,8 @@ from .. import effects as fx
 from .simulate import KIND_DT, PROOF_MASS_INERTIA, Design, simulate
 from ..files import write_atomic
 from .measured import DRIVE_FIELDS, EXPERIMENT_KINDS, MeasuredData, write
-from ..vehicle import Vehicle
+from ..vehicle import Vehicle, VehicleFileError
+from .candidates import _file_units, factor, set_param
 from ..motor_driver import BENCH_SUPPLY_V, vpp_for_motor_vrms
 
 
@@ -100,6 +104,18 @@ def parse_hidden(specs: list[str]) -> dict[str, float | tuple[float, ...] | None
     for spec in specs:
         name, _, val = spec.partition("=")
         name = name.strip()
+        if "." in name:   # a vehicle parameter by its key path, VALUE in the vehicle file's unit
+            if name in out:
+                raise ValueError(f"--hidden {spec!r}: parameter {name} given twice")
+            try:
+                x = float(val)
+            except ValueError:
+                raise ValueError(f"--hidden {spec!r}: a vehicle parameter needs VALUE, a number in the unit the "
+                                 f"vehicle file gives for it (e.g. --hidden wing.plate_mass=0.1 for 0.1 g)") from None
+            if not math.isfinite(x):
+                raise ValueError(f"--hidden {spec!r}: VALUE must be a finite number")
+            out[name] = x
+            continue
         try:
             eff = fx.get(name)
         except ValueError as e:
@@ -132,6 +148,9 @@ def hidden_vehicle(base: Vehicle, hidden: dict[str, float | tuple[float, ...] | 
     """The base vehicle with the hidden effects on: the given first parameter(s), the others typical."""
     v = base.copy()
     for name, val in hidden.items():
+        if "." in name:
+            v = _set_parameter(v, name, val)
+            continue
         eff = fx.get(name)
         params = [q.typical for q in eff.params]
         if val is not None:
@@ -139,6 +158,28 @@ def hidden_vehicle(base: Vehicle, hidden: dict[str, float | tuple[float, ...] | 
             params[:len(given)] = [float(x) for x in given]
         v.set_effect(name, True, params)
     return v
+
+
+def _set_parameter(v: Vehicle, path: str, value: float) -> Vehicle:
+    """v with the numeric vehicle parameter at key path set to value (in the vehicle file's unit)."""
+    sec, key = path.split(".", 1)
+    if sec not in v.p or key not in v.p[sec]:
+        raise ValueError(f"--hidden {path}={value:g}: {v.path} has no parameter {path}; expected SECTION.KEY of "
+                         f"the vehicle file (fwmav-swarm vehicle {v.name} lists them)")
+    x = v.p[sec][key]
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise ValueError(f"--hidden {path}={value:g}: {path} in {v.path} is not a number (a list or a switch); "
+                         f"only numeric scalar parameters can be hidden")
+    unit = file_unit(v, path)
+    try:
+        return set_param(v, path, value, unit)
+    except (ValueError, VehicleFileError) as e:
+        raise ValueError(f"--hidden {path}={value:g} [{unit}]: {e}") from None
+
+
+def file_unit(v: Vehicle, path: str) -> str:
+    """The unit the vehicle file (or the file it builds on) gives for the parameter at key path."""
+    return _file_units(v).get(path, "-")
 
 
 def add_noise(clean: dict[str, np.ndarray], fraction: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -163,7 +204,7 @@ def clean_record(kind: str, hidden: dict[str, float | None], vehicle: str = "bas
     """The noise-free record and its truth (without noise and seed)."""
     base = Vehicle.load(vehicle)
     for name in hidden:
-        if base.effect_on(name):
+        if "." not in name and base.effect_on(name):
             raise ValueError(f"--hidden {name}: already on in the vehicle file {base.path}; hidden effects are "
                              f"switched on relative to a file that has them off")
     truth_v = hidden_vehicle(base, hidden)
@@ -184,9 +225,21 @@ def clean_record(kind: str, hidden: dict[str, float | None], vehicle: str = "bas
     if kind == "proof_mass":
         meta["experiment"]["proof_mass_inertia"] = des.proof_mass_inertia
     truth = {"experiment": kind, "vehicle": vehicle, "vehicle_path": base.path,
-             "hidden": [{"effect": n, "params": dict(zip([q.name for q in fx.get(n).params],
-                                                         truth_v.effects[n]["params"]))} for n in hidden]}
+             "hidden": [_truth_entry(base, truth_v, n) for n in hidden]}
     return MeasuredData(columns=cols, kind=kind, vehicle=vehicle, meta=meta), truth
+
+
+def _truth_entry(base: Vehicle, truth_v: Vehicle, name: str) -> dict:
+    """{effect, params} of a hidden effect; of a hidden parameter also its unit and the file's value
+    (params in the file's unit, as diagnose names it)."""
+    if "." not in name:
+        return {"effect": name, "params": dict(zip([q.name for q in fx.get(name).params],
+                                                   truth_v.effects[name]["params"]))}
+    sec, key = name.split(".", 1)
+    unit = file_unit(base, name)
+    f = factor(unit)
+    return {"effect": name, "params": {key: float(f"{truth_v.p[sec][key] / f:.12g}")}, "unit": unit,
+            "file_value": float(f"{base.p[sec][key] / f:.12g}")}
 
 
 def with_noise(clean: MeasuredData, truth: dict, noise: float, seed: int) -> tuple[MeasuredData, dict]:

@@ -17,7 +17,10 @@ from . import workflow
 
 
 def revealing_experiment(effect: str) -> str:
-    """The first experiment kind the library lists for the effect (the one it is tested with)."""
+    """The first experiment kind the library lists for the effect (the one it is tested with); the
+    bench for a vehicle parameter (key path)."""
+    if "." in effect:
+        return "bench"
     return fx.get(effect).experiments[0]
 
 
@@ -50,7 +53,11 @@ class Trial:
         return self.named == ([self.hidden] if self.hidden else [])
 
     def _first(self, params: dict | None) -> float | None:
-        return params[fx.get(self.hidden).params[0].name] if params else None
+        if not params:
+            return None
+        if "." in self.hidden:   # a vehicle parameter: params = {last key: value in the file's unit}
+            return params[self.hidden.split(".", 1)[1]]
+        return params[fx.get(self.hidden).params[0].name]
 
     @property
     def value_true(self) -> float | None:

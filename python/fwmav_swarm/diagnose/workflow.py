@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import effects as fx
+from . import candidates as pc
 from .measured import MeasuredData
 from ..vehicle import Vehicle
 from . import localize
@@ -54,9 +55,45 @@ CLOSE_FLOOR = 0.01       # a repaired model closes the gap when no channel's res
                          # (localize.beyond_noise) by more than 1 % of the channel's spread
 BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
 LOG_AXIS = {"stroke_plane_compliance"}
+# estimate: parameters left out of the time-series candidates because a library effect is the same
+# term of the engine: stopper_rebound's restitution replaces e_stop (cpp/src/dynamics.cpp), so the two
+# give identical predictions and no data can tell them apart; the library effect stands for both
+SAME_AS_EFFECT = {"flexure.stopper_restitution": "stopper_rebound"}
+INERT = 1e-6             # RMS change (fraction of a channel's spread) below which a parameter moved to
+                         # either end of its range has no influence on the experiment: not a candidate
 
 
-def grid_values(eff: fx.EffectSpec, n: int = GRID_POINTS) -> np.ndarray:
+@dataclass(frozen=True)
+class ParamSpec:
+    """An `estimate:` vehicle parameter as a candidate (issue 13), shaped like an effects.EffectSpec:
+    name = key path in the vehicle file, one parameter (its last key) in the file's unit."""
+    name: str
+    params: tuple
+    unit: str
+    source: str
+
+
+_PARAMS: dict[str, ParamSpec] = {}   # key path -> spec, for the vehicle of the last run()
+
+
+def parameter_specs(veh: Vehicle) -> list[ParamSpec]:
+    """One candidate per `estimate:` parameter of veh (candidates.py: key paths, ranges in file units)."""
+    return [ParamSpec(c.name, (fx.EffectParam(c.param, c.unit, c.typical, c.range),), c.unit, c.source)
+            for c in pc.parameter_candidates(veh) if c.name not in SAME_AS_EFFECT]
+
+
+def spec(name: str):
+    """The library effect, or the vehicle-parameter candidate at key path `name`."""
+    if pc.is_key_path(name):
+        try:
+            return _PARAMS[name]
+        except KeyError:
+            raise ValueError(f"unknown parameter candidate {name!r}: expected the key path SECTION.KEY of an "
+                             f"`estimate:` parameter of the vehicle file ({', '.join(_PARAMS) or 'none registered'})") from None
+    return fx.get(name)
+
+
+def grid_values(eff, n: int = GRID_POINTS) -> np.ndarray:
     lo, hi = eff.params[0].range
     if eff.name in LOG_AXIS:
         return np.geomspace(lo, hi, n)
@@ -65,9 +102,13 @@ def grid_values(eff: fx.EffectSpec, n: int = GRID_POINTS) -> np.ndarray:
 
 def with_effects(base: Vehicle, effects: dict[str, float | list[float]]) -> Vehicle:
     """base with each named effect on: a number sets its first parameter (the others typical), a
-    list sets all of them."""
+    list sets all of them. A key path (`wing.plate_mass`) sets that vehicle parameter, in the file's unit."""
     v = base.copy()
     for name, x in effects.items():
+        if pc.is_key_path(name):
+            val = x[0] if isinstance(x, (list, tuple)) else x
+            v = pc.set_param(v, name, float(val), spec(name).unit)
+            continue
         e = fx.get(name)
         v.set_effect(name, True, list(x) if isinstance(x, (list, tuple)) else [x] + [q.typical for q in e.params[1:]])
     return v
@@ -203,6 +244,8 @@ class Result:
     final_pred: dict = None
     heldout_pred: dict = None      # channel -> (n,) [SI]: each block predicted by the fold fit that did not see it
     phase: np.ndarray = None
+    parameters: list = None        # estimate: parameters fitted as candidates (key paths)
+    inert: list = None             # estimate: parameters with no influence on this experiment
 
     def as_json(self) -> dict:
         return {"named": self.named, "gap_before": self.gap_before, "gap_after": self.gap_after,
@@ -310,7 +353,7 @@ def _pair_fit(prob: Problem, y_eff: np.ndarray, base: np.ndarray, grids: dict, v
             "evidence": (J_cur - best[0] - 2 * math.log(N)) / 2}
 
 
-def _zoom(vals: np.ndarray, x: float, eff: fx.EffectSpec, log_axis: bool) -> np.ndarray:
+def _zoom(vals: np.ndarray, x: float, eff, log_axis: bool) -> np.ndarray:
     """9 points 4x finer than `vals` (a uniform grid), spanning one old step either side of the old
     grid point nearest x, aligned to the old grid (so that repeated fits share simulations)."""
     lo, hi = eff.params[0].range
@@ -346,17 +389,36 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     prob = Problem.build(data.columns, channels, _blocks(data.time, data.kind))
     rng = np.random.default_rng(seed)
     cand_effects = [e for e in fx.EFFECTS if not veh.effect_on(e.name)]
-    values = {e.name: grid_values(e) for e in cand_effects}
+    pspecs = parameter_specs(veh)
+    _PARAMS.clear()
+    _PARAMS.update({q.name: q for q in pspecs})
+    values = {e.name: grid_values(e) for e in cand_effects + pspecs}
+    ends = [with_effects(veh, {q.name: float(x)}) for q in pspecs for x in q.params[0].range]
     vehicles = [veh] + [with_effects(veh, {e.name: float(x)}) for e in cand_effects for x in values[e.name]]
-    say(f"simulating the baseline and {len(vehicles) - 1} candidates ({len(cand_effects)} effects x "
-        f"{GRID_POINTS} values) in one batch")
-    raw = simulate_cached(design, vehicles, channels)
+    say(f"simulating the baseline, {len(vehicles) - 1} effect candidates ({len(cand_effects)} effects x "
+        f"{GRID_POINTS} values) and {len(pspecs)} estimate parameters at both ends of their ranges in one batch")
+    raw = simulate_cached(design, vehicles + ends, channels)
     allp = np.nan_to_num(prob.normalise(raw), nan=1e3)   # (V, C, n); diverged candidates: far off
     base0 = allp[0]
     grids, k = {}, 1
     for e in cand_effects:
         grids[e.name] = allp[k:k + GRID_POINTS]
         k += GRID_POINTS
+    # an estimate parameter that changes no channel at either end of its range (a ground contact on
+    # the clamped bench) cannot be named from this experiment: it is listed as inert, not fitted
+    live_p, inert = [], []
+    for q in pspecs:
+        d = (allp[k:k + 2] - base0[None]) * prob.mask
+        k += 2
+        ch = np.sqrt(np.sum(d * d, -1) / np.maximum(prob.mask.sum(-1), 1))   # (2, C), fraction of spread
+        (live_p if float(ch.max()) >= INERT else inert).append(q)
+    if live_p:
+        say(f"simulating {len(live_p)} estimate parameters that move the prediction ({len(live_p)} x "
+            f"{GRID_POINTS} values) in one batch")
+        vs = [with_effects(veh, {q.name: float(x)}) for q in live_p for x in values[q.name]]
+        rp = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
+        for i, q in enumerate(live_p):
+            grids[q.name] = rp[i * GRID_POINTS:(i + 1) * GRID_POINTS]
     base_pred = {c: raw[c][0] for c in channels}
     words, numbers = localize.describe(data.time, {c: data.columns[c] for c in channels}, base_pred,
                                        design.drive, data.kind)
@@ -371,7 +433,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         """An effect's parameters with the first at x: the others typical, or as fitted in screening."""
         if name not in second:
             return x
-        return [x, second[name]] + [q.typical for q in fx.get(name).params[2:]]
+        return [x, second[name]] + [q.typical for q in spec(name).params[2:]]
     verdict = ""
     for rnd in range(MAX_EFFECTS):
         y_eff = prob.y[None] - variants
@@ -402,7 +464,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
             # its typical value can lose to a look-alike on the first-parameter grid alone. The
             # leading two-parameter candidates are fitted in both parameters (joint grid + pattern
             # search), their grids rebuilt along the first at the fitted second, and all rescored
-            lead = [c for c in sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP] if len(fx.get(c.name).params) > 1]
+            lead = [c for c in sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP] if len(spec(c.name).params) > 1]
             if lead:
                 real, extra = dict(live), {}
                 for c in lead:
@@ -424,7 +486,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         if not all(checks.values()):
             failed = ", ".join(k for k, ok in checks.items() if not ok)
             if rnd == 0:
-                verdict = (f"no effect in the library explains the gap: the best candidate, {best.name}, fails "
+                verdict = (f"no effect in the library explains the gap (nor does any estimate: parameter of the vehicle "
+                           f"file): the best candidate, {best.name}, fails "
                            f"the margin on {failed} (evidence {best.evidence:.1f}, held-out gain {best.heldout_gain:.1f}, "
                            f"effect size {100 * best.effect_size:.2f} % of the spread, inclusion {best.inclusion:.2f})")
                 split = [c for c in cands if c.inclusion >= 0.05]
@@ -441,7 +504,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                             f"{failed} (evidence {best.evidence:.1f}, inclusion {best.inclusion:.2f})")
             break
         # refine the named effect on finer local grids, with the effects named so far on
-        eff = fx.get(best.name)
+        eff = spec(best.name)
         say(f"round {rnd + 1}: {best.name} clears the margins; refining {eff.params[0].name}")
         local, loc, x_best = values[best.name], None, best.value
         for level in range(ZOOM_LEVELS):
@@ -502,9 +565,11 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                                         "inclusion_probability": best.inclusion,
                                         "effect_size_fraction": best.effect_size},
                            "_folds": folds, "_wide": wide_local})
+        if pc.is_key_path(best.name):   # a vehicle parameter: its value in the file's unit
+            named_info[-1]["unit"] = eff.unit
         for prev in named_info[:-1]:
             # refit each effect named before with the new one on (its widest local grid, one batch)
-            pn, pe = prev["effect"], fx.get(prev["effect"])
+            pn, pe = prev["effect"], spec(prev["effect"])
             say(f"round {rnd + 1}: refitting {pn} with {best.name} on")
             others = {k: v for k, v in named.items() if k != pn}
             rr = simulate_cached(design, [with_effects(veh, {**others, pn: _first(named[pn], float(x))})
@@ -521,7 +586,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         verdict = ("named " if rnd == 0 else verdict + "; then ") + f"{best.name} (" + ", ".join(
             f"{q.name} = {v:.4g} {q.unit}" for q, v in zip(eff.params, params) if q.name in ci) + ")"
         if rnd > 0:
-            verdict += "; refitted " + ", ".join(f"{p['effect']} ({fx.get(p['effect']).params[0].name} = "
+            verdict += "; refitted " + ", ".join(f"{p['effect']} ({spec(p['effect']).params[0].name} = "
                                                  f"{named[p['effect']][0]:.4g})" for p in named_info[:-1])
     # final model, and each fold's model for the held-out residual, in one batch
     repaired = with_effects(veh, named)
@@ -562,11 +627,12 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     rms = lambda pred: {c: float(v) for c, v in zip(channels, _rms(prob, pred))}
     # the baseline has no fitted parameters: its held-out residual is its residual
     res = Result(kind=data.kind, vehicle=veh, channels=channels, gap_words=words, gap_numbers=numbers,
-                 named=[{k: ni[k] for k in ("effect", "params", "ci", "evidence")} for ni in named_info],
+                 named=[{k: ni[k] for k in ("effect", "params", "ci", "evidence", "unit") if k in ni} for ni in named_info],
                  rounds=rounds, gap_before=rms(base0), gap_after=rms(fin[0]), heldout_before=rms(base0),
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
                  final_pred={c: fin_raw[c][0] for c in channels},
                  heldout_pred={c: heldout_pred[i] * prob.scale[i] for i, c in enumerate(channels)},
-                 phase=localize.beat_phase(data.time, design.drive, base_pred)[0])
+                 phase=localize.beat_phase(data.time, design.drive, base_pred)[0],
+                 parameters=[q.name for q in live_p], inert=[q.name for q in inert])
     return res
