@@ -456,16 +456,18 @@ def build_parser() -> argparse.ArgumentParser:
     sy = sub.add_parser("synth", help="synthetic measured data with hidden effects",
                         formatter_class=argparse.RawDescriptionHelpFormatter,
                         description="Simulates one experiment with the full model, the named library effects switched "
-                                    "on relative to the vehicle file, adds Gaussian noise of FRACTION x each channel's "
+                                    "on (and the named vehicle parameters changed) relative to the vehicle file, adds Gaussian noise of FRACTION x each channel's "
                                     "RMS, and writes DIR/data.csv (or data.parquet) + DIR/data.yaml "
                                     "(docs/measured-data.md) and "
                                     "DIR/truth.json (hidden effects and parameters; diagnose never reads it).\n\n"
                                     "experiments:\n" + "\n".join(f"  {k:11s} {v}" for k, v in _synth_kinds().items()))
     sy.add_argument("--experiment", required=True, metavar="KIND", choices=list(_synth_kinds()),
                     help="bench | proof_mass | thermal | hover")
-    sy.add_argument("--hidden", action="append", metavar="NAME[=VALUE]",
+    sy.add_argument("--hidden", action="append", metavar="NAME[=VALUE]|KEY.PATH=VALUE",
                     help="effect to switch on (repeatable); VALUE sets its first parameter (default: its typical "
-                         "magnitude), V1,V2 its first two (fwmav-swarm effects lists names, parameters and ranges)")
+                         "magnitude), V1,V2 its first two (fwmav-swarm effects lists names, parameters and ranges); "
+                         "or a vehicle parameter to change, by its key path in the vehicle file, VALUE in the "
+                         "file's unit (e.g. wing.plate_mass=0.11 for 0.11 g)")
     sy.add_argument("--noise", type=float, default=0.0, metavar="FRACTION",
                     help="measurement noise as a fraction of each channel's RMS (default 0)")
     sy.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
@@ -477,8 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
     dg = sub.add_parser("diagnose", help="name the effect the model is missing from measured data",
                         description="Simulates the experiment in DATA with the vehicle file (default: the one its "
                                     "metadata names) on the recorded inputs, says where the model and the data "
-                                    "disagree, fits every library effect (a grid of its first parameter for every "
-                                    "effect in one batched engine call), scores each by its blocked 5-fold held-out "
+                                    "disagree, fits every library effect and every estimate: parameter of the vehicle "
+                                    "file (a grid of its first parameter for every candidate in batched engine calls), scores each by its blocked 5-fold held-out "
                                     "gain, -dBIC/2 and block-bootstrap inclusion probability, names it only past "
                                     "preset margins, adds it, refits and repeats once for a second effect. Prints "
                                     "residual RMS per channel before and after (fit and held-out) and writes the "

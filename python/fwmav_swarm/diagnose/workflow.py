@@ -158,6 +158,32 @@ def _second_parameter(prob, design, veh, named, eff, values, J0, channels, say):
     return p0, p1, ev, v1
 
 
+def _joint_screen(prob, design, veh, names, values, J0, channels, say) -> list[tuple[str, float]]:
+    """(effect, evidence with both parameters fitted) of every two-parameter library effect among
+    names, from the line fits of a 9 x 9 grid of its first two parameters (all in one batch), best first."""
+    effs = [fx.get(n) for n in names if not pc.is_key_path(n) and len(fx.get(n).params) > 1]
+    if not effs:
+        return []
+    grids, vs = [], []
+    for e in effs:
+        v0, v1 = values[e.name], np.linspace(e.params[1].range[0], e.params[1].range[1], GRID_POINTS)
+        rest = [q.typical for q in e.params[2:]]
+        grids.append((v0, v1))
+        vs += [with_effects(veh, {e.name: [float(a), float(b)] + rest}) for a in v0 for b in v1]
+    say(f"screening {', '.join(e.name for e in effs)} in both parameters ({len(vs)} values in one batch)")
+    P = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
+    ones, n_all = np.ones((1, prob.n_blocks)), prob.counts.sum(1)[None]
+    N = float(prob.counts.sum())
+    out = []
+    for k, (e, (v0, v1)) in enumerate(zip(effs, grids)):
+        Pe = P[k * len(v0) * len(v1):(k + 1) * len(v0) * len(v1)].reshape(len(v0), len(v1), len(prob.channels), -1)
+        J = min(min(float(GridFit.build(e.name, v1, Pe[i], prob.y, prob).best(ones, n_all)[0][0]) for i in range(len(v0))),
+                min(float(GridFit.build(e.name, v0, Pe[:, j], prob.y, prob, log_axis=e.name in LOG_AXIS)
+                          .best(ones, n_all)[0][0]) for j in range(len(v1))))
+        out.append((e.name, (J0 - J - 2 * math.log(N)) / 2))
+    return sorted(out, key=lambda t: -t[1])
+
+
 def _direct_objective(prob: Problem, preds: np.ndarray) -> np.ndarray:
     """J of each normalised prediction (V, C, n) on all the data, without interpolation."""
     r = (prob.y[None] - preds) * prob.mask
@@ -459,17 +485,31 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
             cands, aux = _score_round(prob, prob.y[None], rr[0], real, values, rng)
             for c in cands:
                 c.variant = 0
-        if rnd == 0 and cands[0].evidence >= EVIDENCE_MARGIN and cands[0].inclusion < INCLUSION_MARGIN:
+        param_leads = pc.is_key_path(cands[0].name)
+        if rnd == 0 and cands[0].evidence >= EVIDENCE_MARGIN and (cands[0].inclusion < INCLUSION_MARGIN or param_leads):
             # strong evidence split between candidates: an effect whose second parameter is far from
             # its typical value can lose to a look-alike on the first-parameter grid alone. The
             # leading two-parameter candidates are fitted in both parameters (joint grid + pattern
             # search), their grids rebuilt along the first at the fitted second, and all rescored
             lead = [c for c in sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP] if len(spec(c.name).params) > 1]
+            if param_leads or not lead:
+                # a one-parameter candidate leads (an estimate: parameter, or the evidence splits
+                # among them): a two-parameter effect can beat it once its second parameter is free
+                # (twist lift and drag factors against the air density). Every two-parameter effect's
+                # 9 x 9 joint grid (one batch) screens for that; those whose best grid point has more
+                # evidence than the leader, with both parameters charged, join the lead
+                top_ev = max(c.evidence for c in cands)
+                have = {c.name for c in lead}
+                for name, ev2 in _joint_screen(prob, design, veh, [c.name for c in cands], values,
+                                               aux["J_current"], channels, say):
+                    if ev2 > top_ev and name not in have and len(lead) < RESCORE_TOP:
+                        lead.append(next(c for c in cands if c.name == name))
+                        have.add(name)
             if lead:
                 real, extra = dict(live), {}
                 for c in lead:
                     e = fx.get(c.name)
-                    say(f"round 1: evidence is split; fitting both parameters of {c.name}")
+                    say(f"round 1: " + ("an estimate parameter leads" if param_leads else "evidence is split") + f"; fitting both parameters of {c.name}")
                     _, second[c.name], _, _ = _second_parameter(prob, design, veh, named, e, values[c.name],
                                                                 aux["J_current"], channels, say)
                     vs = [with_effects(veh, {c.name: at(c.name, float(x))}) for x in values[c.name]]
