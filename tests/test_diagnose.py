@@ -144,8 +144,11 @@ def test_thermal_report_shows_window_means(tmp_path):
 
 
 def test_effect_outside_the_library_is_not_passed_off_as_a_fit(tmp_path):
-    """A 15 % stiffer torsional spring is no library effect. Gearbox wear stands in for it (both cut
-    the flap amplitude), but the repaired model leaves a gap far beyond the noise, and says so."""
+    """A 15 % stiffer torsional spring is no library effect, and its stiffness is sourced to the thesis
+    (not an `estimate:` candidate). A lighter rotor (actuator.rotor_inertia, an estimate: both raise
+    the resonance) stands in for it, but the repaired model leaves a gap far beyond the noise in the
+    load cell, and says so. (Before the estimate parameters were candidates, gearbox wear stood in,
+    leaving force_z and theta_left beyond 3 x the noise; the rotor leaves theta_left at 2.0 x.)"""
     veh = tmp_path / "stiff.yaml"
     veh.write_text("base: baseline\nname: stiffer_spring\nactuator:\n"
                    "  spring_stiffness: {value: 20.7, unit: N*mm/rad, source: test}\n")
@@ -155,4 +158,4 @@ def test_effect_outside_the_library_is_not_passed_off_as_a_fit(tmp_path):
     assert res.named and not any(n["evidence"]["closes_gap"] for n in res.named), res.verdict
     assert "does not close the gap" in res.verdict and "the library may lack the effect" in res.verdict
     over = res.named[0]["evidence"]["residual_over_noise"]
-    assert over.get("force_z", 0) > 3 and over.get("theta_left", 0) > 3, over
+    assert over.get("force_z", 0) > 3 and over.get("torque_y", 0) > 3, over

@@ -518,6 +518,12 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                 cands, aux = _score_round(prob, y_eff, base0, real, values, rng, extra)
                 grids.update({n: real[n] for n in extra})
                 similar = _fingerprints(prob, base0, real, values, cands)
+                # a refitted effect's second parameter was fitted on all blocks, so its held-out gain
+                # is optimistic: a candidate that clears the inclusion margin (at most one can) leads
+                clear = [c for c in cands if c.inclusion >= INCLUSION_MARGIN]
+                if clear and clear[0] is not cands[0]:
+                    cands.remove(clear[0])
+                    cands.insert(0, clear[0])
         best = cands[0]
         checks = {"evidence": best.evidence >= EVIDENCE_MARGIN, "heldout_gain": best.heldout_gain > 0,
                   "effect_size": best.effect_size >= MIN_EFFECT, "inclusion": best.inclusion >= INCLUSION_MARGIN}
