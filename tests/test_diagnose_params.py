@@ -8,7 +8,7 @@ bootstrap interval must also exclude the file's value (the change is resolved, n
 The wing's two masses (plate and leading-edge spar) are not told apart by the bench record: that
 trial must name nothing and say so (docs/diagnose.md, "Vehicle parameters").
 All trials share one process's candidate simulations (diagnose/simulate.py cache): the first costs
-about 30 s, each further one a few seconds.
+about 30 s idle (minutes on a loaded machine: marked slow), each further one seconds.
 """
 import json
 from functools import lru_cache
@@ -27,6 +27,7 @@ FILE_VALUE = {"flexure.stiffness": 2.5e-4, "actuator.motor_constant": 9.44e-4, "
 trial = lru_cache(maxsize=None)(run_trial)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path,value", [
     ("flexure.stiffness", 3.0e-4),          # +20 % [N*m/rad]
     ("actuator.motor_constant", 8.024e-4),  # -15 % [N*m/A]
@@ -52,6 +53,7 @@ def test_names_hidden_parameter(path, value):
     assert tr.error_fall >= 0.5, (tr.affected, tr.error_before, tr.error_after)
 
 
+@pytest.mark.slow
 def test_wing_masses_not_told_apart_names_nothing():
     """plate_mass +29 %: the plate and the spar mass fit the bench record almost equally well (both
     add wing inertia about the stroke axis); the bootstrap splits and nothing is named."""
@@ -61,6 +63,7 @@ def test_wing_masses_not_told_apart_names_nothing():
     assert "wing.spar_mass" in tr.result.verdict and "do not tell them apart" in tr.result.verdict
 
 
+@pytest.mark.slow
 def test_no_change_names_no_parameter():
     tr = trial(None, noise=0.02, seed=4, kind="bench")
     assert tr.named == [], tr.result.verdict
@@ -70,6 +73,7 @@ def test_no_change_names_no_parameter():
     assert "ground.stiffness" in tr.result.inert and "flexure.stopper_restitution" not in fitted
 
 
+@pytest.mark.slow
 def test_cli_hidden_parameter_json_and_repaired_file(tmp_path, capsys):
     out = tmp_path / "stiff"
     assert main(["synth", "--experiment", "bench", "--hidden", "flexure.stiffness=3.0e-4", "--noise", "0.02",
