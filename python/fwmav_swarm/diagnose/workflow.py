@@ -1,5 +1,12 @@
 """`fwmav-swarm diagnose`: find which library effect the model is missing, add it, show the gap shrink.
 
+Candidates are the library effects that are off in the vehicle file and every `estimate:` parameter of
+the file (candidates.py: key path, range in the file's unit; `SAME_AS_EFFECT` left out). A parameter is
+a one-parameter candidate named by its key path; one that moves no channel at either end of its range
+is inert (not fitted). When a parameter leads round 1, every two-parameter effect is first screened on
+its joint grid (`_joint_screen`): a one-parameter stand-in must not win only because the screen holds
+an effect's second parameter at its typical value.
+
 1. Simulate the experiment with the baseline vehicle on the recorded inputs; describe the gap
    (localize.py).
 2. One batched engine call holds the baseline and a grid of every candidate effect's first
