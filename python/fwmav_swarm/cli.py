@@ -493,7 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
     dg.add_argument("--vehicle", metavar="FILE", help="baseline vehicle file (default: the data's metadata, else baseline)")
     dg.add_argument("--json", action="store_true",
                     help='print {"named": [{"effect", "params", "ci", "evidence"}], "gap_before", "gap_after", '
-                         '"heldout_before", "heldout_after"} (residual RMS per channel, SI)')
+                         '"heldout_before", "heldout_after"} (residual RMS per channel, SI); a named vehicle '
+                         'parameter has effect = its key path, params in the file\'s unit and "unit"')
     dg.add_argument("--report", metavar="DIR", help="write DIR/index.html with overlay and residual-by-phase plots")
     dg.add_argument("--repaired", metavar="FILE",
                     help="repaired vehicle file to write (default DIR/repaired_vehicle.yaml, else beside DATA)")
