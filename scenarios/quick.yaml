@@ -1,4 +1,4 @@
-# A first look in about a minute: 4 vehicles, one pad, 12 flowers of one species 1.5-2.5 m away.
+# A first look in under a minute: 4 vehicles, one pad, 12 flowers of one species 1.5-2.5 m away.
 # Writes the same outputs as the default scenario (trajectories.png, temperatures.png,
 # recording.h5, summary.json) and ends as soon as every flower is pollinated.
 name: quick
@@ -31,7 +31,7 @@ control:
 
 simulation:
   control_rate_hz: 23.0
-  duration_s: 90.0
+  duration_s: 180.0
   seed: 1
 
 task:

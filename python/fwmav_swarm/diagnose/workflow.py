@@ -516,7 +516,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                 real, extra = dict(live), {}
                 for c in lead:
                     e = fx.get(c.name)
-                    say(f"round 1: " + ("an estimate parameter leads" if param_leads else "evidence is split") + f"; fitting both parameters of {c.name}")
+                    say("round 1: " + ("an estimate parameter leads" if param_leads else "evidence is split") + f"; fitting both parameters of {c.name}")
                     _, second[c.name], _, _ = _second_parameter(prob, design, veh, named, e, values[c.name],
                                                                 aux["J_current"], channels, say)
                     vs = [with_effects(veh, {c.name: at(c.name, float(x))}) for x in values[c.name]]
