@@ -226,9 +226,9 @@ def _cmd_run(args) -> int:
             return 2
         print(f"live view: open {view.url}", file=sys.stderr, flush=True)
     try:
-        run(job, view=view) if view is not None else run(job)
-    except KeyboardInterrupt:
-        print("interrupted: no summary or recording written", file=sys.stderr)
+        summary = run(job, view=view) if view is not None else run(job)
+    except KeyboardInterrupt:   # during the calibration, before the flight loop takes the signals over
+        print("interrupted before the flight: no summary or recording written", file=sys.stderr)
         return 130
     finally:
         if view is not None:
@@ -237,6 +237,12 @@ def _cmd_run(args) -> int:
             print(f"live view: {s['sent_frames']} of {s['frames']} frames sent ({s['dropped_frames']} dropped while the "
                   f"server was busy; {s['messages']} messages, {s['bytes'] / 1e6:.1f} MB); {s['seconds']:.2f} s in the "
                   f"simulation's thread, {s['sender_seconds']:.1f} s in the sender thread", file=sys.stderr)
+    if summary.get("interrupted"):
+        import signal
+        sig = signal.Signals[summary["signal"]]
+        print(f"interrupted by {sig.name} at {summary['sim_seconds']:.1f} s simulated: the recording and "
+              f"summary.json up to then are in {job.out_dir}", file=sys.stderr)
+        return 128 + int(sig)
     return 0
 
 
@@ -508,8 +514,11 @@ def build_parser() -> argparse.ArgumentParser:
                                    "large_field) with the baseline policy: a thermal-aware flower allocator on the "
                                    "per-vehicle PID stack, each vehicle with its own load-cell calibration (cached "
                                    "in DIR). Writes DIR/summary.json, DIR/recording.h5, DIR/trajectories.png, "
-                                   "DIR/temperatures.png and DIR/calibration.yaml. Exit status 2 for a bad scenario "
-                                   "or option (nothing written).")
+                                   "DIR/temperatures.png and DIR/calibration.yaml. The run ends at the scenario's duration, "
+                                   "or earlier when every flower is pollinated (task.end_when_done) or no vehicle is "
+                                   "left. Ctrl-C (SIGINT) or SIGTERM during the flight finishes the control period and "
+                                   "writes the recording and summary.json up to then (\"interrupted\": true), exit "
+                                   "status 130 / 143. Exit status 2 for a bad scenario or option (nothing written).")
     r.add_argument("scenario", help="scenario YAML path or shipped name")
     r.add_argument("--out", metavar="DIR", help="output directory (default: output.out_dir, else runs/<scenario>-<UTC timestamp>)")
     r.add_argument("--seed", metavar="S", help="simulation.seed (integer >= 0)")

@@ -19,6 +19,9 @@ from __future__ import annotations
 import datetime as _dt
 import sys
 import time
+import signal
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -69,12 +72,83 @@ def prepare(scenario: str | Path | Scenario, overrides: dict | None = None, out_
 
 
 # ---------------------------------------------------------------------------------------------------- the run
+@contextmanager
+def _stop_on_signals(flag: dict):
+    """While the run loop runs in the main thread, SIGINT (Ctrl-C) and SIGTERM (a scheduler, `timeout`,
+    a container stop) set flag["signal"] instead of killing the process: the loop finishes its control
+    period and ends the run with end_reason "interrupted", writing the recording and summary as usual.
+    A second signal of the same kind is not caught again (the default action: exit at once)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {}
+
+    def handler(signum, frame):
+        flag["signal"] = signum
+        signal.signal(signum, old[signum])   # a second one ends the process the usual way
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        old[s] = signal.signal(s, handler)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _flight_loop(scn, st, alloc, ctl, rec, view, bar, flowers, task, swarm, stop: dict, t_loop0: float):
+    """The control periods of `run`: returns (end_reason, control periods done). Ends early when every
+    flower is pollinated (task.end_when_done), no vehicle is left, or a signal set stop["signal"]."""
+    from ..control.pid import Controller
+
+    cdt, n_ctrl = st.control_dt, scn.n_control_steps
+    if rec is not None:
+        rec.record(0.0, swarm, task)
+        rec.sample_wings(0.0, swarm)
+    end_reason, k_done = "duration", n_ctrl
+    for k in range(n_ctrl):
+        t = st.t
+        m = st.measure()
+        alloc.update(m, t, cdt)
+        vpp, vb = ctl.update(m)
+        if not m.valid:  # no measurement yet: motors of the agents on the pad stay off
+            off = ctl.phase == Controller.OFF
+            vpp = np.where(off[:, None], 0.0, vpp)
+        res = st.advance(vpp, vb, rec)
+        alloc.notify(res.visits)
+        if rec is not None and (k + 1) % scn.record_every == 0:
+            rec.record((k + 1) * cdt, swarm, task)
+        if view is not None:
+            view.update((k + 1) * cdt, swarm, task)
+        if stop.get("signal") is not None:
+            end_reason = "interrupted"
+        elif not task.alive.any():
+            end_reason = "no_vehicle_left"
+        elif scn.task.end_when_done and flowers.n and task.n_pollinated == flowers.n:
+            end_reason = "all_flowers_pollinated"
+        done = end_reason != "duration"
+        if done:
+            k_done = k + 1
+            if rec is not None and (k + 1) % scn.record_every:
+                rec.record((k + 1) * cdt, swarm, task)      # the last state, off the recording grid
+        if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl or done):
+            wall = time.perf_counter() - t_loop0
+            bar.n = round((k + 1) * cdt, 3)
+            bar.set_postfix_str(f"RTF {(k + 1) * cdt / max(wall, 1e-9):.2f}x, pollinated "
+                                f"{task.n_pollinated}/{flowers.n}, visits {int(task.visits.sum())}, "
+                                f"max case {swarm.T_case.max():.0f} °C (peak {float(task.peak_case_c.max()):.0f})",
+                                refresh=False)
+            bar.refresh()
+        if done:
+            break
+    return end_reason, k_done
+
+
 def run(job: Job, view=None) -> dict:
     """Runs the job and writes its outputs; returns the summary (also in out_dir/summary.json).
     view: optional live view (fwmav_swarm.viz.LiveView or anything with update(t, swarm, task)),
     updated after every control period."""
     from .allocator import AllocatorParams, BaselineAllocator
-    from ..control.pid import Controller
     from .recording import (Recorder, format_summary, load_recording, make_summary, plot_temperatures,
                             plot_trajectories, write_summary)
     from .task import generate_flowers
@@ -105,44 +179,11 @@ def run(job: Job, view=None) -> dict:
         bar = tqdm(total=round(n_ctrl * cdt, 3), unit="sim s", desc=scn.name, leave=True, file=sys.stderr,
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")
     t_loop0 = time.perf_counter()
+    stop: dict = {}
     try:
-        if rec is not None:
-            rec.record(0.0, swarm, task)
-            rec.sample_wings(0.0, swarm)
-        end_reason, k_done = "duration", n_ctrl
-        for k in range(n_ctrl):
-            t = st.t
-            m = st.measure()
-            alloc.update(m, t, cdt)
-            vpp, vb = ctl.update(m)
-            if not m.valid:  # no measurement yet: motors of the agents on the pad stay off
-                off = ctl.phase == Controller.OFF
-                vpp = np.where(off[:, None], 0.0, vpp)
-            res = st.advance(vpp, vb, rec)
-            alloc.notify(res.visits)
-            if rec is not None and (k + 1) % scn.record_every == 0:
-                rec.record((k + 1) * cdt, swarm, task)
-            if view is not None:
-                view.update((k + 1) * cdt, swarm, task)
-            if not task.alive.any():
-                end_reason = "no_vehicle_left"
-            elif scn.task.end_when_done and flowers.n and task.n_pollinated == flowers.n:
-                end_reason = "all_flowers_pollinated"
-            done = end_reason != "duration"
-            if done:
-                k_done = k + 1
-                if rec is not None and (k + 1) % scn.record_every:
-                    rec.record((k + 1) * cdt, swarm, task)      # the last state, off the recording grid
-            if bar is not None and ((k + 1) % 23 == 0 or k + 1 == n_ctrl or done):
-                wall = time.perf_counter() - t_loop0
-                bar.n = round((k + 1) * cdt, 3)
-                bar.set_postfix_str(f"RTF {(k + 1) * cdt / max(wall, 1e-9):.2f}x, pollinated "
-                                    f"{task.n_pollinated}/{flowers.n}, visits {int(task.visits.sum())}, "
-                                    f"max case {swarm.T_case.max():.0f} °C (peak {float(task.peak_case_c.max()):.0f})",
-                                    refresh=False)
-                bar.refresh()
-            if done:
-                break
+        with _stop_on_signals(stop):
+            end_reason, k_done = _flight_loop(scn, st, alloc, ctl, rec, view, bar, flowers, task, swarm, stop,
+                                              t_loop0)
         if rec is not None:
             rec.close()
     except BaseException:
@@ -165,6 +206,8 @@ def run(job: Job, view=None) -> dict:
         "dt_s": dt,
         "control_dt_s": cdt,
         "end_reason": end_reason,
+        "interrupted": end_reason == "interrupted",
+        **({"signal": signal.Signals(stop["signal"]).name} if stop.get("signal") is not None else {}),
         "allocator": alloc.counts(),
         "time_on_hive_s": float(task.time_on_hive_s.sum()),
         "out_dir": str(out),
