@@ -1,5 +1,5 @@
-"""`fwmav-swarm run`: a short real run (2 vehicles, 4 flowers next to the hive, 32 s) that must
-cross-pollinate and land to cool, the summary and output files, the calibration cache, and the
+"""`fwmav-swarm run`: a short real run (2 vehicles, 4 flowers next to the hive, 40 s) that must
+cross-pollinate and land beside the flowers to cool (the shipped scenario's cool_in_field), the summary and output files, the calibration cache, and the
 usage errors (exit 2, clear message, nothing written)."""
 import json
 from pathlib import Path
@@ -15,10 +15,11 @@ FLOWERS = ("flowers.explicit=[{position_m: [7.0, 6.0], height_m: 0.3, species: c
            "{position_m: [7.0, 6.5], height_m: 0.3, species: clover}, "
            "{position_m: [5.0, 6.0], height_m: 0.5, species: phacelia}, "
            "{position_m: [5.0, 5.5], height_m: 0.5, species: phacelia}]")
-# return_case_c lowered to 38 °C so that the vehicles fly home and land after ~20 s of flight
-SHORT = ["--duration", "32", "--threads", "1", "--no-progress", "--set", "swarm.n_vehicles=2",
-         "--set", "flowers.patches=[]", "--set", FLOWERS,
-         "--set", "control.allocator.return_case_c=38", "--set", "control.allocator.resume_case_c=35"]
+# return_case_c lowered to 60 °C: the vehicle that flew heats ~2 K/s, so the vehicles land to cool after
+# ~15 s of flight, and resume at 55 °C is not reached again within the run
+SHORT = ["--duration", "40", "--threads", "1", "--no-progress", "--set", "swarm.n_vehicles=2",
+         "--set", "flowers.patches=[]", "--set", FLOWERS, "--set", "task.end_when_done=false",
+         "--set", "control.allocator.return_case_c=60", "--set", "control.allocator.resume_case_c=45"]
 
 REQUIRED = {"scenario": str, "seed": int, "n_vehicles": int, "sim_seconds": float, "wall_seconds": float,
             "realtime_factor": float, "flowers_total": int, "flowers_pollinated": int, "visits": int,
@@ -41,7 +42,7 @@ def test_short_run_pollinates_and_cools(short_run):
         assert isinstance(s[k], tp) and not isinstance(s[k], bool), (k, s[k])
     assert s["scenario"] == "pollination" and s["seed"] == 1 and s["n_vehicles"] == 2
     assert s["flowers_total"] == 4
-    assert abs(s["sim_seconds"] - 32.0) < 0.05
+    assert abs(s["sim_seconds"] - 40.0) < 0.05 and s["end_reason"] == "duration"
     assert s["realtime_factor"] == pytest.approx(s["sim_seconds"] / s["wall_seconds"])
     # cross-pollination: a flower pollinated by pollen carried from another flower of its species
     assert s["flowers_pollinated"] >= 1 and s["pollen_delivered"] >= 1.0
@@ -49,7 +50,7 @@ def test_short_run_pollinates_and_cools(short_run):
     assert s["crashes"] == 0 and s["burnt_out"] == 0
     assert 35.0 < s["peak_case_temp_c"] < 80.0
     assert s["energy_j"] > 0
-    # thermal-aware: flew home hot and landed (motors off) on the pad
+    # thermal-aware: landed hot (motors off) beside the flowers
     assert s["allocator"]["hot_returns"] >= 1 and s["allocator"]["landings"] >= 1
     for f in ("recording.h5", "trajectories.png", "temperatures.png", "calibration.yaml"):
         assert (out / f).stat().st_size > 0, f
@@ -63,7 +64,7 @@ def test_recording_shows_landing_and_cooling(short_run):
     assert r.vehicles["pos"].shape[1:] == (2, 3)
     assert np.all(r.time[1:] > r.time[:-1])
     flew = (st == Status.AIRBORNE) & (r.vehicles["pos"][:, :, 2] > 0.3)
-    on_hive = st == Status.ON_HIVE
+    on_hive = (st == Status.ON_HIVE) | (st == Status.ON_GROUND)   # landed: on the pad or in the field
     frames = np.arange(len(st))
     blocks = []
     for veh in range(st.shape[1]):
@@ -74,7 +75,7 @@ def test_recording_shows_landing_and_cooling(short_run):
         if down.size:  # from the landing until it flies again (or the end)
             up = np.flatnonzero(flew[:, veh] & (frames > down[0]))
             blocks.append((veh, np.arange(down[0], up[0] if up.size else len(st))))
-    assert blocks, "no vehicle landed on the hive after flying"
+    assert blocks, "no vehicle landed after flying"
     veh, later = max(blocks, key=lambda b: len(b[1]))
     assert len(later) >= 10
     assert on_hive[later[-1], veh] and on_hive[later, veh].mean() > 0.8
