@@ -51,16 +51,16 @@ def test_waypoint_takeoff_and_hold():
     """Zero action = the field centre at mid-height of env.waypoint_z_m: (2, 2, 1) m on the hover field,
     right above the pad; (0.5, -0.5, -0.25) = (3, 1, 0.75) m. The vehicles take off through the PID
     stack and hold their targets."""
-    e = small(max_cycles=200)
+    e = small(max_cycles=305)
     obs, _ = e.reset(seed=0)
     assert e.agents == ["vehicle_0", "vehicle_1"]
     acts = {"vehicle_0": np.zeros(3, np.float32), "vehicle_1": np.float32([0.5, -0.5, -0.25])}
-    for _ in range(195):
+    for _ in range(300):
         obs, rew, term, trunc, info = e.step(acts)
     p = e.stepper.swarm.pos
     assert np.allclose(p[0], [2.0, 2.0, 1.0], atol=0.06), p
     # after the 1.4 m transit the forward error decays slowly (the controller's forward integrator):
-    # 0.07 m after 195 periods, 0.01 m after 350
+    # with the vehicle that flew 0.10 m after 195 periods (the bench model: 0.07 m), less after 300
     assert np.allclose(p[1], [3.0, 1.0, 0.75], atol=0.1), p
     p = p[0]
     assert info["vehicle_0"]["status"] == "airborne"
