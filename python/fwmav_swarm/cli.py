@@ -14,14 +14,15 @@ its parallel spring, passive wing pitch on a flexure with stoppers, quasi-steady
 aerodynamics, a two-node thermal model per motor and the 6-DOF body, batched in C++.
 
 commands:
-  validate   reproduce the thesis's own numbers (lift, resonance, Table 3.2, thermal, pitch
-             oscillation) and print simulated vs thesis values; exit 1 if any check fails
+  validate   score the model against the thesis: its model's numbers (lift, resonance, Table 3.2,
+             thermal) and its measurements (hover current, 80 degC time, flights); exit 1 if any fails
   effects    list the library of physical effects beyond the baseline model
   vehicle    show a vehicle parameter file in SI, with the source of every value
   calibrate  load-cell calibration of the wing drive (sec. 6.2) for N vehicles -> YAML + plot
   synth      synthetic measured data from the full model with hidden effects (+ truth.json)
-  diagnose   find which library effect the model is missing from measured data, add it, show
-             the gap shrink (report, repaired vehicle file)
+  diagnose   find what the model is missing from measured data (time series, or the thesis's
+             figures: diagnose thesis) among the effects and estimate: parameters, add it, show the
+             gap shrink (report, repaired vehicle file)
   run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
              summary.json, recording.h5, plots (--view: live meshcat view in the browser)
   view       play a recording back in meshcat (browser): play/pause, time slider, slow motion
@@ -35,7 +36,9 @@ examples:
   fwmav-swarm effects --json
   fwmav-swarm vehicle thesis_3g2_flight      # the default (flight) vehicle; thesis_3g2: the bench model
   fwmav-swarm calibrate thesis_3g2_flight -o calib.yaml --n-vehicles 20 --seed 1
+  fwmav-swarm run quick                      # a first picture in about 20 s
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
+  fwmav-swarm diagnose thesis --json         # the thesis's measurements against the model
   fwmav-swarm view runs/p1/recording.h5 --speed 0.05 --from 30 --to 32
   fwmav-swarm export-html runs/p1/recording.h5 -o run.html
   fwmav-swarm sweep scenarios/sweeps/heatsink_vs_swarm_size.yaml --out sweeps/hs --max-parallel 2
