@@ -20,11 +20,7 @@ def _prescribed(cases, f=21.0, pp=132.0):
         vs.append(v)
     spb = 240
     s = fs.Swarm(vs, mode="prescribed", dt=1.0 / (f * spb))
-    for i in range(len(vs)):
-        p = s.params(i)
-        p.pk_freq, p.pk_theta_amp, p.pk_theta_mean = f, math.radians(pp / 2), 0.0
-        p.pk_phi_amp, p.pk_phi_sharpness = math.radians(45.0), 2.0
-        s.set_params(i, p)
+    s.set_prescribed(f, math.radians(pp / 2), math.radians(45.0), 2.0)
     s.reset()
     s.step(spb)
     s.reset_accumulators()

@@ -24,7 +24,7 @@ def main() -> None:
     rows = []
     vs, vpp, wind = [], [], []
     for dampers in (True, False):
-        veh = fs.Vehicle.load()
+        veh = fs.Vehicle.load("thesis_3g2")
         veh.p["dampers"]["enabled"] = dampers
         for name, u in DRIVES.items():
             for axis in range(3):

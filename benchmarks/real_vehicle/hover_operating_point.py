@@ -49,12 +49,9 @@ def table46_scaling(ms: dict) -> None:
 def prescribed_lift(cases: list[tuple[float, float]]) -> np.ndarray:
     """Engine lift per wing with prescribed kinematics (as validate's prescribed_lift: pitch 45 deg,
     kappa 2) at (frequency Hz, stroke deg pk-pk)."""
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=len(cases), mode="prescribed", dt=1.0 / (21.0 * 240))
-    for i, (f, pp) in enumerate(cases):
-        p = s.params(i)
-        p.pk_freq, p.pk_theta_amp, p.pk_theta_mean, p.pk_phi_amp, p.pk_phi_sharpness = f, math.radians(pp / 2), 0.0, math.radians(45.0), 2.0
-        s.set_params(i, p)
+    s.set_prescribed([f for f, _ in cases], [math.radians(pp / 2) for _, pp in cases], math.radians(45.0), 2.0)
     s.reset()
     s.step(240)
     s.reset_accumulators()
@@ -68,7 +65,7 @@ def case_time(vpps, heatsinks, t_max: float = 250.0, dt: float = 2e-4) -> list[f
     reach 80 degC (inf if not within t_max)."""
     vs = []
     for hs in heatsinks:
-        v = fs.Vehicle.load()
+        v = fs.Vehicle.load("thesis_3g2")
         v.p["thermal"]["heatsink"] = bool(hs)
         vs.append(v)
     s = fs.Swarm(vs, mode="bench", dt=dt)
@@ -87,7 +84,7 @@ def case_time(vpps, heatsinks, t_max: float = 250.0, dt: float = 2e-4) -> list[f
 def main() -> None:
     ms = masses()
     print("(a) masses: " + ", ".join(f"{k}: {m:.3f} g" for k, m in ms.items()))
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     names = list(ms)
     weights = np.array([ms[k] * 1e-3 * G for k in names])
     hp_open = hover_points([v] * len(names), weights, current_loop=False)
@@ -96,7 +93,7 @@ def main() -> None:
     for i, k in enumerate(names):
         print(f"    {k:24s} weight {1e3 * weights[i]:5.1f} mN: vpp {hp_open['vpp'][i]:.3f} V, current {hp_open['current'][i]:.3f} A RMS, "
               f"{hp_open['rpm'][i]:.0f} rpm, stroke {hp_open['stroke'][i]:.1f} deg pk-pk, P_elec {hp_open['p_elec'][i]:.3f} W (both motors)")
-    print(f"    ... with the current loop on (sec. 6.2, as in flight):")
+    print("    ... with the current loop on (sec. 6.2, as in flight):")
     for i, k in enumerate(names):
         print(f"    {k:24s} weight {1e3 * weights[i]:5.1f} mN: vpp {hp['vpp'][i]:.3f} V, current {hp['current'][i]:.3f} A RMS, "
               f"{hp['rpm'][i]:.0f} rpm, stroke {hp['stroke'][i]:.1f} deg pk-pk, P_elec {hp['p_elec'][i]:.3f} W (both motors)")

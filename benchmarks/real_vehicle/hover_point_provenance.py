@@ -28,7 +28,7 @@ B_M_FIT = 1.0e-5  # [N m s/rad] output friction of validate's Table 3.2 fit (the
 
 
 def proof_mass(freq, vpps, loop=True, settle=0.6, beats=10):
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     s = fs.Swarm(v, n=len(vpps), mode="bench", wing_model="proof_mass", proof_mass_inertia=J_PM, dt=DT)
     for i in range(len(vpps)):  # as validate's Table 3.2 fit: no wing hub, its fitted output friction
         p = s.params(i)
@@ -54,7 +54,7 @@ def main() -> None:
     rpm, cur = proof_mass(20.0, vpps, loop=False)
     print(f"    20 Hz open loop: 1031 rpm (Table 3.2's 154.7 deg) at "
           f"{float(np.interp(1031.0, np.sort(rpm), cur[np.argsort(rpm)])):.3f} A RMS (Table 3.2: 0.222 A)")
-    base = fs.Vehicle.load()
+    base = fs.Vehicle.load("thesis_3g2")
     L_eng, _ = prescribed([base])
     k = F["t46_rigid_lift_raw"].value * 1e-3 / float(L_eng[0])
     print(f"\n(2) engine lift at Table 4.6 kinematics {1e3 * L_eng[0]:.1f} mN per wing; raw measured "

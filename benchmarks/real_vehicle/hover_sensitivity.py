@@ -10,7 +10,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 
 import fwmav_swarm as fs
 
@@ -46,7 +45,7 @@ PARAMS = [
 
 
 def variants():
-    base = fs.Vehicle.load()
+    base = fs.Vehicle.load("thesis_3g2")
     out = [("baseline", "", 0.0, base)]
     for sec, key, kind, note in PARAMS:
         x0 = base.p[sec][key]
@@ -72,7 +71,7 @@ def main() -> None:
         hp = hover_points([v for *_, v in vs], [w] * len(vs))
         rows[m] = hp
     base = {m: rows[m]["current"][0] for m in MASSES_G}
-    print(f"hover on the bench, current loop on, 23 Hz; baseline current "
+    print("hover on the bench, current loop on, 23 Hz; baseline current "
           + ", ".join(f"{m:.2f} g: {base[m]:.4f} A ({rows[m]['rpm'][0]:.0f} rpm, {rows[m]['stroke'][0]:.1f} deg)" for m in MASSES_G))
     print(f"{'parameter':34s} {'change':>6s} {'value':>11s} | " + " | ".join(
         f"{m:.2f} g: I [A]  dI [%]  rpm  stroke" for m in MASSES_G))

@@ -17,7 +17,7 @@ DT = 1e-3
 def main() -> None:
     vs = []
     for hs in (False, True):
-        v = fs.Vehicle.load()
+        v = fs.Vehicle.load("thesis_3g2")
         v.p["thermal"]["heatsink"] = hs
         vs.append(v)
     s = fs.Swarm(vs, mode="bench", dt=DT)

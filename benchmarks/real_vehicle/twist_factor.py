@@ -29,7 +29,7 @@ CASES = [("effect off", None), ("on, lift 1, drag 1", (1.0, 1.0)), ("on, lift 1,
 
 
 def vehicle(params):
-    v = fs.Vehicle.load()
+    v = fs.Vehicle.load("thesis_3g2")
     if params is not None:
         v.effects["twist_lift_factor"] = {"on": True, "params": [float(params[0]), float(params[1])]}
     return v
@@ -38,10 +38,7 @@ def vehicle(params):
 def prescribed(vs, f=21.0, pp=132.0):
     spb = 240
     s = fs.Swarm(vs, mode="prescribed", dt=1.0 / (f * spb))
-    for i in range(len(vs)):
-        p = s.params(i)
-        p.pk_freq, p.pk_theta_amp, p.pk_theta_mean, p.pk_phi_amp, p.pk_phi_sharpness = f, math.radians(pp / 2), 0.0, math.radians(45.0), 2.0
-        s.set_params(i, p)
+    s.set_prescribed(f, math.radians(pp / 2), math.radians(45.0), 2.0)
     s.reset()
     s.step(spb)
     s.reset_accumulators()

@@ -209,6 +209,18 @@ class Swarm:
     def set_params(self, i: int, p) -> None:
         self._e.set_params(int(i), p)
 
+    def set_prescribed(self, freq_hz, flap_amplitude_rad, pitch_amplitude_rad, pitch_sharpness,
+                       flap_mean_rad=0.0) -> None:
+        """Prescribed wing kinematics (mode "prescribed") of every vehicle, each argument a scalar or
+        one value per vehicle: flap theta = mean + amplitude sin(2 pi f t) [rad] (amplitude = half the
+        peak-to-peak stroke), pitch phi = A tanh(kappa cos(2 pi f t)) / tanh(kappa) [rad]."""
+        cols = np.broadcast_arrays(*(np.asarray(x, float) * np.ones(self.n) for x in
+                                     (freq_hz, flap_amplitude_rad, flap_mean_rad, pitch_amplitude_rad, pitch_sharpness)))
+        for i in range(self.n):
+            p = self.params(i)
+            p.pk_freq, p.pk_theta_amp, p.pk_theta_mean, p.pk_phi_amp, p.pk_phi_sharpness = (float(c[i]) for c in cols)
+            self.set_params(i, p)
+
     # ------------------------------------------------------------------ state (views, no copies)
     time = property(lambda s: s._e.time, doc="simulated time per vehicle [s], (N,)")
     pos = property(lambda s: s._e.pos, doc="world position of the body origin (CoM) [m], (N,3)")

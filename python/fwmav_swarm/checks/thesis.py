@@ -147,10 +147,7 @@ def check_prescribed_lift() -> list[CheckResult]:
     steps_per_beat = 240
     dt = 1.0 / (f * steps_per_beat)  # integer substeps per beat, close to the default substep
     s = Swarm(v, n=len(kappas), mode="prescribed", dt=dt)
-    for i, k in enumerate(kappas):
-        p = s.params(i)
-        p.pk_freq, p.pk_theta_amp, p.pk_theta_mean, p.pk_phi_amp, p.pk_phi_sharpness = f, amp, 0.0, pitch, k
-        s.set_params(i, p)
+    s.set_prescribed(f, amp, pitch, kappas)
     s.reset()
     s.step(steps_per_beat)  # one beat: nothing to settle, but start the average at a clean phase
     s.reset_accumulators()

@@ -274,11 +274,7 @@ def _hover_key(v: Vehicle) -> str:
 def _run_t46(vs: list[Vehicle]) -> list[dict]:
     spb = 240
     s = Swarm(vs, mode="prescribed", dt=1.0 / (T46_FREQ * spb))
-    for i in range(len(vs)):
-        p = s.params(i)
-        p.pk_freq, p.pk_theta_amp, p.pk_theta_mean = T46_FREQ, math.radians(STROKE_LIMIT / 2), 0.0
-        p.pk_phi_amp, p.pk_phi_sharpness = math.radians(T46_PITCH), 2.0
-        s.set_params(i, p)
+    s.set_prescribed(T46_FREQ, math.radians(STROKE_LIMIT / 2), math.radians(T46_PITCH), 2.0)
     s.reset()
     s.step(spb)
     s.reset_accumulators()
