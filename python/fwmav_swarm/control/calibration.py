@@ -305,8 +305,8 @@ class _Runner:
         self.s = swarm
         self.bar = None
         if progress:
-            from tqdm import tqdm
-            self.bar = tqdm(total=total_steps, desc=desc, unit="substep", unit_scale=True, leave=False)
+            from ..progress import progress_bar
+            self.bar = progress_bar(total_steps, desc=desc, unit="substep", unit_scale=True, leave=False)
 
     def run(self, steps: int) -> None:
         chunk = 2000

@@ -290,8 +290,8 @@ def fly(swarm: Swarm, controller: Controller, seconds: float, sensors: Sensors |
     next_ctrl = 0.0
     bar = None
     if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=n_total, unit="substep", unit_scale=True, leave=False, desc="fly")
+        from ..progress import progress_bar
+        bar = progress_bar(n_total, unit="substep", unit_scale=True, leave=False, desc="fly")
     while k < n_total:
         t_rel = k * dt
         if t_rel >= next_frame - 1e-12:

@@ -175,9 +175,9 @@ def run(job: Job, view=None) -> dict:
     rec = Recorder(rec_path, scn, flowers, n_vehicles=n) if scn.output.record else None
     bar = None
     if job.progress:
-        from tqdm import tqdm
-        bar = tqdm(total=round(n_ctrl * cdt, 3), unit="sim s", desc=scn.name, leave=True, file=sys.stderr,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")
+        from ..progress import progress_bar
+        bar = progress_bar(round(n_ctrl * cdt, 3), unit="sim s", desc=scn.name, leave=True, file=sys.stderr,
+                           bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}{postfix}]")
     t_loop0 = time.perf_counter()
     stop: dict = {}
     try:

@@ -171,9 +171,9 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                 f"retries {sweep.retries}; output {out}")
             remote = ray.remote(num_cpus=sweep.threads, max_retries=0, retry_exceptions=False)(execute)
             if progress:
-                from tqdm import tqdm
-                bar = tqdm(total=len(points), initial=len(done), unit="run", desc=sweep.name, file=sys.stderr,
-                           dynamic_ncols=True)
+                from ..progress import progress_bar
+                bar = progress_bar(len(points), initial=len(done), unit="run", desc=sweep.name, file=sys.stderr,
+                                   dynamic_ncols=True)
             queue = deque((p, 1, []) for p in pending)
             n_fail = 0
 
