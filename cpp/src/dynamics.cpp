@@ -226,12 +226,18 @@ void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, M10<T>& M, V10<T>& 
   }
 }
 
+// Spring stiffness at deflection th: K_s, stiffer coiling than uncoiling with spring_asymmetry (sec. 5.2).
+template <class T>
+T spring_stiffness(const LaneParams<T>& p, T th) {
+  const T a = p.effects.p0[effect::spring_asymmetry];
+  return p.K_s * select(effect_on(p, effect::spring_asymmetry),
+                        select(th >= T(0.0), T(1.0) + 0.5 * a, T(1.0) - 0.5 * a), T(1.0));
+}
+
 template <class T>
 T spring_torque(const LaneParams<T>& p, T th) {
   const auto& e = p.effects;
-  const T a = e.p0[effect::spring_asymmetry];
-  const T K = p.K_s * select(effect_on(p, effect::spring_asymmetry),
-                             select(th >= T(0.0), T(1.0) + 0.5 * a, T(1.0) - 0.5 * a), T(1.0));
+  const T K = spring_stiffness(p, th);
   T tau = -K * th;
   const T ex = abs(th) - e.p0[effect::spring_deflection_limit];
   const Msk<T> lim = effect_on(p, effect::spring_deflection_limit) && ex > T(0.0);
@@ -242,9 +248,7 @@ T spring_torque(const LaneParams<T>& p, T th) {
 template <class T>
 T spring_energy(const LaneParams<T>& p, T th) {
   const auto& e = p.effects;
-  const T a = e.p0[effect::spring_asymmetry];
-  const T K = p.K_s * select(effect_on(p, effect::spring_asymmetry),
-                             select(th >= T(0.0), T(1.0) + 0.5 * a, T(1.0) - 0.5 * a), T(1.0));
+  const T K = spring_stiffness(p, th);
   T E = 0.5 * K * th * th;
   const T ex = abs(th) - e.p0[effect::spring_deflection_limit];
   const Msk<T> lim = effect_on(p, effect::spring_deflection_limit) && ex > T(0.0);

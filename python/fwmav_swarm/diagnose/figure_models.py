@@ -489,15 +489,15 @@ def _rows(exp: str, vs: list[Vehicle], progress=None) -> list[dict]:
     """Rows of one experiment for every vehicle, simulating only the ones not cached, in one batch."""
     keyf, run = _EXPERIMENTS[exp]
     keys = [keyf(v) for v in vs]
-    todo = {}
+    pending = {}
     for k, v in zip(keys, vs):
-        if (exp, k) not in _CACHE and k not in todo:
-            todo[k] = v
-    if todo:
+        if (exp, k) not in _CACHE and k not in pending:
+            pending[k] = v
+    if pending:
         if progress:
-            progress(f"simulating {exp} for {len(todo)} vehicles in one batch")
-        rows = run(list(todo.values()))
-        for k, r in zip(todo, rows):
+            progress(f"simulating {exp} for {len(pending)} vehicles in one batch")
+        rows = run(list(pending.values()))
+        for k, r in zip(pending, rows):
             _CACHE[(exp, k)] = r
     return [_CACHE[(exp, k)] for k in keys]
 
@@ -566,15 +566,15 @@ def predict(vehicles: list[Vehicle], names, progress=None) -> dict[str, np.ndarr
         out["motor_no_load_speed"][:] = [r["rpm"] for r in _rows("no_load", vehicles, progress)]
     if "damping" in exps:
         keys = [("damping", _hover_key(v)) for v in vehicles]
-        todo = {}
+        pending = {}
         for i, k in enumerate(keys):
-            if k not in _CACHE and k not in todo and hov[i]["ok"]:
-                todo[k] = i
-        if todo:
+            if k not in _CACHE and k not in pending and hov[i]["ok"]:
+                pending[k] = i
+        if pending:
             if progress:
-                progress(f"simulating damping for {len(todo)} vehicles in one batch")
-            rows = _run_damping([vehicles[i] for i in todo.values()], [hov[i]["vpp"] for i in todo.values()])
-            for k, r in zip(todo, rows):
+                progress(f"simulating damping for {len(pending)} vehicles in one batch")
+            rows = _run_damping([vehicles[i] for i in pending.values()], [hov[i]["vpp"] for i in pending.values()])
+            for k, r in zip(pending, rows):
                 _CACHE[k] = r
         for i, k in enumerate(keys):
             if k in _CACHE:
