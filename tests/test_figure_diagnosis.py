@@ -75,8 +75,9 @@ def test_the_shipped_flight_vehicle_predicts_withheld_figures_better_than_the_be
 
 @pytest.fixture(scope="module")
 def small_run():
-    """The workflow with two candidates only (about 20 s)."""
-    return fd.run("thesis", only=["twist_lift_factor", "payload.markers_and_tether"], max_rounds=2)
+    """The workflow with three candidates only (about 30 s)."""
+    return fd.run("thesis", only=["twist_lift_factor", "payload.markers_and_tether", "actuator.winding_resistance"],
+                  max_rounds=2)
 
 
 def test_small_run_names_the_lift_factor_and_withholds_figures(small_run):
@@ -89,6 +90,22 @@ def test_small_run_names_the_lift_factor_and_withholds_figures(small_run):
     assert n in r.heldout and n not in r.fit
     m = r.figset[n].value
     assert abs(r.final[n] - m) < abs(r.baseline[n] - m)
+
+
+def test_closest_candidate_is_searched_over_its_whole_range(small_run):
+    """Table 3.2's resonant column is ~9 % high in the model; the winding resistance (the thesis gives only
+    R > 12.5 Ohm) moves its RMS current onto the measurement somewhere inside its range, past it at the
+    range's end. The report must name that candidate with what it reaches, not claim nothing moves it."""
+    u = {x["name"]: x for x in small_run.unexplained}
+    n = "t32_resonant_irms"
+    assert n in u, sorted(u)
+    e = u[n]
+    m = small_run.figset[n].value
+    assert e["closest"] == "actuator.winding_resistance"
+    assert 12.5 < e["closest_value"] < 18.75
+    assert abs(e["closest_prediction"] - m) < 0.25 * abs(e["model"] - m)
+    assert "no candidate moves" not in e["why_not_enough"]
+    assert "winding_resistance" in e["why_not_enough"] and "chi^2" in e["why_not_enough"]
 
 
 def test_json_contract(small_run):

@@ -31,6 +31,7 @@ BOUNDS = {
     "payload.extra_height": (-30.0, 30.0),       # on the frame, within the motors' extent [mm]
     "payload.marker_height": (-20.0, 40.0),      # [mm]
     "payload.tether_height": (-40.0, 0.0),       # [mm]
+    "actuator.winding_resistance": (12.5, 18.75),  # sec. 3.6.2 gives only R > 12.5 Ohm: the bound .. +50 % [Ohm]
 }
 MARKER_COUNT = 5            # sec. 6.3
 EXTRA_MASS_RANGE = (0.0, 3.0)   # [g]

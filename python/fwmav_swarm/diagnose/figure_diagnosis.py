@@ -367,15 +367,20 @@ def _as_cmod(c: Cand):
     return cmod.Candidate(c.name, c.kind, c.param, c.unit, c.typical, c.range, c.n_free, c.apply)
 
 
+CLOSEST_POINTS = 7         # grid points per candidate range when looking for the closest candidate
+
+
 def _closest(bad, final, last_grid, everything, fit, figset, predict_all) -> list[dict]:
-    """For each unexplained figure: the candidate (at an end of its range, on the final model) that
-    moves it closest to the measurement, what it reaches there, and what it does to the fit."""
+    """For each unexplained figure: the candidate (anywhere on a CLOSEST_POINTS grid over its range, on top
+    of the final model) that brings it closest to the measurement, what it reaches there, and what that
+    does to the fit figures. A candidate that moves the figure past the measurement is reported as such
+    (it can explain the figure alone); one that barely moves it says the model has nothing for it."""
     live, cur = last_grid.get("live", []), last_grid.get("base")
     if cur is None:
         return [{"name": n, "model": final[n], "closest": None} for n in bad]
     vs, owner = [], []
     for c in live:
-        for x in ([None] if c.n_free == 0 else [c.range[0], c.range[1]]):
+        for x in cmod.grid(_as_cmod(c), CLOSEST_POINTS):
             try:
                 vs.append(c.apply(cur, x))
                 owner.append((c, x))
@@ -387,29 +392,30 @@ def _closest(bad, final, last_grid, everything, fit, figset, predict_all) -> lis
     out = []
     for n in bad:
         f = figset[n]
+        gap0 = abs(final[n] - f.value)
         gap = np.abs(P[n] - f.value)
         gap = np.where(np.isfinite(gap), gap, np.inf)
         k = int(np.argmin(gap))
         c, x = owner[k]
         z = (P[n][k] - f.value) / f.uncertainty
+        # the largest move any candidate makes, in either direction (a move past the measurement counts)
+        moves = np.where(np.isfinite(P[n]), np.abs(P[n] - final[n]), 0.0)
+        km = int(np.argmax(moves))
         worst = max(fit, key=lambda m: abs((P[m][k] - figset[m].value) / figset[m].uncertainty))
         zw = (P[worst][k] - figset[worst].value) / figset[worst].uncertainty
-        why = (f"at the end of its range ({c.name} = {x:g} {c.unit}) it moves {n} from {final[n]:.4g} to "
-               f"{P[n][k]:.4g} {f.unit} (measured {f.value:g}): " if x is not None else
-               f"{c.name} moves {n} from {final[n]:.4g} to {P[n][k]:.4g} {f.unit} (measured {f.value:g}): ")
-        moved = abs(P[n][k] - final[n]) / max(abs(final[n] - f.value), 1e-300)
-        if moved < 0.1:
-            why = (f"no candidate moves {n} by more than {100 * moved:.0f} % of its gap (largest: {c.name}"
-                   + (f" = {x:g} {c.unit}" if x is not None else "") + f", {P[n][k]:.4g} {f.unit}); "
-                   f"the model has no parameter or effect for it")
-        elif abs(z) > UNEXPLAINED_Z:
-            why += f"still {z:+.1f} sigma off"
+        at = f" = {x:.4g} {c.unit}" if x is not None else ""
+        if moves[km] < 0.1 * max(gap0, 1e-300):
+            cm, xm = owner[km]
+            why = (f"no candidate moves {n} by more than {100 * moves[km] / max(gap0, 1e-300):.0f} % of its gap "
+                   f"(largest: {cm.name}" + (f" = {xm:.4g} {cm.unit}" if xm is not None else "")
+                   + f", {P[n][km]:.4g} {f.unit}); the model has no parameter or effect for it")
         else:
-            why += "close enough for this figure alone"
+            why = (f"{c.name}{at} moves {n} from {final[n]:.4g} to {P[n][k]:.4g} {f.unit} (measured {f.value:g}): "
+                   + (f"still {z:+.1f} sigma off" if abs(z) > UNEXPLAINED_Z else "close enough for this figure alone"))
         why += (f"; the fit figures' chi^2 goes from {chi_fit_cur:.1f} to {chi_fit[k]:.1f} "
                 f"(worst: {worst} at {zw:+.1f} sigma)")
         out.append({"name": n, "unit": f.unit, "measured": f.value, "model": final[n],
                     "z": (final[n] - f.value) / f.uncertainty, "closest": c.name,
                     "closest_value": x, "closest_unit": c.unit, "closest_prediction": float(P[n][k]),
-                    "why_not_enough": why})
+                    "closest_chi2_fit": float(chi_fit[k]), "why_not_enough": why})
     return out
