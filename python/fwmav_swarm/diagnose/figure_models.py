@@ -132,7 +132,8 @@ NOT_SIMULATED: dict[str, str] = {
     "damper_mass_each": _INPUT + "dampers.mass_each",
     "marker_mass_each": _INPUT + "payload.marker_mass_each",
     "tether_mass": _INPUT + "payload.tether_mass",
-    "heatsink_mass_each": "the heatsink's mass is not in the model's mass (its thermal effect is: C23_heatsink, R_fin)",
+    "heatsink_mass_each": _INPUT + "thermal.heatsink_mass_each (on each motor's body position when thermal.heatsink is "
+                          "on); the heatsink figures are bench runs at the hover point, where the mass does not enter",
     "rigid_wing_assembly_mass": "includes base, flexure, offset and stopper, which the model holds as hub_inertia, not "
                                 "as a mass",
     "resonant_actuator_mass": "the actuator's mass is part of body.total_mass, not a separate model quantity",
