@@ -103,6 +103,20 @@ PYBIND11_MODULE(_engine, m) {
   m.attr("STATE_LAYOUT") = layout;      // slot name -> (offset, width) in the state vector
   m.attr("STATE_UNITS") = state_units;  // slot name -> (unit, doc)
   m.attr("N_STATE") = sx::kN;
+  // every per-vehicle buffer of the Engine (the views below): name -> (width, unit, doc); together
+  // with the drive and the parameters they are the engine's whole state (Swarm.get_state)
+  py::dict buffers;
+#define FWMAV_X(offset, name, width, unit, doc) buffers[#name] = py::make_tuple(width, unit, doc);
+  FWMAV_STATE_SLOTS(FWMAV_X)
+#undef FWMAV_X
+#define FWMAV_X(name, width, unit, doc) buffers[#name] = py::make_tuple(width, unit, doc);
+  FWMAV_ENGINE_BUFFERS(FWMAV_X)
+  FWMAV_OUTPUT_BUFFERS(FWMAV_X)
+  FWMAV_ACCUMULATOR_BUFFERS(FWMAV_X)
+#undef FWMAV_X
+  buffers["events"] = py::make_tuple(1, "bits", "event bits per vehicle (EVENT_BITS)");
+  buffers["active"] = py::make_tuple(1, "-", "1 while integrated, 0 once diverged");
+  m.attr("ENGINE_BUFFERS") = buffers;
   m.attr("MAX_STRIPS") = kMaxStrips;
   py::dict ev;
 #define FWMAV_X(cpp, pyname, bit, doc) ev[#pyname] = (int)cpp;

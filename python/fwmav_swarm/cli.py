@@ -201,11 +201,30 @@ def _cmd_run(args) -> int:
         overrides["duration"] = args.duration
     if args.threads is not None:
         overrides["simulation.threads"] = args.threads
-    try:
-        job = prepare(args.scenario, overrides, out_dir=args.out, progress=False if args.no_progress else None)
-    except ScenarioError as e:
-        print(f"error: {e}", file=sys.stderr)
+    if args.resume is not None:
+        from .pollination.checkpoint import ResumeError, open_resume
+        given = [f for f, on in (("SCENARIO", args.scenario is not None), ("--out", args.out is not None),
+                                 ("--set", bool(args.set)), ("--seed", args.seed is not None),
+                                 ("--duration", args.duration is not None), ("--threads", args.threads is not None))
+                 if on]
+        if given:
+            print(f"error: --resume DIR continues the run with the scenario saved in DIR; {', '.join(given)} "
+                  f"cannot be given with it", file=sys.stderr)
+            return 2
+        try:
+            job = open_resume(args.resume, progress=False if args.no_progress else None)
+        except (ResumeError, ScenarioError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    elif args.scenario is None:
+        print("error: give a SCENARIO (a YAML path or a shipped name), or --resume DIR", file=sys.stderr)
         return 2
+    else:
+        try:
+            job = prepare(args.scenario, overrides, out_dir=args.out, progress=False if args.no_progress else None)
+        except ScenarioError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         print(f"error: --out {args.out}: exists and is not a directory", file=sys.stderr)
         return 2
@@ -244,7 +263,8 @@ def _cmd_run(args) -> int:
         import signal
         sig = signal.Signals[summary["signal"]]
         print(f"interrupted by {sig.name} at {summary['sim_seconds']:.1f} s simulated: the recording and "
-              f"summary.json up to then are in {job.out_dir}", file=sys.stderr)
+              f"summary.json up to then are in {job.out_dir}; continue with: fwmav-swarm run --resume "
+              f"{job.out_dir}", file=sys.stderr)
         return 128 + int(sig)
     return 0
 
@@ -520,9 +540,16 @@ def build_parser() -> argparse.ArgumentParser:
                                    "DIR/temperatures.png and DIR/calibration.yaml. The run ends at the scenario's duration, "
                                    "or earlier when every flower is pollinated (task.end_when_done) or no vehicle is "
                                    "left. Ctrl-C (SIGINT) or SIGTERM during the flight finishes the control period and "
-                                   "writes the recording and summary.json up to then (\"interrupted\": true), exit "
-                                   "status 130 / 143. Exit status 2 for a bad scenario or option (nothing written).")
-    r.add_argument("scenario", help="scenario YAML path or shipped name")
+                                   "writes the recording and summary.json up to then (\"interrupted\": true) and a "
+                                   "checkpoint, exit status 130 / 143. Every simulation.checkpoint_s (default 30 s "
+                                   "simulated) DIR/checkpoint.pkl and a recording segment (DIR/recording.h5.segments/) "
+                                   "are written, so a hard kill loses at most that much; --resume DIR continues the "
+                                   "run from its last checkpoint to the scenario's end, bit-identical to an "
+                                   "uninterrupted run. Exit status 2 for a bad scenario or option (nothing written).")
+    r.add_argument("scenario", nargs="?", help="scenario YAML path or shipped name (not with --resume)")
+    r.add_argument("--resume", metavar="DIR",
+                   help="continue the interrupted or killed run in DIR from its last checkpoint (DIR/checkpoint.pkl, "
+                        "with DIR/scenario.yaml and DIR/calibration.yaml) to the scenario's end")
     r.add_argument("--out", metavar="DIR", help="output directory (default: output.out_dir, else runs/<scenario>-<UTC timestamp>)")
     r.add_argument("--seed", metavar="S", help="simulation.seed (integer >= 0)")
     r.add_argument("--duration", metavar="T", help="simulation.duration_s [s]")

@@ -16,10 +16,21 @@ from typing import Callable, Iterator
 import yaml
 
 
+def fsync_path(path: str | Path) -> None:
+    """Flushes a file's data (or a folder's entries) to the disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 @contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, durable: bool = False) -> Iterator[Path]:
     """Yields a temp path beside `path` (same suffix, so writers that look at it still work); renamed
-    onto `path` when the block ends without error, removed otherwise. Creates the parent folder."""
+    onto `path` when the block ends without error, removed otherwise. Creates the parent folder.
+    durable: also sync the temp file before the rename and the folder after it, so that the new
+    content survives a power loss (checkpoints)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
@@ -28,15 +39,19 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.chmod(tmp, 0o644)  # mkstemp makes it private
+        if durable:
+            fsync_path(tmp)
         os.replace(tmp, path)
+        if durable:
+            fsync_path(path.parent)
     finally:
         if tmp.exists():
             tmp.unlink()
 
 
-def write_atomic(path: str | Path, data: bytes | str) -> Path:
-    """Writes bytes or text (UTF-8) to `path` atomically."""
-    with atomic_path(path) as tmp:
+def write_atomic(path: str | Path, data: bytes | str, durable: bool = False) -> Path:
+    """Writes bytes or text (UTF-8) to `path` atomically (durable: see atomic_path)."""
+    with atomic_path(path, durable=durable) as tmp:
         tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
     return Path(path)
 

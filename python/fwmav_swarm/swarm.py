@@ -252,6 +252,52 @@ class Swarm:
     current_loop = property(lambda s: s._current_loop.copy(), doc="current loop on per vehicle, (N,) bool")
     heave = property(lambda s: s._e.heave, doc="vertical wing heave (stroke_plane_compliance) [m], (N,2)")
 
+    # ------------------------------------------------------------------ whole state (checkpoints)
+    _DRIVE_ATTRS = ("_raw", "_vpp", "_vb", "_freq", "_phase", "_vraw", "_wind", "_current_loop")
+
+    def get_state(self) -> dict:
+        """A copy of the engine's whole state: every per-vehicle buffer (_engine.ENGINE_BUFFERS: the
+        continuous state, time, stroke reversals, current loops, outputs, accumulators, event bits,
+        active flags), the drive of every vehicle and every vehicle's parameters, and dt. set_state on
+        a Swarm of the same vehicles restores it exactly: stepping both then gives the same bits."""
+        e = self._e
+        params = []
+        for i in range(self.n):
+            p = e.params(i)
+            d = {k: getattr(p, k) for k in _engine.PARAM_FIELDS}
+            d.update(effects_on=p.effects_on, effects_p0=p.effects_p0, effects_p1=p.effects_p1)
+            params.append(d)
+        return {"n": self.n, "dt": float(e.dt),
+                "buffers": {k: np.array(getattr(e, k), copy=True) for k in _engine.ENGINE_BUFFERS},
+                "drive": {k: np.array(getattr(self, k), copy=True) for k in self._DRIVE_ATTRS},
+                "params": params}
+
+    def set_state(self, state: dict) -> None:
+        """Restores a get_state() copy (raises ValueError if it is for another number of vehicles or
+        misses a buffer)."""
+        if not isinstance(state, dict) or state.get("n") != self.n:
+            raise ValueError(f"state: expected the state of {self.n} vehicle(s), got "
+                             f"{state.get('n') if isinstance(state, dict) else type(state).__name__}")
+        bufs, drive = state.get("buffers", {}), state.get("drive", {})
+        missing = [k for k in _engine.ENGINE_BUFFERS if k not in bufs] + [k for k in self._DRIVE_ATTRS if k not in drive]
+        if missing or len(state.get("params", ())) != self.n:
+            raise ValueError(f"state: incomplete (missing {', '.join(missing) or 'the parameters of every vehicle'})")
+        self.dt = state["dt"]
+        for i, d in enumerate(state["params"]):
+            p = self._e.params(i)
+            for k, v in d.items():
+                setattr(p, k, v)
+            self._e.set_params(i, p)
+        for k in _engine.ENGINE_BUFFERS:
+            dst = getattr(self._e, k)
+            src = np.asarray(bufs[k])
+            if src.shape != dst.shape:
+                raise ValueError(f"state: buffer {k} has shape {src.shape}, the engine's is {dst.shape}")
+            dst[...] = src
+        for k in self._DRIVE_ATTRS:
+            setattr(self, k, np.array(drive[k], copy=True))
+        self._push_drive()
+
     def events_of(self, i: int) -> list[str]:
         ev = int(self.events[i])
         return [name for name, bit in EVENT_BITS.items() if ev & bit]

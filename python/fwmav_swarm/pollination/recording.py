@@ -14,6 +14,17 @@ as written); `/vehicles/<name>` frames (T, N, ...), `/flowers/<name>` static (F,
 the target only when the recorder closes without error: a failed run leaves no half-written file
 (and an older file of the same name untouched).
 
+Segments (what survives a hard kill): `segment()` (the runner calls it at every checkpoint,
+`simulation.checkpoint_s`) writes the frames and wing samples recorded since the previous segment as
+one more complete, self-describing file `<name>.segments/segment-NNNNNN.h5` (the same layout and
+attributes, plus `segment_index`, `first_frame`, `first_wing_sample`), written to a temp file, synced
+and renamed into place. A SIGKILL or power loss can only lose the open temp file, so the segments
+always hold the recording up to the last checkpoint; `load_recording(<name>)` reads them (joined,
+`attrs["incomplete"]` True) when the closed file is missing. `close()` removes the segments once the
+complete file is in place. `Recorder(..., resume=...)` (`fwmav-swarm run --resume`) starts its temp
+file with the first `frames` frames and `wing_samples` wing samples of the segments (or, without
+segments, of the closed file of an interrupted run) and goes on from there.
+
 Wing samples for slowed playback (`fwmav_swarm.viz`): the frames above come at most once per control
 period (one wing beat at 23 Hz), which aliases the wing motion. With `record_wings`, the recorder also
 keeps `/wings/time`, `/wings/theta` and `/wings/phi` at `wing_rate_hz` (default WING_SAMPLES_PER_BEAT
@@ -34,10 +45,23 @@ import numpy as np
 
 from .. import __version__
 from .scenario import Scenario, scenario_from_dict
-from ..files import save_figure_atomic, write_json_atomic
+from ..files import fsync_path as _fsync, save_figure_atomic, write_json_atomic
 
 FORMAT = "fwmav-swarm recording"
 VERSION = 1
+SEGMENT_GLOB = "segment-*.h5"
+
+
+def segments_dir(path: str | Path) -> Path:
+    """The folder of a recording's segments: <path>.segments beside it."""
+    path = Path(path)
+    return path.with_name(path.name + ".segments")
+
+
+def list_segments(path: str | Path) -> list[Path]:
+    """The segment files of the recording `path`, in order (empty without segments)."""
+    d = segments_dir(path)
+    return sorted(d.glob(SEGMENT_GLOB)) if d.is_dir() else []
 
 # name: (unit, description, per-vehicle trailing shape key, dtype)
 VEHICLE_FIELDS: dict[str, tuple[str, str, tuple, str]] = {
@@ -90,9 +114,11 @@ class Recorder:
 
     def __init__(self, path: str | Path, scenario: Scenario, flowers, n_vehicles: int | None = None,
                  record_wings: bool | None = None, compression: str | None = None, chunk_frames: int = 64,
-                 wing_rate_hz: float | None = None):
+                 wing_rate_hz: float | None = None, resume: dict | None = None):
         """wing_rate_hz [Hz]: rate of the /wings samples (only with record_wings); None = WING_SAMPLES_PER_BEAT
-        per control period; 0 = no wing samples."""
+        per control period; 0 = no wing samples. resume: {"frames", "wing_samples", "next_wing_s"} (the
+        recorder's `state()` at a checkpoint): start from that many frames and wing samples of the
+        existing segments (or closed file); raises ValueError naming the file when they hold fewer."""
         import h5py
 
         self.path = Path(path)
@@ -117,20 +143,31 @@ class Recorder:
         self.wing_samples = 0
         self._wbuf: list[tuple[float, np.ndarray, np.ndarray]] = []
         self._wwritten = 0
+        self._flowers = flowers
+        self.seg_dir = segments_dir(self.path)
+        self.n_segments = 0           # segment files written (their last index)
+        self._seg_frames = 0          # frames / wing samples already in segments
+        self._seg_wings = 0
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
         self.f = h5py.File(self.tmp, "w")
         try:
-            self._init_file(flowers, chunk_frames)
+            self._init_file(self.f, flowers, chunk_frames)
+            if resume is not None:
+                self._resume(resume)
         except BaseException:
             self.abort()
             raise
 
-    def _init_file(self, flowers, chunk_frames: int) -> None:
+    def state(self) -> dict:
+        """What `resume` needs to go on from here (call after segment())."""
+        return {"frames": self.frames, "wing_samples": self.wing_samples, "next_wing_s": self.next_wing_s}
+
+    def _init_file(self, f, flowers, chunk_frames: int) -> None:
         from ..swarm import EVENT_BITS
         from .task import Status
 
-        f, scn = self.f, self.scenario
+        scn = self.scenario
         a = f.attrs
         a["format"], a["version"], a["fwmav_swarm_version"] = FORMAT, VERSION, __version__
         a["created_utc"] = _utc_now()
@@ -260,13 +297,10 @@ class Recorder:
     def _flush_wings(self) -> None:
         if not self._wbuf:
             return
-        k0, m = self._wwritten, len(self._wbuf)
-        cols = {"time": np.array([b[0] for b in self._wbuf]), "theta": np.stack([b[1] for b in self._wbuf]),
-                "phi": np.stack([b[2] for b in self._wbuf])}
-        for key, arr in cols.items():
-            d = self.f[f"wings/{key}"]
-            d.resize((k0 + m,) + d.shape[1:])
-            d[k0:k0 + m] = arr
+        m = len(self._wbuf)
+        cols = {"wings/time": np.array([b[0] for b in self._wbuf]), "wings/theta": np.stack([b[1] for b in self._wbuf]),
+                "wings/phi": np.stack([b[2] for b in self._wbuf])}
+        _append(self.f, cols, self._wwritten)
         self._wwritten += m
         self._wbuf = []
 
@@ -274,13 +308,103 @@ class Recorder:
         """Appends the buffered frames to the datasets (one resize and write per dataset)."""
         if not self._buf:
             return
-        k0, m = self._written, len(self._buf)
-        for key in self._buf[0]:
-            d = self.f[key]
-            d.resize((k0 + m,) + d.shape[1:])
-            d[k0:k0 + m] = np.stack([fr[key] for fr in self._buf])
+        m = len(self._buf)
+        _append(self.f, {key: np.stack([fr[key] for fr in self._buf]) for key in self._buf[0]}, self._written)
         self._written += m
         self._buf = []
+
+    # ------------------------------------------------------------------ segments (hard-kill safety)
+    def segment(self) -> Path | None:
+        """Writes the frames and wing samples since the previous segment as the next segment file
+        (temp file, fsync, rename; see the module docstring). None when there is nothing new."""
+        if self._closed:
+            raise RuntimeError("recorder is closed")
+        import h5py
+
+        try:
+            self._flush()
+            self._flush_wings()
+            if self._written == self._seg_frames and self._wwritten == self._seg_wings:
+                return None
+            cols = _time_columns(self.f, (self._seg_frames, self._written), (self._seg_wings, self._wwritten))
+            self.seg_dir.mkdir(parents=True, exist_ok=True)
+            idx = self.n_segments + 1
+            dst = self.seg_dir / f"segment-{idx:06d}.h5"
+            tmp = self.seg_dir / f".{dst.name}.tmp-{os.getpid()}"
+            try:
+                with h5py.File(tmp, "w") as g:
+                    self._init_file(g, self._flowers, self._chunk)
+                    _append(g, cols, 0)
+                    g.attrs["segment_index"] = idx
+                    g.attrs["first_frame"], g.attrs["first_wing_sample"] = self._seg_frames, self._seg_wings
+                    g.attrs["n_frames"] = self._written - self._seg_frames
+                    g.attrs["n_wing_samples"] = self._wwritten - self._seg_wings
+                    g.attrs["closed_utc"] = _utc_now()
+                _fsync(tmp)
+                os.replace(tmp, dst)
+                _fsync(self.seg_dir)
+            finally:
+                if tmp.exists():
+                    tmp.unlink()
+            self.n_segments = idx
+            self._seg_frames, self._seg_wings = self._written, self._wwritten
+            return dst
+        except BaseException:
+            self.abort()
+            raise
+
+    def _resume(self, state: dict) -> None:
+        """Fills the fresh temp file with the recording up to a checkpoint (see __init__)."""
+        import h5py
+
+        n_fr, n_w = int(state["frames"]), int(state["wing_samples"])
+        segs = list_segments(self.path)
+        sources = segs if segs else ([self.path] if self.path.is_file() else [])
+        if not sources and (n_fr or n_w):
+            raise ValueError(f"{self.path}: neither the recording nor its segments ({self.seg_dir}) exist; "
+                             f"the checkpoint needs its first {n_fr} frame(s)")
+        got_f = got_w = 0
+        for i, src in enumerate(sources):
+            if got_f >= n_fr and got_w >= n_w:        # written after the checkpoint (then killed): dropped
+                src.unlink()
+                continue
+            try:
+                with h5py.File(src, "r") as g:
+                    if g.attrs.get("format") != FORMAT:
+                        raise ValueError(f"{src}: not a {FORMAT} file")
+                    f0 = int(g.attrs.get("first_frame", 0))
+                    w0 = int(g.attrs.get("first_wing_sample", 0))
+                    if (f0, w0) != (got_f, got_w):
+                        raise ValueError(f"{src}: starts at frame {f0} and wing sample {w0}, expected {got_f} "
+                                         f"and {got_w} (a segment is missing)")
+                    len_f, len_w = int(g["vehicles/time"].shape[0]), int(g["wings/time"].shape[0]) if "wings" in g else 0
+                    nf, nw = min(len_f, n_fr - got_f), min(len_w, n_w - got_w)
+                    if segs and (nf, nw) != (len_f, len_w):   # segments end at checkpoints
+                        raise ValueError(f"{src}: runs past the checkpoint (frames {f0}-{f0 + len_f}, the "
+                                         f"checkpoint has {n_fr}); not a segment of this run's checkpoints")
+                    if self.wing_rate_hz <= 0 and nw:
+                        raise ValueError(f"{src}: holds wing samples, this recorder keeps none")
+                    cols = _time_columns(g, (0, nf), (0, nw) if "wings" in g else None)
+            except OSError as e:
+                raise ValueError(f"{src}: unreadable ({e})") from None
+            _append(self.f, cols, None)
+            got_f, got_w = got_f + nf, got_w + nw
+            if segs:
+                self.n_segments = i + 1
+        if (got_f, got_w) != (n_fr, n_w):
+            raise ValueError(f"{sources[0] if sources else self.path}: holds {got_f} frame(s) and {got_w} wing "
+                             f"sample(s), the checkpoint needs {n_fr} and {n_w}")
+        self.frames = self._written = self._seg_frames = n_fr
+        self.wing_samples = self._wwritten = self._seg_wings = n_w
+        self.next_wing_s = float(state["next_wing_s"])
+        if segs:
+            for extra in list_segments(self.path)[self.n_segments:]:
+                extra.unlink()
+        else:       # the closed file of an interrupted run: first into a segment, then the file goes
+            self._seg_frames = self._seg_wings = 0
+            self.segment()
+        if self.path.exists():
+            self.path.unlink()
 
     # ------------------------------------------------------------------ finishing
     def close(self) -> Path:
@@ -299,10 +423,14 @@ class Recorder:
         self.f.close()
         self._closed = True
         os.replace(self.tmp, self.path)
+        if self.seg_dir.is_dir():     # the complete file holds everything the segments held
+            for p in self.seg_dir.iterdir():
+                p.unlink()
+            self.seg_dir.rmdir()
         return self.path
 
     def abort(self) -> None:
-        """Drops the temp file; the target path is not touched."""
+        """Drops the temp file; the target path and the segments written so far are not touched."""
         if self._closed:
             return
         self._closed = True
@@ -324,6 +452,31 @@ class Recorder:
         else:
             self.abort()
         return False
+
+
+def _time_columns(f, frames: tuple[int, int], wings: tuple[int, int] | None) -> dict[str, np.ndarray]:
+    """The per-frame datasets of an open recording file (vehicles/*, flowers/frame_*), rows
+    frames[0]:frames[1], and the wings/* ones, rows wings[0]:wings[1] (if given and present)."""
+    a, b = frames
+    out = {f"vehicles/{k}": d[a:b] for k, d in f["vehicles"].items()}
+    out.update({f"flowers/{k}": d[a:b] for k, d in f["flowers"].items() if k.startswith("frame_")})
+    if wings is not None and "wings" in f:
+        a, b = wings
+        out.update({f"wings/{k}": d[a:b] for k, d in f["wings"].items()})
+    return out
+
+
+def _append(f, cols: dict[str, np.ndarray], at: int | None) -> None:
+    """Writes rows into the resizable datasets `cols` names, starting at row `at` (None: at each
+    dataset's end), growing them as needed."""
+    for key, arr in cols.items():
+        d = f[key]
+        k0 = d.shape[0] if at is None else at
+        m = len(arr)
+        if m == 0:
+            continue
+        d.resize((k0 + m,) + d.shape[1:])
+        d[k0:k0 + m] = arr
 
 
 @dataclass
@@ -351,9 +504,46 @@ class Recording:
 
 
 def load_recording(path: str | Path) -> Recording:
+    """Reads a recording: a recording.h5 file, or a run directory holding one. When the file is
+    missing but its segments exist (a run killed hard, or one still running: see the module
+    docstring), the segments are joined in order: `attrs["incomplete"]` is then True and
+    `attrs["segments"]` says how many were read."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "recording.h5"
+    if path.exists() or not list_segments(path):
+        return _load_file(path)
+    return _load_segments(path, list_segments(path))
+
+
+def _load_segments(path: Path, segs: list[Path]) -> Recording:
+    parts = [_load_file(p) for p in segs]
+    first = parts[0]
+    n_f = n_w = 0
+    for p, r in zip(segs, parts):
+        f0, w0 = int(r.attrs.get("first_frame", -1)), int(r.attrs.get("first_wing_sample", -1))
+        if (f0, w0) != (n_f, n_w):
+            raise ValueError(f"{p}: starts at frame {f0} and wing sample {w0}, the segments before it end at "
+                             f"{n_f} and {n_w} (a segment is missing)")
+        n_f += len(r.time)
+        n_w += len(r.wings.get("time", ()))
+    cat = lambda rs, get: np.concatenate([get(r) for r in rs])  # noqa: E731
+    attrs = dict(first.attrs, incomplete=True, segments=len(parts), n_frames=n_f, n_wing_samples=n_w,
+                 closed_utc=parts[-1].attrs.get("closed_utc"))
+    for k in ("segment_index", "first_frame", "first_wing_sample"):
+        attrs.pop(k, None)
+    return Recording(
+        path=str(path), attrs=attrs, time=cat(parts, lambda r: r.time),
+        vehicles={k: cat(parts, lambda r: r.vehicles[k]) for k in first.vehicles},
+        flowers={k: (cat(parts, lambda r: r.flowers[k]) if k.startswith("frame_") else v) for k, v in first.flowers.items()},
+        hives=first.hives, units=first.units, descriptions=first.descriptions, species=first.species,
+        event_bits=first.event_bits, status_names=first.status_names,
+        wings={k: cat(parts, lambda r: r.wings[k]) for k in first.wings}, wing_rate_hz=first.wing_rate_hz)
+
+
+def _load_file(path: Path) -> Recording:
     import h5py
 
-    path = Path(path)
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path}: not a {FORMAT} file (format attribute {f.attrs.get('format')!r})")

@@ -199,6 +199,7 @@ class Simulation:
     duration_s: float = _f(300.0, "s", "simulated time (the run may end earlier: task.end_when_done)", 0.0, 1.0e6, lo_open=True)
     seed: int = _f(0, "-", "master seed: flower field, placement, wind, sensor noise, variation (unless swarm.variation.seed)", 0, 2**32 - 1)
     threads: int = _f(0, "-", "engine threads (0 = all cores)", 0, 1024)
+    checkpoint_s: float = _f(30.0, "s", "simulated time between two checkpoints of `run` (rounded to whole control periods, at least one): the state and the recording so far are saved in the output directory, so `run --resume DIR` continues from there and a hard kill loses at most this much", 0.0, 1.0e6, lo_open=True)
 
 
 # ---- task
@@ -301,6 +302,11 @@ class Scenario:
     @property
     def n_control_steps(self) -> int:
         return int(round(self.simulation.duration_s / self.control_dt))
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Control periods between two checkpoints (simulation.checkpoint_s, at least one)."""
+        return max(1, int(round(self.simulation.checkpoint_s / self.control_dt)))
 
     @property
     def record_every(self) -> int:
