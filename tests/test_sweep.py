@@ -205,3 +205,55 @@ def test_unreachable_address_fails_fast(tmp_path):
                         "--address", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and time.time() - t0 < 30 and "no Ray head node reachable" in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_run_past_its_timeout_is_failed_and_the_sweep_goes_on(ray_local, tmp_path):
+    """seed 1 hangs (sleeps for an hour): with timeout_s it is stopped (its worker process killed),
+    recorded as failed with reason "timeout", and seed 0 still finishes."""
+    pids = tmp_path / "pids"
+    pids.mkdir()
+
+    def hang_on_seed_1(scenario, run_dir, _pids=str(pids)):
+        import os as _os
+        import time as _time
+        from pathlib import Path as _P
+
+        from fwmav_swarm.sweep.task import run_scenario
+        (_P(_pids) / str(scenario.simulation.seed)).write_text(str(_os.getpid()))
+        if scenario.simulation.seed == 1:
+            _time.sleep(3600)
+        return run_scenario(scenario, run_dir)
+
+    timeout = 40.0
+    f = write_sweep(tmp_path / "s.yaml", grid={"swarm.heatsink": [False]}, seeds=[0, 1], retries=2, timeout_s=timeout)
+    sw = load_sweep(f)
+    assert sw.timeout_s == timeout
+    t0 = time.monotonic()
+    res = run_sweep(sw, tmp_path / "out", progress=False, run_fn=hang_on_seed_1, max_parallel=2)
+    took = time.monotonic() - t0
+    by = {r["seed"]: r for r in res.records}
+    assert by[0]["status"] == "finished" and by[0]["reason"] is None and by[0]["summary"]["sim_seconds"] > 1.4
+    assert by[1]["status"] == "failed" and by[1]["reason"] == "timeout" and by[1]["attempts"] == 1   # not retried
+    assert "timeout" in by[1]["error"] and by[1]["wall_seconds"] >= timeout
+    assert took < timeout + 60, took                    # stopped at its timeout, not after the hour
+    saved = json.loads((tmp_path / "out" / "runs" / f"{by[1]['run_id']}.json").read_text())
+    assert saved["reason"] == "timeout" and saved["status"] == "failed"
+    pid = int((pids / "1").read_text())
+    t1 = time.monotonic()
+    while time.monotonic() - t1 < 30:                   # the hanging worker process is gone
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.5)
+    else:
+        pytest.fail(f"the worker {pid} of the timed-out run is still alive")
+    assert (res.finished, res.failed) == (1, 1) and "FAILED" in summary_text(sw, res)
+
+
+def test_sweep_file_timeout_is_validated(tmp_path):
+    for bad in (0, -5, "soon", True):
+        f = write_sweep(tmp_path / "s.yaml", seeds=[0], timeout_s=bad)
+        with pytest.raises(SweepFileError, match="timeout_s"):
+            load_sweep(f)
+    assert load_sweep(write_sweep(tmp_path / "s.yaml", seeds=[0])).timeout_s is None

@@ -155,6 +155,9 @@ class Recorder:
             self._init_file(self.f, flowers, chunk_frames)
             if resume is not None:
                 self._resume(resume)
+            else:                   # segments of an older, unfinished recording of this name
+                for old in list_segments(self.path):
+                    old.unlink()
         except BaseException:
             self.abort()
             raise

@@ -11,9 +11,14 @@ then be None); otherwise
 default 1); at most `max_parallel` runs are in flight (default: as many as the cluster's CPUs hold).
 
 Failures: an exception in the run or a crashed worker is retried by the driver up to `retries`
-times (so every attempt and its error is known), then recorded as failed with its last error.
+times (so every attempt and its error is known), then recorded as failed with its last error
+(`reason` "error"). A run still going `timeout_s` wall-clock seconds after it was submitted is
+stopped (its worker killed: ray.cancel force) and recorded as failed at once with `reason` "timeout"
+(not retried: a run that hangs or is too slow would do so again); the sweep goes on.
 Resume: finished runs already recorded in out_dir (same run id = same parameters and seed, same base
-scenario) are skipped; failed ones are tried again.
+scenario) are skipped; failed ones are tried again. With `keep_outputs`, a run directory holding a
+checkpoint of the same scenario (a run stopped by a timeout or an interrupted sweep) is continued
+from it (`fwmav-swarm run --resume`) rather than started over.
 """
 from __future__ import annotations
 
@@ -168,7 +173,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
             k = max_parallel or max(1, int(cpus // sweep.threads))
             say(f"sweep {sweep.name}: {len(points)} run(s), {len(done)} finished before (skipped), "
                 f"{len(pending)} to run, up to {k} at a time, {sweep.threads} CPU(s) each, "
-                f"retries {sweep.retries}; output {out}")
+                f"retries {sweep.retries}"
+                + (f", timeout {sweep.timeout_s:g} s per run" if sweep.timeout_s is not None else "") + f"; output {out}")
             remote = ray.remote(num_cpus=sweep.threads, max_retries=0, retry_exceptions=False)(execute)
             if progress:
                 from ..progress import progress_bar
@@ -188,11 +194,35 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                 while queue and len(inflight) < k:
                     p, attempt, errors = queue.popleft()
                     run_dir = str((out / "runs" / p.run_id).resolve()) if sweep.keep_outputs else None
-                    inflight[remote.remote(p.scenario, run_dir, run_fn)] = (p, attempt, errors)
+                    inflight[remote.remote(p.scenario, run_dir, run_fn)] = (p, attempt, errors, time.monotonic())
                     submitted += 1
-                ready, _ = ray.wait(list(inflight), num_returns=1)
+                wait_s = None
+                if sweep.timeout_s is not None:
+                    first_deadline = min(t + sweep.timeout_s for *_, t in inflight.values())
+                    wait_s = max(0.05, first_deadline - time.monotonic())
+                ready, _ = ray.wait(list(inflight), num_returns=1, timeout=wait_s)
+                if not ready and sweep.timeout_s is not None:
+                    now = time.monotonic()
+                    for ref in [r for r, (*_, t) in inflight.items() if now - t >= sweep.timeout_s]:
+                        p, attempt, errors, t = inflight.pop(ref)
+                        try:
+                            ray.cancel(ref, force=True)     # kills the worker: the run stops now
+                        except Exception:  # noqa: BLE001  (already finished or gone: nothing to stop)
+                            pass
+                        short = f"timeout: still running {now - t:.0f} s after it started (timeout_s {sweep.timeout_s:g} s)"
+                        rec = {"run_id": p.run_id, "parameters": p.parameters, "seed": p.seed,
+                               "fingerprint": sweep.fingerprint, "attempts": attempt, "status": "failed",
+                               "reason": "timeout", "error": short, "errors": errors + [short], "traceback": None,
+                               "wall_seconds": now - t, "node": None, "summary": None}
+                        n_fail += 1
+                        say(f"run {p.run_id} {p.parameters} seed {p.seed} failed: {short}")
+                        write_record(out, rec)
+                        new[p.run_id] = rec
+                        status()
+                        if bar is not None:
+                            bar.update(1)
                 for ref in ready:
-                    p, attempt, errors = inflight.pop(ref)
+                    p, attempt, errors, _t = inflight.pop(ref)
                     rec = {"run_id": p.run_id, "parameters": p.parameters, "seed": p.seed,
                            "fingerprint": sweep.fingerprint, "attempts": attempt}
                     try:
@@ -203,12 +233,12 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                         if attempt <= sweep.retries:
                             queue.append((p, attempt + 1, errors))
                             continue
-                        rec.update(status="failed", error=short, errors=errors, traceback=full,
+                        rec.update(status="failed", reason="error", error=short, errors=errors, traceback=full,
                                    wall_seconds=None, node=None, summary=None)
                         n_fail += 1
                         say(f"run {p.run_id} {p.parameters} seed {p.seed} failed after {attempt} attempt(s): {short}")
                     else:
-                        rec.update(status="finished", error=None, errors=errors, wall_seconds=res["wall_seconds"],
+                        rec.update(status="finished", reason=None, error=None, errors=errors, wall_seconds=res["wall_seconds"],
                                    node=res["node"], summary=res["summary"])
                     write_record(out, rec)
                     new[p.run_id] = rec

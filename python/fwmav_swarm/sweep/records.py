@@ -1,7 +1,8 @@
 """The sweep's output directory: one JSON record per run (the resume state), written atomically.
 
-    DIR/runs/<run_id>.json   {run_id, status: finished | failed, parameters, seed, attempts, errors,
-                              error, wall_seconds, node, fingerprint, summary}
+    DIR/runs/<run_id>.json   {run_id, status: finished | failed, reason (failed: error | timeout),
+                              parameters, seed, attempts, errors, error, wall_seconds, node,
+                              fingerprint, summary}
     DIR/runs/<run_id>/       the run's own outputs, only with keep_outputs: true
 
 A record exists only once its run has finished or has failed for good, so whatever was interrupted

@@ -27,7 +27,7 @@ from ..pollination.recording import SUMMARY_KEYS
 from ..pollination.scenario import OVERRIDE_ALIASES, PACKAGE_SCENARIOS, REPO_SCENARIOS, Scenario, ScenarioError, resolve_scenario_path, scenario_from_dict
 
 TOP_KEYS = ("name", "description", "scenario", "set", "grid", "list", "random", "seeds", "metrics", "plot",
-            "retries", "keep_outputs")
+            "retries", "keep_outputs", "timeout_s")
 DISTRIBUTIONS = {
     "uniform": "[low, high]: a float drawn uniformly",
     "log_uniform": "[low, high] with 0 < low: a float whose logarithm is uniform",
@@ -75,6 +75,7 @@ class Sweep:
     plot_x: str | None
     retries: int
     keep_outputs: bool
+    timeout_s: float | None        # [s] wall time a run may take before it is stopped and failed; None = no limit
     threads: int                   # engine threads per run (= CPUs Ray reserves per run)
     fingerprint: str               # base scenario + fixed overrides: runs of another base never mix
     _points: tuple = field(default=(), repr=False)
@@ -374,6 +375,11 @@ def sweep_from_dict(raw: dict, source_path: str = "<dict>") -> Sweep:
     if not _is_int(retries) or not 0 <= retries <= 100:
         err.add("retries", f"expected an integer in [0, 100] (attempts after the first failure), got {_show(retries)}")
         retries = 0
+    timeout = raw.get("timeout_s")
+    if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
+                                or not math.isfinite(timeout) or timeout <= 0):
+        err.add("timeout_s", f"expected a wall-clock time in seconds > 0, or null (no limit), got {_show(timeout)}")
+        timeout = None
     keep = raw.get("keep_outputs", False)
     if not isinstance(keep, bool):
         err.add("keep_outputs", f"expected true | false, got {_show(keep)}")
@@ -439,4 +445,4 @@ def sweep_from_dict(raw: dict, source_path: str = "<dict>") -> Sweep:
     return Sweep(name=name, description=description, source_path=source_path, base_path=str(base_path),
                  fixed=fixed_ok, grid=grid, listed=listed, random_samples=samples, seeds=seeds,
                  metrics=tuple(metrics), plot_x=plot_x or (varied[0] if varied else None), retries=retries,
-                 keep_outputs=keep, threads=int(threads), fingerprint=fingerprint or "", _points=tuple(points))
+                 keep_outputs=keep, timeout_s=float(timeout) if timeout is not None else None, threads=int(threads), fingerprint=fingerprint or "", _points=tuple(points))

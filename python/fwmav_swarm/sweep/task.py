@@ -18,13 +18,33 @@ from pathlib import Path
 
 
 def run_scenario(scenario, run_dir: Path) -> dict:
-    """Runs one validated scenario into run_dir and returns the summary.json it wrote."""
+    """Runs one validated scenario into run_dir and returns the summary.json it wrote. A run_dir
+    holding a checkpoint of this same scenario (kept outputs of a run stopped by its timeout, a
+    killed worker or an interrupted sweep) is continued from it (as `fwmav-swarm run --resume`);
+    a checkpoint of anything else there is removed first (the sweep's own directory)."""
+    from ..pollination.checkpoint import (CHECKPOINT_FILE, SCENARIO_FILE, ResumeError, open_resume,
+                                          scenario_text)
     from ..pollination.run import prepare, run
 
-    job = prepare(scenario, out_dir=run_dir, progress=False)
+    d = Path(run_dir)
+    job = None
+    if (d / CHECKPOINT_FILE).is_file():
+        try:
+            same = (d / SCENARIO_FILE).read_text() == scenario_text(scenario)
+        except OSError:
+            same = False
+        if same:
+            try:
+                job = open_resume(d, progress=False)
+            except ResumeError:
+                job = None
+        if job is None:
+            (d / CHECKPOINT_FILE).unlink()
+    if job is None:
+        job = prepare(scenario, out_dir=run_dir, progress=False)
     job.log = lambda msg: None
     run(job)
-    return json.loads((Path(run_dir) / "summary.json").read_text())
+    return json.loads((d / "summary.json").read_text())
 
 
 def execute(scenario, run_dir: str | None, run_fn=None) -> dict:
