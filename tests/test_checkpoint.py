@@ -182,6 +182,8 @@ def test_sigkill_keeps_the_recording_to_the_last_checkpoint_and_resume_completes
     assert rec.time[-1] <= ck["sim_seconds"] < rec.time[-1] + 1.0 / scn_rate(ref)
     for k, arr in ref.vehicles.items():
         assert np.array_equal(rec.vehicles[k], arr[:n]), k
+    assert main(["export-html", str(out), "-o", str(tmp_path / "killed.html")]) == 0   # the playback reads it too
+    assert (tmp_path / "killed.html").stat().st_size > 10000
     q = _cli("--resume", str(out), "--no-progress")
     o, e = q.communicate(timeout=600)
     assert q.returncode == 0, o + e

@@ -304,7 +304,8 @@ def _cmd_export_html(args) -> int:
 
 
 def _add_playback_args(p) -> None:
-    p.add_argument("recording", help="recording.h5 written by `fwmav-swarm run`")
+    p.add_argument("recording", help="recording.h5 written by `fwmav-swarm run`, or the run directory (of a run "
+                                     "killed hard or still running: its recording segments, up to the last checkpoint)")
     p.add_argument("--speed", type=float, default=1.0, metavar="X",
                    help="playback speed factor: 1 = real time, 0.05 = 20x slowed (the 23 Hz wing beats become "
                         "visible below ~0.1); the viewer's timeScale slider changes it further")

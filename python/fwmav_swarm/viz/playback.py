@@ -167,8 +167,12 @@ def _load(recording):
     from ..pollination.recording import Recording, load_recording
     if isinstance(recording, Recording):
         return recording
-    if not Path(recording).is_file():
-        raise FileNotFoundError("no such file (expected a recording.h5 written by `fwmav-swarm run`)")
+    from ..pollination.recording import list_segments
+    p = Path(recording)
+    target = p / "recording.h5" if p.is_dir() else p
+    if not target.is_file() and not list_segments(target):   # segments: a run killed hard (or still running)
+        raise FileNotFoundError("no such file (expected a recording.h5 written by `fwmav-swarm run`, its "
+                                "recording.h5.segments/ or the run directory)")
     try:
         return load_recording(recording)
     except OSError as e:
@@ -194,6 +198,9 @@ def view_recording(recording, *, zmq_url: str | None = None, open_browser: bool 
     from .server import MeshcatServer
 
     rec = _load(recording)
+    if rec.attrs.get("incomplete"):
+        say(f"{recording}: an unfinished run: playing its {rec.attrs.get('segments')} recording segment(s), "
+            f"{float(rec.time[-1]) if len(rec.time) else 0.0:.1f} s (up to its last checkpoint)")
     cmds, info = playback_commands(rec, **kw)
     srv = MeshcatServer(zmq_url=zmq_url)
     try:
