@@ -1,8 +1,9 @@
 """The sweep's results: one Parquet table (a row per run) and a plot of the chosen metrics against
 the varied parameters.
 
-Table columns: `run_id`, `status` (finished | failed), `seed`, `attempts`, `error` (the last
-error of a failed run, else null), `wall_seconds`, then one column per varied parameter (named by
+Table columns: `run_id`, `status` (finished | failed), `reason` (a failed run: error | timeout),
+`seed`, `attempts`, `error` (the last error of a failed run, else null), `wall_seconds`, then one
+column per varied parameter (named by
 its dotted key path; list values as JSON text), then every number and string of summary.json
 (nested ones flattened: `allocator.sorties`); a failed run has nulls there.
 """
@@ -14,7 +15,7 @@ from collections import defaultdict
 from pathlib import Path
 from ..files import atomic_path, save_figure_atomic
 
-FIXED_COLUMNS = ("run_id", "status", "seed", "attempts", "error", "wall_seconds")
+FIXED_COLUMNS = ("run_id", "status", "reason", "seed", "attempts", "error", "wall_seconds")
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:
