@@ -236,7 +236,7 @@ def test_resume_says_what_is_missing_or_wrong(reference, tmp_path, capsys):
     _wait_for_checkpoint(p, out)
     p.send_signal(signal.SIGINT)
     p.communicate(timeout=300)
-    assert open_resume(out).resume.k_done > 0
+    assert open_resume(out).k_done > 0
     with pytest.raises(ScenarioError, match="unfinished run"):   # a fresh run does not overwrite it
         from fwmav_swarm.pollination.run import prepare
         prepare("quick", {"duration": 3}, out_dir=out)

@@ -202,7 +202,8 @@ def _cmd_run(args) -> int:
     if args.threads is not None:
         overrides["simulation.threads"] = args.threads
     if args.resume is not None:
-        from .pollination.checkpoint import ResumeError, open_resume
+        from .pollination.checkpoint import ResumeError
+        from .pollination.run import prepare_resume
         given = [f for f, on in (("SCENARIO", args.scenario is not None), ("--out", args.out is not None),
                                  ("--set", bool(args.set)), ("--seed", args.seed is not None),
                                  ("--duration", args.duration is not None), ("--threads", args.threads is not None))
@@ -212,7 +213,7 @@ def _cmd_run(args) -> int:
                   f"cannot be given with it", file=sys.stderr)
             return 2
         try:
-            job = open_resume(args.resume, progress=False if args.no_progress else None)
+            job = prepare_resume(args.resume, progress=False if args.no_progress else None)
         except (ResumeError, ScenarioError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2

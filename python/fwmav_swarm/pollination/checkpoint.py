@@ -14,7 +14,8 @@ ends the run early, the run directory gets
 both written to a temp file, synced and renamed, the segment first: a hard kill at any moment leaves
 a checkpoint whose frames are all in the segments. `DIR/scenario.yaml` (the scenario as run, every
 default filled in, written once at the start) and `DIR/calibration.yaml` complete a resumable run
-directory. `open_resume(DIR)` checks all of it and says what is missing; the run then continues
+directory. `open_resume(DIR)` checks all of it and says what is missing (`run.prepare_resume(DIR)` makes the
+Job); the run then continues
 from the checkpoint, and because every state and random stream is restored bit for bit, its
 summary figures and recording samples equal those of the uninterrupted run with the same seed.
 A run that ends normally removes its checkpoint (nothing left to resume).
@@ -177,9 +178,12 @@ def restore(stepper, ck: dict):
 # ---------------------------------------------------------------------------------------------------- resume
 @dataclass
 class Resume:
-    """What `run` needs to continue a run: the checkpoint and the scenario text it belongs to."""
+    """What `run` needs to continue a run: the checkpoint, the scenario (and its saved text) and the
+    calibration of the run directory (pollination.run.prepare_resume makes the Job)."""
     checkpoint: dict
     scenario_yaml: str
+    scenario: object = None
+    calibration: object = None
 
     @property
     def k_done(self) -> int:
@@ -197,12 +201,11 @@ def finished_reason(run_dir: Path) -> str | None:
     return None
 
 
-def open_resume(run_dir: str | Path, progress: bool | None = None):
-    """Checks that run_dir is a resumable run directory and returns the Job that continues it
-    (job.resume set). Raises ResumeError listing every problem found."""
+def open_resume(run_dir: str | Path) -> Resume:
+    """Checks that run_dir is a resumable run directory and returns what continues it. Raises
+    ResumeError listing every problem found."""
     from ..control.calibration import Calibration
     from .recording import list_segments
-    from .run import Job
     from .scenario import ScenarioError, load_scenario
     from .stepper import vehicle_hash
 
@@ -254,6 +257,4 @@ def open_resume(run_dir: str | Path, progress: bool | None = None):
                             f"{RECORDING_FILE}.segments/ is there")
     if problems:
         raise ResumeError(d, problems)
-    job = Job(scn, d, scn.output.progress if progress is None else bool(progress), calibration=calib)
-    job.resume = Resume(ck, text)
-    return job
+    return Resume(ck, text, scn, calib)

@@ -14,7 +14,7 @@ and the recorder (`recording.Recorder`) writes every `Scenario.record_every` per
 Output files are written atomically (temp file + rename) into the output directory, which is only
 created once the scenario and every option have been validated. Checkpoints (`checkpoint`): every
 `simulation.checkpoint_s` and when a signal ends the run, the recording so far goes into a segment
-and the whole state into DIR/checkpoint.pkl; `checkpoint.open_resume(DIR)` + `run` continue the run
+and the whole state into DIR/checkpoint.pkl; `prepare_resume(DIR)` + `run` continue the run
 bit-identically (`fwmav-swarm run --resume DIR`).
 """
 from __future__ import annotations
@@ -78,6 +78,18 @@ def prepare(scenario: str | Path | Scenario, overrides: dict | None = None, out_
             f"{out} holds an unfinished run ({CHECKPOINT_FILE}): continue it with `fwmav-swarm run --resume "
             f"{out}`, or write this run into another directory (--out) or delete that one"))])
     return Job(scn, out, scn.output.progress if progress is None else bool(progress))
+
+
+def prepare_resume(run_dir: str | Path, progress: bool | None = None) -> Job:
+    """The Job that continues the run in run_dir from its last checkpoint (`fwmav-swarm run --resume`);
+    raises checkpoint.ResumeError saying what is missing or wrong (nothing written)."""
+    from .checkpoint import open_resume
+
+    r = open_resume(run_dir)
+    scn = r.scenario
+    job = Job(scn, Path(run_dir), scn.output.progress if progress is None else bool(progress), calibration=r.calibration)
+    job.resume = r
+    return job
 
 
 # ---------------------------------------------------------------------------------------------------- the run

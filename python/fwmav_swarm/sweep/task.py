@@ -22,9 +22,8 @@ def run_scenario(scenario, run_dir: Path) -> dict:
     holding a checkpoint of this same scenario (kept outputs of a run stopped by its timeout, a
     killed worker or an interrupted sweep) is continued from it (as `fwmav-swarm run --resume`);
     a checkpoint of anything else there is removed first (the sweep's own directory)."""
-    from ..pollination.checkpoint import (CHECKPOINT_FILE, SCENARIO_FILE, ResumeError, open_resume,
-                                          scenario_text)
-    from ..pollination.run import prepare, run
+    from ..pollination.checkpoint import CHECKPOINT_FILE, SCENARIO_FILE, ResumeError, scenario_text
+    from ..pollination.run import prepare, prepare_resume, run
 
     d = Path(run_dir)
     job = None
@@ -35,7 +34,7 @@ def run_scenario(scenario, run_dir: Path) -> dict:
             same = False
         if same:
             try:
-                job = open_resume(d, progress=False)
+                job = prepare_resume(d, progress=False)
             except ResumeError:
                 job = None
         if job is None:
