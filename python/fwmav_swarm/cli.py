@@ -24,11 +24,13 @@ commands:
              figures: diagnose thesis) among the effects and estimate: parameters, add it, show the
              gap shrink (report, repaired vehicle file)
   run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
-             summary.json, recording.h5, plots (--view: live meshcat view in the browser)
+             summary.json, recording.h5, plots (--view: live meshcat view in the browser);
+             checkpoints, --resume DIR continues an interrupted or killed run
   view       play a recording back in meshcat (browser): play/pause, time slider, slow motion
   export-html  a recording as one self-contained HTML file (meshcat animation, opens offline)
   sweep      parameter sweep of a scenario on Ray (local cores or a cluster): one task per run,
-             retries, resume -> results.parquet + sweep.png (needs pip install '.[distributed]')
+             retries, per-run timeout, resume -> results.parquet + sweep.png (needs pip install
+             '.[distributed]')
 
 examples:
   fwmav-swarm validate
@@ -38,6 +40,7 @@ examples:
   fwmav-swarm calibrate thesis_3g2_flight -o calib.yaml --n-vehicles 20 --seed 1
   fwmav-swarm run quick                      # a first picture in about 20 s
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
+  fwmav-swarm run --resume runs/p1           # continue it after Ctrl-C, SIGTERM or a kill
   fwmav-swarm diagnose thesis --json         # the thesis's measurements against the model
   fwmav-swarm view runs/p1/recording.h5 --speed 0.05 --from 30 --to 32
   fwmav-swarm export-html runs/p1/recording.h5 -o run.html
