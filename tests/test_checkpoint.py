@@ -278,3 +278,39 @@ def test_sweep_task_continues_a_kept_run_from_its_checkpoint(reference, tmp_path
     s2 = run_scenario(job.scenario, out)
     assert s2["resumed_from_s"] == pytest.approx(s1["sim_seconds"])
     _assert_same_run(reference, out)
+
+
+# ---------------------------------------------------------------------------------------------------- validation
+def test_checkpoint_interval_is_validated_and_rounded_to_control_periods():
+    with pytest.raises(ScenarioError, match="simulation.checkpoint_s"):
+        load_scenario("quick", {"simulation.checkpoint_s": 0})
+    with pytest.raises(ScenarioError, match="simulation.checkpoint_s"):
+        load_scenario("quick", {"simulation.checkpoint_s": "often"})
+    scn = load_scenario("quick", {"simulation.checkpoint_s": 1.0})
+    assert scn.checkpoint_every == round(1.0 / scn.control_dt) == 23
+    assert load_scenario("quick", {"simulation.checkpoint_s": 1e-3}).checkpoint_every == 1
+    assert load_scenario("quick").simulation.checkpoint_s == 30.0
+
+
+class _Evil:
+    def __reduce__(self):
+        return (os.system, ("echo owned",))
+
+
+def test_checkpoint_reader_builds_nothing_but_data(tmp_path):
+    import pickle
+
+    from fwmav_swarm.pollination import checkpoint as ckm
+    p = tmp_path / "checkpoint.pkl"
+    p.write_bytes(pickle.dumps({"format": ckm.FORMAT, "version": ckm.VERSION, "x": _Evil()}, protocol=5))
+    with pytest.raises(ValueError, match="may not hold"):
+        read_checkpoint(p)
+    good = {"format": ckm.FORMAT, "version": ckm.VERSION, "fwmav_swarm_version": "0.0.0-other",
+            "rng": np.random.default_rng(7), "a": np.arange(3.0)}
+    p.write_bytes(pickle.dumps(good, protocol=5))
+    with pytest.raises(ValueError, match="written by fwmav-swarm 0.0.0-other"):
+        read_checkpoint(p)
+    from fwmav_swarm import __version__
+    p.write_bytes(pickle.dumps(dict(good, fwmav_swarm_version=__version__), protocol=5))
+    with pytest.raises(ValueError, match="incomplete checkpoint"):   # numpy data and generators load; keys checked
+        read_checkpoint(p)
