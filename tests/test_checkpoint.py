@@ -6,7 +6,7 @@
 - real subprocesses of `fwmav-swarm run quick` (4 vehicles, checkpoint every 2 s simulated):
   SIGKILL after a checkpoint leaves a readable recording up to the last checkpoint, SIGINT leaves
   an interrupted summary; --resume then completes either run, and its summary figures and every
-  recording array equal those of the uninterrupted run with the same seed exactly;
+  recording array equal those of the uninterrupted run with the same seed exactly (SIGTERM too);
 - --resume says what is missing in a directory that is not a resumable run; a finished run has
   nothing to resume; a fresh run refuses a directory holding an unfinished one; a sweep's kept run
   directory with a checkpoint is continued by the sweep task.
@@ -196,13 +196,14 @@ def scn_rate(rec) -> float:
 
 
 @pytest.mark.slow
-def test_sigint_then_resume_equals_the_uninterrupted_run(reference, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_then_resume_equals_the_uninterrupted_run(reference, tmp_path, sig):
     out = tmp_path / "interrupted"
     p = _start_with_calibration(reference, out)
     _wait_for_checkpoint(p, out)
-    p.send_signal(signal.SIGINT)
+    p.send_signal(sig)
     o, e = p.communicate(timeout=300)
-    assert p.returncode == 130, o + e
+    assert p.returncode == 128 + int(sig), o + e
     assert f"--resume {out}" in e
     s = json.loads((out / "summary.json").read_text())
     assert s["interrupted"] and 0 < s["sim_seconds"] < DURATION
