@@ -220,6 +220,16 @@ class Vehicle:
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not abs(x) <= 0.5:
                 raise VehicleFileError(f"{self.path}: payload.{k}: expected a height within +-500 mm of the CoM, "
                                        f"got {x!r} m")
+        th, b = self.p["thermal"], self.p["body"]
+        if not isinstance(th.get("heatsink"), bool):
+            raise VehicleFileError(f"{self.path}: thermal.heatsink: expected true or false, got {th.get('heatsink')!r}")
+        for sec, k, ok, form in (("thermal", "heatsink_mass_each", lambda x: x >= 0, "a mass >= 0 (g)"),
+                                 ("body", "motor_height", lambda x: abs(x) <= 0.5, "a height within +-500 mm of the CoM")):
+            if k not in self.p[sec]:
+                raise VehicleFileError(f"{self.path}: {sec}.{k} missing (expected {form})")
+            x = self.p[sec][k]
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not ok(x):
+                raise VehicleFileError(f"{self.path}: {sec}.{k}: expected {form}, got {x!r}")
         if self.payload_mass() > 5 * self.p["body"]["total_mass"]:
             raise VehicleFileError(f"{self.path}: payload weighs {1e3 * self.payload_mass():.3g} g, more than 5x "
                                    f"body.total_mass: not a flyable vehicle")
@@ -232,13 +242,15 @@ class Vehicle:
         return 2 * self.p["dampers"]["mass_each"]
 
     def flight_mass(self) -> float:
-        """Mass that flies [kg]: total mass, less the dampers when they are disabled, plus the payload."""
+        """Mass that flies [kg]: total mass, less the dampers when they are disabled, plus the payload
+        (with the heatsinks when fitted, see payload_parts)."""
         m = self.p["body"]["total_mass"]
         m = m if self.p["dampers"]["enabled"] else m - self.damper_mass()
         return m + self.payload_mass()
 
     def payload_mass(self) -> float:
-        """Markers, tether (if attached) and extra mass of the `payload` section [kg]."""
+        """Markers, tether (if attached) and extra mass of the `payload` section, and the two heatsinks
+        when thermal.heatsink is on [kg]."""
         return sum(p[0] for p in payload_parts(self))
 
     def resonance_frequency(self) -> float:
@@ -250,12 +262,20 @@ class Vehicle:
 
 
 def payload_parts(v: Vehicle) -> list[tuple[float, np.ndarray, np.ndarray]]:
-    """Point masses of the flight payload as (mass [kg], body position [m], inertia about their own CoM
-    (zero)): marker_count markers evenly spaced on a horizontal circle of marker_radius at
-    marker_height, the tether at tether_height if attached, extra_mass at extra_height, all on the
-    body axis through the CoM of the Table 6.1 vehicle. Parts with zero mass are left out."""
-    pl = v.p["payload"]
+    """Point masses carried beyond the Table 6.1 vehicle as (mass [kg], body position [m], inertia
+    about their own CoM (zero)): marker_count markers evenly spaced on a horizontal circle of
+    marker_radius at marker_height, the tether at tether_height if attached, extra_mass at
+    extra_height, all on the body axis through the CoM of the Table 6.1 vehicle; and, when
+    thermal.heatsink is on, one heatsink of thermal.heatsink_mass_each on each motor, at
+    (shaft_forward_offset, +-shaft_lateral_offset, motor_height) (sec. 3.6.5: 0.97 g per motor).
+    The one path by which carried mass reaches the body's mass, CoM and inertia
+    (engine_params.body_rigid) and flight_mass(). Parts with zero mass are left out."""
+    pl, b = v.p["payload"], v.p["body"]
     out = []
+    if v.p["thermal"]["heatsink"]:
+        for side in (1.0, -1.0):
+            out.append((v.p["thermal"]["heatsink_mass_each"],
+                        np.array([b["shaft_forward_offset"], side * b["shaft_lateral_offset"], b["motor_height"]])))
     n = int(pl["marker_count"])
     for k in range(n):
         a = 2 * math.pi * k / n

@@ -10,6 +10,7 @@ body:
   hinge_height: {value: 10.0, unit: mm, source: "Table 6.1 h_w (vertical wing offset above the CoM)"}
   shaft_lateral_offset: {value: 4.0, unit: mm, source: "estimate: half the spacing of two 6 mm GM15 gearmotors side by side"}
   shaft_forward_offset: {value: 0.0, unit: mm, source: "sec. 6.2 fixture aligns the CoM with the shafts in x"}
+  motor_height: {value: -5.0, unit: mm, source: "estimate: centre of each GM15 motor can on its vertical shaft axis (x = shaft_forward_offset, y = +-shaft_lateral_offset), about 15 mm below the shaft's wing hinge at h_w: gearbox above, motor can below (Fig. 5.8)"}
 
 dampers:
   enabled: {value: true, unit: "-", source: "sec. 5.4 (two crossed dampers)"}
@@ -57,7 +58,8 @@ thermal:
   R12_min: {value: 1.0, unit: K/W, source: "sec. 3.6.4 (fit bounds 1 K/W up to the estimate)"}
   R4: {value: 154.76, unit: K/W, source: "Table 3.5 tuned"}
   R_fin: {value: 467.38, unit: K/W, source: "Table 3.5 tuned"}
-  heatsink: {value: false, unit: "-", source: "sec. 3.6.5 (optional 0.97 g heatsink)"}
+  heatsink: {value: false, unit: "-", source: "sec. 3.6.5 (optional 0.97 g heatsink on each motor)"}
+  heatsink_mass_each: {value: 0.97, unit: g, source: "sec. 3.6.5 ('The total weight was 0.97 g per motor'); two motors: 1.94 g on the body when fitted, at each motor (body.motor_height)"}
   speed_filter_tau: {value: 0.1, unit: s, source: "estimate: effective speed averaged over about two wing beats"}
   case_limit: {value: 80.0, unit: degC, source: "sec. 3.6.4"}
   winding_limit: {value: 105.0, unit: degC, source: "sec. 3.6.4"}
