@@ -97,3 +97,56 @@ def test_each_effect_changes_the_simulation(name):
     a = np.concatenate([s.theta[0], s.phi[0], s.lc_force[0], s.T_case[0], s.T_winding[0]])
     b = np.concatenate([s.theta[1], s.phi[1], s.lc_force[1], s.T_case[1], s.T_winding[1]])
     assert np.max(np.abs(a - b)) > 1e-9 * np.max(np.abs(a)), name
+
+
+def test_heatsink_mass_sits_on_each_motor_when_fitted():
+    """Sec. 3.6.5: 0.97 g of copper per motor. Fitted, the two heatsinks are point masses at the motors
+    (x = shaft_forward_offset, y = +-shaft_lateral_offset, z = motor_height): the body gains 1.94 g,
+    its CoM moves to the mass-weighted mean and its inertia follows the parallel-axis theorem."""
+    v0 = fs.Vehicle.load("thesis_3g2")
+    v1 = v0.copy()
+    v1.p["thermal"]["heatsink"] = True
+    assert v0.flight_mass() == pytest.approx(3.2e-3, rel=1e-12)
+    assert v1.flight_mass() == pytest.approx(3.2e-3 + 2 * 0.97e-3, rel=1e-12)
+    P0, P1 = to_engine_params(v0), to_engine_params(v1)
+    m0, c0 = P0.body_mass, np.array(P0.body_com)
+    mh = 0.97e-3
+    b = v0.p["body"]
+    pos = [np.array([b["shaft_forward_offset"], s * b["shaft_lateral_offset"], b["motor_height"]]) for s in (1, -1)]
+    m1 = m0 + 2 * mh
+    c1 = (m0 * c0 + mh * (pos[0] + pos[1])) / m1
+    assert P1.body_mass == pytest.approx(m1, rel=1e-12)
+    assert P1.body_com == pytest.approx(list(c1), abs=1e-15)
+    assert P1.body_com[2] < P0.body_com[2]                 # the motors hang below the CoM
+
+    def shift(m, r):  # parallel-axis term of a point mass m at r from the new CoM
+        return m * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    I0 = np.array(P0.body_inertia)
+    I0m = np.array([[I0[0], I0[3], I0[4]], [I0[3], I0[1], I0[5]], [I0[4], I0[5], I0[2]]])
+    I1m = I0m + shift(m0, c0 - c1) + shift(mh, pos[0] - c1) + shift(mh, pos[1] - c1)
+    I1 = np.array(P1.body_inertia)
+    assert I1 == pytest.approx([I1m[0, 0], I1m[1, 1], I1m[2, 2], I1m[0, 1], I1m[0, 2], I1m[1, 2]], rel=1e-9, abs=1e-18)
+    # the thermal side is unchanged by the mass: C23 doubles, R_fin in parallel (sec. 3.6.4)
+    assert (P1.heatsink, P1.C23_heatsink, P1.C23) == (1, P0.C23_heatsink, P0.C23)
+
+
+def test_heatsink_keys_validated():
+    v = fs.Vehicle.load("thesis_3g2")
+    v.p["thermal"]["heatsink_mass_each"] = -1e-3
+    with pytest.raises(fs.VehicleFileError, match="thermal.heatsink_mass_each"):
+        v.validate()
+    v = fs.Vehicle.load("thesis_3g2")
+    del v.p["body"]["motor_height"]
+    with pytest.raises(fs.VehicleFileError, match="body.motor_height missing"):
+        v.validate()
+    v = fs.Vehicle.load("thesis_3g2")
+    v.p["thermal"]["heatsink"] = 1
+    with pytest.raises(fs.VehicleFileError, match="thermal.heatsink: expected true or false"):
+        v.validate()
+
+
+def test_scenario_heatsink_puts_the_mass_on_the_flying_vehicle():
+    from fwmav_swarm.pollination.scenario import load_scenario
+    on = load_scenario("hover", overrides={"swarm.heatsink": True}).load_vehicle()
+    off = load_scenario("hover", overrides={"swarm.heatsink": False}).load_vehicle()
+    assert on.flight_mass() - off.flight_mass() == pytest.approx(1.94e-3, rel=1e-12)

@@ -1,10 +1,10 @@
 # Pollination rate against swarm size, with and without the heatsink (docs/sweeps.md shows the result).
 #
-# The question: the 0.97 g heatsink doubles the motor case's heat capacity (sec. 3.6.5: 83 s instead
-# of 41 s to 80 °C at the thesis's hover current), so a vehicle flies longer sorties before its
-# thermal-aware return, but it is 30 % heavier (3.2 -> 4.2 g), so it draws more current and heats
-# its windings more. Does a swarm pollinate faster with heatsinks, and how does that change with
-# the number of vehicles?
+# The question: the heatsink doubles the motor case's heat capacity (sec. 3.6.5: 83 s instead of 41 s
+# to 80 °C at the thesis's hover current), so a vehicle could fly longer sorties before its
+# thermal-aware return, but it weighs 0.97 g per motor: the vehicle is 61 % heavier (3.2 -> 5.14 g,
+# the mass on the body at the motors), so it draws more current and heats its windings more. Does a
+# swarm pollinate faster with heatsinks, and how does that change with the number of vehicles?
 #
 # Sized for a shared 2-core machine (well under 30 min): the default pollination field (120 flowers
 # in four patches 2.5-4 m from the hive, scenarios/pollination.yaml), 180 s simulated instead of

@@ -166,7 +166,7 @@ class Placement:
 class SwarmCfg:
     n_vehicles: int = _f(20, "-", "number of vehicles", 1, 10000)
     vehicle: str = _f(DEFAULT_VEHICLE, "-", "vehicle parameter file: a shipped name (fwmav-swarm vehicle) or a path (relative to the scenario file)")
-    heatsink: bool = _f(False, "-", "fit the 0.97 g heatsink (sec. 3.6.5: doubles the case heat capacity)")
+    heatsink: bool = _f(False, "-", "fit a heatsink on each motor (sec. 3.6.5: doubles the case heat capacity; 0.97 g each, 1.94 g on the body)")
     variation: Variation = _f(factory=Variation, doc="vehicle-to-vehicle variation")
     placement: Placement = _f(factory=Placement, doc="initial placement")
 
