@@ -212,24 +212,31 @@ def test_live_view_one_message_per_frame_and_no_process_left():
             sw.step(10)
             view.update(k * 0.01, sw, task)
             view.flush()
-        assert view.stats["messages"] - m0 == 5                      # one per frame for 40 vehicles
+        # one per frame for 40 vehicles, + one per vehicle whose state colour differs from the scene's
+        # initial (airborne) colour, on the first frame only
+        n_col = int(np.count_nonzero(np.asarray(task.status) != 0))
+        assert view.stats["messages"] - m0 == 5 + n_col
         task.flower_pollinated[1] = True
         view.update(0.06, sw, task)
         view.flush()
-        assert view.stats["messages"] - m0 == 7                      # + one re-coloured flower
+        assert view.stats["messages"] - m0 == 7 + n_col              # + one re-coloured flower
+        task.status[3] = 3                                           # crashed: re-coloured once
+        view.update(0.07, sw, task)
+        view.flush()
+        assert view.stats["messages"] - m0 == 9 + n_col
         # the simulation's thread only copies the state: frames arriving faster than the server
         # acknowledges replace each other instead of waiting
         for k in range(50):
             view.update(0.1 + k * 0.01, sw, task)
         view.flush()
         s = view.stats
-        assert s["frames"] == 56 and s["sent_frames"] + s["dropped_frames"] == 56 and s["sent_frames"] >= 7
+        assert s["frames"] == 57 and s["sent_frames"] + s["dropped_frames"] == 57 and s["sent_frames"] >= 8
         html = view.static_html()                                    # meshcat's own export, via the server
         assert "v0039_wl.quaternion" not in html and "MeshCat.Viewer" in html
         # throttling: a slow max_fps skips frames cheaply
         view.min_interval_s = 10.0
         view.update(0.7, sw, task)
-        assert view.stats["frames"] == 56 and view.stats["updates"] == 57
+        assert view.stats["frames"] == 57 and view.stats["updates"] == 58
     finally:
         view.close()
         view.close()
@@ -246,7 +253,7 @@ def test_live_view_unbatched_sends_per_object():
         m0 = view.stats["messages"]
         view.update(0.0, sw, None)
         view.flush()
-        assert view.stats["messages"] - m0 == 9                      # body + 2 wings per vehicle
+        assert view.stats["messages"] - m0 == 10                     # body + 2 wings per vehicle, the clock
     assert view._server.proc.poll() is not None
 
 

@@ -142,3 +142,72 @@ def test_slowed_playback_moves_the_wings_as_recorded(tmp_path):
                 assert min(np.abs(b - q).max(), np.abs(b + q).max()) < 2e-3, (k, j, side, b, q)
         got.append(np.asarray(f["wing_quaternions"]))
     assert np.abs(got[0] - got[1]).max() > 0.2
+
+
+FIELD12 = [[5.0, 4.0, 0.8], [6.5, 5.0, 1.0], [7.5, 7.0, 0.6]]
+
+
+@pytest.fixture(scope="module")
+def field12(tmp_path_factory):
+    """A bench recording in the default pollination field's size (12 x 12 m, hive in the middle),
+    exported, shot at 1280 x 800 and probed at the default camera (the view a new user first sees)."""
+    import test_viz
+    d = tmp_path_factory.mktemp("field12")
+    scn = small_scenario(**{"world.field_size_m": [12.0, 12.0], "swarm.placement.positions_m": FIELD12,
+                            "hives": [{"name": "pad", "position_m": [6.0, 6.0], "radius_m": 1.0}],
+                            "flowers.explicit": [{"position_m": [3.0, 8.0], "height_m": 0.5, "species": "clover"},
+                                                 {"position_m": [9.0, 8.0], "height_m": 0.4, "species": "vetch"},
+                                                 {"position_m": [9.0, 3.0], "height_m": 0.3, "species": "clover"}]})
+    saved = list(test_viz.POS)
+    test_viz.POS[:] = FIELD12
+    try:
+        record_bench(d / "recording.h5", scn)
+    finally:
+        test_viz.POS[:] = saved
+    html, _ = export_html(d / "recording.h5", d / "run.html", speed=0.5)
+    ARTIFACTS.mkdir(exist_ok=True)
+    shot = browser.screenshot(EXE, html, ARTIFACTS / "viz_browser_field12.png", 1280, 800)
+    facts = browser.probe(EXE, html, 1280, 800, seek_s=1.0)       # animation time 1 s = 0.5 s simulated
+    assert "error" not in facts, facts
+    img = browser.decode_png(facts.pop("png"))
+    return scn, facts, img, shot
+
+
+def test_exported_html_shows_legend_and_simulated_time(field12):
+    """The overlay: the simulated time of the drawn frame (paused at animation time 1 s at speed 0.5:
+    t = 0.50 s), the species by name, the flower and vehicle states, the playback speed; and it is
+    drawn (the screenshot holds the legend's species colours in the box the page reports)."""
+    from PIL import Image
+    from fwmav_swarm import colours
+    _, facts, _, shot = field12
+    ov = facts["overlay"]
+    assert ov["clock"] == "t = 0.50 s simulated"
+    for words in ("clover", "vetch", "unvisited", "pollen received", "pollinated", "airborne", "resting", "out",
+                  "playback at 0.5 x real time"):
+        assert words in ov["legend"], (words, ov["legend"])
+    im = np.asarray(Image.open(shot).convert("RGB")).astype(float)
+    x, y, w, h = (int(round(v)) for v in ov["box"])
+    assert w > 100 and h > 100
+    box = im[y:y + h, x:x + w].reshape(-1, 3)
+    beside = im[y:y + h, x + w + 20:x + 2 * w + 20].reshape(-1, 3)            # the same rows, right of it
+    for k in (0, 1):          # clover magenta, vetch blue swatches: in the box
+        assert _hue_count(box, colours.species_rgb(k), tol=0.05) >= 40, k
+    assert _hue_count(box, colours.VEHICLE_RGB, tol=0.05) >= 40                # the airborne swatch
+    assert box.mean() < 0.5 * beside.mean()                                   # the box's dark background
+    assert _hue_count(beside, colours.species_rgb(0), tol=0.05) < 5            # no swatch outside it
+
+
+def test_a_vehicle_covers_a_few_pixels_at_the_default_camera(field12):
+    """At 1280 x 800 and the default camera over a 12 m field, each vehicle's marker covers at least
+    25 pixels of the vehicle colour at the pixel where the camera projects it (a 3 g vehicle's body
+    alone would be 1-2 pixels there), and the field in between has none."""
+    _, facts, img, _ = field12
+    assert facts["vehicles"] == 3
+    H, W = img.shape[:2]
+    for xy in facts["vehicle_px"]:
+        assert 0 <= xy[0] < W and 0 <= xy[1] < H
+        n = _hue_count(_near(img, xy, 8), scene.VEHICLE_RGB, tol=0.05)
+        assert n >= 25, (xy, n)
+    f = facts["flower_px"]
+    assert _hue_count(_near(img, f[2], 6), scene.VEHICLE_RGB, tol=0.05) == 0
+    assert _hue_count(_near(img, f[2], 6), scene.flower_rgb(0, 0), tol=0.05) >= 9    # the flower's marker too

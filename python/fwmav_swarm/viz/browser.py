@@ -62,6 +62,13 @@ setTimeout(function () {
       var ch = vs.children[k].children;
       return [k + "_wl", k + "_wr"].map(function (w) { var q = ch[w].object.quaternion; return [q.x, q.y, q.z, q.w]; });
     });
+    if (window.fwmav_overlay_tick) {   // the overlay (viz.overlay) after the seek: its text and box
+      window.fwmav_overlay_tick();
+      var ov = document.getElementById("fwmav-overlay"), r = ov.getBoundingClientRect();
+      out.overlay = {clock: document.getElementById("fwmav-clock").textContent,
+                     legend: document.getElementById("fwmav-legend").innerText,
+                     box: [r.left, r.top, r.width, r.height]};
+    }
     out.png = viewer.capture_image();
   } catch (e) { out.error = String(e); }
   var pre = document.createElement("pre"); pre.id = "fwmav-probe";
@@ -105,7 +112,8 @@ def probe(exe: str, html: str | Path, width: int = 800, height: int = 600, budge
           at_ms: int = 7000, seek_s: float = -1.0, camera: dict | None = None, timeout_s: float = 180.0) -> dict:
     """Scene facts of the page after at_ms of virtual time, with the animation paused at seek_s
     (negative: its end): vehicle/flower counts, their pixel positions (x, y from the top left, depth),
-    each vehicle's wing rotations (left, right; x, y, z, w),
+    each vehicle's wing rotations (left, right; x, y, z, w), the overlay's clock and legend text and
+    its box (left, top, width, height in CSS pixels) under `overlay`,
     and `png`, the canvas rendered right then (a data: URL; `decode_png` turns it into an array).
     camera: {"eye": (x, y, z), "target": (x, y, z), "centre": (X/2, Y/2)} in field coordinates [m]
     to look from elsewhere than the default view."""

@@ -11,8 +11,9 @@ acknowledgements, so the simulation does not wait for the server (a frame still 
 the next arrives is replaced: the view drops frames rather than slowing the run). Each frame
 sends ONE meshcat message for all vehicles: a `set_animation`
 whose single clip moves every vehicle (and its wings) from the previous to the current pose over the
-wall-clock time between two updates (see `scene`). Flowers whose state changed are re-coloured (one
-`set_object` each, only on a change) and, with `trails=True`, one line-segments object holding every
+wall-clock time between two updates (see `scene`), with the simulated time on the clock node (the
+page's readout, viz.overlay). Flowers and vehicles whose state changed are re-coloured (one
+`set_property` each, only on a change) and, with `trails=True`, one line-segments object holding every
 trail is re-sent once per `trail_period_s`. `batched=False` sends one `set_transform` per vehicle
 and wing instead (3 N messages per update; kept to measure what batching saves).
 """
@@ -59,8 +60,15 @@ class LiveView:
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
         self._shape = scene.scenario_shape(scenario)
+        self._status = None                      # last vehicle states sent (colours, when not by temperature)
+        self._t_prev: float | None = None
+        from .overlay import legend_data
+        temp = None
+        if self.temperature_colours:
+            temp = (scene.TEMP_RANGE_C[0], scene.TEMP_RANGE_C[1])
+        self.legend = legend_data(scenario, flowers, mode="live", temperature_range_c=temp)
         try:
-            for c in scene.static_commands(scenario, flowers, self.n, shape=self._shape):
+            for c in scene.static_commands(scenario, flowers, self.n, shape=self._shape, legend=self.legend):
                 self._send(c)
             if self.trails:
                 self._send(scene.set_object(f"{scene.ROOT}/trails", scene.trail_object([])))
@@ -108,6 +116,8 @@ class LiveView:
             frame["T"] = np.max(swarm.T_case, axis=1)
         if task is not None and self.flowers.n:
             frame["state"] = scene.flower_state(task.flower_pollinated, task.flower_received)
+        if task is not None and not self.temperature_colours:
+            frame["status"] = np.array(task.status, int)
         with self._cv:
             if self._slot is not None:
                 self.stats["dropped_frames"] += 1
@@ -156,15 +166,26 @@ class LiveView:
             st = lambda k: np.stack([prev[k], pose[k]])   # noqa: E731
             tracks = scene.vehicle_tracks(times, st("pos"), st("quat"), times, st("theta"), st("phi"),
                                           body_rgb=st("rgb") if self.temperature_colours else None)
+            tracks.append(scene.clock_track(times, [prev["t"], pose["t"]]))
             self._send(scene.animation_command(tracks))
         else:
             self._send_transforms(pose)
+            self._send(scene.set_property(f"{scene.ROOT}/{scene.CLOCK_NODE}", "position", [pose["t"], 0.0, 0.0]))
+        if "status" in frame:          # vehicle states: re-coloured on a change only (body and its marker)
+            status = frame["status"]
+            last = np.zeros(self.n, int) if self._status is None else self._status   # the scene starts airborne-coloured
+            changed = np.flatnonzero(status != last)
+            rgb = scene.vehicle_state_rgb(status)
+            for j in changed:
+                self._send(scene.set_property(f"{scene.ROOT}/vehicles/{scene.vehicle_name(int(j))}/body", "color",
+                                              [float(x) for x in rgb[j]] + [1.0]))
+            self._status = status
         if "state" in frame:
             state = frame["state"]
-            for i in np.flatnonzero(state != self._flower_state):
+            for i in np.flatnonzero(state != self._flower_state):   # head and marker: one set_property
                 rgb = scene.flower_rgb(self.flowers.species[i], state[i])
-                self._send(scene.set_object(f"{scene.ROOT}/flowers/{scene.flower_name(i)}/head",
-                                            scene.flower_head(int(i), rgb, float(self.flowers.pos[i, 2]))))
+                self._send(scene.set_property(f"{scene.ROOT}/flowers/{scene.flower_name(i)}", "color",
+                                              [float(x) for x in rgb] + [1.0]))
             self._flower_state = state
         if self.trails:
             self._trail.append(pose["pos"].copy())
@@ -192,6 +213,34 @@ class LiveView:
                 hx, hy, hz = self._shape.hinge_m
                 mw[:3, 3] = (hx, sgn * hy, hz)
                 self._send(set_transform(f"{ROOT}/vehicles/{v}/{v}_{side}", mw))
+
+    def mark_ended(self, text: str) -> None:
+        """Shows `text` (e.g. why the run ended) in the legend; the scene stays as the last frame left it."""
+        if self._closed:
+            return
+        from .overlay import ended_command
+        self.flush()
+        self._send(ended_command(text, self.legend))
+
+    def wait_until_interrupted(self, say=print) -> None:
+        """Keeps the view (and its meshcat server) open until Ctrl-C or SIGTERM, for a live view kept
+        open after its run."""
+        import signal
+
+        def _term(signum, frame):
+            raise KeyboardInterrupt
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGTERM, _term) if main else None
+        try:
+            while not self._closed and (self._server.running or self._server.proc is None):
+                time.sleep(0.5)
+            if not self._closed:
+                say("live view: the meshcat server stopped")
+        except KeyboardInterrupt:
+            pass
+        finally:
+            if main:
+                signal.signal(signal.SIGTERM, old)
 
     def static_html(self) -> str:
         """meshcat's static export of the current scene (through the server)."""

@@ -49,8 +49,12 @@ class PlaybackInfo:
     def describe(self) -> str:
         s = (f"{self.n_vehicles} vehicle(s), {self.n_flowers} flower(s), t = {self.t_from:.2f} .. {self.t_to:.2f} s "
              f"at speed {self.speed:g} ({(self.t_to - self.t_from) / self.speed:.1f} s of playback); "
-             f"{self.pose_frames} pose frames (every {self.pose_stride}. recorded), wings: {self.wings}")
+             f"{self.pose_frames} pose frames ({_stride_words(self.pose_stride)}), wings: {self.wings}")
         return s + "".join(f"\n  note: {n}" for n in self.notes)
+
+
+def _stride_words(k: int) -> str:
+    return "every recorded frame" if k == 1 else f"one recorded frame in {k}"
 
 
 def _flowers_of(rec):
@@ -105,12 +109,14 @@ def playback_commands(rec, *, speed: float = 1.0, t_from: float | None = None, t
     tt = (rec.time[sel_p] - a) / speed
     info = PlaybackInfo(a, b, float(speed), N, flowers.n, len(sel_p), pose_stride)
     if pose_stride > 1:
-        info.notes.append(f"poses decimated to every {pose_stride}. frame to stay within {max_floats:.3g} values; "
+        info.notes.append(f"poses decimated to one recorded frame in {pose_stride} to stay within {max_floats:.3g} values; "
                           "use --from/--to for a shorter window at full rate")
     rgb = None
+    temp_range = None
     if temperature_colours:
         limit = _limit_c(rec)
         amb = float(scn.world.ambient_temperature_c)
+        temp_range = (amb, limit)
         rgb = scene.temperature_rgb(np.max(V["T_case"][sel_p], axis=2), amb, limit)
         info.notes.append(f"vehicle colour = hotter motor case, blue {amb:g} °C .. red {limit:g} °C")
     wt = theta = phi = None
@@ -138,12 +144,17 @@ def playback_commands(rec, *, speed: float = 1.0, t_from: float | None = None, t
     else:
         info.wings = "not recorded (output.record_wings: false)"
     tracks = scene.vehicle_tracks(tt, V["pos"][sel_p], V["quat"][sel_p], wt, theta, phi, body_rgb=rgb)
+    if rgb is None and "status" in V:       # vehicle states as discrete colours (colours.VEHICLE_STATES)
+        tracks += scene.vehicle_state_tracks((rec.time[sel] - a) / speed, V["status"][sel])
+    tracks.append(scene.clock_track([0.0, (b - a) / speed], [a, b]))    # the overlay's simulated time
     fl = rec.flowers
     if flowers.n and "frame_pollinated" in fl and len(fl["frame_pollinated"]):
         states = scene.flower_state(fl["frame_pollinated"][sel], fl["frame_pollen_received"][sel])
         tracks += scene.flower_tracks((rec.time[sel] - a) / speed, flowers.species, states)
     info.floats = int(sum(_n_values(tr) for tr in tracks))
-    cmds = scene.static_commands(scn, flowers, N)
+    from .overlay import legend_data
+    legend = legend_data(scn, flowers, mode="playback", speed=float(speed), temperature_range_c=temp_range)
+    cmds = scene.static_commands(scn, flowers, N, legend=legend, t0_s=a)
     if trails:
         P = V["pos"][sel]
         cmds.append(scene.set_object(f"{scene.ROOT}/trails", scene.trail_object([P[:, j] for j in range(N)])))

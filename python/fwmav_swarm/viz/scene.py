@@ -6,9 +6,11 @@ self-contained file. Scene tree (world frame: x, y on the ground, z up, metres):
 
     /meshcat/fwmav/field                 the field (green plate, top at z = 0)
     /meshcat/fwmav/hives/h<k>            hive pads
-    /meshcat/fwmav/flowers/f<i>          one node per flower: its head (coloured by species and state)
+    /meshcat/fwmav/flowers/f<i>          one node per flower: its head (coloured by species and state) and marker
     /meshcat/fwmav/stems                 every flower's stem, one mesh
     /meshcat/fwmav/vehicles/v<j>         one node per vehicle (its pose): body with dampers, two wing nodes
+    /meshcat/fwmav/vehicles/v<j>/body/marker   a marker of fixed screen size at the CoM (visible from afar)
+    /meshcat/fwmav/fwmav_clock           empty: position.x = simulated time [s]; the legend (viz.overlay)
     /meshcat/fwmav/vehicles/v<j>/v<j>_wl, v<j>_wr   the wings, at their hinges (flap and pitch rotation)
     /meshcat/fwmav/trails                one line-segments object with every vehicle's trail (optional)
 
@@ -28,6 +30,11 @@ import numpy as np
 import umsgpack
 from meshcat import geometry as g
 
+# every colour comes from the one table shared by every plot and view (fwmav_swarm.colours)
+from ..colours import (FIELD_RGB, FLOWER_STATES, FLOWER_WHITE, HIVE_RGB, SPECIES_RGB, STEM_RGB,  # noqa: F401
+                       TEMP_RANGE_C, TRAIL_RGB, VEHICLE_RGB, VEHICLE_STATES, WING_RGB, css, flower_rgb, species_rgb,
+                       temperature_rgb, vehicle_state_rgb)
+
 ROOT = "/meshcat/fwmav"
 # the animation is stored at its own node, inserted after every object: a meshcat server replays its
 # scene tree depth first in insertion order, so a browser connecting later gets the objects first
@@ -37,19 +44,13 @@ ANIMATION_PATH = "/meshcat/zz_fwmav_animation"
 # thesis vehicle (Table 6.1, sec. 5.4; docs/model.md "Frames and coordinates"), metres, body frame x fwd, y left, z up
 BODY_SIZE_M = (0.016, 0.024, 0.040)     # core: two GM15 gearmotors side by side, electronics (drawn as a box)
 
-VEHICLE_RGB = (1.0, 0.45, 0.0)          # orange: body and dampers (unless coloured by case temperature)
-WING_RGB = (0.92, 0.96, 1.0)             # opaque: a transparent double-sided mesh costs two draw calls
-FIELD_RGB = (0.30, 0.55, 0.22)
-HIVE_RGB = (0.85, 0.65, 0.15)
-STEM_RGB = (0.15, 0.45, 0.10)
-TRAIL_RGB = (1.0, 1.0, 1.0)
-SPECIES_RGB = ((0.90, 0.10, 0.75), (0.20, 0.35, 0.95), (0.95, 0.85, 0.10), (0.10, 0.85, 0.85),
-               (0.95, 0.35, 0.10), (0.55, 0.15, 0.85))
 FLOWER_HEAD_RADIUS_M = 0.05
-# flower state -> share of white mixed into the species colour
-FLOWER_STATES = ("unvisited", "pollen_received", "pollinated")
-FLOWER_WHITE = (0.70, 0.35, 0.0)
-TEMP_RANGE_C = (25.0, 80.0)             # case-temperature colour scale: blue at ambient .. red at the limit
+# every vehicle also carries a marker: a square of MARKER_PX screen pixels at its CoM whatever the
+# distance (three.js Points, sizeAttenuation off), in the body's colour, so a 3 g vehicle seen across a
+# 12 m field is a few pixels wide, not a speck; near the camera the body (16 x 24 x 40 mm) hides it
+MARKER_PX = 9.0
+FLOWER_MARKER_PX = 5.0                  # the same for flower heads (5 cm spheres), smaller than a vehicle's
+CLOCK_NODE = "fwmav_clock"              # its position.x is the simulated time [s] (animated); see overlay.py
 
 
 @dataclass(frozen=True)
@@ -97,31 +98,10 @@ def _hex(rgb) -> int:
     return (r << 16) | (gg << 8) | b
 
 
-def species_rgb(species: int) -> tuple[float, float, float]:
-    return SPECIES_RGB[int(species) % len(SPECIES_RGB)]
-
-
-def flower_rgb(species, state) -> np.ndarray:
-    """(..., 3) RGB in [0, 1] of flowers by species index and state (0 unvisited, 1 pollen received,
-    2 pollinated): the species colour, paler the less pollinated."""
-    base = np.asarray(SPECIES_RGB, float)[np.asarray(species, int) % len(SPECIES_RGB)]
-    w = np.asarray(FLOWER_WHITE, float)[np.asarray(state, int)][..., None]
-    return (1.0 - w) * base + w
-
-
 def flower_state(pollinated, received) -> np.ndarray:
     """State index per flower (FLOWER_STATES) from the pollinated flags and the pollen received."""
     pol = np.asarray(pollinated, bool)
     return np.where(pol, 2, np.where(np.asarray(received, float) > 0, 1, 0)).astype(np.int8)
-
-
-def temperature_rgb(T_c, lo_c: float = TEMP_RANGE_C[0], hi_c: float = TEMP_RANGE_C[1]) -> np.ndarray:
-    """(..., 3) RGB of case temperatures [°C]: blue (lo) -> green -> yellow -> red (hi and above)."""
-    x = np.clip((np.asarray(T_c, float) - lo_c) / max(hi_c - lo_c, 1e-9), 0.0, 1.0)[..., None]
-    stops = np.array([[0.15, 0.35, 1.0], [0.1, 0.85, 0.3], [1.0, 0.9, 0.1], [1.0, 0.1, 0.05]])
-    k = np.minimum((x * 3).astype(int), 2)
-    f = x * 3 - k
-    return (1 - f) * stops[k[..., 0]] + f * stops[k[..., 0] + 1]
 
 
 def _boxes(centres, sizes):
@@ -188,7 +168,8 @@ def vehicle_commands(j: int, shape: VehicleShape, body_rgb=VEHICLE_RGB) -> list[
     s, t = shape.damper_side_m, 0.0015
     cen = [(0, 0, 0)] + [(0, 0, z) for z in shape.damper_z_m for _ in (0, 1)]
     siz = [BODY_SIZE_M] + [(s, t, s), (t, s, s)] * len(shape.damper_z_m)
-    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes(cen, siz), body_rgb))]
+    cmds = [set_object(f"{p}/body", _mesh(f"{v}_body", *_boxes(cen, siz), body_rgb)),
+            set_object(f"{p}/body/marker", marker_object(f"{v}_marker", body_rgb))]
     r0, r1, c = shape.wing_offset_m, shape.span_m, shape.wing_chord_m
     hx, hy, hz = shape.hinge_m
     for side, sgn in (("wl", 1.0), ("wr", -1.0)):
@@ -204,10 +185,38 @@ def vehicle_commands(j: int, shape: VehicleShape, body_rgb=VEHICLE_RGB) -> list[
     return cmds
 
 
+def marker_object(name: str, rgb, size_px: float = MARKER_PX, matrix=None) -> dict:
+    """A one-point three.js Points object drawn as a square of size_px screen pixels whatever the
+    distance (PointsMaterial with sizeAttenuation off; plain colour, no vertex colours)."""
+    obj = g.Points(g.PointsGeometry(np.zeros((3, 1), np.float32)), g.PointsMaterial(size=size_px, color=_hex(rgb))).lower()
+    mat = obj["materials"][0]
+    mat["sizeAttenuation"], mat["vertexColors"] = False, False
+    obj["object"]["name"] = name
+    if matrix is not None:
+        obj["object"]["matrix"] = list(np.asarray(matrix, float).T.flatten())
+    return obj
+
+
+def clock_commands(t_s: float = 0.0, legend: dict | None = None) -> list[dict]:
+    """The clock node (an empty group below ROOT whose position.x is the simulated time [s], moved by
+    the animation) and the legend the page's overlay draws (viz.overlay), stored on that node."""
+    cmds = [set_property(f"{ROOT}/{CLOCK_NODE}", "position", [float(t_s), 0.0, 0.0]),
+            set_property(f"{ROOT}/{CLOCK_NODE}", "visible", False)]
+    if legend is not None:
+        cmds.append(set_property(f"{ROOT}/{CLOCK_NODE}", "fwmav_legend", legend))
+    return cmds
+
+
+def clock_track(times, sim_times_s) -> dict:
+    """The clock node's position.x = simulated time [s] at each animation time (linear in between)."""
+    st = np.asarray(sim_times_s, float)
+    return track(f"{CLOCK_NODE}.position", "vector3", times, np.stack([st, np.zeros_like(st), np.zeros_like(st)], 1))
+
+
 def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True,
-                    shape: VehicleShape | None = None) -> list[dict]:
-    """Field, hives, flowers (unvisited), the vehicles' objects and the camera; meshcat's own grid and
-    axes hidden."""
+                    shape: VehicleShape | None = None, legend: dict | None = None, t0_s: float = 0.0) -> list[dict]:
+    """Field, hives, flowers (unvisited), the vehicles' objects, the clock and legend (see
+    clock_commands) and the camera; meshcat's own grid and axes hidden."""
     shape = shape or scenario_shape(scenario)
     X, Y = (float(x) for x in scenario.world.field_size_m)
     cmds = [set_property("/Grid", "visible", False), set_property("/Axes", "visible", False)]
@@ -224,6 +233,8 @@ def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True,
         p = f"{ROOT}/flowers/{flower_name(i)}"
         cmds.append(set_transform(p, translation(x, y, 0.0)))
         cmds.append(set_object(f"{p}/head", flower_head(i, rgb[i], z)))
+        cmds.append(set_object(f"{p}/marker", marker_object(f"{flower_name(i)}_marker", rgb[i], FLOWER_MARKER_PX,
+                                                            translation(0, 0, z))))
     if flowers.n:   # every stem in one mesh (one draw call)
         P = np.asarray(flowers.pos, float)
         cen = np.stack([P[:, 0], P[:, 1], P[:, 2] / 2], 1)
@@ -231,6 +242,7 @@ def static_commands(scenario, flowers, n_vehicles: int, *, camera: bool = True,
         cmds.append(set_object(f"{ROOT}/stems", _mesh("stems", *_boxes(cen, siz), STEM_RGB)))
     for j in range(int(n_vehicles)):
         cmds += vehicle_commands(j, shape)
+    cmds += clock_commands(t0_s, legend)
     if camera:
         cmds += camera_commands(X, Y)
     return cmds
@@ -309,6 +321,7 @@ def vehicle_tracks(times, pos, quat_wxyz, wing_times=None, theta=None, phi=None,
         series += [("_wl", ".quaternion", "quaternion", w_ext, wl), ("_wr", ".quaternion", "quaternion", w_ext, wr)]
     if body_rgb is not None:
         series.append(("_body", ".material.color", "color", t_ext, body_rgb))
+        series.append(("_marker", ".material.color", "color", t_ext, body_rgb))
     rows = []
     for node, prop, kind, tx, arr in series:
         a = np.ascontiguousarray(np.swapaxes(np.asarray(arr), 0, 1), dtype=np.float32)   # (N, T, k)
@@ -322,6 +335,19 @@ def vehicle_tracks(times, pos, quat_wxyz, wing_times=None, theta=None, phi=None,
     return out
 
 
+def vehicle_state_tracks(times, status) -> list[dict]:
+    """Discrete colour tracks (body and marker) from each vehicle's task status (T, N)
+    (colours.VEHICLE_STATES), keyframes where a vehicle's status changes."""
+    status = np.asarray(status, int)
+    out = []
+    for j in range(status.shape[1]):
+        ch = np.concatenate([[0], np.flatnonzero(np.diff(status[:, j])) + 1])
+        rgb = vehicle_state_rgb(status[ch, j])
+        for part in ("_body", "_marker"):
+            out.append(track(f"{vehicle_name(j)}{part}.material.color", "color", np.asarray(times)[ch], rgb, discrete=True))
+    return out
+
+
 def flower_tracks(times, species, states) -> list[dict]:
     """Discrete colour tracks for flowers whose state changes: states (T, F) FLOWER_STATES indices."""
     states = np.asarray(states)
@@ -330,8 +356,9 @@ def flower_tracks(times, species, states) -> list[dict]:
         return out
     for i in np.flatnonzero(np.any(states != states[:1], axis=0)):
         ch = np.concatenate([[0], np.flatnonzero(np.diff(states[:, i])) + 1])
-        out.append(track(f"{flower_name(i)}_head.material.color", "color", np.asarray(times)[ch],
-                         flower_rgb(species[i], states[ch, i]), discrete=True))
+        for part in ("_head", "_marker"):
+            out.append(track(f"{flower_name(i)}{part}.material.color", "color", np.asarray(times)[ch],
+                             flower_rgb(species[i], states[ch, i]), discrete=True))
     return out
 
 
@@ -357,6 +384,6 @@ def pack(cmd: dict) -> bytes:
     return msgpack.packb(cmd, default=_ext)
 
 
-__all__ = ["VehicleShape", "vehicle_shape", "scenario_shape", "ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",
+__all__ = ["marker_object", "clock_commands", "clock_track", "vehicle_state_tracks", "vehicle_state_rgb", "VehicleShape", "vehicle_shape", "scenario_shape", "ROOT", "ANIMATION_PATH", "static_commands", "vehicle_commands", "vehicle_tracks", "flower_tracks",
            "animation_command", "trail_object", "temperature_rgb", "flower_rgb", "flower_state", "species_rgb",
            "wing_quats_xyzw", "body_quat_xyzw", "pack", "set_object", "set_transform", "set_property"]

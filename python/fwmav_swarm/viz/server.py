@@ -1,7 +1,7 @@
 """A meshcat server on localhost, started as a subprocess and stopped again, and the ZMQ link to it.
 
-    srv = MeshcatServer()            # starts `python -m meshcat.servers.zmqserver` (ports 6000+ / 7000+)
-    srv.web_url                      # http://127.0.0.1:7000/static/  (what the browser opens)
+    srv = MeshcatServer()            # starts meshcat's server (ports 6000+ / 7000+) with the /fwmav/ page
+    srv.web_url                      # http://127.0.0.1:7000/fwmav/  (what the browser opens: legend, clock)
     srv.send(cmd)                    # one lowered meshcat command (a dict), one ZMQ round trip
     srv.close()                      # kills the subprocess (also at interpreter exit)
 
@@ -57,7 +57,7 @@ class MeshcatServer:
         from meshcat.servers.zmqserver import match_web_url, match_zmq_url
 
         env = dict(os.environ)
-        proc = subprocess.Popen([sys.executable, "-u", "-m", "meshcat.servers.zmqserver"], stdout=subprocess.PIPE,
+        proc = subprocess.Popen([sys.executable, "-u", "-m", "fwmav_swarm.viz.meshcat_page"], stdout=subprocess.PIPE,
                                 stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=env, start_new_session=True,
                                 preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
         t0 = time.monotonic()

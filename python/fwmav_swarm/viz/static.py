@@ -5,8 +5,9 @@ A `SceneBuffer` keeps meshcat commands in the same scene tree a meshcat server k
 `html()` writes what meshcat's `Visualizer.static_html()` writes: the viewer bundle
 (`meshcat/viewer/dist/main.min.js`, three.js included) inlined in a <script>, followed by the scene's
 commands as msgpack. Differences from meshcat's own export: the commands are decoded and applied in
-order, synchronously (meshcat's export wraps each in an asynchronous `fetch` of a data: URL), and the
-file gets a title. Nothing is fetched from the network: the file opens offline.
+order, synchronously (meshcat's export wraps each in an asynchronous `fetch` of a data: URL), the
+file gets a title, and the overlay of viz.overlay (legend, simulated-time readout) is drawn over it.
+Nothing is fetched from the network: the file opens offline.
 """
 from __future__ import annotations
 
@@ -78,7 +79,7 @@ class SceneBuffer:
 _TEMPLATE = """<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>{title}</title>
-<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}</style>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}{overlay_css}</style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
@@ -97,6 +98,7 @@ for (var k = 0; k < fwmav_commands.length; k++) {{
 }}
 fwmav_commands = null;
 </script>
+<script>{overlay_js}</script>
 </body>
 </html>
 """
@@ -105,7 +107,9 @@ fwmav_commands = null;
 def static_html(messages: list[bytes], title: str = "fwmav-swarm") -> str:
     js = VIEWER_JS.read_text(encoding="utf-8")
     cmds = ",\n".join(f'"{base64.b64encode(m).decode("ascii")}"' for m in messages)
-    return _TEMPLATE.format(title=_html.escape(title), viewer_js=js.replace("</script", "<\\/script"), commands=cmds)
+    from .overlay import OVERLAY_CSS, OVERLAY_JS
+    return _TEMPLATE.format(title=_html.escape(title), viewer_js=js.replace("</script", "<\\/script"), commands=cmds,
+                            overlay_css=OVERLAY_CSS, overlay_js=OVERLAY_JS)
 
 
 def write_html(path: str | Path, text: str) -> Path:
