@@ -351,3 +351,65 @@ def test_live_view_failure_stops_the_view_not_the_run(capsys):
     view.update(0.1, sw, None)                # reports once, closes the view, does not raise
     view.update(0.2, sw, None)
     assert view._closed and "live view stopped" in capsys.readouterr().err
+
+
+def test_keep_view_reason():
+    from fwmav_swarm.cli import keep_view_reason
+    assert keep_view_reason(False, stdin_tty=True, env={}) is None                 # kept until Ctrl-C
+    assert keep_view_reason(True, stdin_tty=True, env={}) == "--close-view"
+    assert keep_view_reason(False, stdin_tty=True, env={"CI": "true"}) == "CI is set"
+    assert keep_view_reason(False, stdin_tty=False, env={}) == "standard input is not a terminal"
+
+
+def _run_with_view(tmp_path, stdin, env, extra=()):
+    import subprocess
+    import sys
+    cmd = [sys.executable, "-m", "fwmav_swarm.cli", "run", "hover", "--duration", "0.3", "--set", "swarm.n_vehicles=1",
+           "--out", str(tmp_path / "o"), "--no-progress", "--view", *extra]
+    return subprocess.Popen(cmd, stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True)
+
+
+def test_live_view_stays_open_after_the_run_until_ctrl_c(tmp_path):
+    """On a terminal the live view outlives the run: its page still answers, with the overlay, until
+    SIGINT; the run's summary names the playback command. Without a terminal it closes with the run."""
+    import os
+    import pty
+    import re
+    import signal
+    import subprocess
+    import time
+    import urllib.request
+
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    master, slave = pty.openpty()
+    p = _run_with_view(tmp_path, slave, env)
+    os.close(slave)
+    lines, url = [], None
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 240:
+            line = p.stdout.readline()
+            if not line:
+                break
+            lines.append(line)
+            if "still serving" in line:
+                url = re.search(r"(http://\S+)", line).group(1)
+                break
+        assert url, "".join(lines)
+        assert any("play it back: fwmav-swarm view " + str(tmp_path / "o" / "recording.h5") in x for x in lines)
+        time.sleep(1.0)
+        assert p.poll() is None                                     # still running after the run ended
+        page = urllib.request.urlopen(url, timeout=10).read().decode()
+        assert "fwmav-overlay" in page and "main.min.js" in page
+        p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=30) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        os.close(master)
+    with pytest.raises(OSError):
+        urllib.request.urlopen(url, timeout=5)                      # the server went with it
+    q = _run_with_view(tmp_path, subprocess.DEVNULL, env)
+    out, _ = q.communicate(timeout=240)
+    assert q.returncode == 0 and "live view: closed with the run (standard input is not a terminal)" in out

@@ -212,7 +212,8 @@ def _cmd_run(args) -> int:
     view = None
     needs_view = [f for f, on in (("--open", args.open), ("--trails", args.trails),
                                   ("--temperature-colours", args.temperature_colours),
-                                  ("--zmq-url", args.zmq_url is not None), ("--view-fps", args.view_fps != 20.0)) if on]
+                                  ("--zmq-url", args.zmq_url is not None), ("--view-fps", args.view_fps != 20.0),
+                                  ("--close-view", args.close_view)) if on]
     if needs_view and not args.view:
         print(f"error: {', '.join(needs_view)}: only with --view (the live meshcat view)", file=sys.stderr)
         return 2
@@ -228,6 +229,7 @@ def _cmd_run(args) -> int:
             print(f"error: --view: could not start the meshcat live view: {e}", file=sys.stderr)
             return 2
         print(f"live view: open {view.url}", file=sys.stderr, flush=True)
+    summary = None
     try:
         summary = run(job, view=view) if view is not None else run(job)
     except KeyboardInterrupt:   # during the calibration, before the flight loop takes the signals over
@@ -235,6 +237,8 @@ def _cmd_run(args) -> int:
         return 130
     finally:
         if view is not None:
+            if summary is not None and not summary.get("interrupted"):
+                _keep_view_open(view, summary, args.close_view)
             view.close()
             s = view.stats
             print(f"live view: {s['sent_frames']} of {s['frames']} frames sent ({s['dropped_frames']} dropped while the "
@@ -247,6 +251,38 @@ def _cmd_run(args) -> int:
               f"summary.json up to then are in {job.out_dir}", file=sys.stderr)
         return 128 + int(sig)
     return 0
+
+
+def keep_view_reason(close_view: bool, stdin_tty: bool | None = None, env=None) -> str | None:
+    """Why the live view is NOT kept open after its run (None: it is kept until Ctrl-C): --close-view,
+    standard input not a terminal (scripts, pipes) or CI=true in the environment (nothing would
+    ever press Ctrl-C there)."""
+    import os
+    env = os.environ if env is None else env
+    if close_view:
+        return "--close-view"
+    if str(env.get("CI", "")).strip().lower() in ("1", "true", "yes"):
+        return "CI is set"
+    if not (sys.stdin.isatty() if stdin_tty is None else stdin_tty):
+        return "standard input is not a terminal"
+    return None
+
+
+def _keep_view_open(view, summary: dict, close_view: bool) -> None:
+    from .pollination.recording import END_REASONS
+    why = END_REASONS.get(summary.get("end_reason"), summary.get("end_reason") or "")
+    try:
+        view.mark_ended(f"run ended at {summary.get('sim_seconds', 0):.1f} s simulated" + (f": {why}" if why else ""))
+    except Exception as e:  # noqa: BLE001  (the view may have died with its server; the run is done)
+        print(f"live view: could not show the end of the run ({e})", file=sys.stderr)
+        return
+    reason = keep_view_reason(close_view)
+    if reason is not None:
+        print(f"live view: closed with the run ({reason})", file=sys.stderr)
+        return
+    print(f"live view: the run has ended; still serving {view.url} (the last frame) - press Ctrl-C to close it "
+          "(--close-view: close with the run)", file=sys.stderr, flush=True)
+    view.wait_until_interrupted(say=lambda m: print(m, file=sys.stderr))
 
 
 def _playback_kwargs(args) -> dict:
@@ -539,6 +575,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--temperature-colours", action="store_true",
                    help="with --view: colour each vehicle by its hotter motor case")
     r.add_argument("--zmq-url", metavar="URL", help="with --view: use a running meshcat server (e.g. tcp://127.0.0.1:6000)")
+    r.add_argument("--close-view", action="store_true",
+                   help="with --view: close the live view when the run ends (default: keep it open until Ctrl-C; "
+                        "never kept when standard input is not a terminal or CI=true)")
     r.set_defaults(func=_cmd_run)
     w = sub.add_parser("view", help="play a recording back in meshcat (browser)",
                        description="Plays a recording back in meshcat: starts a meshcat server on localhost, prints "

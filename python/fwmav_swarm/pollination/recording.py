@@ -508,27 +508,27 @@ def _save(fig, path: Path) -> Path:
 
 
 def plot_trajectories(rec: Recording, path: str | Path, max_vehicles: int = 400) -> Path:
-    """Top view of the field: flowers by species (filled when pollinated at the end), hive pads,
-    every vehicle's path (start o, end x)."""
+    """Top view of the field: flowers by species (filled when pollinated at the end, pale when not),
+    hive pads, every vehicle's path (start o, end x), in the colours of the 3D view (fwmav_swarm.colours)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 7))
     try:
         X, Y = (rec.attrs.get("field_size_m") if "field_size_m" in rec.attrs else (None, None))
         fl = rec.flowers
-        cmap = plt.get_cmap("tab10")
+        from .. import colours as C     # the colours of the 3D view (one table for every plot and view)
         pol = fl["frame_pollinated"][-1].astype(bool) if len(fl.get("frame_pollinated", [])) else np.zeros(len(fl["pos"]), bool)
         for si, name in enumerate(rec.species):
             m = fl["species"] == si
             if not np.any(m):
                 continue
-            ax.scatter(fl["pos"][m & ~pol, 0], fl["pos"][m & ~pol, 1], s=14, facecolors="none",
-                       edgecolors=cmap(si % 10), label=f"{name} ({int(np.sum(m & pol))}/{int(np.sum(m))} pollinated)")
-            ax.scatter(fl["pos"][m & pol, 0], fl["pos"][m & pol, 1], s=14, color=cmap(si % 10))
+            ax.scatter(fl["pos"][m & ~pol, 0], fl["pos"][m & ~pol, 1], s=14, facecolors=[C.flower_rgb(si, 0)],
+                       edgecolors=[C.species_rgb(si)], label=f"{name} ({int(np.sum(m & pol))}/{int(np.sum(m))} pollinated)")
+            ax.scatter(fl["pos"][m & pol, 0], fl["pos"][m & pol, 1], s=14, color=[C.species_rgb(si)])
         for (hx, hy, _), r in zip(rec.hives["pos"], rec.hives["radius"]):
-            ax.add_patch(plt.Circle((hx, hy), r, color="0.5", alpha=0.3))
+            ax.add_patch(plt.Circle((hx, hy), r, color=C.HIVE_RGB, alpha=0.35))
         pos = rec.vehicles["pos"]
         for i in range(min(pos.shape[1], max_vehicles)):
-            ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.6, alpha=0.7)
+            ax.plot(pos[:, i, 0], pos[:, i, 1], lw=0.6, alpha=0.6, color=C.VEHICLE_RGB)
         if len(pos):
             ax.plot(pos[0, :, 0], pos[0, :, 1], "o", ms=2, color="k")
             ax.plot(pos[-1, :, 0], pos[-1, :, 1], "x", ms=3, color="k")

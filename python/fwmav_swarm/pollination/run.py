@@ -226,4 +226,7 @@ def run(job: Job, view=None) -> dict:
           f"{loop_wall:.1f} s), sorties {extra['allocator']['sorties']}, hot returns "
           f"{extra['allocator']['hot_returns']}, landings {extra['allocator']['landings']}")
     print(f"output: {out}")
+    if rec is not None:
+        print(f"play it back: fwmav-swarm view {rec_path}   (or one HTML file: fwmav-swarm export-html {rec_path} "
+              f"-o {out / 'run.html'})")
     return summary
