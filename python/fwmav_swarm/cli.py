@@ -585,7 +585,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "Animations panel has play, pause, reset, a time slider and timeScale. Wing flap "
                                    "and pitch come from the recording's 230 Hz wing samples, so --speed 0.05 shows "
                                    "the 23 Hz wing beats. Flowers: colour = species, pale = unvisited, medium = "
-                                   "pollen received, full = pollinated; hive pads yellow.")
+                                   "pollen received, full = pollinated; hive pads yellow; vehicles orange = airborne, pale "
+                                   "orange = resting, grey = out (the legend and the simulated time are drawn over "
+                                   "the view).")
     _add_playback_args(w)
     w.add_argument("--open", action="store_true", help="open the URL in the default browser")
     w.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server instead of starting one")
