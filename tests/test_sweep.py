@@ -205,3 +205,24 @@ def test_unreachable_address_fails_fast(tmp_path):
                         "--address", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and time.time() - t0 < 30 and "no Ray head node reachable" in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_plot_ticks_at_the_swept_values(tmp_path):
+    """sweep.png: a numeric x with few values gets its ticks at those values (2, 4, 8 vehicles: no
+    tick at 2.5); many whole values get whole-number ticks only."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from fwmav_swarm.sweep.results import _numeric_ticks
+    fig, ax = plt.subplots()
+    ax.plot([2, 4, 8], [1, 2, 3])
+    _numeric_ticks(ax, [2, 4, 8, 2, 4, 8])
+    assert list(ax.get_xticks()) == [2.0, 4.0, 8.0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["2", "4", "8"]
+    ax.clear()
+    ax.plot(range(0, 40, 3), range(0, 40, 3))
+    _numeric_ticks(ax, list(range(0, 40, 3)))
+    fig.canvas.draw()
+    ticks = [t for t in ax.get_xticks() if 0 <= t <= 39]
+    assert len(ticks) >= 3 and all(float(t).is_integer() for t in ticks)
+    plt.close(fig)

@@ -115,6 +115,17 @@ def _label(v) -> str:
     return json.dumps(v) if isinstance(v, (list, dict)) else str(v)
 
 
+def _numeric_ticks(ax, xs) -> None:
+    """Ticks of a numeric x axis: at the swept values themselves when there are at most 12 (no tick at
+    2.5 vehicles between 2 and 4), else at whole numbers only when every value is whole."""
+    vals = sorted({float(v) for v in xs})
+    if len(vals) <= 12:
+        ax.set_xticks(vals, [f"{v:g}" for v in vals])
+    elif all(v.is_integer() for v in vals):
+        from matplotlib.ticker import MaxNLocator
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
 def plot(records: list[dict], varied: list[str], metrics: list[str], x: str | None, path: Path,
          title: str = "") -> Path | None:
     """One panel per metric against parameter x: the mean over seeds (error bar: sample standard
@@ -158,6 +169,8 @@ def plot(records: list[dict], varied: list[str], metrics: list[str], x: str | No
                 ax.legend(fontsize=7)
         if not numeric_x:
             ax.set_xticks(range(len(cats)), cats, fontsize=7)
+        else:
+            _numeric_ticks(ax, xs_all)
         ax.set_xlabel(x)
         ax.set_ylabel(m)
         ax.grid(alpha=0.3)
