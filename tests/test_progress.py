@@ -35,3 +35,15 @@ def test_a_terminal_gets_the_tqdm_bar():
     bar = progress_bar(10, desc="x", unit="it", file=_Tty())
     assert isinstance(bar, tqdm)
     bar.close()
+
+
+def test_log_lines_say_the_time_left_from_the_work_done():
+    out = io.StringIO()
+    bar = LogProgress(100.0, desc="sweep", unit="% of the work", file=out, initial=20.0)
+    bar.t0 -= 30.0                       # 30 s elapsed for the 20 -> 50 done here: 50 left take 50 s
+    bar.n = 50.0
+    line = bar._line()
+    assert "50.0/100.0 % of the work (50 %), 30 s elapsed, about 50 s left" in line, line
+    bar.n = 100.0
+    assert "left" not in bar._line()
+    assert "left" not in LogProgress(10, file=out)._line()          # nothing done yet: no estimate

@@ -226,3 +226,12 @@ def test_plot_ticks_at_the_swept_values(tmp_path):
     ticks = [t for t in ax.get_xticks() if 0 <= t <= 39]
     assert len(ticks) >= 3 and all(float(t).is_integer() for t in ticks)
     plt.close(fig)
+
+
+def test_progress_weighs_runs_by_their_work(tmp_path):
+    """The sweep's progress and ETA count work (vehicles x simulated seconds), so the 8-vehicle runs
+    weigh 3x the 2-vehicle ones."""
+    from fwmav_swarm.sweep.driver import run_work
+    sw = load_sweep(write_sweep(tmp_path / "s.yaml", grid={"swarm.n_vehicles": [2, 6]}, seeds=[1]))
+    w = {p.parameters["swarm.n_vehicles"]: run_work(p.scenario) for p in sw.points()}
+    assert w == {2: 2 * 1.5, 6: 6 * 1.5}

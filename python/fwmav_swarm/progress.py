@@ -11,7 +11,9 @@ LOG_INTERVAL_S = 30.0   # [s] wall time between two plain progress lines
 
 class LogProgress:
     """The part of tqdm's interface the package uses (update, n, set_postfix_str, refresh, close),
-    printing `desc: n/total unit (p %), elapsed, postfix` as a plain line at most every interval_s."""
+    printing `desc: n/total unit (p %), elapsed, about ... s left, postfix` as a plain line at most
+    every interval_s (the time left: the elapsed time scaled by the work left over the work done since
+    the start, as tqdm's estimate)."""
 
     def __init__(self, total: float, desc: str = "", unit: str = "it", file=None, interval_s: float = LOG_INTERVAL_S,
                  initial: float = 0, **_ignored):
@@ -19,6 +21,7 @@ class LogProgress:
         self.file = file if file is not None else sys.stderr
         self.interval_s = float(interval_s)
         self.n = initial
+        self.initial = initial
         self.postfix = ""
         self.t0 = time.perf_counter()
         self._last = self.t0
@@ -29,7 +32,11 @@ class LogProgress:
         el = time.perf_counter() - self.t0
         n = f"{self.n:.1f}" if isinstance(self.n, float) else f"{self.n}"
         tot = f"{self.total:.1f}" if isinstance(self.total, float) else f"{self.total}"
-        return f"{self.desc}: {n}/{tot} {self.unit}{pct}, {el:.0f} s elapsed" + (f", {self.postfix}" if self.postfix else "")
+        done = self.n - self.initial
+        eta = (f", about {el * (self.total - self.n) / done:.0f} s left" if done > 0 and self.total and self.n < self.total
+               else "")
+        return (f"{self.desc}: {n}/{tot} {self.unit}{pct}, {el:.0f} s elapsed{eta}"
+                + (f", {self.postfix}" if self.postfix else ""))
 
     def _maybe_print(self, force: bool = False) -> None:
         now = time.perf_counter()

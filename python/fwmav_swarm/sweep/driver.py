@@ -126,6 +126,13 @@ def _write_meta(out: Path, sweep: Sweep, n_runs: int) -> None:
                                            "runs": n_runs, "metrics": list(sweep.metrics)})
 
 
+def run_work(scenario) -> float:
+    """Estimated cost of one run for the sweep's progress and ETA [vehicle-seconds simulated]: the
+    engine's work grows with vehicles x simulated time (docs/performance.md); runs that end early
+    (task.end_when_done) make the ETA an upper bound."""
+    return float(scenario.swarm.n_vehicles) * float(scenario.simulation.duration_s)
+
+
 def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | None = None,
               max_parallel: int | None = None, progress: bool = True, run_fn=None, log=None) -> SweepResult:
     """Runs every run of the sweep not finished before into out_dir; see the module docstring.
@@ -170,10 +177,16 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                 f"{len(pending)} to run, up to {k} at a time, {sweep.threads} CPU(s) each, "
                 f"retries {sweep.retries}; output {out}")
             remote = ray.remote(num_cpus=sweep.threads, max_retries=0, retry_exceptions=False)(execute)
+            # progress and ETA by estimated work, not by run count: a run costs about its vehicles x
+            # simulated seconds, so the 8-vehicle runs that come last do not make the ETA too short
+            work = {p.run_id: run_work(p.scenario) for p in points}
+            scale = 100.0 / max(sum(work.values()), 1e-12)
             if progress:
                 from ..progress import progress_bar
-                bar = progress_bar(len(points), initial=len(done), unit="run", desc=sweep.name, file=sys.stderr,
-                                   dynamic_ncols=True)
+                bar = progress_bar(100.0, initial=scale * sum(work[r] for r in done), unit="% of the work",
+                                   desc=sweep.name, file=sys.stderr, dynamic_ncols=True,
+                                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} % of the work "
+                                              "[{elapsed}<{remaining}{postfix}]")
             queue = deque((p, 1, []) for p in pending)
             n_fail = 0
 
@@ -214,7 +227,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                     new[p.run_id] = rec
                     status()
                     if bar is not None:
-                        bar.update(1)   # finished or failed for good: done either way
+                        bar.update(scale * work[p.run_id])   # finished or failed for good: done either way
     except KeyboardInterrupt:
         for ref in list(inflight):
             try:
