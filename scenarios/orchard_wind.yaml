@@ -9,7 +9,8 @@
 # ~20 s, 3 s long) and canopy turbulence of 0.08 m/s RMS with a 1.5 m length scale (tree size).
 # Trips are long (up to ~11 m each way, ~30 s at 0.4 m/s) and the cruise height is 3 m above the
 # canopy, so the vehicles carry the heatsink (sec. 3.6.5: doubles the case heat capacity, about
-# doubling the time to 80 °C). The engine models its heat capacity, not its 0.97 g of mass.
+# doubling the time to 80 °C at the same current). Its 0.97 g per motor is on the body too (5.14 g
+# vehicles), so they hover on more current: docs/sweeps.md measures what that leaves of the gain.
 name: orchard_wind
 description: 30 vehicles with heatsinks, one hive in the central aisle, 192 apple and crab-apple flowers on 48 trees, gusty wind.
 

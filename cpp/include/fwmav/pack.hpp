@@ -15,7 +15,16 @@
 #include <cmath>
 #include <cstdint>
 
+// Eigen's AVX-512 code trips GCC 12's -Wmaybe-uninitialized inside the compiler's intrinsics headers
+// (see cpp/src/dynamics.cpp): silenced for Eigen's headers only, wherever they are included first.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <Eigen/Core>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 namespace fwmav {
 
@@ -201,7 +210,7 @@ inline void sincos(Pack<W> a, Pack<W>& s, Pack<W>& c) {
   const PMask<W> neg = a < T(0.0);
   const T x = abs(a);
   IV j = to_int(x * FOPI);
-  j = j + (j & IV{} + 1);  // to an even octant: j += j & 1
+  j = j + (j & (IV{} + 1));  // to an even octant: j += j & 1
   const T y = to_double<W>(j);
   j = j & (IV{} + 7);
   const T z = ((x - y * DP1) - y * DP2) - y * DP3;
