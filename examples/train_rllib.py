@@ -126,6 +126,16 @@ def _get(d: dict, *path, default=None):
     return d
 
 
+def _count(x):
+    """A step or episode count as an integer (RLlib's metrics report them as floats, e.g. 800.0);
+    dicts (per agent, per policy) count by key; anything else (None) unchanged."""
+    if isinstance(x, dict):
+        return {k: _count(v) for k, v in x.items()}
+    if isinstance(x, (int, float)) and not isinstance(x, bool) and float(x).is_integer():
+        return int(x)
+    return x
+
+
 def validate_scenario(a: argparse.Namespace) -> str | None:
     """The scenario and overrides as the environment will load them; an error message or None."""
     from fwmav_swarm.pollination.scenario import ScenarioError, load_scenario
@@ -171,12 +181,12 @@ def main(argv=None) -> int:
         for i in range(1, a.iterations + 1):
             r = algo.train()
             row = {"iteration": i,
-                   "env_steps_sampled": _get(r, "env_runners", "num_env_steps_sampled_lifetime"),
-                   "agent_steps_sampled": _get(r, "env_runners", "num_agent_steps_sampled_lifetime"),   # per agent
-                   "policy_steps_sampled": _get(r, "env_runners", "num_module_steps_sampled_lifetime"),  # per policy
+                   "env_steps_sampled": _count(_get(r, "env_runners", "num_env_steps_sampled_lifetime")),
+                   "agent_steps_sampled": _count(_get(r, "env_runners", "num_agent_steps_sampled_lifetime")),   # per agent
+                   "policy_steps_sampled": _count(_get(r, "env_runners", "num_module_steps_sampled_lifetime")),  # per policy
                    "policies_trained": sorted(k for k in (r.get("learners") or {}) if not k.startswith("__")),
                    "episode_return_mean": _get(r, "env_runners", "episode_return_mean"),
-                   "episodes": _get(r, "env_runners", "num_episodes_lifetime"),
+                   "episodes": _count(_get(r, "env_runners", "num_episodes_lifetime")),
                    "wall_seconds": time.perf_counter() - t0}
             history.append(row)
             ret = row["episode_return_mean"]

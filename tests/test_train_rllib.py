@@ -24,7 +24,8 @@ def test_one_iteration_trains_the_shared_policy(ray_local, tmp_path):
     info = json.loads((out / "training.json").read_text())
     assert info["num_env_runners"] == 1 and info["policy"] == "shared" and len(info["history"]) == 1
     h = info["history"][0]
-    assert h["env_steps_sampled"] >= 128
+    assert h["env_steps_sampled"] >= 128 and isinstance(h["env_steps_sampled"], int)     # counts as integers
+    assert isinstance(h["episodes"], int) and all(isinstance(v, int) for v in h["agent_steps_sampled"].values())
     # two vehicles act on every env step, both through the one shared policy, which was trained
     agents = h["agent_steps_sampled"]
     assert set(agents) == {"vehicle_0", "vehicle_1"} and min(agents.values()) > 0
