@@ -235,3 +235,19 @@ def test_progress_weighs_runs_by_their_work(tmp_path):
     sw = load_sweep(write_sweep(tmp_path / "s.yaml", grid={"swarm.n_vehicles": [2, 6]}, seeds=[1]))
     w = {p.parameters["swarm.n_vehicles"]: run_work(p.scenario) for p in sw.points()}
     assert w == {2: 2 * 1.5, 6: 6 * 1.5}
+
+
+def test_set_overrides_every_run_and_is_validated(tmp_path):
+    """`sweep --set KEY=VALUE`: added to the file's set for every run (and to its fingerprint, so a
+    resume into the same DIR tells the two apart); a key the grid varies, or a bad value, is an
+    error naming the key."""
+    f = write_sweep(tmp_path / "s.yaml", grid={"swarm.heatsink": [False, True]}, seeds=[1])
+    base = load_sweep(f)
+    sw = load_sweep(f, {"simulation.duration_s": 0.7})
+    assert all(p.scenario.simulation.duration_s == 0.7 for p in sw.points()) and len(sw.points()) == 2
+    assert sw.fingerprint != base.fingerprint
+    with pytest.raises(SweepFileError, match="swarm.heatsink"):
+        load_sweep(f, {"swarm.heatsink": True})
+    with pytest.raises(SweepFileError, match="duration_s"):
+        load_sweep(f, {"simulation.duration_s": -1})
+    assert main(["sweep", str(f), "--set", "simulation.duration_s=-1"]) == 2

@@ -336,7 +336,7 @@ def _cmd_sweep(args) -> int:
         print("error: --max-parallel must be an integer >= 1", file=sys.stderr)
         return 2
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = load_sweep(args.sweep, dict(args.set or []))
         result = run_sweep(sweep, out_dir=args.out, address=args.address, max_parallel=args.max_parallel,
                            progress=not args.no_progress)
     except (SweepFileError, RayConnectionError) as e:
@@ -616,6 +616,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "failed (or Ray is missing), 2 for a bad sweep file or option, 130 when interrupted.", 100),
                         epilog="examples:\n"
                                "  fwmav-swarm sweep scenarios/sweeps/heatsink_vs_swarm_size.yaml\n"
+                               "  fwmav-swarm sweep heatsink_quick                  # 4 runs, a few minutes\n"
+                               "  fwmav-swarm sweep heatsink_vs_swarm_size --set simulation.duration_s=60\n"
                                "  fwmav-swarm sweep my_sweep.yaml --out sweeps/s1 --max-parallel 2\n"
                                "  fwmav-swarm sweep my_sweep.yaml --address head-node:6379   # an existing cluster\n"
                                "Needs Ray and pyarrow: pip install '.[distributed]'.")
@@ -627,6 +629,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "the same DIR to resume")
     sw.add_argument("--max-parallel", type=int, metavar="K",
                     help="at most K runs at a time (default: as many as the cluster's CPUs hold)")
+    sw.add_argument("--set", action="append", type=_override, metavar="KEY=VALUE",
+                    help="add to the sweep file's `set:` for every run, e.g. --set simulation.duration_s=60 "
+                         "(repeatable; values parsed as YAML; a key the file varies is an error)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
     return p

@@ -305,15 +305,21 @@ def resolve_sweep_path(path_or_name: str | Path) -> Path:
     return p
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, overrides: dict | None = None) -> Sweep:
     """Reads and validates a sweep file (a path or a shipped sweep name) and every run's scenario;
-    raises SweepFileError."""
+    raises SweepFileError. overrides (`sweep --set KEY=VALUE`): added to the file's `set:` (replacing
+    the same key there), validated like it."""
     path = resolve_sweep_path(path)
     src = str(path)
     hint = f"; give a path to a YAML file or a shipped sweep: {', '.join(shipped_sweeps()) or '(none found)'}"
     _, raw = read_yaml(path, lambda m: SweepFileError(src, [("", m + (hint if m.startswith("cannot read") else ""))]))
     if not isinstance(raw, dict):
         raise SweepFileError(src, [("", f"expected a mapping with the keys {', '.join(TOP_KEYS)}, got {_show(raw)}")])
+    if overrides:
+        base_set = raw.get("set") or {}
+        if not isinstance(base_set, dict):
+            raise SweepFileError(src, [("set", f"expected a mapping of key paths to values, got {_show(base_set)}")])
+        raw = dict(raw, set={**base_set, **{str(k): v for k, v in overrides.items()}})
     return sweep_from_dict(raw, source_path=src)
 
 
