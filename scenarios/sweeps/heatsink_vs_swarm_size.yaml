@@ -8,7 +8,7 @@
 #
 # Sized for a shared 2-core machine (well under 30 min): the default pollination field (120 flowers
 # in four patches 2.5-4 m from the hive, scenarios/pollination.yaml), 180 s simulated instead of
-# 600 s (long enough for the first hot returns: the allocator sends a vehicle home at a 65 °C case),
+# 600 s (long enough for two hot returns per vehicle: the allocator lands a vehicle to cool at a 70 °C case),
 # 2, 4 and 8 vehicles, two seeds each (field layout, wind, sensor noise and motor variation change
 # with the seed): 3 x 2 x 2 = 12 runs. The rate is flowers_pollinated_per_min over the 180 s.
 name: heatsink_vs_swarm_size
