@@ -105,10 +105,11 @@ def test_small_sweep_completes(ray_local, tmp_path):
     for r in t:  # the summary.json of each run, as returned by its task
         assert r["n_vehicles"] == 1 and abs(r["sim_seconds"] - 1.5) < 0.05 and r["energy_j"] > 0
         assert r["attempts"] == 1 and r["error"] is None
-    # physics through the sweep: the heatsink doubles the case heat capacity, so it warms less
-    peak = {(r["swarm.heatsink"], r["seed"]): r["peak_case_temp_c"] for r in t}
+    # physics through the sweep: the heatsinks' 1.94 g (sec. 3.6.5) are on the body, so the
+    # vehicle with them hovers on more current and uses more energy in the same 1.5 s
+    energy = {(r["swarm.heatsink"], r["seed"]): r["energy_j"] for r in t}
     for s in (0, 1):
-        assert peak[(True, s)] < peak[(False, s)]
+        assert energy[(True, s)] > 1.3 * energy[(False, s)], energy
     assert res.plot is not None and res.plot.stat().st_size > 5000
     txt = summary_text(sw, res)
     assert "4 finished, 0 failed" in txt and "peak_case_temp_c" in txt
