@@ -50,7 +50,8 @@ def legend_data(scenario, flowers=None, *, mode: str = "playback", speed: float 
 OVERLAY_CSS = """
 #fwmav-overlay { position: absolute; left: 8px; top: 8px; z-index: 10; pointer-events: none;
   font: 13px/1.35 sans-serif; color: #f4f4f4; background: rgba(20, 22, 28, 0.78); padding: 8px 10px;
-  border-radius: 6px; max-width: 300px; }
+  border-radius: 6px; }
+#fwmav-overlay div { white-space: nowrap; }
 #fwmav-clock { font: bold 18px/1.2 monospace; margin-bottom: 4px; }
 #fwmav-overlay .sw { display: inline-block; width: 11px; height: 11px; margin-right: 5px; vertical-align: -1px;
   border: 1px solid rgba(0, 0, 0, 0.6); }
@@ -98,7 +99,9 @@ OVERLAY_JS = """
     } catch (e) { clock.textContent = "t = ?"; }
   }
   window.fwmav_overlay_tick = tick;
-  setInterval(tick, 100);
+  function frame() { tick(); requestAnimationFrame(frame); }   // every rendered frame, as the viewer's loop
+  requestAnimationFrame(frame);
+  setInterval(tick, 250);                                      // and when no frame is drawn (hidden tab)
   tick();
 })();
 """.replace("%(clock)s", CLOCK_NODE)
