@@ -270,6 +270,8 @@ def keep_view_reason(close_view: bool, stdin_tty: bool | None = None, env=None) 
 
 def _keep_view_open(view, summary: dict, close_view: bool) -> None:
     from .pollination.recording import END_REASONS
+    if view.closed:             # it stopped during the run (its warning said why): nothing to keep
+        return
     why = END_REASONS.get(summary.get("end_reason"), summary.get("end_reason") or "")
     try:
         view.mark_ended(f"run ended at {summary.get('sim_seconds', 0):.1f} s simulated" + (f": {why}" if why else ""))

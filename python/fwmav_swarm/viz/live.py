@@ -81,6 +81,11 @@ class LiveView:
             webbrowser.open(self.url, new=2)
 
     @property
+    def closed(self) -> bool:
+        """True once close() ran (also after a send failure stopped the view)."""
+        return self._closed
+
+    @property
     def url(self) -> str:
         return self._server.web_url
 
