@@ -252,3 +252,15 @@ def test_set_overrides_every_run_and_is_validated(tmp_path):
     with pytest.raises(SweepFileError, match="duration_s"):
         load_sweep(f, {"simulation.duration_s": -1})
     assert main(["sweep", str(f), "--set", "simulation.duration_s=-1"]) == 2
+
+
+def test_a_string_override_such_as_the_vehicle_file_loads(tmp_path):
+    """set / grid values that are strings (swarm.vehicle: a shipped name or a file) build their
+    scenarios: the override's string marker is written out as a plain string in source_text."""
+    veh = tmp_path / "light.yaml"
+    veh.write_text("base: thesis_3g2\nname: light\n")
+    f = write_sweep(tmp_path / "s.yaml", grid={"swarm.vehicle": ["baseline", str(veh)]}, seeds=[1])
+    sw = load_sweep(f)
+    names = sorted(p.scenario.load_vehicle().name for p in sw.points())
+    assert names == ["baseline", "light"]
+    assert all("swarm" in yaml.safe_load(p.scenario.source_text) for p in sw.points())

@@ -18,6 +18,11 @@ class OverrideStr(str):
     """A string that came from an override: parsed as YAML when the key is not a string."""
 
 
+# written out as the plain string it is (a scenario's source_text dumps its raw mapping, overrides
+# included: a sweep setting swarm.vehicle to a file or a name must not fail on the marker type)
+yaml.SafeDumper.add_representer(OverrideStr, lambda dumper, s: dumper.represent_str(str(s)))
+
+
 class Ctx:
     def __init__(self):
         self.errors: list[tuple[str, str]] = []
