@@ -96,6 +96,7 @@ class PollinationEnv(ParallelEnv):
         self._rng = np.random.default_rng(int(scn.simulation.seed))
         self._seed = int(scn.simulation.seed)
         self.stepper: PeriodStepper | None = None
+        self._swarm_slot = None   # the vectorised env (envs.vector) sets: () -> its SwarmSlice for this copy
         self._viewer = None
         self.num_cycles = 0
 
@@ -124,7 +125,8 @@ class PollinationEnv(ParallelEnv):
         self.episode_seed = ep_seed
         self.episode_scenario = scn
         st = PeriodStepper(scn, self.vehicle, self.calibration, generate_flowers(scn),
-                           duration_s=self.max_cycles * scn.control_dt + 1.0)
+                           duration_s=self.max_cycles * scn.control_dt + 1.0,
+                           swarm=self._swarm_slot() if self._swarm_slot is not None else None)
         st.prime()
         self.stepper = st
         if self._viewer is not None:   # the field may differ: a fresh view
@@ -180,26 +182,35 @@ class PollinationEnv(ParallelEnv):
                 raise ValueError(f"actions[{a!r}]: expected {A.shape[1]} finite numbers in [-1, 1] "
                                  f"({self.mode} mode), got {act!r}")
             A[i] = x
-        alive = st.task.alive.copy()
-        vpp, vb = self.mapper.commands(A, self._m, st.ctl, alive, st.control_dt)
-        res = st.advance(vpp, vb)
-        self.num_cycles += 1
-        self._m = st.measure()
+        res = st.advance(*self._commands(A))
         live_before = list(self.agents)
-        truncated = self.num_cycles >= self.max_cycles
-        ended = ~st.task.alive
-        rewards = {a: float(res.reward[self._index[a]]) for a in live_before}
+        o, reward, ended, truncated = self._conclude(res)
+        rewards = {a: float(reward[self._index[a]]) for a in live_before}
         terminations = {a: bool(ended[self._index[a]]) for a in live_before}
         truncations = {a: truncated and not terminations[a] for a in live_before}
         status = st.task.status
         infos = {a: {"status": Status(int(status[self._index[a]])).name.lower()} for a in live_before}
         self.agents = [a for a in live_before if not (terminations[a] or truncations[a])]
-        o = self.obs_builder.observe(self._m, st.home, self._motors_on(), st.task.alive,
-                                     self.num_cycles / self.max_cycles)
         obs = {a: o[self._index[a]] for a in live_before}
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
+
+    def _commands(self, A: np.ndarray):
+        """(V_pp, V_b) of this period for the (N, d) actions A (rows of ended agents ignored)."""
+        st = self.stepper
+        return self.mapper.commands(A, self._m, st.ctl, st.task.alive.copy(), st.control_dt)
+
+    def _conclude(self, res):
+        """After the period: the next measurement and the (N, size) observations, with the period's
+        rewards (N,), which vehicles have ended (N,) and whether the episode is truncated."""
+        st = self.stepper
+        self.num_cycles += 1
+        self._m = st.measure()
+        truncated = self.num_cycles >= self.max_cycles
+        o = self.obs_builder.observe(self._m, st.home, self._motors_on(), st.task.alive,
+                                     self.num_cycles / self.max_cycles)
+        return o, res.reward, ~st.task.alive, truncated
 
     def state(self) -> np.ndarray:
         if self.stepper is None:

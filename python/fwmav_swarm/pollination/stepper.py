@@ -69,10 +69,10 @@ class PeriodStepper:
     and judges the period with the task model on the stroke-averaged velocity. `engine_s` sums the
     wall time spent inside `Swarm.step`."""
 
-    def __init__(self, scn: Scenario, vehicle, calib, flowers=None, duration_s: float | None = None):
+    def __init__(self, scn: Scenario, vehicle, calib, flowers=None, duration_s: float | None = None, swarm=None):
         from ..control.pid import Controller
         from ..control.sensing import Sensors
-        from .task import TaskModel, build_swarm, generate_flowers
+        from .task import TaskModel, build_swarm, generate_flowers, initial_positions, resting_height
         from .wind import WindField
 
         if calib.n != scn.swarm.n_vehicles:
@@ -81,7 +81,11 @@ class PeriodStepper:
         self.scn = scn
         self.calib = calib
         self.flowers = flowers if flowers is not None else generate_flowers(scn)
-        self.swarm = swarm = build_swarm(scn, vehicle)
+        if swarm is None:
+            swarm = build_swarm(scn, vehicle)
+        else:   # vehicles of a larger engine (SwarmSlice, the vectorised env): put back at the start spots
+            swarm.reset(positions=initial_positions(scn, resting_height(vehicle)))
+        self.swarm = swarm
         self.n = swarm.n
         self.home = swarm.pos.copy()
         self.task = TaskModel.from_scenario(scn, self.flowers, vehicle)
@@ -123,10 +127,20 @@ class PeriodStepper:
         the period, and the wing samples of `rec` (an optional recording.Recorder, at its
         `next_wing_s` times, for slowed playback), are taken from the call's snapshots at the substeps
         where splitting the call would have taken them."""
+        at = self.begin(vpp, vb, rec)
+        te = time.perf_counter()
+        snaps = self.swarm.step_sampled(self.substeps, at)
+        self.engine_s += time.perf_counter() - te
+        self.engine_calls += 1
+        return self.finish(snaps, {k: j for j, k in enumerate(at)})
+
+    def begin(self, vpp, vb, rec=None) -> list[int]:
+        """First half of `advance`: sets the drive, takes a mocap frame due now, and returns the
+        substep offsets (1..substeps, ascending) at which the engine call must take snapshots."""
         swarm, dt = self.swarm, self.dt
         swarm.set_drive(vpp=vpp, vb=vb)
         swarm.reset_accumulators()
-        p_start = swarm.pos.copy()
+        self._p_start = swarm.pos.copy()
         k0, end = self.k_sub, self.k_sub + self.substeps
         # mocap frames: at the first substep boundary at or after each frame time
         if k0 * dt >= self.next_frame - 1e-12:          # due now: the state before the call
@@ -148,21 +162,23 @@ class PeriodStepper:
                     break
                 wings.append(kw)
                 tw = rec.next_wing_time(kw * dt)
-        at = sorted(set(frames) | set(wings))
-        te = time.perf_counter()
-        snaps = swarm.step_sampled(self.substeps, [k - k0 for k in at])
-        self.engine_s += time.perf_counter() - te
-        self.engine_calls += 1
-        row = {k: j for j, k in enumerate(at)}
-        for kf in frames:
-            self.sensors.sample_snapshot(snaps, row[kf])
-        for kw in wings:
-            j = row[kw]
-            rec.sample_wing_angles(kw * dt, snaps.theta[j], snaps.phi[j])
-        k_sub = end
-        self.k_sub = k_sub
+        self._frames, self._wings, self._rec = frames, wings, rec
+        return sorted(k - k0 for k in set(frames) | set(wings))
+
+    def finish(self, snaps, row: dict):
+        """Second half of `advance`, after the engine call: the mocap frames and wing samples from the
+        call's snapshots (`row` maps a substep offset to its snapshot index) and the task's judgement
+        of the period; returns the task's StepResult."""
+        swarm, dt = self.swarm, self.dt
+        k0 = self.k_sub
+        for kf in self._frames:
+            self.sensors.sample_snapshot(snaps, row[kf - k0])
+        for kw in self._wings:
+            j = row[kw - k0]
+            self._rec.sample_wing_angles(kw * dt, snaps.theta[j], snaps.phi[j])
+        self.k_sub = k0 + self.substeps
         self.k += 1
         # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
         # periodic wing-beat velocity (0.1-0.3 m/s, docs/control.md) is not movement over the flower
-        v_mean = (swarm.pos - p_start) / self.control_dt
+        v_mean = (swarm.pos - self._p_start) / self.control_dt
         return self.task.step(swarm.pos, v_mean, swarm.T_case, swarm.events, self.control_dt, swarm.means()["p_elec"])

@@ -1,0 +1,434 @@
+"""Many pollination swarms in one engine: `VecPollinationEnv` (docs/env.md, "Vectorised environment").
+
+    from fwmav_swarm.envs.vector import VecPollinationEnv
+    venv = VecPollinationEnv("hover", num_envs=8, max_cycles=230, overrides={"swarm.n_vehicles": 4})
+    obs, infos = venv.reset(seed=[0, 1, 2, 3, 4, 5, 6, 7])    # obs (E, N, obs_size) float32
+    obs, rew, term, trunc, infos = venv.step(actions)            # actions (E, N, action_dim) in [-1, 1]
+
+E independent copies of the scenario (each with its own seed: flowers, placement, wind, sensor noise
+and task state) whose E x N vehicles are advanced in ONE engine call per step (`Swarm.step_sampled`
+over all of them; the snapshots every copy needs for its motion-capture frames are the union of
+theirs). Each copy is a `PollinationEnv` (the PettingZoo env) whose `PeriodStepper` works on its
+rows of the shared engine (`SwarmSlice`), so a copy computes exactly what a separate PettingZoo env
+with the same seed and actions computes (tests/test_vector_env.py: bitwise).
+
+Arrays are (E, N, ...): rewards, terminations and truncations are those of the agents that acted this
+step (`active`, (E, N) bool, before the step); an agent that has ended gets reward 0 and its actions
+are ignored until its copy resets. A copy whose agents have all ended is reset at once (same-step
+autoreset): `obs[e]` is then the first observation of its next episode, and
+`infos["final_observation"][e]` the last one of the episode that ended (`infos["reset"][e]` True);
+the other copies carry on. The next episode's seed is drawn from the copy's own generator, as
+`PollinationEnv.reset()` without a seed does.
+
+Adapters that treat every agent of every copy as one sub-environment sharing one policy:
+`AgentVecEnv` (stable-baselines3 `VecEnv`) and `GymAgentVectorEnv` (`gymnasium.vector.VectorEnv`).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..motor_driver import DRIVER_NEUTRAL_V
+from ..swarm import DriveMode, Snapshots, _array, rotation_matrices
+from .actions import ACTION_DIMS
+from .pollination import PollinationEnv
+
+
+class SwarmSlice:
+    """Vehicles [start, start + n) of a larger Swarm, with the Swarm interface the PeriodStepper,
+    Sensors, task model and observations use: state views (no copies), drive and wind written into
+    the parent's command buffers (pushed to the engine by the owner before its step), snapshots
+    sliced. Stepping is the owner's (one call for all slices)."""
+
+    def __init__(self, parent, start: int, n: int):
+        self.parent = parent
+        self.sl = slice(int(start), int(start) + int(n))
+        self.n = int(n)
+        self.mode = parent.mode
+        self.vehicles = parent.vehicles[self.sl]
+
+    dt = property(lambda s: s.parent.dt)
+
+    def __getattr__(self, name):
+        # per-vehicle state arrays of the parent (pos, quat, vel, omega, T_case, current, events, ...), sliced
+        if name in _STATE:
+            return getattr(self.parent, name)[self.sl]
+        raise AttributeError(name)
+
+    @property
+    def vel_world(self) -> np.ndarray:
+        return np.einsum("nij,nj->ni", rotation_matrices(self.quat), self.vel)
+
+    @property
+    def diverged(self) -> np.ndarray:
+        return self.parent.diverged[self.sl]
+
+    def set_drive(self, vpp=None, vb=None, freq=None, phase=None, current_loop=None) -> None:
+        p, sl, n2 = self.parent, self.sl, (self.n, 2)
+        if current_loop is not None:
+            p._current_loop[sl] = _array("current_loop", current_loop, (self.n,), dtype=bool)
+        if vpp is not None:
+            p._vpp[sl] = _array("vpp [V]", vpp, n2, 0.0, 10.0)
+        if vb is not None:
+            p._vb[sl] = _array("vb [V]", vb, n2, 0.0, 5.0)
+        if freq is not None:
+            p._freq[sl] = _array("freq [Hz]", freq, n2, 0.0, 200.0)
+        if phase is not None:
+            p._phase[sl] = _array("phase [rad]", phase, n2, -100.0, 100.0)
+        p._raw[sl] = np.where(p._current_loop[sl], int(DriveMode.current_loop), int(DriveMode.sine))
+
+    def set_wind(self, wind) -> None:
+        self.parent._wind[self.sl] = _array("wind [m/s]", wind, (self.n, 3), -50.0, 50.0)
+
+    def reset(self, positions=None, indices=None) -> None:
+        """Puts this slice's vehicles back at rest at `positions` (n, 3) [m] with the command buffers of
+        a new Swarm (so that the copy restarts exactly as a freshly built swarm would)."""
+        if indices is not None:
+            raise ValueError("SwarmSlice.reset: indices are not supported (the whole slice is reset)")
+        p, sl = self.parent, self.sl
+        p.reset(positions=positions, indices=np.arange(sl.start, sl.stop))
+        p._current_loop[sl] = False
+        p._raw[sl] = int(DriveMode.sine)
+        p._vpp[sl] = 0.0
+        p._vb[sl] = 2.5
+        p._freq[sl] = 23.0
+        p._phase[sl] = 0.0
+        p._vraw[sl] = 0.0
+        p._wind[sl] = 0.0
+        # Engine.reset_vehicle resets the state but not the outputs of the last substep (current,
+        # voltage, powers, torques, wing forces), which a new engine holds at zero and the sensors read
+        # before the first step: zeroed here so that the copy restarts as a new swarm would
+        for name in _OUTPUTS:
+            getattr(p, name)[sl] = 0.0
+
+    def reset_accumulators(self) -> None:
+        """Nothing here: the owner resets every vehicle's accumulators before its engine call."""
+
+    def means(self) -> dict[str, np.ndarray]:
+        e, sl = self.parent._e, self.sl
+        T = np.maximum(e.acc_time[sl], 1e-300)
+        return {"time": e.acc_time[sl].copy(), "p_elec": e.acc_p_elec[sl] / T[:, None],
+                "current_rms": np.sqrt(e.acc_current_sq[sl] / T[:, None])}
+
+    def events_of(self, i: int) -> list[str]:
+        return self.parent.events_of(self.sl.start + int(i))
+
+    def params(self, i: int):
+        return self.parent.params(self.sl.start + int(i))
+
+    def snapshots(self, snaps: Snapshots) -> Snapshots:
+        """This slice's rows of the parent's snapshots."""
+        return Snapshots(snaps.raw[:, self.sl, :])
+
+    def step_sampled(self, k, at):
+        raise RuntimeError("a SwarmSlice is stepped by its owner (VecPollinationEnv.step), not on its own")
+
+    step = step_sampled
+
+
+_STATE = {"time", "pos", "quat", "vel", "omega", "theta", "phi", "theta_dot", "phi_dot", "T_winding", "T_case",
+          "omega_eff", "current", "voltage", "p_elec", "motor_torque", "p_aero", "wing_force", "events", "active",
+          "heave", "cl_integral", "cl_voltage", "cl_i_ref", "cl_i_meas"}
+
+
+_OUTPUTS = ("current", "voltage", "p_elec", "motor_torque", "p_aero", "wing_force", "lc_force", "lc_torque")
+
+
+def _seed_list(seed, E: int, name: str = "seed") -> list:
+    if seed is None:
+        return [None] * E
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return [int(seed) + e for e in range(E)]
+    seeds = list(seed)
+    if len(seeds) != E:
+        raise ValueError(f"{name}: expected an integer or a list of {E} seeds (one per copy), got {len(seeds)}")
+    return seeds
+
+
+class VecPollinationEnv:
+    """E copies of the pollination environment in one engine (module docstring).
+
+    scenario, max_cycles, overrides, calibration and further keyword overrides: as
+    `pollination_v0.parallel_env`; num_envs: E >= 1."""
+
+    def __init__(self, scenario="pollination", num_envs: int = 1, max_cycles: int | None = None,
+                 overrides: dict | None = None, calibration=None, **more_overrides):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs: expected a positive integer number of copies, got {num_envs!r}")
+        E = int(num_envs)
+        first = PollinationEnv(scenario=scenario, max_cycles=max_cycles, overrides=overrides, calibration=calibration,
+                               **more_overrides)
+        scn = first.scenario
+        self.copies = [first] + [PollinationEnv(scenario=scn, max_cycles=first.max_cycles, calibration=first.calibration)
+                                 for _ in range(E - 1)]
+        self.num_envs = E
+        self.scenario = scn
+        self.max_cycles = first.max_cycles
+        self.n_agents = N = scn.swarm.n_vehicles
+        self.possible_agents = list(first.possible_agents)
+        self.mode = first.mode
+        self.action_dim = ACTION_DIMS[self.mode]
+        self.single_observation_space = first.observation_space(self.possible_agents[0])
+        self.single_action_space = first.action_space(self.possible_agents[0])
+        self.obs_size = self.single_observation_space.shape[0]
+        self.engine = self._build_engine(scn, first.vehicle, E, N)
+        self.slices = [SwarmSlice(self.engine, e * N, N) for e in range(E)]
+        for e, c in enumerate(self.copies):
+            c._swarm_slot = (lambda sl=self.slices[e]: sl)
+        self.active = np.zeros((E, N), bool)
+        self.render_mode = None
+        self.engine_s = 0.0
+        self.engine_calls = 0
+        self._started = False
+
+    @staticmethod
+    def _build_engine(scn, vehicle, E: int, N: int):
+        """One Swarm of E x N vehicles: E times the scenario's N vehicles (their motor variation drawn as
+        `build_swarm` draws it, so each copy has the vehicles a separate env has)."""
+        from ..pollination.task import build_swarm
+        from ..swarm import Swarm
+        one = build_swarm(scn, vehicle, threads=1)
+        params = [one.params(i) for i in range(N)] * E
+        return Swarm([vehicle] * (E * N), mode="free", dt=scn.dt, threads=scn.simulation.threads, params=params)
+
+    # ------------------------------------------------------------------ episodes
+    def reset(self, seed=None, options=None):
+        """Resets every copy: seed None (each copy's next seed), an int s (copy e gets s + e) or a list
+        of E seeds. Returns obs (E, N, obs_size) float32 and infos {"seed": (E,) episode seeds}."""
+        seeds = _seed_list(seed, self.num_envs)
+        obs = np.zeros((self.num_envs, self.n_agents, self.obs_size), np.float32)
+        for e, c in enumerate(self.copies):
+            o, _ = c.reset(seed=seeds[e])
+            obs[e] = np.stack([o[a] for a in self.possible_agents])
+        self.active[:] = True
+        self._started = True
+        return obs, {"seed": np.array([c.episode_seed for c in self.copies], np.int64)}
+
+    def _check_actions(self, actions) -> np.ndarray:
+        E, N, d = self.num_envs, self.n_agents, self.action_dim
+        try:
+            A = np.asarray(actions, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"actions: expected a numeric array of shape ({E}, {N}, {d}), got {type(actions).__name__}") from None
+        if A.shape != (E, N, d):
+            raise ValueError(f"actions: expected shape ({E}, {N}, {d}) (copies, agents, {self.mode} action), got {A.shape}")
+        bad = self.active & ~np.all(np.isfinite(A), axis=2)
+        if bad.any():
+            e, i = map(int, np.argwhere(bad)[0])
+            raise ValueError(f"actions[{e}, {i}] (copy {e}, agent {self.possible_agents[i]!r}): expected {d} finite "
+                             f"numbers in [-1, 1] ({self.mode} mode), got {A[e, i].tolist()}"
+                             + (f" ({int(bad.sum())} such rows)" if bad.sum() > 1 else ""))
+        return np.where(self.active[..., None], A, 0.0)
+
+    def step(self, actions):
+        """One control period of every copy; actions (E, N, d). Returns obs (E, N, obs_size) float32,
+        rewards (E, N), terminations (E, N), truncations (E, N), infos (dict of (E, ...) arrays)."""
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        A = self._check_actions(actions)
+        E, N = self.num_envs, self.n_agents
+        at_all: set[int] = set()
+        ats = []
+        for e, c in enumerate(self.copies):
+            vpp, vb = c._commands(A[e])
+            at = c.stepper.begin(vpp, vb)
+            ats.append(at)
+            at_all.update(at)
+        at = sorted(at_all)
+        row = {k: j for j, k in enumerate(at)}
+        eng = self.engine
+        eng._push_drive()
+        eng.reset_accumulators()
+        substeps = self.copies[0].stepper.substeps
+        te = time.perf_counter()
+        snaps = eng.step_sampled(substeps, at)
+        self.engine_s += time.perf_counter() - te
+        self.engine_calls += 1
+        obs = np.zeros((E, N, self.obs_size), np.float32)
+        rew = np.zeros((E, N))
+        term = np.zeros((E, N), bool)
+        trunc = np.zeros((E, N), bool)
+        status = np.zeros((E, N), np.int8)
+        reset = np.zeros(E, bool)
+        final = [None] * E
+        active0 = self.active.copy()
+        for e, c in enumerate(self.copies):
+            st = c.stepper
+            res = st.finish(self.slices[e].snapshots(snaps), row)
+            o, r, ended, truncated = c._conclude(res)
+            act = active0[e]
+            rew[e] = np.where(act, r, 0.0)
+            term[e] = act & ended
+            trunc[e] = act & ~ended & truncated
+            status[e] = st.task.status
+            obs[e] = o
+            live = act & ~term[e] & ~trunc[e]
+            self.active[e] = live
+            c.agents = [a for a, ok in zip(self.possible_agents, live) if ok]
+            if not live.any():
+                final[e] = o
+                reset[e] = True
+                o2, _ = c.reset()
+                obs[e] = np.stack([o2[a] for a in self.possible_agents])
+                self.active[e] = True
+        infos = {"status": status, "reset": reset, "active": active0,
+                 "final_observation": final, "episode_seed": np.array([c.episode_seed for c in self.copies], np.int64)}
+        return obs, rew, term, trunc, infos
+
+    def state(self) -> np.ndarray:
+        """(E, state_size) true global states (PollinationEnv.state of each copy)."""
+        return np.stack([c.state() for c in self.copies])
+
+    def close(self) -> None:
+        for c in self.copies:
+            c.close()
+
+
+# ---------------------------------------------------------------------------------------------------- adapters
+class _AgentView:
+    """Every agent of every copy as one sub-environment (index e * N + i), sharing one policy.
+
+    A sub-environment is done when its agent terminates or is truncated, or when its copy resets
+    while the agent had already ended ("dead padding": from an agent's end until its copy's episode is
+    over, its sub-environment returns the copy's observation row for that agent, reward 0, and
+    `infos["padding"]` True; the step at which the copy resets closes that padding with done True)."""
+
+    def __init__(self, venv: VecPollinationEnv):
+        self.venv = venv
+        self.E, self.N = venv.num_envs, venv.n_agents
+        self.num_envs = self.E * self.N
+
+    def flat(self, x):
+        return np.asarray(x).reshape(self.num_envs, *np.asarray(x).shape[2:])
+
+    def step_flat(self, actions):
+        v = self.venv
+        A = np.asarray(actions, dtype=float)
+        if A.shape != (self.num_envs, v.action_dim):
+            raise ValueError(f"actions: expected shape ({self.num_envs}, {v.action_dim}) (copies x agents, "
+                             f"{v.mode} action), got {A.shape}")
+        obs, rew, term, trunc, info = v.step(A.reshape(self.E, self.N, v.action_dim))
+        active = info["active"]
+        padding = ~active
+        closed = padding & info["reset"][:, None]                  # padding ends with the copy's episode
+        term_f = term.reshape(-1)
+        trunc_f = (trunc | closed).reshape(-1)
+        final = np.zeros_like(obs)
+        for e, fo in enumerate(info["final_observation"]):
+            if fo is not None:
+                final[e] = fo
+        return (self.flat(obs), self.flat(rew).astype(np.float32), term_f, trunc_f, padding.reshape(-1),
+                info["reset"], final.reshape(self.num_envs, -1))
+
+
+try:
+    from stable_baselines3.common.vec_env import VecEnv as _SB3VecEnv
+except ImportError:     # stable-baselines3 is optional
+    _SB3VecEnv = object
+
+
+class AgentVecEnv(_SB3VecEnv):
+    """stable-baselines3 `VecEnv` over a VecPollinationEnv: E x N sub-environments (one per agent of
+    each copy), observations (E N, obs_size), actions (E N, d). On done, `infos[k]["terminal_observation"]`
+    holds the agent's last observation and `infos[k]["TimeLimit.truncated"]` whether it was truncated
+    (SB3 bootstraps those); `infos[k]["padding"]` marks dead-padding steps (see _AgentView)."""
+
+    def __init__(self, venv: VecPollinationEnv, seed=None):
+        if _SB3VecEnv is object:
+            raise ImportError("AgentVecEnv needs stable-baselines3 (pip install stable-baselines3)")
+        self.view = _AgentView(venv)
+        self.venv = venv
+        super().__init__(self.view.num_envs, venv.single_observation_space, venv.single_action_space)
+        self._seed = seed
+        self._actions = None
+        self._last_final = None
+
+    def reset(self):
+        seed = self._seed if self._seed is not None else None
+        self._seed = None
+        obs, _ = self.venv.reset(seed=seed)
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return self.view.flat(obs)
+
+    def seed(self, seed=None):
+        self._seed = seed
+        return [seed] * self.num_envs
+
+    def step_async(self, actions):
+        self._actions = actions
+
+    def step_wait(self):
+        obs, rew, term, trunc, padding, reset, final = self.view.step_flat(self._actions)
+        done = term | trunc
+        # terminal observations: an agent that ended this step while its copy goes on keeps its own row
+        copy_reset = np.repeat(reset, self.view.N)
+        infos = []
+        for k in range(self.num_envs):
+            d = {"padding": bool(padding[k])}
+            if done[k]:
+                d["terminal_observation"] = final[k] if copy_reset[k] else obs[k]
+                d["TimeLimit.truncated"] = bool(trunc[k] and not term[k])
+            infos.append(d)
+        return obs, rew, done, infos
+
+    def close(self):
+        self.venv.close()
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self.venv, attr_name)] * len(self._idx(indices))
+
+    def set_attr(self, attr_name, value, indices=None):
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        r = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [r] * len(self._idx(indices))
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * len(self._idx(indices))
+
+    def _idx(self, indices):
+        if indices is None:
+            return range(self.num_envs)
+        return [indices] if isinstance(indices, int) else list(indices)
+
+
+import gymnasium as _gym  # noqa: E402
+from gymnasium.vector import AutoresetMode as _AutoresetMode  # noqa: E402
+from gymnasium.vector.utils import batch_space as _batch_space  # noqa: E402
+
+
+class GymAgentVectorEnv(_gym.vector.VectorEnv):
+    """`gymnasium.vector.VectorEnv` over a VecPollinationEnv: E x N sub-environments (one per agent of
+    each copy), same-step autoreset (Gymnasium's AutoresetMode.SAME_STEP: on done, `infos["final_obs"]`
+    and the mask `infos["_final_obs"]`); `infos["padding"]` marks dead-padding steps (see _AgentView)."""
+
+    metadata = {"autoreset_mode": _AutoresetMode.SAME_STEP}
+
+    def __init__(self, venv: VecPollinationEnv):
+        self.view = _AgentView(venv)
+        self.venv = venv
+        self.num_envs = self.view.num_envs
+        self.single_observation_space = venv.single_observation_space
+        self.single_action_space = venv.single_action_space
+        self.observation_space = _batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = _batch_space(self.single_action_space, self.num_envs)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.venv.reset(seed=seed)
+        return self.view.flat(obs), {}
+
+    def step(self, actions):
+        obs, rew, term, trunc, padding, reset, final = self.view.step_flat(actions)
+        done = term | trunc
+        copy_reset = np.repeat(reset, self.view.N)
+        fin = np.where(copy_reset[:, None], final, obs)
+        infos = {"padding": padding, "_padding": np.ones(self.num_envs, bool)}
+        if done.any():
+            infos["final_obs"] = np.where(done[:, None], fin, 0.0).astype(np.float32)
+            infos["_final_obs"] = done
+        return obs, rew, term, trunc, infos
+
+    def close_extras(self, **kwargs):
+        self.venv.close()

@@ -1,0 +1,137 @@
+"""Vectorised pollination env (fwmav_swarm.envs.vector): E copies in one engine equal E separate
+PettingZoo envs with the same seeds and actions (bitwise), per-copy autoreset, invalid actions named
+by copy and agent, and the SB3 / Gymnasium adapters (every agent of every copy one sub-env)."""
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+from fwmav_swarm.envs import pollination_v0  # noqa: E402
+from fwmav_swarm.envs.vector import VecPollinationEnv  # noqa: E402
+
+SMALL = dict(scenario="hover", overrides={"swarm.n_vehicles": 2, "simulation.threads": 1})
+
+
+def _actions(rng, E, N, d, k):
+    """Waypoint actions that take off (targets 0.6-1.4 m up) and wander, different per copy and agent."""
+    a = rng.uniform(-0.6, 0.6, (E, N, d))
+    a[..., 2] = rng.uniform(-0.3, 0.5, (E, N))
+    return a
+
+
+def test_vector_equals_separate_pettingzoo_envs():
+    """E = 3 copies over 40 steps (take-off, flight, a truncation and autoreset at step 25) against three
+    ParallelEnvs stepped with the same seeds and actions: observations, rewards, terminations,
+    truncations, the true state and the engine state all bitwise equal."""
+    E, T, max_cycles = 3, 40, 25
+    seeds = [11, 5, 123]
+    venv = VecPollinationEnv(num_envs=E, max_cycles=max_cycles, **SMALL)
+    envs = [pollination_v0.parallel_env(max_cycles=max_cycles, calibration=venv.copies[0].calibration, **SMALL)
+            for _ in range(E)]
+    obs, info = venv.reset(seed=seeds)
+    N, d = venv.n_agents, venv.action_dim
+    ags = venv.possible_agents
+    for e, env in enumerate(envs):
+        o, _ = env.reset(seed=seeds[e])
+        assert np.array_equal(obs[e], np.stack([o[a] for a in ags]))
+    rng = np.random.default_rng(0)
+    resets = 0
+    for k in range(T):
+        A = _actions(rng, E, N, d, k)
+        obs, rew, term, trunc, info = venv.step(A)
+        for e, env in enumerate(envs):
+            o, r, te, tr, inf = env.step({a: A[e, i] for i, a in enumerate(ags) if a in env.agents})
+            for i, a in enumerate(ags):
+                if a in r:
+                    assert rew[e, i] == r[a] and term[e, i] == te[a] and trunc[e, i] == tr[a], (k, e, a)
+                else:
+                    assert rew[e, i] == 0.0 and not term[e, i] and not trunc[e, i]
+            if not env.agents:   # the PettingZoo env is over: the copy reset itself
+                assert info["reset"][e]
+                assert np.array_equal(info["final_observation"][e], np.stack([o[a] for a in ags]))
+                o, _ = env.reset()
+                resets += 1
+                assert info["episode_seed"][e] == env.episode_seed
+            else:
+                assert not info["reset"][e]
+            assert np.array_equal(obs[e], np.stack([o[a] for a in ags])), (k, e)
+            assert np.array_equal(venv.copies[e].state(), env.state())
+            assert np.array_equal(venv.slices[e].pos, env.stepper.swarm.pos)
+            assert np.array_equal(venv.slices[e].T_case, env.stepper.swarm.T_case)
+    assert resets == E   # every copy truncated at step 25 and went on
+    assert venv.engine_calls == T
+
+
+def test_done_copy_does_not_stall_others():
+    """All agents of copy 0 crash (status set by hand) after 3 steps: copy 0 reports the terminations
+    and starts a new episode in the same step; copy 1 carries on with its episode."""
+    from fwmav_swarm.pollination.task import Status
+    venv = VecPollinationEnv(num_envs=2, max_cycles=20, **SMALL)
+    venv.reset(seed=[0, 1])
+    A = np.zeros((2, venv.n_agents, venv.action_dim))
+    A[..., 2] = 0.5
+    for k in range(3):
+        _, _, term, trunc, info = venv.step(A)
+        assert not info["reset"].any() and not term.any() and not trunc.any()
+    seed0 = venv.copies[0].episode_seed
+    venv.copies[0].stepper.task.status[:] = Status.CRASHED
+    _, rew, term, trunc, info = venv.step(A)
+    assert info["reset"].tolist() == [True, False]
+    assert term[0].all() and not term[1].any() and not trunc.any()
+    assert venv.copies[0].num_cycles == 0 and venv.copies[1].num_cycles == 4
+    assert venv.copies[0].episode_seed != seed0 and venv.active.all()
+    # one agent of copy 1 ends: its reward and actions are masked, the copy goes on
+    venv.copies[1].stepper.task.status[1] = Status.CRASHED
+    _, rew, term, trunc, info = venv.step(A)
+    assert term[1].tolist() == [False, True] and not info["reset"].any()
+    assert venv.active[1].tolist() == [True, False]
+    A[1, 1] = np.nan                                    # ignored: that agent has ended
+    _, rew, term, trunc, info = venv.step(A)
+    assert rew[1, 1] == 0.0 and not term[1, 1]
+
+
+def test_invalid_actions_name_copy_and_agent():
+    venv = VecPollinationEnv(num_envs=2, max_cycles=5, **SMALL)
+    with pytest.raises(RuntimeError, match="reset"):
+        venv.step(np.zeros((2, 2, 3)))
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2, 2, 3\)"):
+        venv.step(np.zeros((2, 3)))
+    A = np.zeros((2, 2, 3))
+    A[1, 0, 2] = np.nan
+    with pytest.raises(ValueError, match=r"copy 1, agent 'vehicle_0'"):
+        venv.step(A)
+    A[1, 0, 2] = np.inf
+    with pytest.raises(ValueError, match=r"copy 1, agent 'vehicle_0'"):
+        venv.step(A)
+    with pytest.raises(ValueError, match="num_envs"):
+        VecPollinationEnv(num_envs=0, **SMALL)
+    with pytest.raises(ValueError, match="seed"):
+        venv.reset(seed=[1, 2, 3])
+
+
+def test_sb3_vecenv_adapter():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env  # noqa: F401
+    from stable_baselines3.common.vec_env import VecEnv
+    from fwmav_swarm.envs.vector import AgentVecEnv
+    venv = AgentVecEnv(VecPollinationEnv(num_envs=2, max_cycles=4, **SMALL), seed=3)
+    assert isinstance(venv, VecEnv) and venv.num_envs == 4
+    obs = venv.reset()
+    assert obs.shape == (4, venv.observation_space.shape[0]) and obs.dtype == np.float32
+    for k in range(4):
+        obs, rew, done, infos = venv.step(np.zeros((4, 3), np.float32))
+    assert done.all() and all(i["TimeLimit.truncated"] for i in infos)
+    assert all("terminal_observation" in i for i in infos)
+    assert rew.shape == (4,)
+
+
+def test_gymnasium_vector_adapter():
+    import gymnasium
+    from fwmav_swarm.envs.vector import GymAgentVectorEnv
+    g = GymAgentVectorEnv(VecPollinationEnv(num_envs=2, max_cycles=3, **SMALL))
+    assert isinstance(g, gymnasium.vector.VectorEnv) and g.num_envs == 4
+    obs, info = g.reset(seed=7)
+    assert g.observation_space.contains(obs)
+    for _ in range(3):
+        obs, rew, term, trunc, info = g.step(g.action_space.sample())
+    assert trunc.all() and not term.any() and info["_final_obs"].all()
