@@ -172,7 +172,7 @@ class VecPollinationEnv:
         self.single_observation_space = first.observation_space(self.possible_agents[0])
         self.single_action_space = first.action_space(self.possible_agents[0])
         self.obs_size = self.single_observation_space.shape[0]
-        self.engine = self._build_engine(scn, first.vehicle, E, N)
+        self.engine = self._build_engine(scn, first.vehicle, first.calibration, E, N)
         self.slices = [SwarmSlice(self.engine, e * N, N) for e in range(E)]
         for e, c in enumerate(self.copies):
             c._swarm_slot = (lambda sl=self.slices[e]: sl)
@@ -183,11 +183,14 @@ class VecPollinationEnv:
         self._started = False
 
     @staticmethod
-    def _build_engine(scn, vehicle, E: int, N: int):
+    def _build_engine(scn, vehicle, calib, E: int, N: int):
         """One Swarm of E x N vehicles: E times the scenario's N vehicles (their motor variation drawn as
         `build_swarm` draws it, so each copy has the vehicles a separate env has)."""
         from ..pollination.task import build_swarm
         from ..swarm import Swarm
+        if scn.simulation.fidelity == "averaged":
+            from ..averaged import averaged_swarm
+            return averaged_swarm(scn, vehicle, calib, reps=E)
         one = build_swarm(scn, vehicle, threads=1)
         params = [one.params(i) for i in range(N)] * E
         return Swarm([vehicle] * (E * N), mode="free", dt=scn.dt, threads=scn.simulation.threads, params=params)

@@ -81,7 +81,11 @@ class PeriodStepper:
         self.scn = scn
         self.calib = calib
         self.flowers = flowers if flowers is not None else generate_flowers(scn)
-        if swarm is None:
+        if swarm is None and scn.simulation.fidelity == "averaged":
+            from ..averaged import averaged_swarm
+            swarm = averaged_swarm(scn, vehicle, calib)
+            swarm.reset(positions=initial_positions(scn, resting_height(vehicle)))
+        elif swarm is None:
             swarm = build_swarm(scn, vehicle)
         else:   # vehicles of a larger engine (SwarmSlice, the vectorised env): put back at the start spots
             swarm.reset(positions=initial_positions(scn, resting_height(vehicle)))

@@ -199,6 +199,7 @@ class Simulation:
     duration_s: float = _f(300.0, "s", "simulated time (the run may end earlier: task.end_when_done)", 0.0, 1.0e6, lo_open=True)
     seed: int = _f(0, "-", "master seed: flower field, placement, wind, sensor noise, variation (unless swarm.variation.seed)", 0, 2**32 - 1)
     threads: int = _f(0, "-", "engine threads (0 = all cores)", 0, 1024)
+    fidelity: str = _f("full", "-", "full: the engine (wings, motors, flexures every substep); averaged: body, motor currents and thermal nodes per control period from each vehicle's calibrated stroke-averaged wrench map and the full model's measured damping (fwmav_swarm.averaged, docs/model.md)", choices=("full", "averaged"))
 
 
 # ---- task
