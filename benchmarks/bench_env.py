@@ -94,7 +94,8 @@ def measure(name: str, steps: int, warmup: int, profile: bool, log) -> dict:
             prof.disable()
         agent_steps += live
     engine = st.engine_s - e0
-    r = {"scenario": name, "n_vehicles": n, "n_flowers": st.flowers.n, "steps": steps,
+    r = {"scenario": name, "env": "parallel", "fidelity": "full", "num_envs": 1, "n_agents": n,
+         "n_vehicles": n, "n_flowers": st.flowers.n, "steps": steps,
          "substeps_per_step": st.substeps, "engine_calls_per_step": (st.engine_calls - c0) / steps,
          "wall_s": t_step, "env_steps_per_s": steps / t_step, "agent_steps_per_s": agent_steps / t_step,
          "engine_s": engine, "engine_share": engine / t_step,
@@ -109,6 +110,46 @@ def measure(name: str, steps: int, warmup: int, profile: bool, log) -> dict:
     return r
 
 
+def measure_vec(name: str, fidelity: str, E: int, steps: int, warmup: int, log) -> dict:
+    """The vectorised env (fwmav_swarm.envs.vector): E copies, every vehicle holding 1 m above its start."""
+    from fwmav_swarm.envs.vector import VecPollinationEnv
+
+    t0 = time.perf_counter()
+    calib = calibration(name, log)
+    venv = VecPollinationEnv(name, num_envs=E, max_cycles=warmup + steps + 1, calibration=calib,
+                             overrides={"control.action_mode": "waypoint", "simulation.fidelity": fidelity})
+    venv.reset(seed=0)
+    acts = np.stack([np.stack(list(hold_actions(c).values())) for c in venv.copies])
+    N = venv.n_agents
+    log(f"{name} {fidelity} E={E}: {E} x {N} vehicles, set-up {time.perf_counter() - t0:.1f} s; warm-up {warmup} steps ...")
+    for _ in range(warmup):
+        venv.step(acts)
+    e0 = venv.engine_s
+    agent_steps, t_step = 0, 0.0
+    for _ in range(steps):
+        live = int(venv.active.sum())
+        ts = time.perf_counter()
+        venv.step(acts)
+        t_step += time.perf_counter() - ts
+        agent_steps += live
+    engine = venv.engine_s - e0
+    venv.close()
+    return {"scenario": name, "env": "vector", "fidelity": fidelity, "num_envs": E, "n_agents": N, "steps": steps,
+            "wall_s": t_step, "env_steps_per_s": steps / t_step, "agent_steps_per_s": agent_steps / t_step,
+            "engine_s": engine, "engine_share": engine / t_step, "python_ms_per_step": 1e3 * (t_step - engine) / steps,
+            "engine_ms_per_step": 1e3 * engine / steps, "threads": venv.scenario.simulation.threads}
+
+
+def vec_table(results) -> str:
+    rows = ["| scenario | fidelity | copies E | agents (E x N) | agent-steps/s | env steps/s (all copies) | engine ms/step | Python ms/step | engine share |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        rows.append(f"| {r['scenario']} | {r['fidelity']} | {r['num_envs']} | {r['num_envs'] * r['n_agents']} | "
+                    f"{r['agent_steps_per_s']:.4g} | {r['env_steps_per_s']:.3g} | {r['engine_ms_per_step']:.3g} | "
+                    f"{r['python_ms_per_step']:.3g} | {100 * r['engine_share']:.0f} % |")
+    return "\n".join(rows)
+
+
 def table(results) -> str:
     rows = ["| scenario | vehicles (alive at end) | env steps/s | agent-steps/s | real-time factor | engine ms/step | Python ms/step | engine share | engine calls/step | vehicle-substeps per call |",
             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -118,6 +159,26 @@ def table(results) -> str:
                     f"{r['realtime_factor']:.3g} | {r['engine_ms_per_step']:.3g} | {r['python_ms_per_step']:.3g} | "
                     f"{100 * r['engine_share']:.0f} % | {r['engine_calls_per_step']:.1f} | {per_call:.0f} |")
     return "\n".join(rows)
+
+
+def write_vec_doc(results, command: str, load0, load1) -> str:
+    date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    text = f"""## Vectorised environment
+
+Measured by `benchmarks/bench_env.py` (command: `{command}`), {date}; load average
+{load0[0]:.2f} / {load0[1]:.2f} / {load0[2]:.2f} at the start and {load1[0]:.2f} / {load1[1]:.2f} / {load1[2]:.2f} at the end
+(1 / 5 / 15 min; the machine is shared).
+
+Set-up: `fwmav_swarm.envs.vector.VecPollinationEnv(scenario, num_envs=E)` in waypoint mode, every
+vehicle of every copy told to hold 1 m above its start spot, untimed take-off steps first, then
+timed `step` calls. One step = one control period of all E copies: their E x N vehicles advanced
+in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.AveragedSwarm`,
+numpy, every vehicle in one array). *Engine* = that call; *Python* = the rest, which runs per copy
+(actions to commands, PID, sensing, task model, observations, vectorised over the copy's agents).
+
+{vec_table(results)}
+"""
+    return text
 
 
 def write_doc(results, command: str, load0, load1) -> None:
@@ -154,17 +215,41 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=100, help="timed environment steps per scenario (default 100)")
     ap.add_argument("--warmup", type=int, default=46, help="untimed steps first (take-off; default 46 = 2 s)")
     ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), help="scenario names or files (default: pollination large_field)")
+    ap.add_argument("--num-envs", type=int, nargs="*", default=[1, 8, 32, 64],
+                    help="copies E of the vectorised env rows (default 1 8 32 64; none: no vectorised rows)")
+    ap.add_argument("--fidelity", nargs="+", default=["full", "averaged"], choices=["full", "averaged"],
+                    help="fidelity levels of the vectorised rows (default both)")
+    ap.add_argument("--vec-scenario", default="pollination", help="scenario of the vectorised rows (default pollination)")
+    ap.add_argument("--vec-steps", type=int, default=None,
+                    help="timed steps per vectorised row (default: max(3, 400 / E) full, max(10, 2000 / E) averaged)")
+    ap.add_argument("--vec-warmup", type=int, default=12, help="untimed steps per vectorised row (default 12)")
+    ap.add_argument("--no-parallel", action="store_true", help="skip the PettingZoo rows (only the vectorised ones)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON only (docs/performance.md untouched)")
     ap.add_argument("--profile", action="store_true", help="print the cProfile top functions of the timed steps")
     a = ap.parse_args(argv)
     if a.steps < 1 or a.warmup < 0:
         ap.error("--steps must be >= 1 and --warmup >= 0")
     log = (lambda *x: print(*x, file=sys.stderr, flush=True))
+    if any(e < 1 for e in a.num_envs) or (a.vec_steps is not None and a.vec_steps < 1) or a.vec_warmup < 0:
+        ap.error("--num-envs values and --vec-steps must be >= 1, --vec-warmup >= 0")
     load0 = os.getloadavg()
-    results = [measure(s, a.steps, a.warmup, a.profile, log) for s in a.scenarios]
+    results = [] if a.no_parallel else [measure(s, a.steps, a.warmup, a.profile, log) for s in a.scenarios]
     load1 = os.getloadavg()
+    vec = []
+    for fid in a.fidelity:
+        for E in a.num_envs:
+            st = a.vec_steps or (max(3, 400 // E) if fid == "full" else max(10, 2000 // E))
+            vec.append(measure_vec(a.vec_scenario, fid, E, st, a.vec_warmup, log))
+    load2 = os.getloadavg()
     if a.json:
-        print(json.dumps({"results": [{k: v for k, v in r.items() if k != "profile"} for r in results]}, indent=1))
+        print(json.dumps({"results": [{k: v for k, v in r.items() if k != "profile"} for r in results + vec]}, indent=1))
+        return 0
+    if vec:
+        print(vec_table(vec))
+    if not results:
+        cmd = "python benchmarks/bench_env.py" + "".join(f" {x}" for x in (argv if argv is not None else sys.argv[1:]))
+        write_section(DOC, "env-vector", write_vec_doc(vec, cmd, load1, load2))
+        print(f"\nwrote its section of {DOC.relative_to(ROOT)}")
         return 0
     print(table(results))
     for r in results:
@@ -172,6 +257,8 @@ def main(argv=None) -> int:
             print(f"\n--- profile: {r['scenario']}\n{r['profile']}")
     cmd = "python benchmarks/bench_env.py" + "".join(f" {x}" for x in (argv if argv is not None else sys.argv[1:]))
     write_doc(results, cmd, load0, load1)
+    if vec:
+        write_section(DOC, "env-vector", write_vec_doc(vec, cmd, load1, load2))
     print(f"\nwrote its section of {DOC.relative_to(ROOT)}")
     return 0
 

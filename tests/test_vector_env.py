@@ -135,3 +135,26 @@ def test_gymnasium_vector_adapter():
     for _ in range(3):
         obs, rew, term, trunc, info = g.step(g.action_space.sample())
     assert trunc.all() and not term.any() and info["_final_obs"].all()
+
+
+def test_vector_equals_separate_envs_averaged():
+    """The same equality at averaged fidelity (AveragedSwarm rows of one E x N array)."""
+    ov = {**SMALL["overrides"], "simulation.fidelity": "averaged"}
+    E, T = 2, 30
+    venv = VecPollinationEnv("hover", num_envs=E, max_cycles=20, overrides=ov)
+    envs = [pollination_v0.parallel_env("hover", max_cycles=20, overrides=ov, calibration=venv.copies[0].calibration)
+            for _ in range(E)]
+    obs, _ = venv.reset(seed=[4, 9])
+    for e, env in enumerate(envs):
+        env.reset(seed=[4, 9][e])
+    rng = np.random.default_rng(1)
+    ags = venv.possible_agents
+    for k in range(T):
+        A = _actions(rng, E, venv.n_agents, venv.action_dim, k)
+        obs, rew, term, trunc, info = venv.step(A)
+        for e, env in enumerate(envs):
+            o, r, te, tr, _ = env.step({a: A[e, i] for i, a in enumerate(ags) if a in env.agents})
+            if not env.agents:
+                o, _ = env.reset()
+            assert np.array_equal(obs[e], np.stack([o[a] for a in ags])), (k, e)
+            assert all(rew[e, i] == r[a] for i, a in enumerate(ags) if a in r)

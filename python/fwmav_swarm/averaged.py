@@ -38,7 +38,7 @@ from .motor_driver import DRIVER_NEUTRAL_V
 from .swarm import EVENT_BITS, DriveMode, Snapshots, Swarm, _array, rotation_matrices
 
 FIDELITIES = ("full", "averaged")
-H_MAX = 5.0e-3           # [s] longest integration step of the averaged body (semi-implicit Euler)
+H_MAX = 15.0e-3          # [s] longest integration step of the averaged body (semi-implicit Euler; 3 per 23 Hz period)
 WIND_PROBE = 0.5         # [m/s] air speed of the damping probe (as benchmarks/real_vehicle/damping.py)
 RATE_PROBE = 2.0         # [rad/s] body-rate perturbation of the rate-damping probe
 MAP_STROKES = 20         # strokes averaged per point of the current / power / speed maps
@@ -455,30 +455,36 @@ class AveragedSwarm:
             raise ValueError(f"at: expected ascending substep counts in 1..{k}, got {a.tolist()}")
         W, isq, pel, om = self._period_inputs()
         live = self.active.astype(bool)
-        raw = np.zeros((a.size, self.n, _engine.SNAP_WIDTH))
-        F = _engine.SNAP_FIELDS
-        bounds = [0] + a.tolist()
-        if not bounds or bounds[-1] != k:
-            bounds.append(int(k))
-        done, j = 0, 0
+        # n equal integration steps over the k substeps; the snapshots interpolated linearly between
+        # the step ends (quaternions normalised)
+        n_sub = max(1, int(np.ceil(k * self._dt / H_MAX - 1e-9))) if k else 0
+        h = k * self._dt / n_sub if n_sub else 0.0
         self.current = np.sqrt(isq)
-        for b in bounds[1:]:
-            L = b - done
-            if L > 0:
-                n_sub = max(1, int(np.ceil(L * self._dt / H_MAX - 1e-9)))
-                h = L * self._dt / n_sub
-                for _ in range(n_sub):
-                    self._integrate(h, W, isq, om, live)
-                self.time = self.time + np.where(live, L * self._dt, 0.0)
-                done = b
-            while j < a.size and a[j] == b:
-                r = raw[j]
-                for name, val in (("time", self.time), ("pos", self.pos), ("quat", self.quat), ("omega", self.omega),
-                                  ("theta", self.theta), ("phi", self.phi), ("T_case", self.T_case),
-                                  ("current", self.current)):
-                    c, w = F[name]
-                    r[:, c:c + w] = val.reshape(self.n, w)
-                j += 1
+        F = _engine.SNAP_FIELDS
+        names = ("pos", "quat", "omega", "T_case")
+        hist = [{nm: getattr(self, nm).copy() for nm in names}] if a.size else []
+        for _ in range(n_sub):
+            self._integrate(h, W, isq, om, live)
+            if a.size:
+                hist.append({nm: getattr(self, nm).copy() for nm in names})
+        t0 = self.time.copy()
+        self.time = self.time + np.where(live, k * self._dt, 0.0)
+        raw = np.zeros((a.size, self.n, _engine.SNAP_WIDTH))
+        for j, kk in enumerate(a.tolist()):
+            x = kk / k * n_sub
+            lo = min(int(np.floor(x)), n_sub - 1)
+            f = x - lo
+            r = raw[j]
+            for nm in names:
+                v = (1.0 - f) * hist[lo][nm] + f * hist[lo + 1][nm]
+                if nm == "quat":
+                    v = v / np.linalg.norm(v, axis=1, keepdims=True)
+                c, w = F[nm]
+                r[:, c:c + w] = v
+            c, _ = F["time"]
+            r[:, c] = t0 + np.where(live, kk * self._dt, 0.0)
+            c, w = F["current"]
+            r[:, c:c + w] = self.current
         # events of the thermal limits and divergence, as the engine's
         ev = self.events
         ev[live & (self.T_case.max(1) > self._case_limit)] |= EVENT_BITS["case_limit"]
