@@ -7,7 +7,9 @@ per control period by
   tau_y of each wing as quadratic surfaces in (V_pp, V_b), fitted on the full engine's load cell with
   the vehicle's own motor variation); below the calibrated V_pp range the wrench falls off as
   (V_pp / V_pp,min)^k to zero with the motors off, k per vehicle from the full engine's lift at
-  V_trim - 0.6 V;
+  V_trim - 0.6 V; F_z scaled by each vehicle's free-flight / bench lift ratio at the trim drive
+  (~1.03: a free body moving with the wings lets them beat wider than the clamped load cell; measured
+  from the vertical acceleration of the rate probes' reference flight);
 - the body damping the full engine shows, measured from it per vehicle (`fit_averaged_model`): the
   stroke-averaged force and torque per unit air velocity in the body frame (bench, uniform wind of
   +-0.5 m/s along each body axis, as benchmarks/real_vehicle/damping.py) and the decay of a body-rate
@@ -16,8 +18,10 @@ per control period by
   ground that stops the vehicle upright at its resting height (crash above the crash speed, as the
   engine's event);
 - the motors' stroke-rms current, electrical power and effective speed as quadratic surfaces in
-  (V_pp, V_b) per wing, fitted on the full engine's load cell on a wider grid, driving the same
-  two-node thermal model as the engine (eq. 3.3-3.5, cpp/include/fwmav/thermal_lanes.hpp).
+  (V_pp, V_b) per wing, fitted on the full engine's load cell on a wider grid (speed and power then
+  scaled by each motor's free-flight / bench ratio at the trim drive, measured in the rate probes'
+  reference flight), driving the same two-node thermal model as the engine (eq. 3.3-3.5,
+  cpp/include/fwmav/thermal_lanes.hpp).
 
 `AveragedSwarm` has the Swarm interface the PeriodStepper, sensors, task model and environments use
 (state arrays, set_drive, set_wind, step_sampled with snapshots, reset, means), so the same scenario
@@ -82,6 +86,7 @@ class AveragedModel:
     mass: np.ndarray               # (N,) [kg] flight mass
     inertia: np.ndarray            # (N, 3) [kg m^2] principal, body + stroke-averaged wings
     low_exponent: np.ndarray       # (N,) wrench ~ (V_pp / V_pp,min)^k below the calibrated range
+    flight_lift: np.ndarray        # (N,) free-flight / bench lift at the trim drive (F_z of the map scaled by it)
     force_damping: np.ndarray      # (N, 3, 3) [N/(m/s)] d F_body / d v_air,body (v_air = body velocity - wind)
     torque_velocity: np.ndarray    # (N, 3, 3) [N m/(m/s)] d tau_body / d v_air,body
     rate_damping: np.ndarray       # (N, 3) [N m/(rad/s)] d tau / d omega per body axis (negative)
@@ -193,8 +198,27 @@ def fit_averaged_model(vehicle, calib, threads: int = 0, log=None) -> AveragedMo
     for axis in range(3):
         om[axis + 1::4, axis] += RATE_PROBE
     k2 = proc.strokes_to_steps(2)
+    f.reset_accumulators()
+    base = np.arange(N) * 4
+    vz0 = f.vel_world[base, 2].copy()
+    z0 = f.pos[base, 2].copy()
     f.step(k2)
     T = k2 * proc.dt
+    # free-flight lift at the trim drive (the reference vehicles, whole strokes): m (dv_z/dt + g) less
+    # the vertical damping force at the mean sink rate, against the bench map's lift
+    vz1 = f.vel_world[base, 2]
+    v_mean = (f.pos[base, 2] - z0) / T
+    m_f = vehicle.flight_mass()
+    lift_flight = m_f * ((vz1 - vz0) / T + g) - Dv[:, 2, 2] * v_mean
+    lift_ratio = lift_flight / calib.trim_wrench()[:, 0]
+    # free flight vs the clamped bench at the trim drive: the wings beat faster relative to a body that
+    # moves with them (effective speed ~6 % higher, electrical power ~4 %): the speed and power maps are
+    # scaled by each vehicle's ratio (the current, set by the current loop, is the same)
+    vb_n = np.full((N, 2), DRIVER_NEUTRAL_V)
+    om_ratio = f.omega_eff[base] / np.maximum(_map(co, trim, vb_n), 1e-9)
+    pe_ratio = f.means()["p_elec"][base] / np.maximum(_map(cp, trim, vb_n), 1e-12)
+    co = co * om_ratio[:, :, None]
+    cp = cp * pe_ratio[:, :, None]
     Dw = np.zeros((N, 3))
     w = f.omega.reshape(N, 4, 3)
     for axis in range(3):
@@ -203,10 +227,12 @@ def fit_averaged_model(vehicle, calib, threads: int = 0, log=None) -> AveragedMo
         Dw[:, axis] = -rate * inertia[:, axis]
     say(f"averaged model fitted in {_time.perf_counter() - t0:.1f} s")
     mass = np.full(N, vehicle.flight_mass())
-    return AveragedModel(mass=mass, inertia=inertia, low_exponent=low_exp, force_damping=Dv, torque_velocity=Cv, rate_damping=Dw,
+    return AveragedModel(mass=mass, inertia=inertia, low_exponent=low_exp, flight_lift=lift_ratio, force_damping=Dv, torque_velocity=Cv, rate_damping=Dw,
                          current_sq=cs, p_elec=cp, omega_eff=co, map_vpp=mv, map_vb=mb, map_fz_full=fz_full,
                          freq=float(proc.freq), current_loop=bool(proc.current_loop),
-                         meta={"gravity": float(g), "probe_wind_mps": WIND_PROBE, "probe_rate_radps": RATE_PROBE})
+                         meta={"gravity": float(g), "probe_wind_mps": WIND_PROBE, "probe_rate_radps": RATE_PROBE,
+                               "flight_speed_ratio": om_ratio.tolist(), "flight_power_ratio": pe_ratio.tolist(),
+                               "flight_lift_ratio": lift_ratio.tolist()})
 
 
 _MODELS: dict = {}
@@ -376,6 +402,7 @@ class AveragedSwarm:
                              f"{self.model.current_loop}; drive the vehicles the same way")
         vpp, vb = self._vpp, self._vb
         W = map_wrench(self.calib, vpp, vb, self.model.low_exponent)
+        W[:, 0] *= self.model.flight_lift
         m = self.model
         isq = np.maximum(_map(m.current_sq, vpp, vb), 0.0)
         pel = np.maximum(_map(m.p_elec, vpp, vb), 0.0)

@@ -16,7 +16,8 @@ Arrays are (E, N, ...): rewards, terminations and truncations are those of the a
 step (`active`, (E, N) bool, before the step); an agent that has ended gets reward 0 and its actions
 are ignored until its copy resets. A copy whose agents have all ended is reset at once (same-step
 autoreset): `obs[e]` is then the first observation of its next episode, and
-`infos["final_observation"][e]` the last one of the episode that ended (`infos["reset"][e]` True);
+`infos["final_observation"][e]` the last one of the episode that ended (`infos["reset"][e]` True;
+`infos["pollinated"][e]`: flowers the copy pollinated in this step);
 the other copies carry on. The next episode's seed is drawn from the copy's own generator, as
 `PollinationEnv.reset()` without a seed does.
 
@@ -254,11 +255,13 @@ class VecPollinationEnv:
         trunc = np.zeros((E, N), bool)
         status = np.zeros((E, N), np.int8)
         reset = np.zeros(E, bool)
+        npol = np.zeros(E, np.int64)
         final = [None] * E
         active0 = self.active.copy()
         for e, c in enumerate(self.copies):
             st = c.stepper
             res = st.finish(self.slices[e].snapshots(snaps), row)
+            npol[e] = int(np.count_nonzero(res.pollinated)) if res.pollinated.dtype == bool else len(res.pollinated)
             o, r, ended, truncated = c._conclude(res)
             act = active0[e]
             rew[e] = np.where(act, r, 0.0)
@@ -275,8 +278,9 @@ class VecPollinationEnv:
                 o2, _ = c.reset()
                 obs[e] = np.stack([o2[a] for a in self.possible_agents])
                 self.active[e] = True
-        infos = {"status": status, "reset": reset, "active": active0,
+        infos = {"status": status, "reset": reset, "active": active0, "pollinated": npol,
                  "final_observation": final, "episode_seed": np.array([c.episode_seed for c in self.copies], np.int64)}
+        self.last_infos = infos
         return obs, rew, term, trunc, infos
 
     def state(self) -> np.ndarray:
