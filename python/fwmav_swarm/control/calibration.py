@@ -53,7 +53,14 @@ def basis(vpp, vb) -> np.ndarray:
     a = np.asarray(vpp, dtype=float)
     b = np.asarray(vb, dtype=float) - DRIVER_NEUTRAL_V
     a, b = np.broadcast_arrays(a, b)
-    return np.stack([np.ones_like(a), a, b, a * a, a * b, b * b], -1)
+    out = np.empty(a.shape + (6,))      # filled column by column (np.stack of six arrays is slower)
+    out[..., 0] = 1.0
+    out[..., 1] = a
+    out[..., 2] = b
+    np.multiply(a, a, out=out[..., 3])
+    np.multiply(a, b, out=out[..., 4])
+    np.multiply(b, b, out=out[..., 5])
+    return out
 
 
 def basis_grad(vpp, vb) -> tuple[np.ndarray, np.ndarray]:
@@ -61,8 +68,15 @@ def basis_grad(vpp, vb) -> tuple[np.ndarray, np.ndarray]:
     a = np.asarray(vpp, dtype=float)
     b = np.asarray(vb, dtype=float) - DRIVER_NEUTRAL_V
     a, b = np.broadcast_arrays(a, b)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return (np.stack([z, o, z, 2 * a, b, z], -1), np.stack([z, z, o, z, a, 2 * b], -1))
+    ga = np.zeros(a.shape + (6,))
+    gb = np.zeros(a.shape + (6,))
+    ga[..., 1] = 1.0
+    np.multiply(a, 2.0, out=ga[..., 3])
+    ga[..., 4] = b
+    gb[..., 2] = 1.0
+    gb[..., 4] = a
+    np.multiply(b, 2.0, out=gb[..., 5])
+    return ga, gb
 
 
 def fit_surface(vpp: np.ndarray, vb: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
