@@ -1,0 +1,138 @@
+"""Flowers pollinated per minute of a trained policy against uniform random actions and the scripted
+allocator of `fwmav-swarm run`, on seeds not used in training (docs/env.md, "Training on the
+vectorised env").
+
+    python benchmarks/eval_policy.py --policy runs/vec-ppo-x/model.zip --scenario hover
+    python benchmarks/eval_policy.py --policy model.zip --json      # {"policy", "fidelity", "scenario", "seeds", "flowers_per_min": {...}}
+    python benchmarks/eval_policy.py --baselines-only               # random and allocator only
+
+Each of the `--seeds` seeds (10000, 10001, ...; training uses seeds from 0) is one episode of
+`--duration` simulated seconds at `--fidelity` (default full): the policy (a stable-baselines3 PPO
+file from examples/train_vec_ppo.py, deterministic actions) and the random actions run in the
+vectorised env (all seeds in one engine), the allocator in `pollination.stepper.PeriodStepper` as
+`fwmav-swarm run` runs it. flowers per minute = flowers pollinated over all seeds / simulated
+minutes over all seeds (an episode that ends early, every vehicle down, counts its minutes only).
+The policy's action mode is the scenario's `control.action_mode` (use the training `--set` flags).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+SEED0 = 10_000
+
+
+def _overrides(pairs):
+    from fwmav_swarm.pollination.scenario import parse_override
+    return dict(parse_override(s) for s in pairs)
+
+
+def run_env(scenario, overrides, seeds, cycles: int, fidelity: str, policy=None) -> tuple[int, float]:
+    """(flowers pollinated, simulated minutes) over one episode per seed in the vectorised env."""
+    from fwmav_swarm.envs.vector import VecPollinationEnv
+    venv = VecPollinationEnv(scenario, num_envs=len(seeds), max_cycles=cycles,
+                             overrides={**overrides, "simulation.fidelity": fidelity})
+    obs, _ = venv.reset(seed=list(seeds))
+    E, N, d = venv.num_envs, venv.n_agents, venv.action_dim
+    rng = np.random.default_rng(12345)
+    done = np.zeros(E, bool)
+    flowers, minutes = 0, 0.0
+    cdt = venv.scenario.control_dt
+    while not done.all():
+        A = rng.uniform(-1, 1, (E, N, d)) if policy is None else policy(obs.reshape(E * N, -1)).reshape(E, N, d)
+        cycles_before = np.array([c.num_cycles for c in venv.copies])
+        obs, _, _, _, info = venv.step(A)
+        flowers += int(np.where(done, 0, info["pollinated"]).sum())
+        ended = ~done & info["reset"]
+        minutes += float(np.sum((cycles_before[ended] + 1) * cdt / 60.0))
+        done |= ended
+    venv.close()
+    return flowers, minutes
+
+
+def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibration) -> tuple[int, float]:
+    """(flowers pollinated, simulated minutes) of the scripted allocator, one episode per seed."""
+    import dataclasses
+    from fwmav_swarm.control.pid import Controller
+    from fwmav_swarm.pollination.allocator import AllocatorParams, BaselineAllocator
+    from fwmav_swarm.pollination.scenario import load_scenario
+    from fwmav_swarm.pollination.stepper import PeriodStepper
+    from fwmav_swarm.pollination.task import generate_flowers
+    base = load_scenario(scenario, {**overrides, "simulation.fidelity": fidelity, "control.policy": "baseline"})
+    flowers, minutes = 0, 0.0
+    for s in seeds:
+        scn = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, seed=int(s)))
+        fl = generate_flowers(scn)
+        st = PeriodStepper(scn, scn.load_vehicle(), calibration, fl, duration_s=cycles * scn.control_dt + 1.0)
+        alloc = BaselineAllocator(st.ctl, st.task, st.home, AllocatorParams.from_scenario(scn, fl))
+        k = 0
+        for k in range(1, cycles + 1):
+            m = st.measure()
+            alloc.update(m, st.t, st.control_dt)
+            vpp, vb = st.ctl.update(m)
+            if not m.valid:
+                vpp = np.where((st.ctl.phase == Controller.OFF)[:, None], 0.0, vpp)
+            res = st.advance(vpp, vb)
+            alloc.notify(res.visits)
+            if not st.task.alive.any():
+                break
+        flowers += int(st.task.n_pollinated)
+        minutes += k * scn.control_dt / 60.0
+    return flowers, minutes
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--policy", default=None, help="stable-baselines3 PPO file (model.zip of examples/train_vec_ppo.py)")
+    ap.add_argument("--baselines-only", action="store_true", help="only random actions and the allocator")
+    ap.add_argument("--scenario", default="hover", help="scenario name or YAML path (default hover)")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="scenario override (as in training), repeatable")
+    ap.add_argument("--seeds", type=int, default=10, help="evaluation episodes, seeds 10000, 10001, ... (default 10)")
+    ap.add_argument("--duration", type=float, default=30.0, help="[s] simulated time per episode (default 30)")
+    ap.add_argument("--fidelity", default="full", choices=["full", "averaged"], help="evaluation fidelity (default full)")
+    ap.add_argument("--json", action="store_true", help="print the result as JSON only")
+    a = ap.parse_args(argv)
+    if a.policy is None and not a.baselines_only:
+        ap.error("--policy is required (or --baselines-only)")
+    if a.seeds < 1 or not a.duration > 0:
+        ap.error("--seeds must be >= 1 and --duration > 0")
+    try:
+        ov = _overrides(a.overrides)
+    except ValueError as e:
+        ap.error(f"--set: {e}")
+    from fwmav_swarm.envs.pollination import PollinationEnv
+    probe = PollinationEnv(a.scenario, overrides=ov)
+    cdt = probe.scenario.control_dt
+    cycles = max(1, int(round(a.duration / cdt)))
+    seeds = list(range(SEED0, SEED0 + a.seeds))
+    t0 = time.perf_counter()
+    rates = {}
+    if a.policy is not None:
+        from stable_baselines3 import PPO
+        try:
+            model = PPO.load(a.policy, device="cpu")
+        except (OSError, ValueError) as e:
+            ap.error(f"--policy: cannot load {a.policy}: {e}")
+        f, mnt = run_env(a.scenario, ov, seeds, cycles, a.fidelity, lambda o: model.predict(o, deterministic=True)[0])
+        rates["trained"] = f / mnt
+    f, mnt = run_env(a.scenario, ov, seeds, cycles, a.fidelity, None)
+    rates["random"] = f / mnt
+    f, mnt = run_allocator(a.scenario, ov, seeds, cycles, a.fidelity, probe.calibration)
+    rates["allocator"] = f / mnt
+    out = {"policy": a.policy, "fidelity": a.fidelity, "scenario": str(a.scenario), "seeds": seeds,
+           "flowers_per_min": rates, "duration_s": a.duration, "wall_s": time.perf_counter() - t0}
+    if a.json:
+        print(json.dumps(out, indent=1))
+        return 0
+    print(f"{a.scenario}, {a.fidelity} fidelity, {len(seeds)} seeds x {a.duration:g} s: flowers per minute "
+          + ", ".join(f"{k} {v:.3g}" for k, v in rates.items()) + f" ({out['wall_s']:.0f} s wall)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
