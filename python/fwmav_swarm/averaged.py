@@ -240,7 +240,7 @@ _MODELS: dict = {}
 
 def cached_model(vehicle, calib, threads: int = 0) -> AveragedModel:
     """fit_averaged_model, once per process for the same vehicle file, calibration and count."""
-    from .pollination.stepper import vehicle_hash
+    from .vehicle import vehicle_hash
     key = (vehicle_hash(vehicle), calib.variation_seed, calib.n, calib.procedure.dt, float(calib.v_trim.sum()))
     if key not in _MODELS:
         _MODELS[key] = fit_averaged_model(vehicle, calib, threads)
@@ -532,10 +532,10 @@ class AveragedSwarm:
 def averaged_swarm(scn, vehicle, calib, reps: int = 1, threads: int | None = None) -> AveragedSwarm:
     """The scenario's vehicles (reps times over) at averaged fidelity, at the origin (reset them to
     their start spots)."""
-    from .pollination.task import build_swarm
+    from .control.calibration import vehicle_params
     model = cached_model(vehicle, calib, scn.simulation.threads if threads is None else threads)
-    one = build_swarm(scn, vehicle, threads=1)
-    params = [one.params(i) for i in range(one.n)] * reps
+    # the flight vehicles' parameters, drawn as build_swarm's Swarm(..., variation_seed) draws them
+    params = vehicle_params(vehicle, scn.swarm.n_vehicles, scn.variation_seed, "free") * reps
     c = calib if reps == 1 else calib.subset(np.tile(np.arange(calib.n), reps))
     return AveragedSwarm(vehicle, params, c, model if reps == 1 else model.tile(reps), scn.dt,
                          scn.simulation.threads if threads is None else threads)

@@ -29,6 +29,13 @@ class VehicleFileError(ValueError):
     """A vehicle file is missing, malformed, or holds a value of the wrong form."""
 
 
+def vehicle_hash(vehicle) -> str:
+    """A short hash of a vehicle's parameters (the key of per-process calibration and model caches)."""
+    import hashlib
+    import json
+    return hashlib.sha1(json.dumps(vehicle.p, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
 def resolve_vehicle_path(name_or_path: str | Path) -> Path:
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") and p.exists():

@@ -12,6 +12,7 @@ import numpy as np
 from .scenario import Scenario, controller_config
 from ..files import atomic_path
 from ..motor_driver import DRIVER_NEUTRAL_V
+from ..vehicle import vehicle_hash  # noqa: F401  (re-exported: the envs' calibration cache key)
 
 
 # ---------------------------------------------------------------------------------------------------- calibration
@@ -42,10 +43,6 @@ def calibrate(scn: Scenario, vehicle, out_dir: Path | None, progress: bool, say)
     return c
 
 
-def vehicle_hash(vehicle) -> str:
-    import hashlib
-    import json
-    return hashlib.sha1(json.dumps(vehicle.p, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def save_calibration(c, path: Path) -> None:
