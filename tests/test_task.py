@@ -301,3 +301,22 @@ def test_a_field_without_flowers():
     tm = model(f, n=2)
     res = tm.step(np.array([[1, 1, 1], [2, 2, 1]], float), np.zeros((2, 3)), np.full((2, 2), 30.0), np.zeros(2), DT)
     assert res.visits.tolist() == [-1, -1] and tm.counts()["flowers_total"] == 0
+
+
+def test_jammed_patch_is_placed_again():
+    """The shipped pollination field's dense patches jam the random sequential placement for some
+    seeds (24 of seeds 0-119 before the retry): those seeds now place, with the patches' minimum
+    spacing kept."""
+    import dataclasses
+    from fwmav_swarm.pollination.scenario import load_scenario
+    from fwmav_swarm.pollination.task import generate_flowers
+    from scipy.spatial.distance import pdist
+    scn = load_scenario("pollination")
+    for s in (7, 10, 11, 22, 30):              # the first seeds that jammed
+        f = generate_flowers(dataclasses.replace(scn, simulation=dataclasses.replace(scn.simulation, seed=s)))
+        assert f.n == sum(p.count for p in scn.flowers.patches) + len(scn.flowers.explicit)
+        start = len(scn.flowers.explicit)
+        for p in scn.flowers.patches:
+            xy = f.pos[start:start + p.count, :2]
+            assert pdist(xy).min() >= p.min_spacing_m - 1e-12
+            start += p.count

@@ -91,6 +91,9 @@ def _rot(xy, deg):
     return xy @ np.array([[c, s], [-s, c]])
 
 
+PLACEMENT_ATTEMPTS = 20   # placements of a jammed patch before generate_flowers gives up
+
+
 def generate_flowers(scn: Scenario, seed: int | None = None) -> FlowerField:
     """The scenario's flowers: the explicit ones, then each patch (seeded: simulation.seed unless
     `seed`). Candidates outside the field or closer than the patch's min_spacing_m to an accepted
@@ -129,25 +132,34 @@ def generate_flowers(scn: Scenario, seed: int | None = None) -> FlowerField:
             anchors = np.repeat(c[None], p.count, axis=0)
             radius = p.radius_m
             sp_of = rng.choice(sp_list, size=p.count, p=frac)
-        accepted: list[np.ndarray] = []
-        for a in anchors:
-            for _ in range(1000):
-                if p.shape == "rect":
-                    off = _rot(rng.uniform(-0.5, 0.5, 2) * np.asarray(p.size_m), p.angle_deg)
-                else:
-                    off = _disc(rng, 1, radius)[0]
-                q = a + off
-                if not (0 <= q[0] <= X and 0 <= q[1] <= Y):
-                    continue
-                if p.min_spacing_m > 0 and accepted:
-                    if np.min(np.hypot(*(np.asarray(accepted) - q).T)) < p.min_spacing_m:
+        # random sequential placement; a patch that jams (a flower finds no free spot in 1000 draws)
+        # is placed again from its first flower, continuing the same random stream (up to 20 times),
+        # so fields that place at the first attempt are unchanged
+        for attempt in range(PLACEMENT_ATTEMPTS):
+            accepted: list[np.ndarray] = []
+            for a in anchors:
+                for _ in range(1000):
+                    if p.shape == "rect":
+                        off = _rot(rng.uniform(-0.5, 0.5, 2) * np.asarray(p.size_m), p.angle_deg)
+                    else:
+                        off = _disc(rng, 1, radius)[0]
+                    q = a + off
+                    if not (0 <= q[0] <= X and 0 <= q[1] <= Y):
                         continue
-                accepted.append(q)
-                break
+                    if p.min_spacing_m > 0 and accepted:
+                        if np.min(np.hypot(*(np.asarray(accepted) - q).T)) < p.min_spacing_m:
+                            continue
+                    accepted.append(q)
+                    break
+                else:
+                    break           # jammed: this attempt fails
             else:
-                raise ScenarioError(scn.source_path, [(f"{key}.min_spacing_m",
-                                                       f"cannot place the patch's flowers {p.min_spacing_m:g} m apart "
-                                                       f"inside the field; enlarge the patch or lower min_spacing_m / count")])
+                break               # every flower placed
+        else:
+            raise ScenarioError(scn.source_path, [(f"{key}.min_spacing_m",
+                                                   f"cannot place the patch's flowers {p.min_spacing_m:g} m apart "
+                                                   f"inside the field ({PLACEMENT_ATTEMPTS} attempts); enlarge the "
+                                                   f"patch or lower min_spacing_m / count")])
         h = rng.uniform(p.height_m[0], p.height_m[1], len(accepted))
         pos += [[q[0], q[1], hh] for q, hh in zip(accepted, h)]
         spc += list(sp_of)
