@@ -110,23 +110,6 @@ def measure(name: str, steps: int, warmup: int, profile: bool, log) -> dict:
     return r
 
 
-def placeable_seeds(scn, E: int) -> list[int]:
-    """The first E seeds from 0 on whose flower field generates (task.generate_flowers gives up on some
-    seeds of the shipped pollination scenario: 31 of the first 200)."""
-    import dataclasses
-    from fwmav_swarm.pollination.scenario import ScenarioError
-    from fwmav_swarm.pollination.task import generate_flowers
-    out, s = [], 0
-    while len(out) < E:
-        try:
-            generate_flowers(dataclasses.replace(scn, simulation=dataclasses.replace(scn.simulation, seed=s)))
-            out.append(s)
-        except ScenarioError:
-            pass
-        s += 1
-    return out
-
-
 def measure_vec(name: str, fidelity: str, E: int, steps: int, warmup: int, log) -> dict:
     """The vectorised env (fwmav_swarm.envs.vector): E copies, every vehicle holding 1 m above its start."""
     from fwmav_swarm.envs.vector import VecPollinationEnv
@@ -135,7 +118,7 @@ def measure_vec(name: str, fidelity: str, E: int, steps: int, warmup: int, log) 
     calib = calibration(name, log)
     venv = VecPollinationEnv(name, num_envs=E, max_cycles=warmup + steps + 1, calibration=calib,
                              overrides={"control.action_mode": "waypoint", "simulation.fidelity": fidelity})
-    venv.reset(seed=placeable_seeds(venv.scenario, E))
+    venv.reset(seed=0)
     acts = np.stack([np.stack(list(hold_actions(c).values())) for c in venv.copies])
     N = venv.n_agents
     log(f"{name} {fidelity} E={E}: {E} x {N} vehicles, set-up {time.perf_counter() - t0:.1f} s; warm-up {warmup} steps ...")
