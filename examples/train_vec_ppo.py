@@ -148,6 +148,10 @@ def main(argv=None) -> int:
                           "episodes": len(self.done_returns),
                           "mean_return": float(np.mean(self.done_returns)) if self.done_returns else None,
                           "flowers_per_min": float(max(pol, 0) / minutes) if minutes > 0 else None})
+            c = curve[-1]
+            print(f"agent-steps {c['agent_steps']}, {c['wall_s']:.0f} s: {c['episodes']} agent-episodes, mean return "
+                  f"{c['mean_return'] if c['mean_return'] is None else round(c['mean_return'], 3)}, flowers/min "
+                  f"{c['flowers_per_min']:.3g}", file=sys.stderr, flush=True)
             self.done_returns = []
 
     model = PPO("MlpPolicy", env, n_steps=a.n_steps, batch_size=a.batch_size, n_epochs=a.n_epochs,
