@@ -105,6 +105,9 @@ def test_invalid_actions_name_copy_and_agent():
         venv.step(A)
     with pytest.raises(ValueError, match="num_envs"):
         VecPollinationEnv(num_envs=0, **SMALL)
+    fresh = VecPollinationEnv(num_envs=3, max_cycles=5, **SMALL)
+    _, info = fresh.reset()                       # no seed: simulation.seed + e, never E equal copies
+    assert info["seed"].tolist() == [0, 1, 2]
     with pytest.raises(ValueError, match="seed"):
         venv.reset(seed=[1, 2, 3])
 

@@ -97,8 +97,10 @@ class VecPollinationEnv:
 
     # ------------------------------------------------------------------ episodes
     def reset(self, seed=None, options=None):
-        """Resets every copy: seed None (each copy's next seed), an int s (copy e gets s + e) or a list
-        of E seeds. Returns obs (E, N, obs_size) float32 and infos {"seed": (E,) episode seeds}."""
+        """Resets every copy: seed None (each copy's next seed; at the first reset simulation.seed + e),
+        an int s (copy e gets s + e) or a list of E seeds. Returns obs (E, N, obs_size) float32 and infos {"seed": (E,) episode seeds}."""
+        if seed is None and not self._started:   # the first episode: simulation.seed + e (not E equal copies)
+            seed = int(self.scenario.simulation.seed)
         seeds = _seed_list(seed, self.num_envs)
         obs = np.zeros((self.num_envs, self.n_agents, self.obs_size), np.float32)
         for e, c in enumerate(self.copies):
