@@ -250,11 +250,9 @@ class AgentVecEnv(_SB3VecEnv):
         super().__init__(self.view.num_envs, venv.single_observation_space, venv.single_action_space)
         self._seed = seed
         self._actions = None
-        self._last_final = None
 
     def reset(self):
-        seed = self._seed if self._seed is not None else None
-        self._seed = None
+        seed, self._seed = self._seed, None       # a seed given at construction or by seed() applies once
         obs, _ = self.venv.reset(seed=seed)
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return self.view.flat(obs)
