@@ -200,6 +200,7 @@ class Simulation:
     seed: int = _f(0, "-", "master seed: flower field, placement, wind, sensor noise, variation (unless swarm.variation.seed)", 0, 2**32 - 1)
     threads: int = _f(0, "-", "engine threads (0 = all cores)", 0, 1024)
     checkpoint_s: float = _f(30.0, "s", "simulated time between two checkpoints of `run` (rounded to whole control periods, at least one): the state and the recording so far are saved in the output directory, so `run --resume DIR` continues from there and a hard kill loses at most this much", 0.0, 1.0e6, lo_open=True)
+    fidelity: str = _f("full", "-", "full: the engine (wings, motors, flexures every substep); averaged: body, motor currents and thermal nodes per control period from each vehicle's calibrated stroke-averaged wrench map and the full model's measured damping (fwmav_swarm.averaged, docs/model.md)", choices=("full", "averaged"))
 
 
 # ---- task
