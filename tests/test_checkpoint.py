@@ -315,3 +315,28 @@ def test_checkpoint_reader_builds_nothing_but_data(tmp_path):
     p.write_bytes(pickle.dumps(dict(good, fwmav_swarm_version=__version__), protocol=5))
     with pytest.raises(ValueError, match="incomplete checkpoint"):   # numpy data and generators load; keys checked
         read_checkpoint(p)
+
+
+@pytest.mark.slow
+def test_averaged_fidelity_run_resumes_to_the_same_run(tmp_path):
+    """simulation.fidelity: averaged (AveragedSwarm.get_state / set_state): SIGINT after a checkpoint,
+    then --resume, equals the uninterrupted averaged run."""
+    args = ["quick", "--duration", "40", "--set", "task.end_when_done=false", "--set", "simulation.checkpoint_s=2",
+            "--set", "simulation.fidelity=averaged", "--no-progress"]
+    ref = tmp_path / "ref"
+    p = _cli(*args, "--out", str(ref))
+    o, e = p.communicate(timeout=600)
+    assert p.returncode == 0, o + e
+    out = tmp_path / "interrupted"
+    out.mkdir()
+    shutil.copy(ref / "calibration.yaml", out / "calibration.yaml")
+    p = _cli(*args, "--out", str(out))
+    _wait_for_checkpoint(p, out)
+    p.send_signal(signal.SIGINT)
+    o, e = p.communicate(timeout=300)
+    assert p.returncode == 130, o + e
+    assert 0 < json.loads((out / "summary.json").read_text())["sim_seconds"] < 40
+    q = _cli("--resume", str(out), "--no-progress")
+    o, e = q.communicate(timeout=600)
+    assert q.returncode == 0, o + e
+    _assert_same_run(ref, out)

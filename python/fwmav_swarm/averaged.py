@@ -376,6 +376,33 @@ class AveragedSwarm:
         return {"time": e.acc_time.copy(), "p_elec": e.acc_p_elec / T[:, None],
                 "current_rms": np.sqrt(e.acc_current_sq / T[:, None]), "lc_force": z3, "lc_torque": z3.copy()}
 
+    def get_state(self) -> dict:
+        """A copy of the whole state (run checkpoints, pollination/checkpoint.py): every array this
+        object holds (the state, the drive, the accumulators and the arrays derived from the parameters,
+        which never change after construction) and dt. set_state on an AveragedSwarm of the same
+        vehicles restores it exactly."""
+        arrays = {k: np.array(v, copy=True) for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+        acc = {k: np.array(v, copy=True) for k, v in vars(self._e).items()}
+        return {"n": self.n, "fidelity": "averaged", "dt": self._dt, "arrays": arrays, "accumulators": acc}
+
+    def set_state(self, state: dict) -> None:
+        """Restores a get_state() copy (ValueError naming what does not fit)."""
+        if not isinstance(state, dict) or state.get("n") != self.n or state.get("fidelity") != "averaged":
+            raise ValueError(f"state: expected the averaged-fidelity state of {self.n} vehicle(s)")
+        arrays, acc = state.get("arrays", {}), state.get("accumulators", {})
+        mine = {k: v for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+        missing = sorted(set(mine) - set(arrays)) + sorted(set(vars(self._e)) - set(acc))
+        if missing:
+            raise ValueError(f"state: incomplete (missing {', '.join(missing)})")
+        for k, v in mine.items():
+            if np.shape(arrays[k]) != v.shape:
+                raise ValueError(f"state: array {k} has shape {np.shape(arrays[k])}, this swarm's is {v.shape}")
+        self._dt = float(state["dt"])
+        for k in mine:
+            setattr(self, k, np.array(arrays[k], copy=True))
+        for k in vars(self._e):
+            setattr(self._e, k, np.array(acc[k], copy=True))
+
     def events_of(self, i: int) -> list[str]:
         ev = int(self.events[i])
         return [name for name, bit in EVENT_BITS.items() if ev & bit]
