@@ -109,3 +109,22 @@ def test_one_engine_call_per_control_period():
     dt = st.dt
     expected = [np.ceil(k / 120.0 / dt - 1e-9) * dt for k in range(120)]
     assert np.allclose(times, expected, atol=1e-12)
+
+
+def test_reset_vehicle_reads_as_a_new_one():
+    """Swarm.reset after flapping: state, current-loop state AND the last substep's outputs (current,
+    voltage, powers, torques, wing and load-cell forces) are those of a new swarm, for the reset
+    vehicles only, so sensors read the same before the first step."""
+    v = fs.Vehicle.load()
+    a = fs.Swarm(v, n=3, mode="bench")
+    a.set_drive(vpp=9.0, vb=2.6, freq=23.0)
+    a.step(400)
+    out = ["voltage", "current", "p_elec", "motor_torque", "p_aero", "lc_force", "lc_torque", "wing_force"]
+    before = {n: np.array(getattr(a._e, n), copy=True) for n in out}
+    assert all(np.abs(before[n]).max() > 0 for n in ("current", "p_elec", "wing_force"))
+    a.reset(indices=[1])
+    fresh = fs.Swarm(v, n=3, mode="bench")
+    for n in out:
+        now = np.asarray(getattr(a._e, n)).reshape(3, -1)
+        assert np.array_equal(now[1], np.asarray(getattr(fresh._e, n)).reshape(3, -1)[1]), n
+        assert np.array_equal(now[[0, 2]], before[n].reshape(3, -1)[[0, 2]]), n

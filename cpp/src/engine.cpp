@@ -98,6 +98,11 @@ void Engine::reset_vehicle(int i, const double p0[3]) {
   for (int m = 0; m < 2; ++m) {
     cl_integral[2 * i + m] = cl_voltage[2 * i + m] = cl_i_ref[2 * i + m] = cl_i_meas[2 * i + m] = 0.0;
   }
+  // the outputs of the last substep too: a reset vehicle reads as a new one until its first step
+#define FWMAV_X(name, width, unit, doc) \
+  for (int k = 0; k < (width); ++k) name[(size_t)(width) * i + k] = 0.0;
+  FWMAV_OUTPUT_BUFFERS(FWMAV_X)
+#undef FWMAV_X
   events[i] = 0;
   active[i] = 1;
 }

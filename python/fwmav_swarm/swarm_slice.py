@@ -69,11 +69,6 @@ class SwarmSlice:
         p._phase[sl] = 0.0
         p._vraw[sl] = 0.0
         p._wind[sl] = 0.0
-        # Engine.reset_vehicle resets the state but not the outputs of the last substep (current,
-        # voltage, powers, torques, wing forces), which a new engine holds at zero and the sensors read
-        # before the first step: zeroed here so that the copy restarts as a new swarm would
-        for name in _OUTPUTS:
-            getattr(p, name)[sl] = 0.0
 
     def reset_accumulators(self) -> None:
         """Nothing here: the owner resets every vehicle's accumulators before its engine call."""
@@ -105,4 +100,3 @@ _STATE = {"time", "pos", "quat", "vel", "omega", "theta", "phi", "theta_dot", "p
           "heave", "cl_integral", "cl_voltage", "cl_i_ref", "cl_i_meas"}
 
 
-_OUTPUTS = ("current", "voltage", "p_elec", "motor_torque", "p_aero", "wing_force", "lc_force", "lc_torque")
