@@ -74,8 +74,13 @@ def set_param(v: Vehicle, path: str, value_file_unit: float, unit: str) -> Vehic
     return out
 
 
-def parameter_candidates(v: Vehicle) -> list[Candidate]:
-    """One candidate per `estimate:` parameter of v (numeric scalars), ranges in the file's unit."""
+def parameter_candidates(v: Vehicle, bounds: bool = False) -> list[Candidate]:
+    """One candidate per `estimate:` parameter of v (numeric scalars), ranges in the file's unit; with
+    `bounds`, also every `bound:` parameter (a value the thesis gives only a bound for, e.g. the winding
+    resistance's R > 12.5 Ohm). The figure diagnosis (`diagnose thesis`) searches those too; the
+    time-series diagnose does not: on bench records the resistance trades off against the lift factor
+    and the motor constant (the bootstrap splits between them), so it would blur what those records
+    do identify."""
     units = _file_units(v)
     out = []
     for sec, d in v.sources.items():
@@ -84,7 +89,8 @@ def parameter_candidates(v: Vehicle) -> list[Candidate]:
         for key, src in d.items():
             path = f"{sec}.{key}"
             x = v.p[sec][key]
-            if not src.strip().lower().startswith("estimate:") or path in EXCLUDED:
+            kind = src.strip().lower()
+            if not (kind.startswith("estimate:") or (bounds and kind.startswith("bound:"))) or path in EXCLUDED:
                 continue
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 continue

@@ -85,7 +85,7 @@ def _effect_candidates(v: Vehicle) -> list[Cand]:
 
 def all_candidates(v: Vehicle) -> list[Cand]:
     out = _effect_candidates(v)
-    for c in cmod.parameter_candidates(v) + cmod.payload_candidates(v):
+    for c in cmod.parameter_candidates(v, bounds=True) + cmod.payload_candidates(v):
         out.append(Cand(c.name, c.kind, c.param, c.unit, c.range, c.n_free, c.apply, c.typical))
     return out
 

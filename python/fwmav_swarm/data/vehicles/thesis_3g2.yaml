@@ -1,5 +1,6 @@
 # The thesis's flight vehicle: 3.2 g, two resonant GM15 actuators, 23 Hz (Table 6.1).
-# Every parameter: {value, unit, source}. "estimate: ..." marks values the thesis does not give.
+# Every parameter: {value, unit, source}. "estimate: ..." marks values the thesis does not give; "bound: ..."
+# values of which it gives only a bound (candidates of `diagnose thesis` only: diagnose/candidates.py).
 # Units are converted to SI when the file is loaded (fwmav_swarm.units).
 name: thesis-3.2g-23Hz
 description: Resonant, motor-driven flapping-wing vehicle of the thesis (Table 6.1), rigid wings, crossed dampers.
@@ -35,7 +36,7 @@ wing:
 actuator:
   gear_ratio: {value: 25.0, unit: "-", source: "Table 3.1 (GM15 25:1 plastic planetary)"}
   gear_efficiency: {value: 0.6, unit: "-", source: "sec. 3.4 (plastic gearbox 60 %, up to 68.8 %)"}
-  winding_resistance: {value: 12.5, unit: ohm, source: "estimate: sec. 3.6.2 gives only a bound (R > 12.5 Ohm at 25 °C); the bound taken"}
+  winding_resistance: {value: 12.5, unit: ohm, source: "bound: sec. 3.6.2 gives only R > 12.5 Ohm at 25 °C; the bound taken"}
   motor_constant: {value: 9.44e-4, unit: N*m/A, source: "estimate: stall torque 6.8 N mm at 6 V (Table 3.1) = eta N k_a V / R"}
   rotor_inertia: {value: 1.02e-9, unit: kg*m^2, source: "estimate: fitted to Table 3.2 (fwmav-swarm validate, check table3.2_rotor_inertia): proof-mass fit with b_m = 1.0e-5 N m s/rad and proof mass 5.6e-7 kg m^2, dominated by the resonant column (+-7 % from its torque spread)"}
   unloaded_current: {value: 63.7, unit: mA, source: "sec. 3.2.1 (mean of 50 motors at 6 V)"}
