@@ -324,19 +324,7 @@ class AveragedSwarm:
     def _push_drive(self) -> None:
         """Nothing to push: the commands are read at the next step."""
 
-    def set_drive(self, vpp=None, vb=None, freq=None, phase=None, current_loop=None) -> None:
-        n2 = (self.n, 2)
-        if current_loop is not None:
-            self._current_loop = _array("current_loop", current_loop, (self.n,), dtype=bool).copy()
-        if vpp is not None:
-            self._vpp = _array("vpp [V]", vpp, n2, 0.0, 10.0)
-        if vb is not None:
-            self._vb = _array("vb [V]", vb, n2, 0.0, 5.0)
-        if freq is not None:
-            self._freq = _array("freq [Hz]", freq, n2, 0.0, 200.0)
-        if phase is not None:
-            self._phase = _array("phase [rad]", phase, n2, -100.0, 100.0)
-        self._raw[:] = np.where(self._current_loop, int(DriveMode.current_loop), int(DriveMode.sine))
+    set_drive = Swarm.set_drive     # the same validation and DriveMode bookkeeping; _push_drive is a no-op here
 
     def set_voltage(self, volts) -> None:
         raise ValueError("simulation.fidelity averaged: raw motor voltages (Swarm.set_voltage) are not modelled; "
