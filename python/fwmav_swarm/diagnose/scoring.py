@@ -25,27 +25,64 @@ N_W = 11                    # interpolation weights tried between neighbouring g
 
 @dataclass
 class Problem:
-    """Measured channels cut into blocks: y (C, n) normalised by each channel's spread, NaN-masked."""
+    """Measured channels cut into blocks: y (C, n) normalised by each channel's spread, NaN-masked.
+
+    With sensor nuisances (nuisance.py) every channel's data and predictions are projected off the
+    span of {1, t, reference prediction} (U: an orthonormal basis per channel): a residual is then
+    the one left after the channel's best offset, drift and (linearised) gain."""
 
     channels: list[str]
-    y: np.ndarray         # (C, n) normalised data, NaN replaced by 0 where mask is 0
+    y: np.ndarray         # (C, n) normalised data, NaN replaced by 0 where mask is 0 (projected)
     mask: np.ndarray      # (C, n) 1 where measured
     scale: np.ndarray     # (C,) channel spreads [SI]
     block: np.ndarray     # (n,) block index of each sample
     n_blocks: int
+    U: np.ndarray | None = None      # (C, n, k) nuisance basis (orthonormal columns, zero where masked)
+    y_raw: np.ndarray | None = None  # (C, n) normalised data before the projection
 
     @classmethod
-    def build(cls, data: dict[str, np.ndarray], channels: list[str], block: np.ndarray) -> "Problem":
+    def build(cls, data: dict[str, np.ndarray], channels: list[str], block: np.ndarray,
+              t: np.ndarray | None = None, reference: dict[str, np.ndarray] | None = None) -> "Problem":
+        """t: project off each channel's offset and drift; reference (channel -> (n,) SI prediction):
+        also its gain, linearised about this prediction."""
         y = np.stack([data[c] for c in channels])
         mask = np.isfinite(y).astype(float)
         scale = np.array([np.nanstd(r) if np.nanstd(r) > 0 else 1.0 for r in y])
         y = np.where(mask > 0, y, 0.0) / scale[:, None]
-        return cls(list(channels), y, mask, scale, block, int(block.max()) + 1)
+        U = None
+        if t is not None:
+            ts = (t - t[0]) / max(t[-1] - t[0], 1e-300)
+            cols = [np.ones_like(y), np.broadcast_to(ts, y.shape)]
+            if reference is not None:
+                cols.append(np.stack([np.nan_to_num(reference[c], nan=0.0) for c in channels]) / scale[:, None])
+            X = np.stack(cols, -1) * mask[..., None]             # (C, n, k)
+            U = np.zeros_like(X)
+            for i in range(len(channels)):
+                u, sv, _ = np.linalg.svd(X[i], full_matrices=False)
+                keep = sv > 1e-9 * sv.max() if sv.size and sv.max() > 0 else np.zeros(sv.size, bool)
+                U[i, :, :keep.sum()] = u[:, keep]
+        prob = cls(list(channels), y, mask, scale, block, int(block.max()) + 1, U, y.copy())
+        prob.y = prob.project(y)
+        return prob
+
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """(..., C, n) minus its component in each channel's nuisance span."""
+        if self.U is None:
+            return x
+        return x - np.einsum("...ck,cnk->...cn", np.einsum("...cn,cnk->...ck", x, self.U), self.U)
 
     def normalise(self, pred: dict[str, np.ndarray]) -> np.ndarray:
-        """channel -> (..., n) predictions -> (..., C, n) normalised, masked like the data."""
+        """channel -> (..., n) predictions -> (..., C, n) normalised, masked like the data, projected."""
         p = np.stack([pred[c] for c in self.channels], axis=-2) / self.scale[:, None]
-        return np.where(self.mask > 0, p, 0.0)
+        return self.project(np.where(self.mask > 0, p, 0.0))
+
+    def fitted(self, pred: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """channel -> (..., n) SI predictions with each channel's nuisances fitted (offset, drift and
+        gain as in the projection): what the model plus the acquisition say the sensor reads."""
+        p = np.stack([np.nan_to_num(pred[c], nan=0.0) for c in self.channels], axis=-2) / self.scale[:, None]
+        r = np.where(self.mask > 0, self.y_raw - p, 0.0)
+        f = (p + (r - self.project(r))) * self.scale[:, None]
+        return {c: f[..., i, :] for i, c in enumerate(self.channels)}
 
     def block_sum(self, x: np.ndarray) -> np.ndarray:
         """(..., n) -> (..., n_blocks) sums per block."""

@@ -41,6 +41,7 @@ class Design:
     supply: float                 # motor driver supply [V]
     proof_mass_inertia: float = 0.0
     dt: float = DEFAULT_DT
+    lag: float = 0.0              # [s] acquisition delay: the measured channels at t are the state at t - lag
 
     @classmethod
     def from_data(cls, data: MeasuredData, vehicle: Vehicle) -> "Design":
@@ -95,32 +96,48 @@ def _read(s: Swarm, kind: str) -> dict[str, np.ndarray]:
     return ch
 
 
+def sample_steps(design: Design) -> np.ndarray:
+    """(n,) engine substep at which each sample is read: the one nearest t - lag (0 before the start)."""
+    return np.maximum(np.rint((design.t - design.lag) / design.dt).astype(np.int64), 0)
+
+
 def simulate(design: Design, vehicles: list[Vehicle], channels: list[str] | None = None,
-             threads: int = 0) -> dict[str, np.ndarray]:
+             threads: int = 0, every_step: bool = False) -> dict[str, np.ndarray]:
     """Channel -> (N, n) predictions for N vehicles on the design's inputs (one batched Swarm).
 
-    Diverged vehicles give NaN in every sample."""
+    The drive of sample i is applied from the substep nearest t_i; the outputs of sample i are read
+    at the substep nearest t_i - design.lag (the acquisition delay). every_step: read the outputs at
+    every substep from 0 to the last drive or sample step instead, (N, steps + 1) (diagnose.nuisance
+    resamples these for any delay). Diverged vehicles give NaN in every sample."""
     params = engine_params(design, vehicles)
     s = Swarm(vehicles, params=params, dt=design.dt, threads=threads)
     n_veh = len(vehicles)
     if design.kind == "hover":
         s.reset(positions=np.tile([0.0, 0.0, HOVER_START_HEIGHT], (n_veh, 1)))
-    steps = np.rint(design.t / design.dt).astype(np.int64)
+    drive_steps = np.rint(design.t / design.dt).astype(np.int64)
     d = design.drive
     change = np.ones(design.t.size, dtype=bool)
     change[1:] = np.any(np.stack([np.any(np.diff(d[f], axis=0) != 0, axis=1) for f in DRIVE_FIELDS]), axis=0)
+    if every_step:
+        read_steps = np.arange(int(max(drive_steps.max(), sample_steps(design).max())) + 1)
+    else:
+        read_steps = sample_steps(design)
+    # events in time order; at the same substep the drive is set before the outputs are read
+    ev = sorted([(int(k), 0, i) for i, k in enumerate(drive_steps) if change[i]]
+                + [(int(k), 1, i) for i, k in enumerate(read_steps)])
     out: dict[str, np.ndarray] = {}
     k_now = 0
-    for i, k in enumerate(steps):
+    for k, kind, i in ev:
         if k > k_now:
             s.step(int(k - k_now))
-            k_now = int(k)
-        if change[i]:
+            k_now = k
+        if kind == 0:
             s.set_drive(vpp=d["vpp"][i], vb=d["vb"][i], freq=d["freq"][i], phase=d["phase"][i])
+            continue
         ch = _read(s, design.kind)
-        if i == 0:
+        if not out:
             names = [c for c in ch if channels is None or c in channels]
-            out = {c: np.empty((n_veh, design.t.size)) for c in names}
+            out = {c: np.empty((n_veh, read_steps.size)) for c in names}
         for c in out:
             out[c][:, i] = ch[c]
     dead = s.diverged
@@ -138,7 +155,8 @@ _cache_bytes = 0.0
 
 def _design_key(design: Design, channels: list[str] | None) -> str:
     h = hashlib.sha1()
-    h.update(json.dumps([design.kind, design.supply, design.proof_mass_inertia, design.dt, channels]).encode())
+    h.update(json.dumps([design.kind, design.supply, design.proof_mass_inertia, design.dt, design.lag,
+                         channels]).encode())
     h.update(np.ascontiguousarray(design.t).tobytes())
     for f in DRIVE_FIELDS:
         h.update(np.ascontiguousarray(design.drive[f]).tobytes())

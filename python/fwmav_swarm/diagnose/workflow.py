@@ -33,7 +33,7 @@ an effect's second parameter at its typical value.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +43,7 @@ from . import candidates as pc
 from .measured import MeasuredData
 from ..vehicle import Vehicle
 from . import localize
+from . import nuisance as nz
 from .scoring import GridFit, Problem, base_sse, bootstrap_weights, fold_weights, objective
 from .simulate import Design, simulate_cached
 
@@ -60,6 +61,7 @@ PATTERN_STARTS = 2       # grid nodes in separate basins the two-parameter searc
 PATTERN_ITERATIONS = 14  # batched steps of that search (enough to shrink a step 64-fold with moves)
 CLOSE_FLOOR = 0.01       # a repaired model closes the gap when no channel's residual exceeds the noise
                          # (localize.beyond_noise) by more than 1 % of the channel's spread
+NUISANCE_ROUNDS = 3      # searches with the delay and gain reference re-estimated from the repaired model
 BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
 LOG_AXIS = {"stroke_plane_compliance"}
 # estimate: parameters left out of the time-series candidates because a library effect is the same
@@ -279,10 +281,20 @@ class Result:
     phase: np.ndarray = None
     parameters: list = None        # estimate: parameters fitted as candidates (key paths)
     inert: list = None             # estimate: parameters with no influence on this experiment
+    final_raw: dict = None         # channel -> (n,) [SI] the repaired model without the sensor nuisances
+    base_raw: dict = None          # the same for the baseline
+    delay: object = None           # nuisance.DelayFit of the last round
+    sensor: dict = None            # {delay_s: {value, ci, ...}, channels: {c: {gain, offset, drift}}, rounds}
+    nuisance_rounds: int = 0
+    missing: list = None           # channels of the record with no usable sample (all empty or constant)
 
     def as_json(self) -> dict:
-        return {"named": self.named, "gap_before": self.gap_before, "gap_after": self.gap_after,
-                "heldout_before": self.heldout_before, "heldout_after": self.heldout_after}
+        out = {"named": self.named, "gap_before": self.gap_before, "gap_after": self.gap_after,
+               "heldout_before": self.heldout_before, "heldout_after": self.heldout_after}
+        if self.sensor is not None:
+            out["sensor"] = self.sensor
+        out["missing_channels"] = list(self.missing or [])
+        return out
 
 
 def _blocks(t: np.ndarray, kind: str) -> np.ndarray:
@@ -406,20 +418,84 @@ def _rms(prob: Problem, pred: np.ndarray) -> np.ndarray:
     return np.sqrt(np.sum(r * r, -1) / np.maximum(prob.mask.sum(-1), 1)) * prob.scale
 
 
-def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None) -> Result:
-    """The whole workflow on one data set. progress(message) is called between stages."""
+def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None,
+        nuisances: bool = True) -> Result:
+    """The whole workflow on one data set. progress(message) is called between stages.
+
+    nuisances: fit the acquisition's delay and each channel's offset, gain and drift (nuisance.py)
+    with every model compared; False compares the model with the data as recorded."""
     say = progress or (lambda m: None)
     name = vehicle or data.vehicle
     beside = Path(data.path).parent / str(name)
     if vehicle is None and beside.suffix in (".yaml", ".yml") and beside.exists():
         name = beside  # a relative path in the metadata is relative to the data file
     veh = Vehicle.load(name)
-    design = Design.from_data(data, veh)
+    design0 = Design.from_data(data, veh)
     channels = [c for c in data.channels if np.any(np.isfinite(data.columns[c]))
                 and np.nanstd(data.columns[c]) > 0]
     if not channels:
         raise ValueError(f"{data.path}: no measured channel varies; nothing to compare")
-    prob = Problem.build(data.columns, channels, _blocks(data.time, data.kind))
+    from .synth import CHANNELS as KIND_CHANNELS
+    missing = [{"channel": c, "reason": "empty (no finite sample)" if not np.any(np.isfinite(data.columns[c]))
+                else "constant"} for c in data.channels if c not in channels]
+    missing += [{"channel": c, "reason": "not in the record"} for c in KIND_CHANNELS.get(data.kind, [])
+                if c not in data.columns]
+    blocks = _blocks(data.time, data.kind)
+    n_blocks = int(blocks.max()) + 1
+    if not nuisances:
+        prob = Problem.build(data.columns, channels, blocks)
+        res = _search(data, veh, design0, prob, channels, seed, say)
+        res.missing = missing
+        return res
+    boot_w = np.vstack([np.ones((1, n_blocks)), bootstrap_weights(n_blocks, N_BOOT, np.random.default_rng(seed + 1))])
+    refs, seen, res = [veh], [], None
+    for it in range(NUISANCE_ROUNDS):
+        say(f"sensor nuisances, round {it + 1}: estimating the delay of the measured channels (0 to "
+            f"{1e3 * nz.max_delay(data.time):.0f} ms) with each channel's offset, gain and drift"
+            + (f", jointly with {len(refs)} models" if len(refs) > 1 else ""))
+        delay, i = nz.estimate_delay(design0, refs, data.columns, channels, blocks, boot_w)
+        ref = refs[i]
+        design = replace(design0, lag=delay.value)
+        ref_pred = simulate_cached(design, [ref], channels)
+        prob = Problem.build(data.columns, channels, blocks, t=data.time,
+                             reference={c: ref_pred[c][0] for c in channels})
+        res = _search(data, veh, design, prob, channels, seed, say)
+        res.delay = delay
+        key = ([n["effect"] for n in res.named], delay.value)
+        lead = res.rounds[0]["candidates"][0]
+        if key in seen or (not res.named and lead["evidence"] < EVIDENCE_MARGIN):
+            break   # nothing beats the baseline, or the same result with the same delay again
+        seen.append(key)
+        # the next delay is fitted jointly with the repaired model and the grid of the candidate
+        # that led (named or not): a model without a phase-shifting effect pulls the delay
+        named = {n["effect"]: _named_params(n) for n in res.named}
+        last = res.rounds[-1]["candidates"][0] if res.rounds[-1]["candidates"] else None
+        nxt = last["name"] if last and last["name"] not in named and last["evidence"] >= EVIDENCE_MARGIN else None
+        refs = [res.repaired] if res.named else []
+        if nxt is not None:
+            refs += [with_effects(veh, {**named, nxt: float(x)}) for x in grid_values(spec(nxt))]
+        if not refs:
+            break
+    res.nuisance_rounds = it + 1
+    res.missing = missing
+    final = {c: res.final_raw[c] for c in channels}
+    res.sensor = {"delay_s": {"value": res.delay.value, "ci": res.delay.ci, "max_searched": res.delay.max_searched,
+                              "step": res.delay.step, "sample_interval": res.delay.sample_interval},
+                  "channels": nz.fit_channels(data.columns, final, channels, data.time, blocks, boot_w),
+                  "rounds": res.nuisance_rounds}
+    return res
+
+
+def _named_params(n: dict) -> float | list[float]:
+    """A named entry's parameters as with_effects takes them."""
+    if pc.is_key_path(n["effect"]):
+        return float(next(iter(n["params"].values())))
+    return [float(n["params"][q.name]) for q in fx.get(n["effect"]).params]
+
+
+def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, channels: list[str], seed: int,
+            say) -> Result:
+    """Steps 1-4 (module docstring) for a design (its delay) and a problem (its nuisance projection)."""
     rng = np.random.default_rng(seed)
     cand_effects = [e for e in fx.EFFECTS if not veh.effect_on(e.name)]
     pspecs = parameter_specs(veh)
@@ -452,7 +528,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         rp = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
         for i, q in enumerate(live_p):
             grids[q.name] = rp[i * GRID_POINTS:(i + 1) * GRID_POINTS]
-    base_pred = {c: raw[c][0] for c in channels}
+    base_raw = {c: raw[c][0] for c in channels}
+    base_pred = prob.fitted(base_raw)       # with the channels' fitted offsets, drifts and gains
     words, numbers = localize.describe(data.time, {c: data.columns[c] for c in channels}, base_pred,
                                        design.drive, data.kind)
     named: dict[str, float] = {}
@@ -651,11 +728,16 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     fin_raw = simulate_cached(design, [repaired] + fold_models if named else [veh], channels)
     fin = np.nan_to_num(prob.normalise(fin_raw), nan=1e3)
     _, test = fold_weights(prob.n_blocks, K_FOLDS)
+    fitted = prob.fitted(fin_raw)           # (models, n) per channel, nuisances fitted
+    fin_fit = {c: fitted[c][0] for c in channels}
     heldout_pred = np.zeros_like(base0)
+    heldout_si = {c: fitted[c][0].copy() for c in channels}
     if named:
         for f in range(K_FOLDS):
             sel = test[f][prob.block] > 0
             heldout_pred[:, sel] = fin[1 + f][:, sel]
+            for c in channels:
+                heldout_si[c][sel] = fitted[c][1 + f][sel]
     else:
         heldout_pred = fin[0]
     if named:
@@ -664,7 +746,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         left = {}
         for i, c in enumerate(channels):
             y = data.columns[c]
-            differs, r_after, sig = localize.beyond_noise(y - fin_raw[c][0], float(np.nanstd(y)) or 1.0,
+            differs, r_after, sig = localize.beyond_noise(y - fin_fit[c], float(np.nanstd(y)) or 1.0,
                                                           floor=CLOSE_FLOOR)
             if differs:
                 left[c] = (r_after, sig)
@@ -684,8 +766,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                  rounds=rounds, gap_before=rms(base0), gap_after=rms(fin[0]), heldout_before=rms(base0),
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
-                 final_pred={c: fin_raw[c][0] for c in channels},
-                 heldout_pred={c: heldout_pred[i] * prob.scale[i] for i, c in enumerate(channels)},
-                 phase=localize.beat_phase(data.time, design.drive, base_pred)[0],
+                 final_pred=fin_fit, heldout_pred=heldout_si, final_raw={c: fin_raw[c][0] for c in channels},
+                 base_raw=base_raw,
+                 phase=localize.beat_phase(data.time, design.drive, base_raw)[0],
                  parameters=[q.name for q in live_p], inert=[q.name for q in inert])
     return res
