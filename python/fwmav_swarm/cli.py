@@ -326,7 +326,8 @@ def _cmd_synth(args) -> int:
 
     try:
         hidden = synth.parse_hidden(args.hidden or [])
-        data, truth = synth.synthesize(args.experiment, hidden, args.noise, args.seed, args.vehicle)
+        sensor = synth.parse_sensor(args.experiment, args.delay, args.offset, args.gain, args.drift, args.noise_corr)
+        data, truth = synth.synthesize(args.experiment, hidden, args.noise, args.seed, args.vehicle, sensor)
         path = synth.write_synthetic(data, truth, args.output, fmt=args.format)
     except (ValueError, VehicleFileError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -481,6 +482,18 @@ def build_parser() -> argparse.ArgumentParser:
                          "file's unit (e.g. wing.plate_mass=0.11 for 0.11 g)")
     sy.add_argument("--noise", type=float, default=0.0, metavar="FRACTION",
                     help="measurement noise as a fraction of each channel's RMS (default 0)")
+    sy.add_argument("--noise-corr", type=float, default=0.0, metavar="RHO",
+                    help="coloured noise: AR(1) correlation between successive samples in [0, 1), same RMS (default 0, white)")
+    sy.add_argument("--delay", type=float, default=0.0, metavar="SECONDS",
+                    help="the measured channels lag the commanded drive by this many seconds (the acquisition delay; "
+                         "e.g. 0.002 = one sample at 500 Hz; read at the nearest engine substep; default 0)")
+    sy.add_argument("--offset", action="append", metavar="CH=V",
+                    help="sensor offset added to channel CH, in its SI unit (docs/measured-data.md: N, N*m, A, rad, V, "
+                         "degC), repeatable")
+    sy.add_argument("--gain", action="append", metavar="CH=F",
+                    help="sensor gain error: channel CH is recorded as F times the true value (F > 0), repeatable")
+    sy.add_argument("--drift", action="append", metavar="CH=V/s",
+                    help="slow sensor drift added to channel CH: V x time, V in its SI unit per second, repeatable")
     sy.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     sy.add_argument("--vehicle", default="baseline", help="vehicle file the effects are switched on in (default baseline)")
     sy.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")

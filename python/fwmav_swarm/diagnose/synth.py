@@ -182,26 +182,100 @@ def file_unit(v: Vehicle, path: str) -> str:
     return _file_units(v).get(path, "-")
 
 
-def add_noise(clean: dict[str, np.ndarray], fraction: float, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Gaussian noise of `fraction` times each channel's RMS, independent per sample."""
+def add_noise(clean: dict[str, np.ndarray], fraction: float, rng: np.random.Generator,
+              corr: float = 0.0, rms_of: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """Gaussian noise of `fraction` times each channel's RMS (of rms_of[c] if given: the true
+    signal, before the sensor's offset): independent per sample (corr = 0), or coloured, a
+    stationary AR(1) sequence e_i = corr e_(i-1) + sqrt(1 - corr^2) w_i of the same RMS."""
     out = {}
     for c, y in clean.items():
-        rms = float(np.sqrt(np.mean(y ** 2)))
-        out[c] = y + fraction * rms * rng.standard_normal(y.shape) if fraction > 0 else y.copy()
+        ref = y if rms_of is None else rms_of[c]
+        rms = float(np.sqrt(np.mean(ref ** 2)))
+        if fraction <= 0:
+            out[c] = y.copy()
+            continue
+        w = rng.standard_normal(y.shape)
+        if corr:
+            from scipy.signal import lfilter
+            e0 = w[0]
+            w = lfilter([math.sqrt(1 - corr * corr)], [1.0, -corr], w[1:], zi=[corr * e0])[0]
+            w = np.concatenate([[e0], w])
+        out[c] = y + fraction * rms * w
     return out
 
 
+@dataclass
+class Sensor:
+    """The acquisition's imperfections a synthetic record gets (docs/diagnose.md, "Sensor nuisances"):
+    measured_c(t) = gain_c * true_c(t - delay) + offset_c + drift_c * t + noise_c(t)."""
+    delay: float = 0.0                  # [s], measured channels lag the commanded drive
+    offset: dict = None                 # channel -> [channel's SI unit]
+    gain: dict = None                   # channel -> [-]
+    drift: dict = None                  # channel -> [channel's SI unit / s]
+    noise_corr: float = 0.0             # AR(1) coefficient of the noise between samples
+
+    def as_json(self) -> dict:
+        return {"delay_s": self.delay, "offset": dict(self.offset or {}), "gain": dict(self.gain or {}),
+                "drift": dict(self.drift or {}), "noise_corr": self.noise_corr}
+
+
+MAX_DELAY = 1.0   # [s] longest --delay accepted (and shorter than the record)
+
+
+def parse_sensor(kind: str, delay: float = 0.0, offset: list[str] | None = None, gain: list[str] | None = None,
+                 drift: list[str] | None = None, noise_corr: float = 0.0) -> Sensor:
+    """Validates the synth flags --delay SECONDS, --offset CH=V, --gain CH=F, --drift CH=V/s and
+    --noise-corr RHO for experiment `kind` (channels: CHANNELS[kind]; values in the channel's SI unit,
+    as in the data file's header, docs/measured-data.md)."""
+    if kind not in CHANNELS:
+        raise ValueError(f"--experiment: expected one of {', '.join(CHANNELS)}, got {kind!r}")
+    duration = sum(sg.duration for sg in SEGMENTS[kind])
+    if not (isinstance(delay, (int, float)) and math.isfinite(delay) and 0 <= delay <= min(MAX_DELAY, duration / 2)):
+        raise ValueError(f"--delay: expected the delay of the measured channels behind the commanded drive in seconds, "
+                         f"0 to {min(MAX_DELAY, duration / 2):g} s for the {kind} experiment (e.g. 0.002 for one sample "
+                         f"at {SAMPLE_RATE[kind]:g} Hz), got {delay!r}")
+    if not (isinstance(noise_corr, (int, float)) and math.isfinite(noise_corr) and 0 <= noise_corr < 1):
+        raise ValueError(f"--noise-corr: expected the AR(1) correlation of the noise between samples in [0, 1), "
+                         f"got {noise_corr!r}")
+    from .measured import COLUMNS
+
+    def channel_values(specs, flag, unit_of, positive=False):
+        out = {}
+        for sp in specs or []:
+            ch, eq, val = sp.partition("=")
+            ch = ch.strip()
+            if not eq or ch not in CHANNELS[kind]:
+                raise ValueError(f"--{flag} {sp!r}: expected CH=VALUE with CH one of the {kind} experiment's channels "
+                                 f"({', '.join(CHANNELS[kind])})")
+            if ch in out:
+                raise ValueError(f"--{flag} {sp!r}: channel {ch} given twice")
+            try:
+                x = float(val)
+            except ValueError:
+                x = math.nan
+            if not math.isfinite(x) or (positive and x <= 0):
+                raise ValueError(f"--{flag} {sp!r}: VALUE must be a {'positive' if positive else 'finite'} number "
+                                 f"[{unit_of(ch)}], got {val!r}")
+            out[ch] = x
+        return out
+    return Sensor(float(delay), channel_values(offset, "offset", lambda c: COLUMNS[c][0]),
+                  channel_values(gain, "gain", lambda c: "-", positive=True),
+                  channel_values(drift, "drift", lambda c: COLUMNS[c][0] + "/s"), float(noise_corr))
+
+
 def synthesize(kind: str, hidden: dict[str, float | None], noise: float, seed: int,
-               vehicle: str = "baseline") -> tuple[MeasuredData, dict]:
+               vehicle: str = "baseline", sensor: Sensor | None = None) -> tuple[MeasuredData, dict]:
     """Returns (data, truth). Raises ValueError for bad arguments."""
     if not (isinstance(noise, (int, float)) and math.isfinite(noise) and 0 <= noise <= 1):
         raise ValueError(f"--noise: expected a fraction of each channel's RMS in [0, 1], got {noise!r}")
-    clean, truth = clean_record(kind, hidden, vehicle)
-    return with_noise(clean, truth, noise, seed)
+    clean, truth = clean_record(kind, hidden, vehicle, delay=sensor.delay if sensor else 0.0)
+    return with_noise(clean, truth, noise, seed, sensor)
 
 
-def clean_record(kind: str, hidden: dict[str, float | None], vehicle: str = "baseline") -> tuple[MeasuredData, dict]:
-    """The noise-free record and its truth (without noise and seed)."""
+def clean_record(kind: str, hidden: dict[str, float | None], vehicle: str = "baseline",
+                 delay: float = 0.0) -> tuple[MeasuredData, dict]:
+    """The noise-free record and its truth (without noise and seed); delay [s]: the measured
+    channels are the state at t - delay (the engine read at that substep)."""
     base = Vehicle.load(vehicle)
     for name in hidden:
         if "." not in name and base.effect_on(name):
@@ -209,6 +283,7 @@ def clean_record(kind: str, hidden: dict[str, float | None], vehicle: str = "bas
                              f"switched on relative to a file that has them off")
     truth_v = hidden_vehicle(base, hidden)
     des = design(kind, base)
+    des.lag = float(delay)
     clean = simulate(des, [truth_v], CHANNELS[kind])
     clean = {c: y[0] for c, y in clean.items()}
     if any(not np.all(np.isfinite(y)) for y in clean.values()):
@@ -242,12 +317,30 @@ def _truth_entry(base: Vehicle, truth_v: Vehicle, name: str) -> dict:
             "file_value": float(f"{base.p[sec][key] / f:.12g}")}
 
 
-def with_noise(clean: MeasuredData, truth: dict, noise: float, seed: int) -> tuple[MeasuredData, dict]:
-    """A copy of a clean record with noise (fraction of each channel's RMS, seeded) on its output channels."""
+def apply_sensor(cols: dict[str, np.ndarray], t: np.ndarray, sensor: Sensor | None) -> dict[str, np.ndarray]:
+    """gain * y + offset + drift * t per channel (the delay is applied when simulating)."""
+    if sensor is None:
+        return {c: y.copy() for c, y in cols.items()}
+    return {c: (sensor.gain or {}).get(c, 1.0) * y + (sensor.offset or {}).get(c, 0.0) + (sensor.drift or {}).get(c, 0.0) * t
+            for c, y in cols.items()}
+
+
+def with_noise(clean: MeasuredData, truth: dict, noise: float, seed: int,
+               sensor: Sensor | None = None) -> tuple[MeasuredData, dict]:
+    """A copy of a clean record (its delay already simulated) with the sensor's gains, offsets and
+    drifts, and noise (fraction of each channel's RMS before the sensor, seeded; AR(1) if
+    sensor.noise_corr) on its output channels."""
     rng = np.random.default_rng(seed)
-    noisy = add_noise({c: clean.columns[c] for c in CHANNELS[clean.kind]}, float(noise), rng)
+    chans = CHANNELS[clean.kind]
+    true = {c: clean.columns[c] for c in chans}
+    if sensor is None:
+        noisy = add_noise(true, float(noise), rng)
+    else:
+        noisy = add_noise(apply_sensor(true, clean.time, sensor), float(noise), rng, sensor.noise_corr, rms_of=true)
     cols = {**clean.columns, **noisy}
     t = {**truth, "noise": float(noise), "seed": int(seed)}
+    if sensor is not None:
+        t["sensor"] = sensor.as_json()
     return MeasuredData(columns=cols, kind=clean.kind, vehicle=clean.vehicle, meta=copy.deepcopy(clean.meta)), t
 
 

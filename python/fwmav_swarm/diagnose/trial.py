@@ -91,8 +91,8 @@ class Trial:
 
 
 @lru_cache(maxsize=64)
-def _clean(kind: str, effect: str | None, value: float | None):
-    return synth.clean_record(kind, {effect: value} if effect else {})
+def _clean(kind: str, effect: str | None, value: float | None, delay: float = 0.0):
+    return synth.clean_record(kind, {effect: value} if effect else {}, delay=delay)
 
 
 def affected_channel(kind: str, effect: str, value: float | None) -> str:
@@ -105,12 +105,16 @@ def affected_channel(kind: str, effect: str, value: float | None) -> str:
 
 
 def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = None,
-              value: float | tuple[float, ...] | None = None) -> Trial:
-    """value: the hidden effect's first parameter, or a tuple of its first parameters (default typical)."""
+              value: float | tuple[float, ...] | None = None, sensor: synth.Sensor | None = None,
+              nuisances: bool = True) -> Trial:
+    """value: the hidden effect's first parameter, or a tuple of its first parameters (default typical);
+    sensor: the acquisition's delay, offsets, gains, drifts and noise colour (synth.Sensor)."""
     kind = kind or (revealing_experiment(hidden) if hidden else "bench")
-    data, truth = synth.with_noise(*_clean(kind, hidden, value), noise, seed)  # = synth.synthesize(...)
+    delay = sensor.delay if sensor else 0.0
+    clean, truth = _clean(kind, hidden, value, delay)
+    data, truth = synth.with_noise(clean, truth, noise, seed, sensor)  # = synth.synthesize(...)
     t0 = time.perf_counter()
-    res = workflow.run(data, seed=seed)
+    res = workflow.run(data, seed=seed, nuisances=nuisances)
     wall = time.perf_counter() - t0
     tr = Trial(hidden, kind, noise, seed, [n["effect"] for n in res.named], None, None, None, wall, res)
     if hidden:
@@ -118,7 +122,8 @@ def run_trial(hidden: str | None, noise: float, seed: int, kind: str | None = No
         tr.params_fit = next((dict(n["params"]) for n in res.named if n["effect"] == hidden), None)
         c = tr.affected = affected_channel(kind, hidden, value)
         tr.heldout_before, tr.heldout_after = res.heldout_before[c], res.heldout_after[c]
-        y = _clean(kind, hidden, value)[0].columns[c]
+        y = _clean(kind, hidden, value, delay)[0].columns[c]
+        y = synth.apply_sensor({c: y}, data.time, sensor)[c]   # the noise-free record as the sensor reads it
         rms = lambda r: float(np.sqrt(np.mean(r ** 2)))
         tr.error_before = rms(y - res.base_pred[c])
         tr.error_after = rms(y - res.heldout_pred[c])
