@@ -6,6 +6,9 @@ import numpy as np
 from scipy.signal import hilbert
 from scipy.stats import chi2
 
+from .measured import COLUMNS
+
+UNITS = {c: u.replace("*", " ") for c, (u, _) in COLUMNS.items()}   # channel -> SI unit as printed ("N m")
 N_PHASE_BINS = 16
 NOISE_MARGIN = 5.5        # residual RMS beyond the noise estimate by 5.5/sqrt(n) (4.5 of its scatter)
 N_WINDOWS = 40            # windows over the record for gaps below the per-sample noise
@@ -108,6 +111,7 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
         info = {"rms": rms, "noise": sig, "relative_rms": rms / spread}
         numbers[c] = info
         name = LABELS.get(c, c)
+        u = " " + UNITS.get(c, "-")   # every number in the sentence in the channel's SI unit
         if not differs:
             pval, m = systematic_gap(r, sig)
             info["systematic_p"] = pval
@@ -116,12 +120,12 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
                 e, l = float(np.mean(m[:third])), float(np.mean(m[-third:]))
                 big = l if abs(l) >= abs(e) else e
                 sentences.append(
-                    f"{name} ({c}): below the per-sample noise ({sig:.3g}) but systematic (window means "
+                    f"{name} ({c}): below the per-sample noise ({sig:.3g}{u}) but systematic (window means "
                     f"over the record, chi-square p = {pval:.1e}): measured {'above' if big > 0 else 'below'} the "
-                    f"model by {abs(big):.3g} on average in the {'last' if big == l else 'first'} third of the "
-                    f"record ({e:+.3g} in the first, {l:+.3g} in the last)")
+                    f"model by {abs(big):.3g}{u} on average in the {'last' if big == l else 'first'} third of the "
+                    f"record ({e:+.3g}{u} in the first, {l:+.3g}{u} in the last)")
             continue
-        parts = [f"{name} ({c}): residual RMS {rms:.3g} ({100 * rms / spread:.1f} % of its spread)"]
+        parts = [f"{name} ({c}): residual RMS {rms:.3g}{u} ({100 * rms / spread:.1f} % of its spread)"]
         mean_p = float(np.nanmean(p))
         if abs(mean_p) > 0.2 * spread and np.nanmean(r) != 0:
             rel = float(np.nanmean(r)) / abs(mean_p)
@@ -135,7 +139,7 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
                 if abs(prof[b]) > max(thresh, 0.02 * spread):
                     what = ("measured below the model (a negative dip the model misses)" if prof[b] < 0
                             else "measured above the model")
-                    parts.append(f"{what} {_phase_label(from_flap, b)} by {abs(prof[b]):.3g} on average")
+                    parts.append(f"{what} {_phase_label(from_flap, b)} by {abs(prof[b]):.3g}{u} on average")
             info["phase_profile"] = prof.tolist()
         third = max(t.size // 3, 1)
         early = float(np.sqrt(np.nanmean(r[:third] ** 2)))
@@ -144,15 +148,15 @@ def describe(t: np.ndarray, data: dict[str, np.ndarray], base: dict[str, np.ndar
         if late > 1.5 * early:
             tc = data.get("T_case_left")
             grows = "grows over time" + (f" as the case warms to {np.nanmax(tc):.0f} degC" if tc is not None else "")
-            parts.append(f"{grows} (RMS {early:.3g} in the first third, {late:.3g} in the last)")
+            parts.append(f"{grows} (RMS {early:.3g}{u} in the first third, {late:.3g}{u} in the last)")
         elif early > 1.5 * late:
-            parts.append(f"fades over time (RMS {early:.3g} early, {late:.3g} late)")
+            parts.append(f"fades over time (RMS {early:.3g}{u} early, {late:.3g}{u} late)")
         if levels.size > 1:
             by = [float(np.sqrt(np.nanmean(r[vpp == v] ** 2))) for v in levels]
             info["by_drive_vpp"] = dict(zip([f"{v:.3g}" for v in levels], by))
             if by[int(np.argmax(levels))] > 1.5 * by[int(np.argmin(levels))]:
-                parts.append(f"grows with drive amplitude (RMS {by[int(np.argmin(levels))]:.3g} at {levels.min():.2g} V "
-                             f"to {by[int(np.argmax(levels))]:.3g} at {levels.max():.2g} V pk-pk)")
+                parts.append(f"grows with drive amplitude (RMS {by[int(np.argmin(levels))]:.3g}{u} at {levels.min():.2g} V "
+                             f"to {by[int(np.argmax(levels))]:.3g}{u} at {levels.max():.2g} V pk-pk)")
         sentences.append("; ".join(parts))
     if not sentences:
         sentences.append("no channel differs from the baseline model beyond the measurement noise")

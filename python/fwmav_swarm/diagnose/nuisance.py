@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .scoring import objective
-from .simulate import Design, simulate, vehicle_key, _design_key
+from .simulate import Design, fine_cached, fine_ok, simulate, vehicle_key, _design_key
 
 MAX_DELAY_S = 0.02        # [s] longest delay searched ...
 MAX_DELAY_SAMPLES = 5     # ... or this many sample intervals, whichever is longer
@@ -44,7 +44,9 @@ def max_delay(t: np.ndarray) -> float:
 
 def fine_predictions(design: Design, vehicles: list, channels: list[str]) -> list[dict[str, np.ndarray]]:
     """[channel -> (steps + 1,)] outputs of each vehicle at every engine substep (one batch for those
-    not cached; cached per process)."""
+    not cached; short records share simulate's cache, long ones a small one here)."""
+    if fine_ok(design, channels):
+        return fine_cached(design, vehicles, channels)
     dk = _design_key(replace(design, lag=0.0), channels)
     keys = [(dk, vehicle_key(v)) for v in vehicles]
     todo = {k: v for k, v in zip(keys, vehicles) if k not in _fine_cache}
@@ -52,7 +54,7 @@ def fine_predictions(design: Design, vehicles: list, channels: list[str]) -> lis
         out = simulate(replace(design, lag=0.0), list(todo.values()), channels, every_step=True)
         for j, k in enumerate(todo):
             _fine_cache[k] = {c: out[c][j] for c in channels}
-        while len(_fine_cache) > 40:
+        while len(_fine_cache) > 12:
             _fine_cache.pop(next(iter(_fine_cache)))
     return [_fine_cache[k] for k in keys]
 
@@ -97,14 +99,40 @@ class DelayFit:
 def estimate_delay(design: Design, vehicles: list, data_cols: dict, channels: list[str], block: np.ndarray,
                    weights: np.ndarray) -> tuple[DelayFit, int]:
     """The delay on the substep lattice that minimises J with every channel's gain, offset and drift
-    profiled, jointly with the best of `vehicles` (the reference model, or a leading candidate's grid:
-    a model that lacks a phase-shifting effect biases the delay); weights (M, B): row 0 all ones, the
-    rest bootstrap resamples of blocks (their argmins, for the best vehicle, give the interval).
+    profiled, jointly with the best of `vehicles` (the reference model and candidate grids: a model
+    that lacks a phase-shifting effect pulls the delay); weights (M, B): row 0 all ones, the rest
+    bootstrap resamples of blocks (their argmins, for the best vehicle, give the interval).
     Returns (fit, index of the best vehicle)."""
-    fits = [_delay_one(design, f, data_cols, channels, block, weights)
-            for f in fine_predictions(design, vehicles, channels)]
-    i = int(np.argmin([f.profile.min() for f in fits]))
-    return fits[i], i
+    t = design.t
+    fines = fine_predictions(design, vehicles, channels)
+    y = np.stack([data_cols[c] for c in channels])
+    mask = np.isfinite(y).astype(float)
+    scale = np.array([np.nanstd(r) if np.nanstd(r) > 0 else 1.0 for r in y])
+    y = np.where(mask > 0, y, 0.0) / scale[:, None]
+    ts = (t - t[0]) / max(t[-1] - t[0], 1e-300)
+    k0 = np.rint(t / design.dt).astype(np.int64)
+    K = int(np.floor(max_delay(t) / design.dt + 1e-9))
+    F = np.stack([np.stack([np.nan_to_num(f[c], nan=1e3) for c in channels]) for f in fines]) / scale[None, :, None]
+    n_c = mask.sum(1)                                        # (C,)
+    S11, S1t, Stt = n_c, mask @ ts, mask @ (ts * ts)
+    Sy1, Syt, Syy = y.sum(1), y @ ts, np.sum(y * y, 1)
+    J = np.empty((len(vehicles), K + 1))
+    for k in range(K + 1):
+        P = F[:, :, np.minimum(np.maximum(k0 - k, 0), F.shape[2] - 1)] * mask[None]     # (V, C, n)
+        A = np.empty(P.shape[:2] + (3, 3))
+        A[..., 0, 0] = np.sum(P * P, -1)
+        A[..., 0, 1] = A[..., 1, 0] = P.sum(-1)
+        A[..., 0, 2] = A[..., 2, 0] = P @ ts
+        A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = S11, S1t, Stt
+        A[..., 2, 1] = S1t
+        bv = np.stack([np.sum(P * y[None], -1), np.broadcast_to(Sy1, P.shape[:2]), np.broadcast_to(Syt, P.shape[:2])], -1)
+        A = A + RIDGE * np.maximum(np.trace(A, axis1=-2, axis2=-1), 1e-300)[..., None, None] * np.eye(3)
+        beta = np.linalg.solve(A, bv[..., None])[..., 0]
+        sse = np.maximum(Syy[None] - np.einsum("vci,vci->vc", beta, bv), 0.0)
+        J[:, k] = objective(sse, n_c[None])
+    i = int(np.unravel_index(np.argmin(J), J.shape)[0])
+    fit = _delay_one(design, fines[i], data_cols, channels, block, weights)
+    return fit, i
 
 
 def _delay_one(design, fine, data_cols, channels, block, weights) -> DelayFit:

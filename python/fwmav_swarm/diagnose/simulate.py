@@ -167,12 +167,52 @@ def vehicle_key(v: Vehicle) -> str:
     return hashlib.sha1(json.dumps([v.p, v.effects], sort_keys=True, default=float).encode()).hexdigest()
 
 
+FINE_MAX_BYTES = 1.5e6      # a vehicle's outputs at every substep are cached when they take at most this
+_fine: "OrderedDict[tuple, dict[str, np.ndarray]]" = OrderedDict()
+_fine_bytes = 0.0
+FINE_CACHE_MAX_BYTES = 1.5e9
+
+
+def fine_ok(design: Design, channels: list[str]) -> bool:
+    """Whether this design's outputs are cached at every substep (then any delay costs no simulation)."""
+    steps = int(np.rint(design.t[-1] / design.dt)) + 1
+    return steps * len(channels) * 8 <= FINE_MAX_BYTES
+
+
+def fine_cached(design: Design, vehicles: list[Vehicle], channels: list[str]) -> list[dict[str, np.ndarray]]:
+    """[channel -> (steps + 1,)] each vehicle's outputs at every engine substep of the design (its lag
+    ignored), simulated in one batch for those not cached before in this process."""
+    global _fine_bytes
+    from dataclasses import replace
+    d0 = replace(design, lag=0.0)
+    dk = _design_key(d0, channels)
+    keys = [(dk, vehicle_key(v)) for v in vehicles]
+    pending = list(OrderedDict((k, v) for k, v in zip(keys, vehicles) if k not in _fine).items())
+    if pending:
+        out = simulate(d0, [v for _, v in pending], channels, every_step=True)
+        for j, (k, _) in enumerate(pending):
+            _fine[k] = {c: out[c][j].copy() for c in channels}
+            _fine_bytes += sum(a.nbytes for a in _fine[k].values())
+        while _fine_bytes > FINE_CACHE_MAX_BYTES and len(_fine) > len(keys):
+            _, old = _fine.popitem(last=False)
+            _fine_bytes -= sum(a.nbytes for a in old.values())
+    for k in keys:
+        _fine.move_to_end(k)
+    return [_fine[k] for k in keys]
+
+
 def simulate_cached(design: Design, vehicles: list[Vehicle], channels: list[str]) -> dict[str, np.ndarray]:
     """Like simulate(), but remembers each vehicle's predictions for this design in this process:
     only vehicles not simulated before on the same inputs go to the engine (in one batch). The
     candidate grids of the first batched call are the same for every data set recorded with the
-    same inputs, so repeated diagnoses (tests, benchmarks) simulate them once."""
+    same inputs, so repeated diagnoses (tests, benchmarks) simulate them once. Short records
+    (fine_ok) are kept at every engine substep, so a new acquisition delay (design.lag) only
+    resamples them; long ones are cached per delay."""
     global _cache_bytes
+    if fine_ok(design, channels):
+        idx = sample_steps(design)
+        fine = fine_cached(design, vehicles, channels)
+        return {c: np.stack([f[c][np.minimum(idx, f[c].size - 1)] for f in fine]) for c in channels}
     dk = _design_key(design, channels)
     keys = [(dk, vehicle_key(v)) for v in vehicles]
     pending = list(OrderedDict((k, v) for k, v in zip(keys, vehicles) if k not in _cache).items())

@@ -45,7 +45,7 @@ from ..vehicle import Vehicle
 from . import localize
 from . import nuisance as nz
 from .scoring import GridFit, Problem, base_sse, bootstrap_weights, fold_weights, objective
-from .simulate import Design, simulate_cached
+from .simulate import Design, fine_ok, simulate_cached
 
 GRID_POINTS = 9          # coarse grid per candidate in the first batched call
 ZOOM_LEVELS = 2          # local grids for a named effect, each 4x finer than the last (9 points, +-1 old step)
@@ -449,6 +449,13 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         return res
     boot_w = np.vstack([np.ones((1, n_blocks)), bootstrap_weights(n_blocks, N_BOOT, np.random.default_rng(seed + 1))])
     refs, seen, res = [veh], [], None
+    if fine_ok(design0, channels):
+        # short records are simulated at every substep: the first delay is fitted jointly with every
+        # candidate of the first batch (a model without the missing effect would pull it)
+        _, _, _, vehicles, ends = _first_batch(veh)
+        refs = vehicles + ends
+        say(f"simulating the baseline and {len(refs) - 1} candidates at every engine substep (any delay is then "
+            f"a resampling) in one batch")
     for it in range(NUISANCE_ROUNDS):
         say(f"sensor nuisances, round {it + 1}: estimating the delay of the measured channels (0 to "
             f"{1e3 * nz.max_delay(data.time):.0f} ms) with each channel's offset, gain and drift"
@@ -493,10 +500,9 @@ def _named_params(n: dict) -> float | list[float]:
     return [float(n["params"][q.name]) for q in fx.get(n["effect"]).params]
 
 
-def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, channels: list[str], seed: int,
-            say) -> Result:
-    """Steps 1-4 (module docstring) for a design (its delay) and a problem (its nuisance projection)."""
-    rng = np.random.default_rng(seed)
+def _first_batch(veh: Vehicle):
+    """(effect candidates, estimate-parameter candidates, grid values by name, the baseline and every
+    effect's grid as vehicles, every parameter at both ends of its range as vehicles)."""
     cand_effects = [e for e in fx.EFFECTS if not veh.effect_on(e.name)]
     pspecs = parameter_specs(veh)
     _PARAMS.clear()
@@ -504,6 +510,14 @@ def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, cha
     values = {e.name: grid_values(e) for e in cand_effects + pspecs}
     ends = [with_effects(veh, {q.name: float(x)}) for q in pspecs for x in q.params[0].range]
     vehicles = [veh] + [with_effects(veh, {e.name: float(x)}) for e in cand_effects for x in values[e.name]]
+    return cand_effects, pspecs, values, vehicles, ends
+
+
+def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, channels: list[str], seed: int,
+            say) -> Result:
+    """Steps 1-4 (module docstring) for a design (its delay) and a problem (its nuisance projection)."""
+    rng = np.random.default_rng(seed)
+    cand_effects, pspecs, values, vehicles, ends = _first_batch(veh)
     say(f"simulating the baseline, {len(vehicles) - 1} effect candidates ({len(cand_effects)} effects x "
         f"{GRID_POINTS} values) and {len(pspecs)} estimate parameters at both ends of their ranges in one batch")
     raw = simulate_cached(design, vehicles + ends, channels)
@@ -762,7 +776,9 @@ def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, cha
     rms = lambda pred: {c: float(v) for c, v in zip(channels, _rms(prob, pred))}
     # the baseline has no fitted parameters: its held-out residual is its residual
     res = Result(kind=data.kind, vehicle=veh, channels=channels, gap_words=words, gap_numbers=numbers,
-                 named=[{k: ni[k] for k in ("effect", "params", "ci", "evidence", "unit") if k in ni} for ni in named_info],
+                 named=[{**{k: ni[k] for k in ("effect", "params", "ci", "evidence", "unit") if k in ni},
+                         "fold_params": [list(f) if isinstance(f, (list, tuple)) else [f] for f in ni["_folds"]]}
+                        for ni in named_info],
                  rounds=rounds, gap_before=rms(base0), gap_after=rms(fin[0]), heldout_before=rms(base0),
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
