@@ -2,6 +2,14 @@
 
     python benchmarks/bench_diagnose.py                      # full grid: 10 effects x {0,1,2,5 %} x 10 seeds
     python benchmarks/bench_diagnose.py --seeds 2 --noise 0.02 --effects gearbox_wear   # a quick look
+    python benchmarks/bench_diagnose.py --sensor-grid          # sensor nuisances (issue 16), below
+
+--sensor-grid: every trial's record also passes through an imperfect acquisition (synth.Sensor):
+the measured channels lag the drive by 0-3 sample intervals (--delays), every channel has a gain
+error 1 + U(-5, 5) %, an offset U(-5, 5) % of its RMS and a drift U(-2, 2) % of its RMS per
+second, drawn from the trial's seed, and the noise is white or AR(1)-coloured (--noise-corr).
+Reported as well: the delay estimate (exact, and inside its 95 % interval) and the share of
+gain / offset / drift intervals that hold the truth.
 
 Each trial hides one library effect at its typical magnitude in the experiment the library lists
 first for it (`fwmav-swarm effects`), adds noise (a fraction of each channel's RMS) with its own
@@ -31,7 +39,8 @@ from scipy.stats import norm
 from tqdm import tqdm
 
 from fwmav_swarm import effects as fx
-from fwmav_swarm.diagnose.trial import revealing_experiment, run_trial
+from fwmav_swarm.diagnose import synth
+from fwmav_swarm.diagnose.trial import _clean, revealing_experiment, run_trial
 
 
 def wilson(k: int, n: int, conf: float = 0.95) -> tuple[float, float]:
@@ -63,9 +72,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-effect-kinds", type=lambda s: s.split(","), default=None,
                     help="experiment kinds for the no-effect trials (default: the kinds the effects are tested in)")
     ap.add_argument("-o", "--output", default="benchmarks/results/diagnose.json", help="JSON file of all trials (benchmarks/results/ is not committed; docs/diagnose.md holds the summary tables)")
+    ap.add_argument("--sensor-grid", action="store_true",
+                    help="add sensor nuisances to every trial: delays x noise colours (see the module docstring)")
+    ap.add_argument("--delays", type=lambda s: [int(x) for x in s.split(",")], default=[0, 1, 2, 3],
+                    help="--sensor-grid: delays in sample intervals, comma-separated (default 0,1,2,3)")
+    ap.add_argument("--noise-corr", type=_floats, default=[0.0, 0.5],
+                    help="--sensor-grid: AR(1) noise correlations, comma-separated (default 0,0.5)")
     args = ap.parse_args(argv)
     for e in args.effects:
         fx.get(e)
+    if args.sensor_grid:
+        return sensor_grid(args)
     if args.seeds < 1 or any(not 0 <= x <= 1 for x in args.noise):
         ap.error("--seeds must be >= 1 and --noise fractions in [0, 1]")
     kinds = args.no_effect_kinds or sorted({revealing_experiment(e) for e in args.effects})
@@ -92,6 +109,119 @@ def main(argv: list[str] | None = None) -> int:
     os.replace(tmp, out)
     print(report(rows, wall))
     return 0
+
+
+def random_sensor(kind: str, delay_samples: int, rho: float, seed: int) -> synth.Sensor:
+    """The acquisition of one trial: delay in sample intervals, per channel gain 1 +- 5 %, offset +-5 %
+    of the channel's RMS, drift +-2 % of its RMS per second (uniform, from the seed)."""
+    clean, _ = _clean(kind, None, None)
+    rng = np.random.default_rng(10_000 + seed)
+    rms = {c: float(np.sqrt(np.mean(clean.columns[c] ** 2))) for c in synth.CHANNELS[kind]}
+    return synth.Sensor(delay=delay_samples / synth.SAMPLE_RATE[kind],
+                        gain={c: float(1 + rng.uniform(-0.05, 0.05)) for c in rms},
+                        offset={c: float(rng.uniform(-0.05, 0.05) * r) for c, r in rms.items()},
+                        drift={c: float(rng.uniform(-0.02, 0.02) * r) for c, r in rms.items()},
+                        noise_corr=float(rho))
+
+
+def sensor_grid(args) -> int:
+    kinds = args.no_effect_kinds or sorted({revealing_experiment(e) for e in args.effects})
+    jobs = [(e, None, nz, d, rho, s) for e in args.effects for nz in args.noise for d in args.delays
+            for rho in args.noise_corr for s in range(args.seeds)]
+    jobs += [(None, k, nz, d, rho, s) for k in kinds for nz in args.noise for d in args.delays
+             for rho in args.noise_corr for s in range(args.seeds)]
+    jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0])))
+    rows = []
+    t0 = time.perf_counter()
+    for eff, kind, nz, d, rho, seed in tqdm(jobs, desc="diagnose trials with sensor nuisances", unit="trial"):
+        k = kind or revealing_experiment(eff)
+        sen = random_sensor(k, d, rho, 1000 + seed + 97 * d)
+        tr = run_trial(eff, nz, 1000 + seed + 97 * d, kind=k, sensor=sen)
+        s = tr.result.sensor
+        ch = s["channels"]
+        inside = {q: [ch[c][q]["ci"][0] <= getattr(sen, q)[c] <= ch[c][q]["ci"][1] for c in ch]
+                  for q in ("gain", "offset", "drift")}
+        rows.append({"hidden": eff, "kind": tr.kind, "noise": nz, "delay_samples": d, "noise_corr": rho,
+                     "seed": 1000 + seed + 97 * d, "named": tr.named, "correct": tr.correct,
+                     "param_error": tr.param_error, "wall_s": tr.wall_s,
+                     "delay_true": sen.delay, "delay_fit": s["delay_s"]["value"], "delay_ci": s["delay_s"]["ci"],
+                     "delay_exact": abs(s["delay_s"]["value"] - sen.delay) < 1e-9,
+                     "delay_inside": s["delay_s"]["ci"][0] - 1e-12 <= sen.delay <= s["delay_s"]["ci"][1] + 1e-12,
+                     "inside": {q: [int(sum(v)), len(v)] for q, v in inside.items()},
+                     "closes_gap": all(n["evidence"]["closes_gap"] for n in tr.result.named) if tr.named else None})
+    wall = time.perf_counter() - t0
+    out = Path(args.output).with_name(Path(args.output).stem + "_sensor.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.")
+    with os.fdopen(fd, "w") as f:
+        json.dump({"wall_s": wall, "machine": f"{platform.machine()}, {os.cpu_count()} cores (shared)",
+                   "trials": rows}, f, indent=1)
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, out)
+    print(sensor_report(rows, wall))
+    return 0
+
+
+def sensor_report(rows: list[dict], wall: float) -> str:
+    def cell(sel):
+        k, n = sum(r["correct"] for r in sel), len(sel)
+        if not n:
+            return "-"
+        lo, hi = wilson(k, n)
+        return f"{k}/{n} ({100 * lo:.0f}-{100 * hi:.0f} %)"
+
+    delays = sorted({r["delay_samples"] for r in rows})
+    rhos = sorted({r["noise_corr"] for r in rows})
+    hidden = sorted({r["hidden"] for r in rows if r["hidden"]}, key=lambda n: fx.get(n).index)
+    L = ["| hidden effect | experiment | " + " | ".join(f"delay {d}" for d in delays) + " | "
+         + " | ".join(f"AR(1) {rho:g}" for rho in rhos) + " | all |",
+         "|---|---|" + "---|" * (len(delays) + len(rhos) + 1)]
+    for h in hidden + [None]:
+        sel = [r for r in rows if r["hidden"] == h]
+        if not sel:
+            continue
+        L.append(f"| {h or '(none)'} | {', '.join(sorted({r['kind'] for r in sel}))} | "
+                 + " | ".join(cell([r for r in sel if r["delay_samples"] == d]) for d in delays) + " | "
+                 + " | ".join(cell([r for r in sel if r["noise_corr"] == rho]) for rho in rhos) + f" | {cell(sel)} |")
+    L.append("")
+    noises = sorted({r["noise"] for r in rows})
+    L.append("| | " + " | ".join(f"noise {100 * n:g} %" for n in noises) + " | all |")
+    L.append("|---|" + "---|" * (len(noises) + 1))
+    groups = [[r for r in rows if r["noise"] == n] for n in noises] + [rows]
+    for label, pred in (("correct identification, hidden effect", lambda r: r["hidden"] is not None),
+                        ("correct (nothing named), no effect", lambda r: r["hidden"] is None),
+                        ("correct, all trials", lambda r: True)):
+        L.append(f"| {label} | " + " | ".join(cell([r for r in g if pred(r)]) for g in groups) + " |")
+    fd = []
+    for g in groups:
+        named = sum(len(r["named"]) for r in g)
+        false = sum(sum(1 for x in r["named"] if x != r["hidden"]) for r in g)
+        lo, hi = wilson(false, named)
+        fd.append(f"{false}/{named} ({100 * lo:.0f}-{100 * hi:.0f} %)" if named else "0/0")
+    L.append("| false discoveries / named | " + " | ".join(fd) + " |")
+    for label, key in (("delay estimate exact (substep lattice)", "delay_exact"),
+                       ("true delay inside its 95 % interval", "delay_inside")):
+        L.append(f"| {label} | " + " | ".join(f"{sum(r[key] for r in g)}/{len(g)}" for g in groups) + " |")
+    for q in ("gain", "offset", "drift"):
+        L.append(f"| true {q} inside its 95 % interval (channels) | " + " | ".join(
+            f"{sum(r['inside'][q][0] for r in g)}/{sum(r['inside'][q][1] for r in g)}" for g in groups) + " |")
+    cg = []
+    for g in groups:
+        named = [r for r in g if r.get("closes_gap") is not None]
+        cg.append(f"{sum(r['closes_gap'] for r in named)}/{len(named)}")
+    L.append("| repaired model closes the gap / named | " + " | ".join(cg) + " |")
+    L.append("")
+    conf = defaultdict(Counter)
+    for r in rows:
+        got = "nothing" if not r["named"] else ", ".join(r["named"])
+        conf[r["hidden"] or "(none)"][got] += 1
+    L.append("Named, by hidden effect (all trials): " + "; ".join(
+        f"{h}: " + ", ".join(f"{k} {v}" for k, v in c.most_common()) for h, c in conf.items()))
+    walls = [r["wall_s"] for r in rows]
+    L.append("")
+    L.append(f"{len(rows)} trials in {wall / 60:.1f} min; diagnose wall time per trial: median {np.median(walls):.1f} s, "
+             f"max {max(walls):.1f} s.")
+    return "\n".join(L)
 
 
 def report(rows: list[dict], wall: float) -> str:

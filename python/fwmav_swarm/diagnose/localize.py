@@ -11,6 +11,7 @@ from .measured import COLUMNS
 UNITS = {c: u.replace("*", " ") for c, (u, _) in COLUMNS.items()}   # channel -> SI unit as printed ("N m")
 N_PHASE_BINS = 16
 NOISE_MARGIN = 5.5        # residual RMS beyond the noise estimate by 5.5/sqrt(n) (4.5 of its scatter)
+RHO_MARGIN = 4.0          # x 1/sqrt(n): an AR(1) noise correlation below this is taken as white
 N_WINDOWS = 40            # windows over the record for gaps below the per-sample noise
 SYSTEMATIC_P = 1e-3       # chi-square p-value of the window means below which such a gap is reported
 LABELS = {"force_z": "lift", "force_x": "forward force", "force_y": "side force", "current_left": "current",
@@ -19,22 +20,45 @@ LABELS = {"force_z": "lift", "force_x": "forward force", "force_y": "side force"
           "T_case_right": "right case temperature", "voltage_left": "motor voltage", "pos_z": "height"}
 
 
-def noise_sigma(r: np.ndarray) -> float:
-    """White-noise level of a residual from its second differences (smooth model errors cancel)."""
+def noise_sigma(r: np.ndarray, coloured: bool = False) -> float:
+    """Noise level of a residual from its differences (smooth model errors cancel): white noise from
+    the second differences; with `coloured`, AR(1) noise (correlation rho between samples) when the ratio of the
+    second to the first differences' variance shows it (var(d2)/var(d1) = 3 - rho, noise_corr):
+    then sigma^2 = var(d2) / (2 (1 - rho)(3 - rho)), var(d2) from the median absolute deviation."""
     r = r[np.isfinite(r)]
     if r.size < 5:
         return 0.0
     d2 = r[2:] - 2 * r[1:-1] + r[:-2]
-    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
+    mad = lambda x: 1.4826 * np.median(np.abs(x - np.median(x)))
+    s2 = float(mad(d2))
+    rho = noise_corr(r) if coloured else 0.0
+    if rho > 0:
+        return s2 / float(np.sqrt(2 * (1 - rho) * (3 - rho)))
+    return s2 / float(np.sqrt(6.0))
 
 
-def beyond_noise(r: np.ndarray, spread: float, floor: float = 1e-3) -> tuple[bool, float, float]:
+def noise_corr(r: np.ndarray) -> float:
+    """AR(1) correlation of a residual's noise between samples from its first and second differences
+    (0 unless it exceeds RHO_MARGIN/sqrt(n), 4 x its scatter for white noise; at most 0.9)."""
+    r = r[np.isfinite(r)]
+    if r.size < 5:
+        return 0.0
+    v1, v2 = float(np.var(np.diff(r))), float(np.var(r[2:] - 2 * r[1:-1] + r[:-2]))
+    if v1 <= 0:
+        return 0.0
+    rho = 3.0 - v2 / v1
+    return float(min(rho, 0.9)) if rho > RHO_MARGIN / np.sqrt(r.size) else 0.0
+
+
+def beyond_noise(r: np.ndarray, spread: float, floor: float = 1e-3, coloured: bool = False) -> tuple[bool, float, float]:
     """(differs, RMS, noise level) of a residual: it differs when its RMS exceeds the white-noise
     level by NOISE_MARGIN/sqrt(n) (the second-difference estimate scatters by about 1.2/sqrt(n), a
-    median estimator: 4.5 times that) and its excess over the noise exceeds `floor` of the spread."""
+    median estimator: 4.5 times that) and its excess over the noise exceeds `floor` of the spread.
+    coloured: allow AR(1) noise (noise_sigma); a model error also raises that estimate (by about 1.5
+    for a wing-beat-frequency error of 3 x the noise), so it is used only on the repaired model's residual."""
     ok = np.isfinite(r)
     rms = float(np.sqrt(np.mean(r[ok] ** 2))) if ok.any() else 0.0
-    sig = noise_sigma(r)
+    sig = noise_sigma(r, coloured)
     differs = rms > sig * (1 + NOISE_MARGIN / np.sqrt(max(ok.sum(), 1))) and rms ** 2 - sig ** 2 > (floor * spread) ** 2
     return differs, rms, sig
 

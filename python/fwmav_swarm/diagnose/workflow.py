@@ -456,25 +456,27 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         refs = vehicles + ends
         say(f"simulating the baseline and {len(refs) - 1} candidates at every engine substep (any delay is then "
             f"a resampling) in one batch")
+    prev = None
     for it in range(NUISANCE_ROUNDS):
         say(f"sensor nuisances, round {it + 1}: estimating the delay of the measured channels (0 to "
             f"{1e3 * nz.max_delay(data.time):.0f} ms) with each channel's offset, gain and drift"
             + (f", jointly with {len(refs)} models" if len(refs) > 1 else ""))
         delay, i = nz.estimate_delay(design0, refs, data.columns, channels, blocks, boot_w)
+        if prev is not None and abs(delay.value - prev.delay.value) < 1e-12:
+            break   # the same delay with the new model: the gain reference differs only to second order
         ref = refs[i]
         design = replace(design0, lag=delay.value)
         ref_pred = simulate_cached(design, [ref], channels)
         prob = Problem.build(data.columns, channels, blocks, t=data.time,
                              reference={c: ref_pred[c][0] for c in channels})
         res = _search(data, veh, design, prob, channels, seed, say)
-        res.delay = delay
-        key = ([n["effect"] for n in res.named], delay.value)
+        res.delay, res.nuisance_rounds = delay, it + 1
+        prev = res
         lead = res.rounds[0]["candidates"][0]
-        if key in seen or (not res.named and lead["evidence"] < EVIDENCE_MARGIN):
-            break   # nothing beats the baseline, or the same result with the same delay again
-        seen.append(key)
+        if not res.named and lead["evidence"] < EVIDENCE_MARGIN:
+            break   # nothing beats the baseline
         # the next delay is fitted jointly with the repaired model and the grid of the candidate
-        # that led (named or not): a model without a phase-shifting effect pulls the delay
+        # that leads the last round unnamed: a model without a phase-shifting effect pulls the delay
         named = {n["effect"]: _named_params(n) for n in res.named}
         last = res.rounds[-1]["candidates"][0] if res.rounds[-1]["candidates"] else None
         nxt = last["name"] if last and last["name"] not in named and last["evidence"] >= EVIDENCE_MARGIN else None
@@ -483,7 +485,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
             refs += [with_effects(veh, {**named, nxt: float(x)}) for x in grid_values(spec(nxt))]
         if not refs:
             break
-    res.nuisance_rounds = it + 1
+    res = prev
     res.missing = missing
     final = {c: res.final_raw[c] for c in channels}
     res.sensor = {"delay_s": {"value": res.delay.value, "ci": res.delay.ci, "max_searched": res.delay.max_searched,
@@ -761,7 +763,7 @@ def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, cha
         for i, c in enumerate(channels):
             y = data.columns[c]
             differs, r_after, sig = localize.beyond_noise(y - fin_fit[c], float(np.nanstd(y)) or 1.0,
-                                                          floor=CLOSE_FLOOR)
+                                                          floor=CLOSE_FLOOR, coloured=True)
             if differs:
                 left[c] = (r_after, sig)
         for ni in named_info:

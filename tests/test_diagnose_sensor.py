@@ -1,0 +1,75 @@
+"""Sensor nuisances in the diagnosis (issue 16): the acquisition's delay, per-channel offset, gain and
+drift and coloured noise are fitted before any physics is named.
+
+The issue's measured failure: bench data whose measured channels lag the drive by one sample (2 ms),
+gearbox wear hidden, 2 % noise, named twist_lift_factor and stopper_rebound (and, with the estimate:
+parameters, actuator.rotor_inertia + a tiny gearbox wear) instead of gearbox_wear. With the nuisances
+fitted diagnose names gearbox_wear, recovers the delay, offsets, gains and drifts within their 95 %
+intervals, and names nothing on clean-physics data that carries the same nuisances.
+"""
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from fwmav_swarm.diagnose import synth
+from fwmav_swarm.diagnose.trial import run_trial
+
+SENSOR = dict(offset=["force_z=0.005", "current_left=0.01"], gain=["force_z=1.04", "theta_left=0.97"],
+              drift=["torque_x=0.0002"])
+
+
+@lru_cache(maxsize=None)
+def trial(hidden, delay, noise_corr=0.0, nuisances=True, seed=3):
+    s = synth.parse_sensor("bench", delay=delay, noise_corr=noise_corr, **SENSOR)
+    return run_trial(hidden, noise=0.02, seed=seed, kind="bench", sensor=s, nuisances=nuisances)
+
+
+def test_one_sample_delay_without_nuisances_misnames():
+    """The failure the issue measured, reproduced: compared as recorded, the 2 ms lag makes the
+    workflow name something other than gearbox wear alone."""
+    tr = run_trial("gearbox_wear", noise=0.02, seed=3, kind="bench",
+                   sensor=synth.parse_sensor("bench", delay=0.002), nuisances=False)
+    assert tr.named != ["gearbox_wear"], tr.result.verdict
+
+
+@pytest.mark.parametrize("delay", [0.002, 0.006])
+def test_names_gearbox_wear_and_recovers_the_sensor(delay):
+    tr = trial("gearbox_wear", delay)
+    assert tr.named == ["gearbox_wear"], tr.result.verdict
+    assert tr.param_error <= 0.05, (tr.value_fit, tr.value_true)
+    sen = tr.result.sensor
+    lo, hi = sen["delay_s"]["ci"]
+    assert lo - 1e-12 <= delay <= hi + 1e-12, sen["delay_s"]
+    assert abs(sen["delay_s"]["value"] - delay) < 1e-9
+    truth = {("force_z", "offset"): 0.005, ("current_left", "offset"): 0.01, ("force_z", "gain"): 1.04,
+             ("theta_left", "gain"): 0.97, ("torque_x", "drift"): 0.0002}
+    for (c, k), v in truth.items():
+        e = sen["channels"][c][k]
+        assert e["ci"][0] <= v <= e["ci"][1], (c, k, v, e)
+    # channels without a nuisance: gain 1 and zero offset and drift inside their intervals
+    e = sen["channels"]["phi_left"]
+    assert e["gain"]["ci"][0] <= 1.0 <= e["gain"]["ci"][1] and e["offset"]["ci"][0] <= 0.0 <= e["offset"]["ci"][1]
+    assert tr.result.named[0]["evidence"]["closes_gap"], tr.result.verdict
+
+
+@pytest.mark.parametrize("delay,noise_corr", [(0.006, 0.0), (0.004, 0.5)])
+def test_no_false_discovery_with_nuisances(delay, noise_corr):
+    """Clean physics (nothing hidden) recorded through the same imperfect sensor: nothing is named."""
+    tr = trial(None, delay, noise_corr)
+    assert tr.named == [], tr.result.verdict
+    lo, hi = tr.result.sensor["delay_s"]["ci"]
+    assert lo - 1e-12 <= delay <= hi + 1e-12
+
+
+def test_missing_channel_is_reported(tmp_path):
+    """A channel the experiment records but the data lack is listed (and said in the report)."""
+    from fwmav_swarm.diagnose import measured, report, workflow
+    d, _ = synth.synthesize("bench", {}, 0.02, 5)
+    del d.columns["force_y"]
+    d.columns["torque_z"] = np.full(d.time.size, np.nan)
+    res = workflow.run(d)
+    assert {m["channel"]: m["reason"] for m in res.missing} == {"torque_z": "empty (no finite sample)",
+                                                                 "force_y": "not in the record"}
+    page = report.write_report(res, tmp_path, "test-data").read_text()
+    assert "Channels not compared (2)" in page and "<b>force_y</b> [N]: not in the record" in page
