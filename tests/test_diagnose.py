@@ -75,10 +75,12 @@ def test_cli_synth_diagnose_json_and_report(tmp_path, capsys):
     capsys.readouterr()
     assert main(["diagnose", str(out), "--json", "--report", str(out / "report")]) == 0
     res = json.loads(capsys.readouterr().out)
-    assert set(res) == {"named", "gap_before", "gap_after", "heldout_before", "heldout_after"}
+    assert set(res) == {"named", "gap_before", "gap_after", "heldout_before", "heldout_after", "sensor",
+                        "missing_channels"}
+    assert res["missing_channels"] == [] and res["sensor"]["delay_s"]["value"] < 1e-3
     assert [n["effect"] for n in res["named"]] == ["stroke_plane_compliance"]
     n = res["named"][0]
-    assert set(n) == {"effect", "params", "ci", "evidence"}
+    assert set(n) == {"effect", "params", "ci", "evidence", "fold_params"} and len(n["fold_params"]) == 5
     lo, hi = n["ci"]["natural_frequency"]
     assert lo <= n["params"]["natural_frequency"] <= hi
     assert abs(n["params"]["natural_frequency"] - 80.0) < 0.2 * 80.0

@@ -118,17 +118,25 @@ def _param_units(name: str) -> list[str]:
         return ["-"]
 
 
+def _edge_note(v: float, ci, lattice: str = "the interpolation lattice of the parameter, 1/160 of a coarse grid step") -> str:
+    """A comment on a bootstrap interval whose point estimate lies on its edge ('' if it does not)."""
+    if not _on_edge(v, ci):
+        return ""
+    if abs(ci[1] - ci[0]) <= 1e-9 * max(abs(v), 1e-300):
+        return (f"every block resample gives the same value as the full fit: the fit is made on a lattice ({lattice}) "
+                f"and the data pin it to one lattice point, so the statistical uncertainty is below the lattice step "
+                f"and the interval collapses to that point")
+    return (f"the point estimate lies on an edge of its 95 % interval: the fit is made on a lattice ({lattice}); "
+            f"most block resamples land on the same lattice point as the full fit and the rest on one side, so the "
+            f"interval is lopsided and about a lattice step wide: it says the uncertainty is of the order of the "
+            f"lattice step, not that the estimate is biased")
+
+
 def _on_edge(v: float, ci) -> bool:
     if not ci:
         return False
     tol = 1e-9 * max(abs(v), abs(ci[0]), abs(ci[1]), 1e-300)
     return abs(v - ci[0]) <= tol or abs(v - ci[1]) <= tol
-
-
-EDGE_NOTE = ("the point estimate lies on an edge of its 95 % interval: the fits are made on a lattice (the "
-             "interpolation lattice of the parameter, 1/160 of a coarse grid step, or the engine substep for the "
-             "delay), most block resamples land on the same lattice point and the rest on one side; the interval is "
-             "then about a lattice step wide and lopsided, not an error")
 
 
 def _fmt(x: float, unit: str = "") -> str:
@@ -218,9 +226,12 @@ def _candidates_html(res: Result) -> str:
     out.append("<p class='note'>Fitted value: the candidate's first parameter at its best fit (a named effect: after "
                "refinement); evidence and held-out gain in natural-log likelihood units; held-out gain: 5-fold blocked "
                "cross-validation, each fold's fit scored on the blocks it did not see.</p>")
-    edges = [n for n in res.named for k, v in n["params"].items() if _on_edge(v, n["ci"].get(k))]
-    if edges:
-        out.append(f"<p class='note'>{_esc(', '.join(sorted({n['effect'] for n in edges})))}: {EDGE_NOTE}.</p>")
+    for n in res.named:
+        for k, v in n["params"].items():
+            note = _edge_note(v, n["ci"].get(k))
+            if note:
+                out.append(f"<p class='note'>{_esc(n['effect'])}, {_esc(k)} = {_fmt(v)} "
+                           f"[{_fmt(n['ci'][k][0])}, {_fmt(n['ci'][k][1])}]: {_esc(note)}.</p>")
     return "\n".join(out)
 
 
@@ -233,8 +244,9 @@ def _sensor_html(res: Result) -> str:
             f"[{1e3 * d['ci'][0]:.2f}, {1e3 * d['ci'][1]:.2f}] ms ({d['value'] / d['sample_interval']:.2f} sample intervals "
             f"of {1e3 * d['sample_interval']:.3g} ms; searched 0 to {1e3 * d['max_searched']:.0f} ms on the "
             f"{1e3 * d['step']:.2g} ms engine substep lattice)."]
-    if _on_edge(d["value"], d["ci"]):
-        rows.append(f" <span class='note'>The delay {EDGE_NOTE}.</span>")
+    note = _edge_note(d["value"], d["ci"], f"the {1e3 * d['step']:.2g} ms engine substep")
+    if note:
+        rows.append(f" <span class='note'>Delay: {_esc(note)}.</span>")
     if d["value"] >= d["max_searched"] - 1e-12:
         rows.append(" <span class='warn'>The delay is at the end of the searched range: the true delay may be longer.</span>")
     rows.append("</p><table><tr><th class='l'>channel</th><th>gain [-]</th><th>95 % interval</th><th>offset</th>"
@@ -244,16 +256,12 @@ def _sensor_html(res: Result) -> str:
         cells = []
         for key, unit in (("gain", "-"), ("offset", u), ("drift", f"{u}/s")):
             e = v[key]
-            if _on_edge(e["value"], e["ci"]):
-                edge.append(f"{c} {key}")
             cells.append(f"<td>{_esc(_fmt(e['value'], unit))}</td><td>[{_fmt(e['ci'][0])}, {_fmt(e['ci'][1])}]</td>")
         rows.append(f"<tr><td class='l'>{_esc(c)}</td>{''.join(cells)}</tr>")
     rows.append("</table><p class='note'>measured = gain &times; model(t &minus; delay) + offset + drift &times; t, "
                 "fitted per channel with the final model (exact least squares); every candidate above was scored with "
                 "these nuisances fitted (offset and drift exactly, the gain linearised about the reference model). "
                 f"Rounds of the delay and reference refit: {res.sensor['rounds']}.</p>")
-    if edge:
-        rows.append(f"<p class='note'>{_esc(', '.join(edge))}: {EDGE_NOTE}.</p>")
     return "".join(rows)
 
 
@@ -270,6 +278,22 @@ def _residual_html(res: Result) -> str:
                 "fit when every fold fit lands on the same lattice point as the full fit (a well-determined "
                 "parameter). Noise level: from the baseline residual's second differences. The baseline has no "
                 "fitted physics parameter: its held-out residual is its residual.</p>")
+    for n in res.named:
+        folds = n.get("fold_params") or []
+        if not folds:
+            continue
+        k0, v0 = next(iter(n["params"].items()))
+        vals = [f[0] for f in folds]
+        same = all(abs(x - v0) <= 1e-12 * max(abs(v0), 1e-300) for x in vals)
+        rows.append(f"<p class='note'>Fold fits of {_esc(n['effect'])} ({_esc(k0)}): {', '.join(_fmt(x) for x in vals)}"
+                    + (" &mdash; all five equal the full fit, so its held-out residual equals the fit residual in every "
+                       "channel (the parameter is pinned to one lattice point by any four fifths of the record)."
+                       if same else ".") + "</p>")
+    worse = [c for c in res.channels if res.named and res.heldout_after[c] > 1.5 * res.gap_after[c]]
+    if worse:
+        rows.append(f"<p class='note'>Held-out well above the fit in {_esc(', '.join(worse))}: the prediction of these "
+                    f"channels changes abruptly with the fitted parameter (load-cell spikes at the stopper impacts move "
+                    f"by an engine substep), so fold fits a fraction of a per cent apart predict them differently.</p>")
     return "".join(rows)
 
 
