@@ -30,6 +30,25 @@ import numpy as np
 from .scoring import objective
 from .simulate import Design, fine_cached, fine_ok, simulate, vehicle_key, _design_key
 
+# temperature channels get an offset only: the thermal model's slow heat terms (bushing heat,
+# speed-dependent convection) change the case temperature in the shape of its own rise, which a gain or
+# a drift of the case sensor would absorb: fitting them would make those effects unidentifiable
+# by construction (a real gain error of the case sensor is then read as such a heat term)
+TERMS = {"T_case_left": ("offset",), "T_case_right": ("offset",)}
+ALL_TERMS = ("gain", "offset", "drift")
+
+
+def terms(channel: str) -> tuple[str, ...]:
+    """The nuisances fitted for a channel."""
+    return TERMS.get(channel, ALL_TERMS)
+
+
+def _term_masks(channels: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """(C,) 1/0: gain fitted, drift fitted."""
+    return (np.array([1.0 if "gain" in terms(c) else 0.0 for c in channels]),
+            np.array([1.0 if "drift" in terms(c) else 0.0 for c in channels]))
+
+
 MAX_DELAY_S = 0.02        # [s] longest delay searched ...
 MAX_DELAY_SAMPLES = 5     # ... or this many sample intervals, whichever is longer
 RIDGE = 1e-10             # relative ridge on the 3 x 3 normal equations (a constant channel)
@@ -64,6 +83,7 @@ def _block_sums(y: np.ndarray, p: np.ndarray, t: np.ndarray, mask: np.ndarray, b
     Xty (C, B, 3), yty (C, B). y, p, mask (C, n), already scaled; t (n,) scaled."""
     C, n = y.shape
     X = np.stack([p, np.ones_like(p), np.broadcast_to(t, p.shape)], -1) * mask[..., None]   # (C, n, 3)
+    # a column that is all zero (a nuisance not fitted for the channel) gets coefficient 0 (ridge)
     yy = y * mask
     H = np.zeros((n, n_blocks))
     H[np.arange(n), block] = 1.0
@@ -113,22 +133,24 @@ def estimate_delay(design: Design, vehicles: list, data_cols: dict, channels: li
     k0 = np.rint(t / design.dt).astype(np.int64)
     K = int(np.floor(max_delay(t) / design.dt + 1e-9))
     F = np.stack([np.stack([np.nan_to_num(f[c], nan=1e3) for c in channels]) for f in fines]) / scale[None, :, None]
+    gm, dm = _term_masks(channels)
+    T = ts[None] * dm[:, None] * mask                        # (C, n) the drift column per channel
     n_c = mask.sum(1)                                        # (C,)
-    S11, S1t, Stt = n_c, mask @ ts, mask @ (ts * ts)
-    Sy1, Syt, Syy = y.sum(1), y @ ts, np.sum(y * y, 1)
     J = np.empty((len(vehicles), K + 1))
     for k in range(K + 1):
-        P = F[:, :, np.minimum(np.maximum(k0 - k, 0), F.shape[2] - 1)] * mask[None]     # (V, C, n)
+        P = F[:, :, np.minimum(np.maximum(k0 - k, 0), F.shape[2] - 1)] * mask[None]      # (V, C, n)
+        Yv = y[None] - P * (1 - gm)[None, :, None]           # a gain not fitted is 1: its model is subtracted
+        Pg = P * gm[None, :, None]
         A = np.empty(P.shape[:2] + (3, 3))
-        A[..., 0, 0] = np.sum(P * P, -1)
-        A[..., 0, 1] = A[..., 1, 0] = P.sum(-1)
-        A[..., 0, 2] = A[..., 2, 0] = P @ ts
-        A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = S11, S1t, Stt
-        A[..., 2, 1] = S1t
-        bv = np.stack([np.sum(P * y[None], -1), np.broadcast_to(Sy1, P.shape[:2]), np.broadcast_to(Syt, P.shape[:2])], -1)
+        A[..., 0, 0] = np.sum(Pg * Pg, -1)
+        A[..., 0, 1] = A[..., 1, 0] = Pg.sum(-1)
+        A[..., 0, 2] = A[..., 2, 0] = np.einsum("vcn,cn->vc", Pg, T)
+        A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = n_c, T.sum(1), np.sum(T * T, 1)
+        A[..., 2, 1] = A[..., 1, 2]
+        bv = np.stack([np.sum(Pg * Yv, -1), Yv.sum(-1), np.einsum("vcn,cn->vc", Yv, T)], -1)
         A = A + RIDGE * np.maximum(np.trace(A, axis1=-2, axis2=-1), 1e-300)[..., None, None] * np.eye(3)
         beta = np.linalg.solve(A, bv[..., None])[..., 0]
-        sse = np.maximum(Syy[None] - np.einsum("vci,vci->vc", beta, bv), 0.0)
+        sse = np.maximum(np.sum(Yv * Yv, -1) - np.einsum("vci,vci->vc", beta, bv), 0.0)
         J[:, k] = objective(sse, n_c[None])
     i = int(np.unravel_index(np.argmin(J), J.shape)[0])
     fit = _delay_one(design, fines[i], data_cols, channels, block, weights)
@@ -147,11 +169,13 @@ def _delay_one(design, fine, data_cols, channels, block, weights) -> DelayFit:
     K = int(np.floor(max_delay(t) / design.dt + 1e-9))
     counts = np.einsum("cn,nb->cb", mask, np.eye(n_blocks)[block])
     n = weights @ counts.T                                   # (M, C)
+    gm, dm = _term_masks(channels)
     J = np.empty((weights.shape[0], K + 1))
     for k in range(K + 1):
         idx = np.maximum(k0 - k, 0)
         p = np.stack([np.nan_to_num(fine[c][idx], nan=1e3) for c in channels]) / scale[:, None]
-        _, sse = _solve(*_block_sums(y, p, ts, mask, block, n_blocks), weights)
+        _, sse = _solve(*_block_sums(y - p * (1 - gm)[:, None], p * gm[:, None], ts[None] * dm[:, None], mask, block,
+                                     n_blocks), weights)
         J[:, k] = objective(sse, n)
     best = J.argmin(1) * design.dt
     lo, hi = np.percentile(best[1:], [2.5, 97.5]) if weights.shape[0] > 1 else (best[0], best[0])
@@ -171,7 +195,10 @@ def fit_channels(data_cols: dict, pred: dict, channels: list[str], t: np.ndarray
     ys = np.array([np.std(r[m > 0]) if np.std(r[m > 0]) > 0 else 1.0 for r, m in zip(y, mask)])
     T = max(t[-1] - t[0], 1e-300)
     ts = (t - t[0]) / T
-    beta, _ = _solve(*_block_sums(y / ys[:, None], p / ys[:, None], ts, mask, block, int(block.max()) + 1), weights)
+    gm, dm = _term_masks(channels)
+    beta, _ = _solve(*_block_sums((y - p * (1 - gm)[:, None]) / ys[:, None], p / ys[:, None] * gm[:, None],
+                                  ts[None] * dm[:, None], mask, block, int(block.max()) + 1), weights)
+    beta[..., 0] = np.where(gm[None] > 0, beta[..., 0], 1.0)   # a gain not fitted is 1
     g, o, r = beta[..., 0], beta[..., 1] * ys, beta[..., 2] * ys / T       # (M, C) in SI
     # the offset at t = 0 of the record (the drift term is r * (t - t0))
     o = o - r * t[0]
@@ -181,4 +208,6 @@ def fit_channels(data_cols: dict, pred: dict, channels: list[str], t: np.ndarray
             lo, hi = np.percentile(a[1:, i], [2.5, 97.5]) if a.shape[0] > 1 else (a[0, i], a[0, i])
             return {"value": float(a[0, i]), "ci": [float(lo), float(hi)]}
         out[c] = {"gain": est(g), "offset": est(o), "drift": est(r)}
+        for q in ALL_TERMS:
+            out[c][q]["fitted"] = q in terms(c)
     return out

@@ -256,11 +256,16 @@ def _sensor_html(res: Result) -> str:
         cells = []
         for key, unit in (("gain", "-"), ("offset", u), ("drift", f"{u}/s")):
             e = v[key]
+            if not e.get("fitted", True):
+                cells.append(f"<td>{_esc(_fmt(e['value'], unit))}</td><td class='note'>not fitted</td>")
+                continue
             cells.append(f"<td>{_esc(_fmt(e['value'], unit))}</td><td>[{_fmt(e['ci'][0])}, {_fmt(e['ci'][1])}]</td>")
         rows.append(f"<tr><td class='l'>{_esc(c)}</td>{''.join(cells)}</tr>")
     rows.append("</table><p class='note'>measured = gain &times; model(t &minus; delay) + offset + drift &times; t, "
                 "fitted per channel with the final model (exact least squares); every candidate above was scored with "
-                "these nuisances fitted (offset and drift exactly, the gain linearised about the reference model). "
+                "these nuisances fitted (offset and drift exactly, the gain linearised about the reference model); "
+                "temperature channels get an offset only (a gain or drift of the case sensor would absorb the slow "
+                "heat terms). "
                 f"Rounds of the delay and reference refit: {res.sensor['rounds']}.</p>")
     return "".join(rows)
 

@@ -42,9 +42,11 @@ class Problem:
 
     @classmethod
     def build(cls, data: dict[str, np.ndarray], channels: list[str], block: np.ndarray,
-              t: np.ndarray | None = None, reference: dict[str, np.ndarray] | None = None) -> "Problem":
+              t: np.ndarray | None = None, reference: dict[str, np.ndarray] | None = None,
+              terms=None) -> "Problem":
         """t: project off each channel's offset and drift; reference (channel -> (n,) SI prediction):
-        also its gain, linearised about this prediction."""
+        also its gain, linearised about this prediction; terms(channel) -> the nuisances fitted for it
+        (default all of gain, offset, drift)."""
         y = np.stack([data[c] for c in channels])
         mask = np.isfinite(y).astype(float)
         scale = np.array([np.nanstd(r) if np.nanstd(r) > 0 else 1.0 for r in y])
@@ -52,9 +54,12 @@ class Problem:
         U = None
         if t is not None:
             ts = (t - t[0]) / max(t[-1] - t[0], 1e-300)
-            cols = [np.ones_like(y), np.broadcast_to(ts, y.shape)]
+            have = [terms(c) if terms else ("gain", "offset", "drift") for c in channels]
+            dm = np.array([1.0 if "drift" in h else 0.0 for h in have])[:, None]
+            cols = [np.ones_like(y), np.broadcast_to(ts, y.shape) * dm]
             if reference is not None:
-                cols.append(np.stack([np.nan_to_num(reference[c], nan=0.0) for c in channels]) / scale[:, None])
+                gm = np.array([1.0 if "gain" in h else 0.0 for h in have])[:, None]
+                cols.append(np.stack([np.nan_to_num(reference[c], nan=0.0) for c in channels]) / scale[:, None] * gm)
             X = np.stack(cols, -1) * mask[..., None]             # (C, n, k)
             U = np.zeros_like(X)
             for i in range(len(channels)):

@@ -468,7 +468,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         design = replace(design0, lag=delay.value)
         ref_pred = simulate_cached(design, [ref], channels)
         prob = Problem.build(data.columns, channels, blocks, t=data.time,
-                             reference={c: ref_pred[c][0] for c in channels})
+                             reference={c: ref_pred[c][0] for c in channels}, terms=nz.terms)
         res = _search(data, veh, design, prob, channels, seed, say)
         res.delay, res.nuisance_rounds = delay, it + 1
         prev = res
