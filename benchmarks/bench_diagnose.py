@@ -72,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-effect-kinds", type=lambda s: s.split(","), default=None,
                     help="experiment kinds for the no-effect trials (default: the kinds the effects are tested in)")
     ap.add_argument("-o", "--output", default="benchmarks/results/diagnose.json", help="JSON file of all trials (benchmarks/results/ is not committed; docs/diagnose.md holds the summary tables)")
+    ap.add_argument("--report-only", metavar="JSON", help="--sensor-grid: print the tables of a results file and exit")
     ap.add_argument("--sensor-grid", action="store_true",
                     help="add sensor nuisances to every trial: delays x noise colours (see the module docstring)")
     ap.add_argument("--delays", type=lambda s: [int(x) for x in s.split(",")], default=[0, 1, 2, 3],
@@ -81,6 +82,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     for e in args.effects:
         fx.get(e)
+    if args.report_only:
+        d = json.loads(Path(args.report_only).read_text())
+        print(sensor_report(d["trials"], d["wall_s"]))
+        return 0
     if args.sensor_grid:
         return sensor_grid(args)
     if args.seeds < 1 or any(not 0 <= x <= 1 for x in args.noise):
@@ -132,6 +137,7 @@ def sensor_grid(args) -> int:
              for rho in args.noise_corr for s in range(args.seeds)]
     jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0])))
     rows = []
+    out = Path(args.output).with_name(Path(args.output).stem + "_sensor.json")
     t0 = time.perf_counter()
     for eff, kind, nz, d, rho, seed in tqdm(jobs, desc="diagnose trials with sensor nuisances", unit="trial"):
         k = kind or revealing_experiment(eff)
@@ -149,8 +155,14 @@ def sensor_grid(args) -> int:
                      "delay_inside": s["delay_s"]["ci"][0] - 1e-12 <= sen.delay <= s["delay_s"]["ci"][1] + 1e-12,
                      "inside": {q: [int(sum(v)), len(v)] for q, v in inside.items()},
                      "closes_gap": all(n["evidence"]["closes_gap"] for n in tr.result.named) if tr.named else None})
+        _dump(out, rows, time.perf_counter() - t0)   # after every trial: an interrupted grid keeps what it did
     wall = time.perf_counter() - t0
-    out = Path(args.output).with_name(Path(args.output).stem + "_sensor.json")
+    _dump(out, rows, wall)
+    print(sensor_report(rows, wall))
+    return 0
+
+
+def _dump(out: Path, rows: list[dict], wall: float) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.")
     with os.fdopen(fd, "w") as f:
@@ -158,8 +170,6 @@ def sensor_grid(args) -> int:
                    "trials": rows}, f, indent=1)
     os.chmod(tmp, 0o644)
     os.replace(tmp, out)
-    print(sensor_report(rows, wall))
-    return 0
 
 
 def sensor_report(rows: list[dict], wall: float) -> str:

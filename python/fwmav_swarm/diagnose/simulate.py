@@ -205,17 +205,17 @@ def simulate_cached(design: Design, vehicles: list[Vehicle], channels: list[str]
     """Like simulate(), but remembers each vehicle's predictions for this design in this process:
     only vehicles not simulated before on the same inputs go to the engine (in one batch). The
     candidate grids of the first batched call are the same for every data set recorded with the
-    same inputs, so repeated diagnoses (tests, benchmarks) simulate them once. Short records
-    (fine_ok) are kept at every engine substep, so a new acquisition delay (design.lag) only
-    resamples them; long ones are cached per delay."""
+    same inputs, so repeated diagnoses (tests, benchmarks) simulate them once. A vehicle simulated
+    at every substep before (fine_cached: the first batch of a short record) is resampled at this
+    design's delay instead; the others are cached per delay."""
     global _cache_bytes
-    if fine_ok(design, channels):
-        idx = sample_steps(design)
-        fine = fine_cached(design, vehicles, channels)
-        return {c: np.stack([f[c][np.minimum(idx, f[c].size - 1)] for f in fine]) for c in channels}
+    from dataclasses import replace
+    idx = sample_steps(design)
+    fk = _design_key(replace(design, lag=0.0), channels)
     dk = _design_key(design, channels)
     keys = [(dk, vehicle_key(v)) for v in vehicles]
-    pending = list(OrderedDict((k, v) for k, v in zip(keys, vehicles) if k not in _cache).items())
+    fine = {k: (fk, k[1]) for k in keys if (fk, k[1]) in _fine}
+    pending = list(OrderedDict((k, v) for k, v in zip(keys, vehicles) if k not in _cache and k not in fine).items())
     if pending:
         out = simulate(design, [v for _, v in pending], channels)
         for j, (k, _) in enumerate(pending):
@@ -224,6 +224,15 @@ def simulate_cached(design: Design, vehicles: list[Vehicle], channels: list[str]
         while _cache_bytes > CACHE_MAX_BYTES and len(_cache) > len(keys):
             _, old = _cache.popitem(last=False)
             _cache_bytes -= sum(a.nbytes for a in old.values())
+
+    def get(k, c):
+        if k in fine:
+            f = _fine[fine[k]][c]
+            return f[np.minimum(idx, f.size - 1)]
+        return _cache[k][c]
     for k in keys:
-        _cache.move_to_end(k)
-    return {c: np.stack([_cache[k][c] for k in keys]) for c in channels}
+        if k in fine:
+            _fine.move_to_end(fine[k])
+        else:
+            _cache.move_to_end(k)
+    return {c: np.stack([get(k, c) for k in keys]) for c in channels}
