@@ -135,7 +135,9 @@ def sensor_grid(args) -> int:
             for rho in args.noise_corr for s in range(args.seeds)]
     jobs += [(None, k, nz, d, rho, s) for k in kinds for nz in args.noise for d in args.delays
              for rho in args.noise_corr for s in range(args.seeds)]
-    jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0])))
+    # one experiment's grid at a time; within it colour, then delay, then effect: a grid stopped
+    # early (the JSON is written after every trial) still covers every effect and the no-effect case
+    jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0]), j[4], j[3], j[5]))
     rows = []
     out = Path(args.output).with_name(Path(args.output).stem + "_sensor.json")
     t0 = time.perf_counter()

@@ -35,6 +35,9 @@ from .simulate import Design, fine_cached, fine_ok, simulate, vehicle_key, _desi
 # a drift of the case sensor would absorb: fitting them would make those effects unidentifiable
 # by construction (a real gain error of the case sensor is then read as such a heat term)
 TERMS = {"T_case_left": ("offset",), "T_case_right": ("offset",)}
+# free-flight positions and attitudes (motion capture): an offset of the frame only; a gain or a drift
+# of a position would absorb the flight's own slow climb or sink
+TERMS.update({c: ("offset",) for c in ("pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw")})
 ALL_TERMS = ("gain", "offset", "drift")
 
 
@@ -136,25 +139,40 @@ def estimate_delay(design: Design, vehicles: list, data_cols: dict, channels: li
     gm, dm = _term_masks(channels)
     T = ts[None] * dm[:, None] * mask                        # (C, n) the drift column per channel
     n_c = mask.sum(1)                                        # (C,)
-    J = np.empty((len(vehicles), K + 1))
-    for k in range(K + 1):
-        P = F[:, :, np.minimum(np.maximum(k0 - k, 0), F.shape[2] - 1)] * mask[None]      # (V, C, n)
-        Yv = y[None] - P * (1 - gm)[None, :, None]           # a gain not fitted is 1: its model is subtracted
-        Pg = P * gm[None, :, None]
-        A = np.empty(P.shape[:2] + (3, 3))
-        A[..., 0, 0] = np.sum(Pg * Pg, -1)
-        A[..., 0, 1] = A[..., 1, 0] = Pg.sum(-1)
-        A[..., 0, 2] = A[..., 2, 0] = np.einsum("vcn,cn->vc", Pg, T)
-        A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = n_c, T.sum(1), np.sum(T * T, 1)
-        A[..., 2, 1] = A[..., 1, 2]
-        bv = np.stack([np.sum(Pg * Yv, -1), Yv.sum(-1), np.einsum("vcn,cn->vc", Yv, T)], -1)
-        A = A + RIDGE * np.maximum(np.trace(A, axis1=-2, axis2=-1), 1e-300)[..., None, None] * np.eye(3)
-        beta = np.linalg.solve(A, bv[..., None])[..., 0]
-        sse = np.maximum(np.sum(Yv * Yv, -1) - np.einsum("vci,vci->vc", beta, bv), 0.0)
-        J[:, k] = objective(sse, n_c[None])
-    i = int(np.unravel_index(np.argmin(J), J.shape)[0])
+    def profile(F, lags):
+        J = np.full((F.shape[0], K + 1), np.inf)
+        for k in lags:
+            J[:, k] = _delay_J(F, k0, k, mask, y, gm, T, n_c)
+        return J
+    # every COARSE-th lag for all models, then every lag for the COARSE_KEEP best models
+    J = profile(F, range(0, K + 1, COARSE))
+    best = np.argsort(J.min(1))[:COARSE_KEEP]
+    Jf = profile(F[best], range(K + 1))
+    i = int(best[np.unravel_index(np.argmin(Jf), Jf.shape)[0]])
     fit = _delay_one(design, fines[i], data_cols, channels, block, weights)
     return fit, i
+
+
+COARSE = 5        # lag stride of the first pass over all models (1 ms on the bench)
+COARSE_KEEP = 4   # models whose profile is then evaluated at every lag
+
+
+def _delay_J(F, k0, k, mask, y, gm, T, n_c):
+    """J of each model (V,) at lag k substeps, every channel's gain, offset and drift profiled."""
+    P = F[:, :, np.minimum(np.maximum(k0 - k, 0), F.shape[2] - 1)] * mask[None]      # (V, C, n)
+    Yv = y[None] - P * (1 - gm)[None, :, None]           # a gain not fitted is 1: its model is subtracted
+    Pg = P * gm[None, :, None]
+    A = np.empty(P.shape[:2] + (3, 3))
+    A[..., 0, 0] = np.sum(Pg * Pg, -1)
+    A[..., 0, 1] = A[..., 1, 0] = Pg.sum(-1)
+    A[..., 0, 2] = A[..., 2, 0] = np.einsum("vcn,cn->vc", Pg, T)
+    A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = n_c, T.sum(1), np.sum(T * T, 1)
+    A[..., 2, 1] = A[..., 1, 2]
+    bv = np.stack([np.sum(Pg * Yv, -1), Yv.sum(-1), np.einsum("vcn,cn->vc", Yv, T)], -1)
+    A = A + RIDGE * np.maximum(np.trace(A, axis1=-2, axis2=-1), 1e-300)[..., None, None] * np.eye(3)
+    beta = np.linalg.solve(A, bv[..., None])[..., 0]
+    sse = np.maximum(np.sum(Yv * Yv, -1) - np.einsum("vci,vci->vc", beta, bv), 0.0)
+    return objective(sse, n_c[None])
 
 
 def _delay_one(design, fine, data_cols, channels, block, weights) -> DelayFit:

@@ -7,6 +7,12 @@ is inert (not fitted). When a parameter leads round 1, every two-parameter effec
 its joint grid (`_joint_screen`): a one-parameter stand-in must not win only because the screen holds
 an effect's second parameter at its typical value.
 
+0. Sensor nuisances first (nuisance.py, issue 16): one acquisition delay of the measured channels
+   (fitted on the engine substep lattice, jointly with every first-batch candidate on short records)
+   and per channel an offset, drift and gain (temperature: offset only), projected off every
+   residual (scoring.Problem), so every score below is "with the nuisances fitted"; the delay and
+   the gain reference are refitted with the repaired model and the search repeats while the delay
+   changes (NUISANCE_ROUNDS).
 1. Simulate the experiment with the baseline vehicle on the recorded inputs; describe the gap
    (localize.py).
 2. One batched engine call holds the baseline and a grid of every candidate effect's first
@@ -488,10 +494,28 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     res = prev
     res.missing = missing
     final = {c: res.final_raw[c] for c in channels}
+    fit = nz.fit_channels(data.columns, final, channels, data.time, blocks, boot_w)
+    # the channels' intervals also cover the named physics' own uncertainty: the fit is repeated with
+    # each named parameter at either end of its 95 % interval (one batch) and the intervals joined
+    named = {n["effect"]: _named_params(n) for n in res.named}
+    ends = []
+    for n in res.named:
+        for j, (k, _) in enumerate(n["params"].items()):
+            for x in n["ci"].get(k, []):
+                p = named[n["effect"]]
+                ends.append(with_effects(veh, {**named, n["effect"]: float(x) if not isinstance(p, list)
+                                               else [float(x) if i == j else q for i, q in enumerate(p)]}))
+    if ends:
+        pe = simulate_cached(replace(design0, lag=res.delay.value), ends, channels)
+        for m in range(len(ends)):
+            other = nz.fit_channels(data.columns, {c: pe[c][m] for c in channels}, channels, data.time, blocks, boot_w)
+            for c in channels:
+                for q in nz.ALL_TERMS:
+                    ci = fit[c][q]["ci"]
+                    ci[0], ci[1] = min(ci[0], other[c][q]["ci"][0]), max(ci[1], other[c][q]["ci"][1])
     res.sensor = {"delay_s": {"value": res.delay.value, "ci": res.delay.ci, "max_searched": res.delay.max_searched,
                               "step": res.delay.step, "sample_interval": res.delay.sample_interval},
-                  "channels": nz.fit_channels(data.columns, final, channels, data.time, blocks, boot_w),
-                  "rounds": res.nuisance_rounds}
+                  "channels": fit, "rounds": res.nuisance_rounds}
     return res
 
 
