@@ -135,9 +135,13 @@ def sensor_grid(args) -> int:
             for rho in args.noise_corr for s in range(args.seeds)]
     jobs += [(None, k, nz, d, rho, s) for k in kinds for nz in args.noise for d in args.delays
              for rho in args.noise_corr for s in range(args.seeds)]
-    # one experiment's grid at a time; within it colour, then delay, then effect: a grid stopped
-    # early (the JSON is written after every trial) still covers every effect and the no-effect case
-    jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0]), j[4], j[3], j[5]))
+    # one experiment's grid at a time; within it a Latin-square order (each effect at each delay with
+    # one noise colour first, the other colour after), so a grid stopped early (the JSON is written
+    # after every trial) still covers every effect, every delay, both colours and the no-effect case
+    names = list(args.effects) + [None]
+    rhos = list(args.noise_corr)
+    half = lambda j: (names.index(j[0]) + j[3] + rhos.index(j[4])) % max(len(rhos), 1)
+    jobs.sort(key=lambda j: (j[1] or revealing_experiment(j[0]), half(j), j[5], j[3], names.index(j[0])))
     rows = []
     out = Path(args.output).with_name(Path(args.output).stem + "_sensor.json")
     t0 = time.perf_counter()

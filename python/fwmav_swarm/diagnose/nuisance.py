@@ -30,11 +30,12 @@ import numpy as np
 from .scoring import objective
 from .simulate import Design, fine_cached, fine_ok, simulate, vehicle_key, _design_key
 
-# temperature channels get an offset only: the thermal model's slow heat terms (bushing heat,
-# speed-dependent convection) change the case temperature in the shape of its own rise, which a gain or
-# a drift of the case sensor would absorb: fitting them would make those effects unidentifiable
-# by construction (a real gain error of the case sensor is then read as such a heat term)
-TERMS = {"T_case_left": ("offset",), "T_case_right": ("offset",)}
+# temperature channels get no nuisance: the record starts at rest at ambient temperature (the
+# format's reference, docs/measured-data.md), and the thermal model's slow heat terms (bushing heat,
+# speed-dependent convection) change the case temperature by a fraction of a kelvin in the shape of its
+# own rise: a case-sensor offset, gain or drift would absorb them (with an offset fitted, bushing heat
+# at its typical 5e-6 W/rpm and 2 % noise was no longer named: evidence -1.0)
+TERMS = {"T_case_left": (), "T_case_right": ()}
 # free-flight positions and attitudes (motion capture): an offset of the frame only; a gain or a drift
 # of a position would absorb the flight's own slow climb or sink
 TERMS.update({c: ("offset",) for c in ("pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw")})
@@ -46,10 +47,11 @@ def terms(channel: str) -> tuple[str, ...]:
     return TERMS.get(channel, ALL_TERMS)
 
 
-def _term_masks(channels: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """(C,) 1/0: gain fitted, drift fitted."""
+def _term_masks(channels: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(C,) 1/0: gain fitted, drift fitted, offset fitted."""
     return (np.array([1.0 if "gain" in terms(c) else 0.0 for c in channels]),
-            np.array([1.0 if "drift" in terms(c) else 0.0 for c in channels]))
+            np.array([1.0 if "drift" in terms(c) else 0.0 for c in channels]),
+            np.array([1.0 if "offset" in terms(c) else 0.0 for c in channels]))
 
 
 MAX_DELAY_S = 0.02        # [s] longest delay searched ...
@@ -81,11 +83,13 @@ def fine_predictions(design: Design, vehicles: list, channels: list[str]) -> lis
     return [_fine_cache[k] for k in keys]
 
 
-def _block_sums(y: np.ndarray, p: np.ndarray, t: np.ndarray, mask: np.ndarray, block: np.ndarray, n_blocks: int):
+def _block_sums(y: np.ndarray, p: np.ndarray, t: np.ndarray, mask: np.ndarray, block: np.ndarray, n_blocks: int,
+                om: np.ndarray | None = None):
     """Per channel and block the sums of the normal equations of y ~ [p, 1, t]: XtX (C, B, 3, 3),
     Xty (C, B, 3), yty (C, B). y, p, mask (C, n), already scaled; t (n,) scaled."""
     C, n = y.shape
-    X = np.stack([p, np.ones_like(p), np.broadcast_to(t, p.shape)], -1) * mask[..., None]   # (C, n, 3)
+    one = np.ones_like(p) if om is None else np.ones_like(p) * om[:, None]
+    X = np.stack([p, one, np.broadcast_to(t, p.shape)], -1) * mask[..., None]   # (C, n, 3)
     # a column that is all zero (a nuisance not fitted for the channel) gets coefficient 0 (ridge)
     yy = y * mask
     H = np.zeros((n, n_blocks))
@@ -136,13 +140,13 @@ def estimate_delay(design: Design, vehicles: list, data_cols: dict, channels: li
     k0 = np.rint(t / design.dt).astype(np.int64)
     K = int(np.floor(max_delay(t) / design.dt + 1e-9))
     F = np.stack([np.stack([np.nan_to_num(f[c], nan=1e3) for c in channels]) for f in fines]) / scale[None, :, None]
-    gm, dm = _term_masks(channels)
+    gm, dm, om = _term_masks(channels)
     T = ts[None] * dm[:, None] * mask                        # (C, n) the drift column per channel
     n_c = mask.sum(1)                                        # (C,)
     def profile(F, lags):
         J = np.full((F.shape[0], K + 1), np.inf)
         for k in lags:
-            J[:, k] = _delay_J(F, k0, k, mask, y, gm, T, n_c)
+            J[:, k] = _delay_J(F, k0, k, mask, y, gm, T, n_c, om)
         return J
     # every COARSE-th lag for all models, then every lag for the COARSE_KEEP best models
     J = profile(F, range(0, K + 1, COARSE))
@@ -157,18 +161,18 @@ COARSE = 5        # lag stride of the first pass over all models (1 ms on the be
 COARSE_KEEP = 4   # models whose profile is then evaluated at every lag
 
 
-def _delay_J(F, k0, k, mask, y, gm, T, n_c):
+def _delay_J(F, k0, k, mask, y, gm, T, n_c, om):
     """J of each model (V,) at lag k substeps, every channel's gain, offset and drift profiled."""
     P = F[:, :, np.minimum(np.maximum(k0 - k, 0), F.shape[2] - 1)] * mask[None]      # (V, C, n)
     Yv = y[None] - P * (1 - gm)[None, :, None]           # a gain not fitted is 1: its model is subtracted
     Pg = P * gm[None, :, None]
     A = np.empty(P.shape[:2] + (3, 3))
     A[..., 0, 0] = np.sum(Pg * Pg, -1)
-    A[..., 0, 1] = A[..., 1, 0] = Pg.sum(-1)
+    A[..., 0, 1] = A[..., 1, 0] = Pg.sum(-1) * om
     A[..., 0, 2] = A[..., 2, 0] = np.einsum("vcn,cn->vc", Pg, T)
-    A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = n_c, T.sum(1), np.sum(T * T, 1)
+    A[..., 1, 1], A[..., 1, 2], A[..., 2, 2] = n_c * om, T.sum(1) * om, np.sum(T * T, 1)
     A[..., 2, 1] = A[..., 1, 2]
-    bv = np.stack([np.sum(Pg * Yv, -1), Yv.sum(-1), np.einsum("vcn,cn->vc", Yv, T)], -1)
+    bv = np.stack([np.sum(Pg * Yv, -1), Yv.sum(-1) * om, np.einsum("vcn,cn->vc", Yv, T)], -1)
     A = A + RIDGE * np.maximum(np.trace(A, axis1=-2, axis2=-1), 1e-300)[..., None, None] * np.eye(3)
     beta = np.linalg.solve(A, bv[..., None])[..., 0]
     sse = np.maximum(np.sum(Yv * Yv, -1) - np.einsum("vci,vci->vc", beta, bv), 0.0)
@@ -187,13 +191,13 @@ def _delay_one(design, fine, data_cols, channels, block, weights) -> DelayFit:
     K = int(np.floor(max_delay(t) / design.dt + 1e-9))
     counts = np.einsum("cn,nb->cb", mask, np.eye(n_blocks)[block])
     n = weights @ counts.T                                   # (M, C)
-    gm, dm = _term_masks(channels)
+    gm, dm, om = _term_masks(channels)
     J = np.empty((weights.shape[0], K + 1))
     for k in range(K + 1):
         idx = np.maximum(k0 - k, 0)
         p = np.stack([np.nan_to_num(fine[c][idx], nan=1e3) for c in channels]) / scale[:, None]
         _, sse = _solve(*_block_sums(y - p * (1 - gm)[:, None], p * gm[:, None], ts[None] * dm[:, None], mask, block,
-                                     n_blocks), weights)
+                                     n_blocks, om), weights)
         J[:, k] = objective(sse, n)
     best = J.argmin(1) * design.dt
     lo, hi = np.percentile(best[1:], [2.5, 97.5]) if weights.shape[0] > 1 else (best[0], best[0])
@@ -213,9 +217,9 @@ def fit_channels(data_cols: dict, pred: dict, channels: list[str], t: np.ndarray
     ys = np.array([np.std(r[m > 0]) if np.std(r[m > 0]) > 0 else 1.0 for r, m in zip(y, mask)])
     T = max(t[-1] - t[0], 1e-300)
     ts = (t - t[0]) / T
-    gm, dm = _term_masks(channels)
+    gm, dm, om = _term_masks(channels)
     beta, _ = _solve(*_block_sums((y - p * (1 - gm)[:, None]) / ys[:, None], p / ys[:, None] * gm[:, None],
-                                  ts[None] * dm[:, None], mask, block, int(block.max()) + 1), weights)
+                                  ts[None] * dm[:, None], mask, block, int(block.max()) + 1, om), weights)
     beta[..., 0] = np.where(gm[None] > 0, beta[..., 0], 1.0)   # a gain not fitted is 1
     g, o, r = beta[..., 0], beta[..., 1] * ys, beta[..., 2] * ys / T       # (M, C) in SI
     # the offset at t = 0 of the record (the drift term is r * (t - t0))

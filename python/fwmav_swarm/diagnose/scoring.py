@@ -56,7 +56,8 @@ class Problem:
             ts = (t - t[0]) / max(t[-1] - t[0], 1e-300)
             have = [terms(c) if terms else ("gain", "offset", "drift") for c in channels]
             dm = np.array([1.0 if "drift" in h else 0.0 for h in have])[:, None]
-            cols = [np.ones_like(y), np.broadcast_to(ts, y.shape) * dm]
+            om = np.array([1.0 if "offset" in h else 0.0 for h in have])[:, None]
+            cols = [np.ones_like(y) * om, np.broadcast_to(ts, y.shape) * dm]
             if reference is not None:
                 gm = np.array([1.0 if "gain" in h else 0.0 for h in have])[:, None]
                 cols.append(np.stack([np.nan_to_num(reference[c], nan=0.0) for c in channels]) / scale[:, None] * gm)
