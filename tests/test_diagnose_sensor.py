@@ -77,8 +77,8 @@ def test_missing_channel_is_reported(tmp_path):
 
 def test_fit_channels_and_projection_are_exact_least_squares():
     """Noise-free y = g p + o + r t: fit_channels returns g, o, r exactly (intervals collapse); the
-    Problem's projection leaves no residual for the reference model; a temperature channel gets no
-    nuisance (an offset of the case sensor stays in the residual)."""
+    Problem's projection leaves no residual for the reference model; in a thermal run the case
+    temperature gets no nuisance (an offset of the case sensor stays in the residual)."""
     from fwmav_swarm.diagnose import nuisance as nz
     from fwmav_swarm.diagnose.scoring import Problem, bootstrap_weights
     t = np.arange(700) / 500.0
@@ -86,15 +86,16 @@ def test_fit_channels_and_projection_are_exact_least_squares():
     y = {"force_z": 1.04 * p["force_z"] + 0.005 + 0.0003 * t, "T_case_left": p["T_case_left"]}
     block = np.minimum((t / 0.05).astype(int), 27)
     w = np.vstack([np.ones((1, 28)), bootstrap_weights(28, 50, np.random.default_rng(0))])
-    fit = nz.fit_channels(y, p, ["force_z", "T_case_left"], t, block, w)
+    fit = nz.fit_channels(y, p, ["force_z", "T_case_left"], t, block, w, kind="thermal")
     assert fit["force_z"]["gain"]["value"] == pytest.approx(1.04, rel=1e-9)
     assert fit["force_z"]["offset"]["value"] == pytest.approx(0.005, rel=1e-7)
     assert fit["force_z"]["drift"]["value"] == pytest.approx(0.0003, rel=1e-6)
     assert fit["T_case_left"]["gain"] == {"value": 1.0, "ci": [1.0, 1.0], "fitted": False}
     assert fit["T_case_left"]["offset"]["value"] == 0.0 and not fit["T_case_left"]["offset"]["fitted"]
-    prob = Problem.build(y, ["force_z", "T_case_left"], block, t=t, reference=p, terms=nz.terms)
+    terms = lambda c: nz.terms(c, "thermal")
+    prob = Problem.build(y, ["force_z", "T_case_left"], block, t=t, reference=p, terms=terms)
     assert np.max(np.abs(prob.y - prob.normalise(p))) < 1e-9
     y2 = {**y, "T_case_left": p["T_case_left"] + 0.3}
-    prob2 = Problem.build(y2, ["force_z", "T_case_left"], block, t=t, reference=p, terms=nz.terms)
+    prob2 = Problem.build(y2, ["force_z", "T_case_left"], block, t=t, reference=p, terms=terms)
     r = (prob2.y - prob2.normalise(p))[1] * prob2.scale[1]
     np.testing.assert_allclose(r, 0.3, rtol=1e-9)

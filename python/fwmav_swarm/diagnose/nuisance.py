@@ -30,28 +30,30 @@ import numpy as np
 from .scoring import objective
 from .simulate import Design, fine_cached, fine_ok, simulate, vehicle_key, _design_key
 
-# temperature channels get no nuisance: the record starts at rest at ambient temperature (the
-# format's reference, docs/measured-data.md), and the thermal model's slow heat terms (bushing heat,
-# speed-dependent convection) change the case temperature by a fraction of a kelvin in the shape of its
-# own rise: a case-sensor offset, gain or drift would absorb them (with an offset fitted, bushing heat
-# at its typical 5e-6 W/rpm and 2 % noise was no longer named: evidence -1.0)
-TERMS = {"T_case_left": (), "T_case_right": ()}
-# free-flight positions and attitudes (motion capture): an offset of the frame only; a gain or a drift
-# of a position would absorb the flight's own slow climb or sink
-TERMS.update({c: ("offset",) for c in ("pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw")})
 ALL_TERMS = ("gain", "offset", "drift")
+# Which nuisances a channel gets, by experiment kind (default: all three).
+# - thermal: the case temperature gets none. The thermal run exists to measure the slow heat terms
+#   (bushing heat, speed-dependent convection), which change the case temperature by a fraction of a
+#   kelvin in the shape of its own rise: a case-sensor gain or drift would absorb them entirely and an
+#   offset largely (with an offset fitted, bushing heat at its typical 5e-6 W/rpm and 2 % noise was no
+#   longer named: evidence -1.0). The record starts at rest at ambient temperature, the reference; a
+#   thermal run needs a calibrated case sensor.
+# - bench, proof_mass: all three for every channel (in 1.4 s the case warms by a fraction of a kelvin:
+#   its sensor's errors dominate that channel, and a heat term must not absorb them).
+# - hover: positions and attitudes (motion capture) an offset of the frame only; a gain or drift of a
+#   position would absorb the flight's own slow climb or sink.
+TERMS = {"thermal": {"T_case_left": (), "T_case_right": ()},
+         "hover": {c: ("offset",) for c in ("pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw")}}
 
 
-def terms(channel: str) -> tuple[str, ...]:
-    """The nuisances fitted for a channel."""
-    return TERMS.get(channel, ALL_TERMS)
+def terms(channel: str, kind: str = "bench") -> tuple[str, ...]:
+    """The nuisances fitted for a channel in an experiment of this kind."""
+    return TERMS.get(kind, {}).get(channel, ALL_TERMS)
 
 
-def _term_masks(channels: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _term_masks(channels: list[str], kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(C,) 1/0: gain fitted, drift fitted, offset fitted."""
-    return (np.array([1.0 if "gain" in terms(c) else 0.0 for c in channels]),
-            np.array([1.0 if "drift" in terms(c) else 0.0 for c in channels]),
-            np.array([1.0 if "offset" in terms(c) else 0.0 for c in channels]))
+    return tuple(np.array([1.0 if q in terms(c, kind) else 0.0 for c in channels]) for q in ("gain", "drift", "offset"))
 
 
 MAX_DELAY_S = 0.02        # [s] longest delay searched ...
@@ -140,7 +142,7 @@ def estimate_delay(design: Design, vehicles: list, data_cols: dict, channels: li
     k0 = np.rint(t / design.dt).astype(np.int64)
     K = int(np.floor(max_delay(t) / design.dt + 1e-9))
     F = np.stack([np.stack([np.nan_to_num(f[c], nan=1e3) for c in channels]) for f in fines]) / scale[None, :, None]
-    gm, dm, om = _term_masks(channels)
+    gm, dm, om = _term_masks(channels, design.kind)
     T = ts[None] * dm[:, None] * mask                        # (C, n) the drift column per channel
     n_c = mask.sum(1)                                        # (C,)
     def profile(F, lags):
@@ -191,7 +193,7 @@ def _delay_one(design, fine, data_cols, channels, block, weights) -> DelayFit:
     K = int(np.floor(max_delay(t) / design.dt + 1e-9))
     counts = np.einsum("cn,nb->cb", mask, np.eye(n_blocks)[block])
     n = weights @ counts.T                                   # (M, C)
-    gm, dm, om = _term_masks(channels)
+    gm, dm, om = _term_masks(channels, design.kind)
     J = np.empty((weights.shape[0], K + 1))
     for k in range(K + 1):
         idx = np.maximum(k0 - k, 0)
@@ -206,7 +208,7 @@ def _delay_one(design, fine, data_cols, channels, block, weights) -> DelayFit:
 
 
 def fit_channels(data_cols: dict, pred: dict, channels: list[str], t: np.ndarray, block: np.ndarray,
-                 weights: np.ndarray) -> dict[str, dict]:
+                 weights: np.ndarray, kind: str = "bench") -> dict[str, dict]:
     """Exact least-squares gain, offset [channel unit] and drift [channel unit / s] of each channel,
     measured ~ gain * pred + offset + drift * t; weights as in estimate_delay (row 0: the estimate,
     the rest: bootstrap resamples for the 95 % interval). Offsets and drifts in SI."""
@@ -217,7 +219,7 @@ def fit_channels(data_cols: dict, pred: dict, channels: list[str], t: np.ndarray
     ys = np.array([np.std(r[m > 0]) if np.std(r[m > 0]) > 0 else 1.0 for r, m in zip(y, mask)])
     T = max(t[-1] - t[0], 1e-300)
     ts = (t - t[0]) / T
-    gm, dm, om = _term_masks(channels)
+    gm, dm, om = _term_masks(channels, kind)
     beta, _ = _solve(*_block_sums((y - p * (1 - gm)[:, None]) / ys[:, None], p / ys[:, None] * gm[:, None],
                                   ts[None] * dm[:, None], mask, block, int(block.max()) + 1, om), weights)
     beta[..., 0] = np.where(gm[None] > 0, beta[..., 0], 1.0)   # a gain not fitted is 1
@@ -231,5 +233,5 @@ def fit_channels(data_cols: dict, pred: dict, channels: list[str], t: np.ndarray
             return {"value": float(a[0, i]), "ci": [float(lo), float(hi)]}
         out[c] = {"gain": est(g), "offset": est(o), "drift": est(r)}
         for q in ALL_TERMS:
-            out[c][q]["fitted"] = q in terms(c)
+            out[c][q]["fitted"] = q in terms(c, kind)
     return out

@@ -264,8 +264,8 @@ def _sensor_html(res: Result) -> str:
     rows.append("</table><p class='note'>measured = gain &times; model(t &minus; delay) + offset + drift &times; t, "
                 "fitted per channel with the final model (exact least squares); every candidate above was scored with "
                 "these nuisances fitted (offset and drift exactly, the gain linearised about the reference model); "
-                "temperature channels get none (the record starts at ambient temperature; a case-sensor offset, gain "
-                "or drift would absorb the slow heat terms), positions and attitudes an offset only. "
+                "in a thermal run the case temperature gets none (a case-sensor offset, gain or drift would absorb "
+                "the slow heat terms the run measures), in free flight positions and attitudes an offset only. "
                 f"Rounds of the delay and reference refit: {res.sensor['rounds']}.</p>")
     return "".join(rows)
 

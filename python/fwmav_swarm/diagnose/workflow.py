@@ -9,7 +9,8 @@ an effect's second parameter at its typical value.
 
 0. Sensor nuisances first (nuisance.py, issue 16): one acquisition delay of the measured channels
    (fitted on the engine substep lattice, jointly with every first-batch candidate on short records)
-   and per channel an offset, drift and gain (temperature: offset only), projected off every
+   and per channel an offset, drift and gain (nuisance.TERMS: fewer for the thermal run's case
+   temperature and free-flight positions), projected off every
    residual (scoring.Problem), so every score below is "with the nuisances fitted"; the delay and
    the gain reference are refitted with the repaired model and the search repeats while the delay
    changes (NUISANCE_ROUNDS).
@@ -474,7 +475,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         design = replace(design0, lag=delay.value)
         ref_pred = simulate_cached(design, [ref], channels)
         prob = Problem.build(data.columns, channels, blocks, t=data.time,
-                             reference={c: ref_pred[c][0] for c in channels}, terms=nz.terms)
+                             reference={c: ref_pred[c][0] for c in channels},
+                             terms=lambda c: nz.terms(c, data.kind))
         res = _search(data, veh, design, prob, channels, seed, say)
         res.delay, res.nuisance_rounds = delay, it + 1
         prev = res
@@ -494,7 +496,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     res = prev
     res.missing = missing
     final = {c: res.final_raw[c] for c in channels}
-    fit = nz.fit_channels(data.columns, final, channels, data.time, blocks, boot_w)
+    fit = nz.fit_channels(data.columns, final, channels, data.time, blocks, boot_w, data.kind)
     # the channels' intervals also cover the named physics' own uncertainty: the fit is repeated with
     # each named parameter at either end of its 95 % interval (one batch) and the intervals joined
     named = {n["effect"]: _named_params(n) for n in res.named}
@@ -508,7 +510,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     if ends:
         pe = simulate_cached(replace(design0, lag=res.delay.value), ends, channels)
         for m in range(len(ends)):
-            other = nz.fit_channels(data.columns, {c: pe[c][m] for c in channels}, channels, data.time, blocks, boot_w)
+            other = nz.fit_channels(data.columns, {c: pe[c][m] for c in channels}, channels, data.time, blocks, boot_w,
+                                    data.kind)
             for c in channels:
                 for q in nz.ALL_TERMS:
                     ci = fit[c][q]["ci"]
