@@ -59,7 +59,11 @@ def beyond_noise(r: np.ndarray, spread: float, floor: float = 1e-3, coloured: bo
     ok = np.isfinite(r)
     rms = float(np.sqrt(np.mean(r[ok] ** 2))) if ok.any() else 0.0
     sig = noise_sigma(r, coloured)
-    differs = rms > sig * (1 + NOISE_MARGIN / np.sqrt(max(ok.sum(), 1))) and rms ** 2 - sig ** 2 > (floor * spread) ** 2
+    n = max(ok.sum(), 1)
+    if coloured:   # AR(1) noise: the estimate scatters like one from n (1 - rho) / (1 + rho) samples
+        rho = noise_corr(r)
+        n = max(n * (1 - rho) / (1 + rho), 1)
+    differs = rms > sig * (1 + NOISE_MARGIN / np.sqrt(n)) and rms ** 2 - sig ** 2 > (floor * spread) ** 2
     return differs, rms, sig
 
 
