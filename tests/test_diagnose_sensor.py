@@ -64,7 +64,7 @@ def test_no_false_discovery_with_nuisances(delay, noise_corr):
 
 def test_missing_channel_is_reported(tmp_path):
     """A channel the experiment records but the data lack is listed (and said in the report)."""
-    from fwmav_swarm.diagnose import measured, report, workflow
+    from fwmav_swarm.diagnose import report, workflow
     d, _ = synth.synthesize("bench", {}, 0.02, 5)
     del d.columns["force_y"]
     d.columns["torque_z"] = np.full(d.time.size, np.nan)

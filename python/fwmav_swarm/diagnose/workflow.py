@@ -455,7 +455,7 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         res.missing = missing
         return res
     boot_w = np.vstack([np.ones((1, n_blocks)), bootstrap_weights(n_blocks, N_BOOT, np.random.default_rng(seed + 1))])
-    refs, seen, res = [veh], [], None
+    refs = [veh]
     if fine_ok(design0, channels):
         # short records are simulated at every substep: the first delay is fitted jointly with every
         # candidate of the first batch (a model without the missing effect would pull it)
