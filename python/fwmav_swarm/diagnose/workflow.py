@@ -7,6 +7,13 @@ is inert (not fitted). When a parameter leads round 1, every two-parameter effec
 its joint grid (`_joint_screen`): a one-parameter stand-in must not win only because the screen holds
 an effect's second parameter at its typical value.
 
+0. Sensor nuisances first (nuisance.py, issue 16): one acquisition delay of the measured channels
+   (fitted on the engine substep lattice, jointly with every first-batch candidate on short records)
+   and per channel an offset, drift and gain (nuisance.TERMS: fewer for the thermal run's case
+   temperature and free-flight positions), projected off every
+   residual (scoring.Problem), so every score below is "with the nuisances fitted"; the delay and
+   the gain reference are refitted with the repaired model and the search repeats while the delay
+   changes (NUISANCE_ROUNDS).
 1. Simulate the experiment with the baseline vehicle on the recorded inputs; describe the gap
    (localize.py).
 2. One batched engine call holds the baseline and a grid of every candidate effect's first
@@ -33,7 +40,7 @@ an effect's second parameter at its typical value.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,8 +50,9 @@ from . import candidates as pc
 from .measured import MeasuredData
 from ..vehicle import Vehicle
 from . import localize
+from . import nuisance as nz
 from .scoring import GridFit, Problem, base_sse, bootstrap_weights, fold_weights, objective
-from .simulate import Design, simulate_cached
+from .simulate import Design, fine_ok, simulate_cached
 
 GRID_POINTS = 9          # coarse grid per candidate in the first batched call
 ZOOM_LEVELS = 2          # local grids for a named effect, each 4x finer than the last (9 points, +-1 old step)
@@ -60,6 +68,7 @@ PATTERN_STARTS = 2       # grid nodes in separate basins the two-parameter searc
 PATTERN_ITERATIONS = 14  # batched steps of that search (enough to shrink a step 64-fold with moves)
 CLOSE_FLOOR = 0.01       # a repaired model closes the gap when no channel's residual exceeds the noise
                          # (localize.beyond_noise) by more than 1 % of the channel's spread
+NUISANCE_ROUNDS = 3      # searches with the delay and gain reference re-estimated from the repaired model
 BLOCK_SECONDS = {"bench": 0.05, "proof_mass": 0.05, "hover": 0.05, "thermal": 1.5}
 LOG_AXIS = {"stroke_plane_compliance"}
 # estimate: parameters left out of the time-series candidates because a library effect is the same
@@ -279,10 +288,20 @@ class Result:
     phase: np.ndarray = None
     parameters: list = None        # estimate: parameters fitted as candidates (key paths)
     inert: list = None             # estimate: parameters with no influence on this experiment
+    final_raw: dict = None         # channel -> (n,) [SI] the repaired model without the sensor nuisances
+    base_raw: dict = None          # the same for the baseline
+    delay: object = None           # nuisance.DelayFit of the last round
+    sensor: dict = None            # {delay_s: {value, ci, ...}, channels: {c: {gain, offset, drift}}, rounds}
+    nuisance_rounds: int = 0
+    missing: list = None           # channels of the record with no usable sample (all empty or constant)
 
     def as_json(self) -> dict:
-        return {"named": self.named, "gap_before": self.gap_before, "gap_after": self.gap_after,
-                "heldout_before": self.heldout_before, "heldout_after": self.heldout_after}
+        out = {"named": self.named, "gap_before": self.gap_before, "gap_after": self.gap_after,
+               "heldout_before": self.heldout_before, "heldout_after": self.heldout_after}
+        if self.sensor is not None:
+            out["sensor"] = self.sensor
+        out["missing_channels"] = list(self.missing or [])
+        return out
 
 
 def _blocks(t: np.ndarray, kind: str) -> np.ndarray:
@@ -406,21 +425,113 @@ def _rms(prob: Problem, pred: np.ndarray) -> np.ndarray:
     return np.sqrt(np.sum(r * r, -1) / np.maximum(prob.mask.sum(-1), 1)) * prob.scale
 
 
-def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None) -> Result:
-    """The whole workflow on one data set. progress(message) is called between stages."""
+def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None,
+        nuisances: bool = True) -> Result:
+    """The whole workflow on one data set. progress(message) is called between stages.
+
+    nuisances: fit the acquisition's delay and each channel's offset, gain and drift (nuisance.py)
+    with every model compared; False compares the model with the data as recorded."""
     say = progress or (lambda m: None)
     name = vehicle or data.vehicle
     beside = Path(data.path).parent / str(name)
     if vehicle is None and beside.suffix in (".yaml", ".yml") and beside.exists():
         name = beside  # a relative path in the metadata is relative to the data file
     veh = Vehicle.load(name)
-    design = Design.from_data(data, veh)
+    design0 = Design.from_data(data, veh)
     channels = [c for c in data.channels if np.any(np.isfinite(data.columns[c]))
                 and np.nanstd(data.columns[c]) > 0]
     if not channels:
         raise ValueError(f"{data.path}: no measured channel varies; nothing to compare")
-    prob = Problem.build(data.columns, channels, _blocks(data.time, data.kind))
-    rng = np.random.default_rng(seed)
+    from .synth import CHANNELS as KIND_CHANNELS
+    missing = [{"channel": c, "reason": "empty (no finite sample)" if not np.any(np.isfinite(data.columns[c]))
+                else "constant"} for c in data.channels if c not in channels]
+    missing += [{"channel": c, "reason": "not in the record"} for c in KIND_CHANNELS.get(data.kind, [])
+                if c not in data.columns]
+    blocks = _blocks(data.time, data.kind)
+    n_blocks = int(blocks.max()) + 1
+    if not nuisances:
+        prob = Problem.build(data.columns, channels, blocks)
+        res = _search(data, veh, design0, prob, channels, seed, say)
+        res.missing = missing
+        return res
+    boot_w = np.vstack([np.ones((1, n_blocks)), bootstrap_weights(n_blocks, N_BOOT, np.random.default_rng(seed + 1))])
+    refs = [veh]
+    if fine_ok(design0, channels):
+        # short records are simulated at every substep: the first delay is fitted jointly with every
+        # candidate of the first batch (a model without the missing effect would pull it)
+        _, _, _, vehicles, ends = _first_batch(veh)
+        refs = vehicles + ends
+        say(f"simulating the baseline and {len(refs) - 1} candidates at every engine substep (any delay is then "
+            f"a resampling) in one batch")
+    prev = None
+    for it in range(NUISANCE_ROUNDS):
+        say(f"sensor nuisances, round {it + 1}: estimating the delay of the measured channels (0 to "
+            f"{1e3 * nz.max_delay(data.time):.0f} ms) with each channel's offset, gain and drift"
+            + (f", jointly with {len(refs)} models" if len(refs) > 1 else ""))
+        delay, i = nz.estimate_delay(design0, refs, data.columns, channels, blocks, boot_w)
+        if prev is not None and abs(delay.value - prev.delay.value) < 1e-12:
+            break   # the same delay with the new model: the gain reference differs only to second order
+        ref = refs[i]
+        design = replace(design0, lag=delay.value)
+        ref_pred = simulate_cached(design, [ref], channels)
+        prob = Problem.build(data.columns, channels, blocks, t=data.time,
+                             reference={c: ref_pred[c][0] for c in channels},
+                             terms=lambda c: nz.terms(c, data.kind))
+        res = _search(data, veh, design, prob, channels, seed, say)
+        res.delay, res.nuisance_rounds = delay, it + 1
+        prev = res
+        lead = res.rounds[0]["candidates"][0]
+        if not res.named and lead["evidence"] < EVIDENCE_MARGIN:
+            break   # nothing beats the baseline
+        # the next delay is fitted jointly with the repaired model and the grid of the candidate
+        # that leads the last round unnamed: a model without a phase-shifting effect pulls the delay
+        named = {n["effect"]: _named_params(n) for n in res.named}
+        last = res.rounds[-1]["candidates"][0] if res.rounds[-1]["candidates"] else None
+        nxt = last["name"] if last and last["name"] not in named and last["evidence"] >= EVIDENCE_MARGIN else None
+        refs = [res.repaired] if res.named else []
+        if nxt is not None:
+            refs += [with_effects(veh, {**named, nxt: float(x)}) for x in grid_values(spec(nxt))]
+        if not refs:
+            break
+    res = prev
+    res.missing = missing
+    final = {c: res.final_raw[c] for c in channels}
+    fit = nz.fit_channels(data.columns, final, channels, data.time, blocks, boot_w, data.kind)
+    # the channels' intervals also cover the named physics' own uncertainty: the fit is repeated with
+    # each named parameter at either end of its 95 % interval (one batch) and the intervals joined
+    named = {n["effect"]: _named_params(n) for n in res.named}
+    ends = []
+    for n in res.named:
+        for j, (k, _) in enumerate(n["params"].items()):
+            for x in n["ci"].get(k, []):
+                p = named[n["effect"]]
+                ends.append(with_effects(veh, {**named, n["effect"]: float(x) if not isinstance(p, list)
+                                               else [float(x) if i == j else q for i, q in enumerate(p)]}))
+    if ends:
+        pe = simulate_cached(replace(design0, lag=res.delay.value), ends, channels)
+        for m in range(len(ends)):
+            other = nz.fit_channels(data.columns, {c: pe[c][m] for c in channels}, channels, data.time, blocks, boot_w,
+                                    data.kind)
+            for c in channels:
+                for q in nz.ALL_TERMS:
+                    ci = fit[c][q]["ci"]
+                    ci[0], ci[1] = min(ci[0], other[c][q]["ci"][0]), max(ci[1], other[c][q]["ci"][1])
+    res.sensor = {"delay_s": {"value": res.delay.value, "ci": res.delay.ci, "max_searched": res.delay.max_searched,
+                              "step": res.delay.step, "sample_interval": res.delay.sample_interval},
+                  "channels": fit, "rounds": res.nuisance_rounds}
+    return res
+
+
+def _named_params(n: dict) -> float | list[float]:
+    """A named entry's parameters as with_effects takes them."""
+    if pc.is_key_path(n["effect"]):
+        return float(next(iter(n["params"].values())))
+    return [float(n["params"][q.name]) for q in fx.get(n["effect"]).params]
+
+
+def _first_batch(veh: Vehicle):
+    """(effect candidates, estimate-parameter candidates, grid values by name, the baseline and every
+    effect's grid as vehicles, every parameter at both ends of its range as vehicles)."""
     cand_effects = [e for e in fx.EFFECTS if not veh.effect_on(e.name)]
     pspecs = parameter_specs(veh)
     _PARAMS.clear()
@@ -428,6 +539,14 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     values = {e.name: grid_values(e) for e in cand_effects + pspecs}
     ends = [with_effects(veh, {q.name: float(x)}) for q in pspecs for x in q.params[0].range]
     vehicles = [veh] + [with_effects(veh, {e.name: float(x)}) for e in cand_effects for x in values[e.name]]
+    return cand_effects, pspecs, values, vehicles, ends
+
+
+def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, channels: list[str], seed: int,
+            say) -> Result:
+    """Steps 1-4 (module docstring) for a design (its delay) and a problem (its nuisance projection)."""
+    rng = np.random.default_rng(seed)
+    cand_effects, pspecs, values, vehicles, ends = _first_batch(veh)
     say(f"simulating the baseline, {len(vehicles) - 1} effect candidates ({len(cand_effects)} effects x "
         f"{GRID_POINTS} values) and {len(pspecs)} estimate parameters at both ends of their ranges in one batch")
     raw = simulate_cached(design, vehicles + ends, channels)
@@ -452,7 +571,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         rp = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
         for i, q in enumerate(live_p):
             grids[q.name] = rp[i * GRID_POINTS:(i + 1) * GRID_POINTS]
-    base_pred = {c: raw[c][0] for c in channels}
+    base_raw = {c: raw[c][0] for c in channels}
+    base_pred = prob.fitted(base_raw)       # with the channels' fitted offsets, drifts and gains
     words, numbers = localize.describe(data.time, {c: data.columns[c] for c in channels}, base_pred,
                                        design.drive, data.kind)
     named: dict[str, float] = {}
@@ -651,11 +771,16 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     fin_raw = simulate_cached(design, [repaired] + fold_models if named else [veh], channels)
     fin = np.nan_to_num(prob.normalise(fin_raw), nan=1e3)
     _, test = fold_weights(prob.n_blocks, K_FOLDS)
+    fitted = prob.fitted(fin_raw)           # (models, n) per channel, nuisances fitted
+    fin_fit = {c: fitted[c][0] for c in channels}
     heldout_pred = np.zeros_like(base0)
+    heldout_si = {c: fitted[c][0].copy() for c in channels}
     if named:
         for f in range(K_FOLDS):
             sel = test[f][prob.block] > 0
             heldout_pred[:, sel] = fin[1 + f][:, sel]
+            for c in channels:
+                heldout_si[c][sel] = fitted[c][1 + f][sel]
     else:
         heldout_pred = fin[0]
     if named:
@@ -664,8 +789,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         left = {}
         for i, c in enumerate(channels):
             y = data.columns[c]
-            differs, r_after, sig = localize.beyond_noise(y - fin_raw[c][0], float(np.nanstd(y)) or 1.0,
-                                                          floor=CLOSE_FLOOR)
+            differs, r_after, sig = localize.beyond_noise(y - fin_fit[c], float(np.nanstd(y)) or 1.0,
+                                                          floor=CLOSE_FLOOR, coloured=True)
             if differs:
                 left[c] = (r_after, sig)
         for ni in named_info:
@@ -680,12 +805,14 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
     rms = lambda pred: {c: float(v) for c, v in zip(channels, _rms(prob, pred))}
     # the baseline has no fitted parameters: its held-out residual is its residual
     res = Result(kind=data.kind, vehicle=veh, channels=channels, gap_words=words, gap_numbers=numbers,
-                 named=[{k: ni[k] for k in ("effect", "params", "ci", "evidence", "unit") if k in ni} for ni in named_info],
+                 named=[{**{k: ni[k] for k in ("effect", "params", "ci", "evidence", "unit") if k in ni},
+                         "fold_params": [list(f) if isinstance(f, (list, tuple)) else [f] for f in ni["_folds"]]}
+                        for ni in named_info],
                  rounds=rounds, gap_before=rms(base0), gap_after=rms(fin[0]), heldout_before=rms(base0),
                  heldout_after=rms(heldout_pred), repaired=repaired, verdict=verdict, t=data.time,
                  data={c: data.columns[c] for c in channels}, base_pred=base_pred,
-                 final_pred={c: fin_raw[c][0] for c in channels},
-                 heldout_pred={c: heldout_pred[i] * prob.scale[i] for i, c in enumerate(channels)},
-                 phase=localize.beat_phase(data.time, design.drive, base_pred)[0],
+                 final_pred=fin_fit, heldout_pred=heldout_si, final_raw={c: fin_raw[c][0] for c in channels},
+                 base_raw=base_raw,
+                 phase=localize.beat_phase(data.time, design.drive, base_raw)[0],
                  parameters=[q.name for q in live_p], inert=[q.name for q in inert])
     return res
