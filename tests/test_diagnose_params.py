@@ -59,8 +59,9 @@ def test_wing_masses_not_told_apart_names_nothing():
     add wing inertia about the stroke axis); the bootstrap splits and nothing is named."""
     tr = trial("wing.plate_mass", noise=0.02, seed=3, kind="bench", value=0.11)
     assert tr.named == [], tr.result.verdict
-    assert "the bootstrap splits between wing.plate_mass" in tr.result.verdict
-    assert "wing.spar_mass" in tr.result.verdict and "do not tell them apart" in tr.result.verdict
+    split = tr.result.verdict.split("the bootstrap splits between ")[1].split(": these data")[0]
+    assert "wing.plate_mass (" in split and "wing.spar_mass (" in split, tr.result.verdict
+    assert "do not tell them apart" in tr.result.verdict
 
 
 @pytest.mark.slow
@@ -86,7 +87,7 @@ def test_cli_hidden_parameter_json_and_repaired_file(tmp_path, capsys):
     res = json.loads(capsys.readouterr().out)
     assert [n["effect"] for n in res["named"]] == ["flexure.stiffness"]
     n = res["named"][0]
-    assert set(n) == {"effect", "params", "ci", "evidence", "unit"} and n["unit"] == "N*m/rad"
+    assert set(n) == {"effect", "params", "ci", "evidence", "unit", "fold_params"} and n["unit"] == "N*m/rad"
     assert n["params"]["stiffness"] == pytest.approx(3.0e-4, rel=TOLERANCE)
     # the repaired file sets the key (file unit), cites the diagnosis, and loads
     path = out / "repaired_vehicle.yaml"

@@ -15,7 +15,7 @@ import pytest
 from fwmav_swarm.diagnose import synth
 from fwmav_swarm.diagnose.trial import run_trial
 
-SENSOR = dict(offset=["force_z=0.005", "current_left=0.01"], gain=["force_z=1.04", "theta_left=0.97"],
+SENSOR = dict(offset=["force_z=0.005", "current_left=0.01"], gain=["current_left=1.04", "voltage_left=0.97"],
               drift=["torque_x=0.0002"])
 
 
@@ -42,8 +42,8 @@ def test_names_gearbox_wear_and_recovers_the_sensor(delay):
     lo, hi = sen["delay_s"]["ci"]
     assert lo - 1e-12 <= delay <= hi + 1e-12, sen["delay_s"]
     assert abs(sen["delay_s"]["value"] - delay) < 1e-9
-    truth = {("force_z", "offset"): 0.005, ("current_left", "offset"): 0.01, ("force_z", "gain"): 1.04,
-             ("theta_left", "gain"): 0.97, ("torque_x", "drift"): 0.0002}
+    truth = {("force_z", "offset"): 0.005, ("current_left", "offset"): 0.01, ("current_left", "gain"): 1.04,
+             ("voltage_left", "gain"): 0.97, ("torque_x", "drift"): 0.0002}
     for (c, k), v in truth.items():
         e = sen["channels"][c][k]
         assert e["ci"][0] <= v <= e["ci"][1], (c, k, v, e)

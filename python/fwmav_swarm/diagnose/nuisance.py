@@ -31,19 +31,31 @@ from .scoring import objective
 from .simulate import Design, fine_cached, fine_ok, simulate, vehicle_key, _design_key
 
 ALL_TERMS = ("gain", "offset", "drift")
-# Which nuisances a channel gets, by experiment kind (default: all three).
-# - thermal: the case temperature gets none. The thermal run exists to measure the slow heat terms
-#   (bushing heat, speed-dependent convection), which change the case temperature by a fraction of a
-#   kelvin in the shape of its own rise: a case-sensor gain or drift would absorb them entirely and an
-#   offset largely (with an offset fitted, bushing heat at its typical 5e-6 W/rpm and 2 % noise was no
-#   longer named: evidence -1.0). The record starts at rest at ambient temperature, the reference; a
-#   thermal run needs a calibrated case sensor.
-# - bench, proof_mass: all three for every channel (in 1.4 s the case warms by a fraction of a kelvin:
-#   its sensor's errors dominate that channel, and a heat term must not absorb them).
-# - hover: positions and attitudes (motion capture) an offset of the frame only; a gain or drift of a
-#   position would absorb the flight's own slow climb or sink.
-TERMS = {"thermal": {"T_case_left": (), "T_case_right": ()},
-         "hover": {c: ("offset",) for c in ("pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw")}}
+# Which nuisances a channel gets, by experiment kind, from the acquisition chain the thesis describes
+# (sec. 2.3, 6.1: an ATI Nano17 Ti load cell, the flap and pitch angles tracked on high-speed video,
+# the driver's voltage as an analogue signal and its current through an ACS712 Hall sensor):
+# - load-cell forces and torques: an offset (the tare) and a drift (the strain gauges' thermal drift),
+#   no gain: the cell is factory-calibrated, and a free gain per axis would absorb every effect that
+#   scales the forces (a worn gearbox's smaller amplitude; the spar mass standing in for the plate mass
+#   with a 26 % force gain, measured on test_wing_masses_not_told_apart_names_nothing's record).
+# - flap and pitch angles (video): an offset (the zero of the stroke) only; their scale is the image's
+#   geometry, and with it the amplitude that tells a scaling effect from a sensor.
+# - voltage and current (analogue, Hall sensor): gain, offset and drift (a Hall sensor's sensitivity
+#   tolerance is a few percent, its zero drifts with temperature).
+# - the case temperature on the bench: all three (in 1.4 s the case warms by a fraction of a kelvin:
+#   its sensor's errors dominate that channel, and a heat term must not absorb them); in the thermal
+#   run none: that run exists to measure the slow heat terms (bushing heat, speed-dependent
+#   convection), which change the case temperature by a fraction of a kelvin in the shape of its own
+#   rise, so a case-sensor gain or drift would absorb them entirely and an offset largely (with an
+#   offset fitted, bushing heat at its typical 5e-6 W/rpm and 2 % noise was no longer named: evidence
+#   -1.0). The record starts at rest at ambient temperature; a thermal run needs a calibrated sensor.
+# - free-flight positions and attitudes (motion capture): an offset of the frame only; a gain or drift
+#   would absorb the flight's own slow climb or sink.
+_LOAD_CELL = {f"{q}_{a}": ("offset", "drift") for q in ("force", "torque") for a in "xyz"}
+_VIDEO = {f"{q}_{s}": ("offset",) for q in ("theta", "phi") for s in ("left", "right")}
+TERMS = {"bench": {**_LOAD_CELL, **_VIDEO}, "proof_mass": {**_LOAD_CELL, **_VIDEO},
+         "thermal": {"T_case_left": (), "T_case_right": (), **_VIDEO},
+         "hover": {**_VIDEO, **{c: ("offset",) for c in ("pos_x", "pos_y", "pos_z", "roll", "pitch", "yaw")}}}
 
 
 def terms(channel: str, kind: str = "bench") -> tuple[str, ...]:
