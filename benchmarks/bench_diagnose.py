@@ -5,9 +5,11 @@
     python benchmarks/bench_diagnose.py --sensor-grid          # sensor nuisances (issue 16), below
 
 --sensor-grid: every trial's record also passes through an imperfect acquisition (synth.Sensor):
-the measured channels lag the drive by 0-3 sample intervals (--delays), every channel has a gain
-error 1 + U(-5, 5) %, an offset U(-5, 5) % of its RMS and a drift U(-2, 2) % of its RMS per
-second, drawn from the trial's seed, and the noise is white or AR(1)-coloured (--noise-corr).
+the measured channels lag the drive by 0-3 sample intervals (--delays); each channel has the
+nuisances its sensor has (diagnose/nuisance.py TERMS: the voltage, current and bench case
+temperature a gain error 1 + U(-5, 5) %, every channel an offset U(-5, 5) % of its RMS, all but
+the video angles a drift U(-2, 2) % of its RMS per second), drawn from the trial's seed, and the
+noise is white or AR(1)-coloured (--noise-corr).
 Reported as well: the delay estimate (exact, and inside its 95 % interval) and the share of
 gain / offset / drift intervals that hold the truth.
 
@@ -39,7 +41,7 @@ from scipy.stats import norm
 from tqdm import tqdm
 
 from fwmav_swarm import effects as fx
-from fwmav_swarm.diagnose import synth
+from fwmav_swarm.diagnose import nuisance, synth
 from fwmav_swarm.diagnose.trial import _clean, revealing_experiment, run_trial
 
 
@@ -117,15 +119,21 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def random_sensor(kind: str, delay_samples: int, rho: float, seed: int) -> synth.Sensor:
-    """The acquisition of one trial: delay in sample intervals, per channel gain 1 +- 5 %, offset +-5 %
-    of the channel's RMS, drift +-2 % of its RMS per second (uniform, from the seed)."""
+    """The acquisition of one trial: delay in sample intervals and, for each channel, the nuisances
+    its sensor has (diagnose.nuisance.terms: no gain for the factory-calibrated load cell and the video
+    angles, no drift for the angles): gain 1 +- 5 %, offset +-5 % of the channel's RMS, drift +-2 % of
+    its RMS per second (uniform, from the seed; every channel's draws are made, so a channel's values
+    do not depend on which others have which nuisance)."""
     clean, _ = _clean(kind, None, None)
     rng = np.random.default_rng(10_000 + seed)
     rms = {c: float(np.sqrt(np.mean(clean.columns[c] ** 2))) for c in synth.CHANNELS[kind]}
+    draws = {c: (1 + rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05) * r, rng.uniform(-0.02, 0.02) * r)
+             for c, r in rms.items()}
+    has = lambda c, q: q in nuisance.terms(c, kind)
     return synth.Sensor(delay=delay_samples / synth.SAMPLE_RATE[kind],
-                        gain={c: float(1 + rng.uniform(-0.05, 0.05)) for c in rms},
-                        offset={c: float(rng.uniform(-0.05, 0.05) * r) for c, r in rms.items()},
-                        drift={c: float(rng.uniform(-0.02, 0.02) * r) for c, r in rms.items()},
+                        gain={c: float(d[0]) for c, d in draws.items() if has(c, "gain")},
+                        offset={c: float(d[1]) for c, d in draws.items() if has(c, "offset")},
+                        drift={c: float(d[2]) for c, d in draws.items() if has(c, "drift")},
                         noise_corr=float(rho))
 
 
@@ -151,7 +159,7 @@ def sensor_grid(args) -> int:
         tr = run_trial(eff, nz, 1000 + seed + 97 * d, kind=k, sensor=sen)
         s = tr.result.sensor
         ch = s["channels"]
-        inside = {q: [ch[c][q]["ci"][0] <= getattr(sen, q)[c] <= ch[c][q]["ci"][1] for c in ch]
+        inside = {q: [ch[c][q]["ci"][0] <= getattr(sen, q)[c] <= ch[c][q]["ci"][1] for c in ch if c in getattr(sen, q)]
                   for q in ("gain", "offset", "drift")}
         rows.append({"hidden": eff, "kind": tr.kind, "noise": nz, "delay_samples": d, "noise_corr": rho,
                      "seed": 1000 + seed + 97 * d, "named": tr.named, "correct": tr.correct,

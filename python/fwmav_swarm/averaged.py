@@ -391,17 +391,9 @@ class AveragedSwarm:
         for k in vars(self._e):
             setattr(self._e, k, np.array(acc[k], copy=True))
 
-    def events_of(self, i: int) -> list[str]:
-        ev = int(self.events[i])
-        return [name for name, bit in EVENT_BITS.items() if ev & bit]
-
-    @property
-    def diverged(self) -> np.ndarray:
-        return (self.events & EVENT_BITS["diverged"]) != 0
-
-    @property
-    def vel_world(self) -> np.ndarray:
-        return np.einsum("nij,nj->ni", rotation_matrices(self.quat), self.vel)
+    events_of = Swarm.events_of     # the same arrays (events, quat, vel) under the same names
+    diverged = Swarm.diverged
+    vel_world = Swarm.vel_world
 
     def energy(self, i: int = 0) -> float:
         raise ValueError("simulation.fidelity averaged: the mechanical energy of the wings is not modelled")

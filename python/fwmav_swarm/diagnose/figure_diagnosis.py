@@ -43,6 +43,7 @@ from . import candidates as cmod
 from . import figure_models as fm
 from .figure_weights import weight
 from .figures import FigureSet, load_figures
+from .blas import one_blas_thread
 
 FIT_FIGURES = ("hover_current", "hover_case_80c_time", "t46_rigid_lift_raw", "t46_rigid_lift_processed",
                "peak_lift_to_weight")
@@ -186,6 +187,7 @@ def _describe(figset, names, pred, fit) -> list[str]:
     return [t for _, t in sorted(rows, key=lambda r: -r[0])]
 
 
+@one_blas_thread
 def run(figures: str = "thesis", vehicle: str | Vehicle | None = None, seed: int = 0, progress=None,
         max_rounds: int = MAX_ROUNDS, only: list[str] | None = None) -> FigureResult:
     """The whole figure diagnosis. only: restrict the candidates to these names (tests, quick looks)."""

@@ -53,6 +53,7 @@ from . import localize
 from . import nuisance as nz
 from .scoring import GridFit, Problem, base_sse, bootstrap_weights, fold_weights, objective
 from .simulate import Design, fine_ok, simulate_cached
+from .blas import one_blas_thread
 
 GRID_POINTS = 9          # coarse grid per candidate in the first batched call
 ZOOM_LEVELS = 2          # local grids for a named effect, each 4x finer than the last (9 points, +-1 old step)
@@ -425,6 +426,7 @@ def _rms(prob: Problem, pred: np.ndarray) -> np.ndarray:
     return np.sqrt(np.sum(r * r, -1) / np.maximum(prob.mask.sum(-1), 1)) * prob.scale
 
 
+@one_blas_thread
 def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=None,
         nuisances: bool = True) -> Result:
     """The whole workflow on one data set. progress(message) is called between stages.
