@@ -263,19 +263,40 @@ T restitution_damping_ratio(T e) {
   return -l / sqrt(kPi * kPi + l * l);
 }
 
-// Stopper torque on the pitch DOF (penalty contact, pushes only); sets `contact` in the lanes
-// where a stopper touches.
+// Stopper contact law on the pitch DOF (penalty contact, pushes only): penetration ex = |phi| -
+// phi_stop and the spring-damper's push k ex + c sign(phi) phidot along -sign(phi). The stopper
+// touches where ex > 0 and push > 0 (the contact rule); its torque is then -sign(phi) push.
 template <class T>
-T stopper_torque(const LaneParams<T>& p, T ph, T phd, Msk<T>& contact) {
-  const T ex = abs(ph) - p.phi_stop;
-  const Msk<T> on = is_on(p.stoppers_on) && ex > T(0.0);
+T stopper_damping(const LaneParams<T>& p) {
+  const T e = select(effect_on(p, effect::stopper_rebound), p.effects.p0[effect::stopper_rebound], p.e_stop);
+  return 2.0 * restitution_damping_ratio(e) * sqrt(p.k_stop * max(p.pitch_inertia, T(1e-30)));
+}
+
+template <class T>
+T stopper_push(const LaneParams<T>& p, T ph, T phd, T& ex) {
+  ex = abs(ph) - p.phi_stop;
+  const T c = stopper_damping(p);
+  const T sg = select(ph > T(0.0), T(1.0), T(-1.0));
+  return p.k_stop * ex + c * sg * phd;
+}
+
+// Stopper torque; sets `contact` in the lanes where a stopper touches. held (engine, lanes
+// rg->hold): the contact state is not taken from the rule at this state but held over the substep
+// (the engine switches it at located events, engine.cpp), so that the torque is a smooth function
+// of the state within a substep: the rule's switch (the damper's push jumps from 0 to c |phidot|
+// at the touch-down) would cut RK4 to first order.
+template <class T>
+T stopper_torque(const LaneParams<T>& p, T ph, T phd, Msk<T>& contact, const Msk<T>* hold, const Msk<T>* held) {
+  T ex;
+  const Msk<T> near = is_on(p.stoppers_on) && abs(ph) > p.phi_stop;
+  if (!hold && !any(near)) return T(0.0);
+  const T push = stopper_push(p, ph, phd, ex);
+  Msk<T> on = is_on(p.stoppers_on) && ex > T(0.0) && push > T(0.0);
+  if (hold) on = select(*hold, *held, on);
   if (!any(on)) return T(0.0);
   contact = contact || on;
-  const T e = select(effect_on(p, effect::stopper_rebound), p.effects.p0[effect::stopper_rebound], p.e_stop);
-  const T c = 2.0 * restitution_damping_ratio(e) * sqrt(p.k_stop * max(p.pitch_inertia, T(1e-30)));
   const T sg = select(ph > T(0.0), T(1.0), T(-1.0));
-  const T push = p.k_stop * ex + c * sg * phd;  // along -sign(phi)
-  return select(on, -sg * max(push, T(0.0)), T(0.0));
+  return select(on, -sg * push, T(0.0));
 }
 
 template <class T>
@@ -630,8 +651,9 @@ Motor<T> actuator_and_driver(const LaneParams<T>& p, const LaneDrive<T>& d, cons
 
 // Flexure and stoppers on the pitch DOF (sec. 2.4, 5.3): -K_w phi - b_w phidot plus the stopper.
 template <class T>
-T flexure_and_stopper_torque(const LaneParams<T>& p, T ph, T phd, Msk<T>& stopper) {
-  return -p.K_w * ph - p.b_w * phd + stopper_torque(p, ph, phd, stopper);
+T flexure_and_stopper_torque(const LaneParams<T>& p, T ph, T phd, Msk<T>& stopper, const Msk<T>* hold,
+                             const Msk<T>* held) {
+  return -p.K_w * ph - p.b_w * phd + stopper_torque(p, ph, phd, stopper, hold, held);
 }
 
 // Thermal nodes of motor i (eq. 3.3-3.5) at current I, and its effective-speed filter.
@@ -767,7 +789,7 @@ void kinematic_rates(const T* x, const Kin<T>& k, const V10<T>& ud, Msk<T> free,
 // generalized forces Q (docs/model.md, one section per group), then M u' = Q + G - h.
 template <class T>
 void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T* x, const T wake_t_rev[2], T* dx,
-                      LaneOutputs<T>& out) {
+                      LaneOutputs<T>& out, const StopperRegime<T>* rg) {
   const Msk<T> free = p.mode == T((double)static_cast<int>(Mode::Free));
   const Msk<T> presc = p.mode == T((double)static_cast<int>(Mode::Prescribed));
   Kin<T> k;
@@ -815,7 +837,8 @@ void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const 
     Q(6 + 2 * i) += mo.tau_m + spring_torque(p, k.th[i]);
     const Msk<T> plate = p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
     Msk<T> stop(false);
-    const T tp = flexure_and_stopper_torque(p, k.ph[i], k.phd[i], stop);
+    const T tp = flexure_and_stopper_torque(p, k.ph[i], k.phd[i], stop, rg ? &rg->hold : nullptr,
+                                            rg ? &rg->contact[i] : nullptr);
     Q(7 + 2 * i) = select(plate, Q(7 + 2 * i) + tp, Q(7 + 2 * i));
     out.stopper = out.stopper || (stop && plate);
     motor_thermal_rates(p, x, i, mo.I, k.thd[i], dx);
@@ -865,6 +888,18 @@ T mechanical_energy_lanes(const LaneParams<T>& p, const T* x) {
   return select(is_on(p.gravity_on), E + Eg, E);
 }
 
+template <class T>
+void stopper_contact_lanes(const LaneParams<T>& p, const T* x, Msk<T> contact[2], T ex[2], T push[2]) {
+  for (int i = 0; i < 2; ++i) {
+    const Msk<T> plate = p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
+    push[i] = stopper_push(p, x[sx::kPhi + i], x[sx::kPhiDot + i], ex[i]);
+    contact[i] = plate && is_on(p.stoppers_on) && ex[i] > T(0.0) && push[i] > T(0.0);
+  }
+}
+
+template <class T>
+T stopper_damping_lanes(const LaneParams<T>& p) { return stopper_damping(p); }
+
 // The strips' added-mass moment matrix of each wing, sum_j m_a,j e_j e_j^T with e_j = (1, r_j,
 // z_j) (eq. 2.11; docs/model.md, "Added mass"), over the lanes where the wing has aerodynamics.
 template <class T>
@@ -890,7 +925,9 @@ void prepare_lanes(LaneParams<T>& p) {
 #define FWMAV_INSTANTIATE(T)                                                                                 \
   template void prepare_lanes<T>(LaneParams<T>&);                                                            \
   template void derivative_lanes<T>(const LaneParams<T>&, const LaneDrive<T>&, T, const T*, const T[2], T*,  \
-                                    LaneOutputs<T>&);                                                        \
+                                    LaneOutputs<T>&, const StopperRegime<T>*);                               \
+  template T stopper_damping_lanes<T>(const LaneParams<T>&);                                                 \
+  template void stopper_contact_lanes<T>(const LaneParams<T>&, const T*, typename T::Mask[2], T[2], T[2]);    \
   template T mechanical_energy_lanes<T>(const LaneParams<T>&, const T*);                                     \
   template T motor_current_lanes<T>(const LaneParams<T>&, const T*, int, T);                                 \
   template T commanded_voltage_lanes<T>(const LaneParams<T>&, const LaneDrive<T>&, const T*, int);           \

@@ -132,6 +132,46 @@ bool state_ok(const double* x) {
   return true;
 }
 
+// Fraction theta in [0, 1] of an RK4 segment at which a pitch stopper's contact switches
+// (step_group). The state along the segment is RK4's continuous extension (dense output)
+// x(theta) = x0 + hh (b1 k1 + b2 k2 + b3 k3 + b4 k4), b1 = theta - 3/2 theta^2 + 2/3 theta^3,
+// b2 = b3 = theta^2 - 2/3 theta^3, b4 = -theta^2/2 + 2/3 theta^3 (Hairer, Norsett & Wanner I,
+// II.6), the same extension the lane is put back on, so that the switching wing sits on its
+// switching surface there. Root by Newton from the linear guess of the end values: of the
+// penetration s phi - phi_stop (s = sign(phi) at the end) at a touch-down from outside the stopper
+// or while the push stays positive; of the push k (s phi - phi_stop) + c s phidot otherwise.
+// ph[5], phd[5]: phi and phidot at the segment's start and the four stage slopes k1..k4 of each.
+double stopper_switch_fraction(bool held, const double ph[5], const double phd[5], double ph_end, double phd_end,
+                               double ex0, double push1, double phi_stop, double k_stop, double c_stop,
+                               double hh) {
+  const double sg = ph_end > 0.0 ? 1.0 : -1.0;
+  const bool on_ex = (!held && ex0 <= 0.0) || (held && push1 > 0.0);
+  const double wx = on_ex ? 1.0 : k_stop, wv = on_ex ? 0.0 : c_stop;  // g = wx (s phi - phi_stop) + wv s phidot
+  const auto g_of = [&](double th, double& dg) {
+    const double t2 = th * th, t3 = t2 * th;
+    const double b1 = th - 1.5 * t2 + (2.0 / 3.0) * t3, b23 = t2 - (2.0 / 3.0) * t3, b4 = -0.5 * t2 + (2.0 / 3.0) * t3;
+    const double d1 = 1.0 - 3.0 * th + 2.0 * t2, d23 = 2.0 * th - 2.0 * t2, d4 = -th + 2.0 * t2;
+    const double p = ph[0] + hh * (b1 * ph[1] + b23 * (ph[2] + ph[3]) + b4 * ph[4]);
+    const double v = phd[0] + hh * (b1 * phd[1] + b23 * (phd[2] + phd[3]) + b4 * phd[4]);
+    const double dp = hh * (d1 * ph[1] + d23 * (ph[2] + ph[3]) + d4 * ph[4]);
+    const double dv = hh * (d1 * phd[1] + d23 * (phd[2] + phd[3]) + d4 * phd[4]);
+    dg = wx * sg * dp + wv * sg * dv;
+    return wx * (sg * p - phi_stop) + wv * sg * v;
+  };
+  const double g0 = wx * (sg * ph[0] - phi_stop) + wv * sg * phd[0];
+  const double g1 = wx * (sg * ph_end - phi_stop) + wv * sg * phd_end;
+  double th = (g0 == g1) ? 1.0 : std::min(1.0, std::max(0.0, g0 / (g0 - g1)));
+  for (int it = 0; it < 8; ++it) {
+    double dg;
+    const double g = g_of(th, dg);
+    if (!(std::abs(dg) > 0.0)) break;
+    const double tn = std::min(1.0, std::max(0.0, th - g / dg));
+    if (tn == th) break;
+    th = tn;
+  }
+  return th;
+}
+
 }  // namespace
 
 void Engine::write_snapshot(int i, double t, const double* x, const double cur[2], double* row) const {
@@ -218,18 +258,20 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
   for (int j = 0; j < 3; ++j) a_lcf[j] = a_lct[j] = T(0.0);
   for (int j = 0; j < 6; ++j) a_wf[j] = T(0.0);
   for (int m = 0; m < 2; ++m) a_pe[m] = a_i2[m] = a_athd[m] = T(0.0);
-  const auto acc_add = [&](const LaneOutputs<T>& o, const T* xx, double w) {
+  // the same integrals over one substep (added to the call's in the lanes that stay live)
+  T s_lcf[3], s_lct[3], s_wf[6], s_pe[2], s_i2[2], s_athd[2], s_pa;
+  const auto acc_add = [&](const LaneOutputs<T>& o, const T* xx, T w, M on) {
     for (int j = 0; j < 3; ++j) {
-      a_lcf[j] = select(live_m, a_lcf[j] + w * o.lc_force[j], a_lcf[j]);
-      a_lct[j] = select(live_m, a_lct[j] + w * o.lc_torque[j], a_lct[j]);
+      s_lcf[j] = select(on, s_lcf[j] + w * o.lc_force[j], s_lcf[j]);
+      s_lct[j] = select(on, s_lct[j] + w * o.lc_torque[j], s_lct[j]);
     }
-    for (int j = 0; j < 6; ++j) a_wf[j] = select(live_m, a_wf[j] + w * o.wing_force[j], a_wf[j]);
+    for (int j = 0; j < 6; ++j) s_wf[j] = select(on, s_wf[j] + w * o.wing_force[j], s_wf[j]);
     for (int m = 0; m < 2; ++m) {
-      a_pe[m] = select(live_m, a_pe[m] + w * o.p_elec[m], a_pe[m]);
-      a_i2[m] = select(live_m, a_i2[m] + w * o.current[m] * o.current[m], a_i2[m]);
-      a_athd[m] = select(live_m, a_athd[m] + w * abs(xx[sx::kThetaDot + m]), a_athd[m]);
+      s_pe[m] = select(on, s_pe[m] + w * o.p_elec[m], s_pe[m]);
+      s_i2[m] = select(on, s_i2[m] + w * o.current[m] * o.current[m], s_i2[m]);
+      s_athd[m] = select(on, s_athd[m] + w * abs(xx[sx::kThetaDot + m]), s_athd[m]);
     }
-    a_pa = select(live_m, a_pa + w * o.p_aero, a_pa);
+    s_pa = select(on, s_pa + w * o.p_aero, s_pa);
   };
   // snapshots after this substep: live lanes and lanes that diverged during the call at their
   // (restored) state, lanes inactive from the start at their frozen state and stored current
@@ -245,6 +287,30 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
         write_snapshot(idx[l], t[l], xl, cur, snap_row(next_at, idx[l]));
       }
   };
+  // Pitch-stopper events (free and bench lanes). The stoppers' contact state is held over each
+  // RK4 segment, so the right-hand side is smooth within it; where the contact rule at the
+  // segment's end disagrees with the held state, the switch is located inside the segment on
+  // RK4's continuous extension (cubic Hermite root of the penetration at a touch-down, the
+  // push's linear root at a lift-off), the lane is put back to the located instant on that
+  // extension (third-order dense output, Hairer-Norsett-Wanner II.6) and integrated on from there
+  // with the switched state. Up to kMaxSegments segments per substep (both wings, rebounds).
+  constexpr int kMaxSegments = 4;
+  const M event_lanes = !presc;
+  const bool any_events = any(event_lanes && p.stoppers_on != T(0.0));
+  T s2[sx::kN], s3[sx::kN];  // stage states 2 and 3 (stage 4 is xs)
+  const auto rk4 = [&](const T* xa, T ta, T hh, const StopperRegime<T>* rg, T* xo, bool have_k1) {
+    const T hm = ta + 0.5 * hh, he = ta + hh;
+    if (!have_k1) derivative_lanes(p, d, ta, xa, trev, k1, o1, rg);
+    for (int j = 0; j < sx::kN; ++j) s2[j] = xa[j] + 0.5 * hh * k1[j];
+    derivative_lanes(p, d, hm, s2, trev, k2, o2, rg);
+    for (int j = 0; j < sx::kN; ++j) s3[j] = xa[j] + 0.5 * hh * k2[j];
+    derivative_lanes(p, d, hm, s3, trev, k3, o3, rg);
+    for (int j = 0; j < sx::kN; ++j) xs[j] = xa[j] + hh * k3[j];
+    derivative_lanes(p, d, he, xs, trev, k4, o4, rg);
+    for (int j = 0; j < sx::kN; ++j) xo[j] = xa[j] + hh / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+  };
+  LaneOutputs<T> o1_first;
+  T xseg[sx::kN], xend[sx::kN];
   for (int s = 0; s < k; ++s) {
     std::copy(x, x + sx::kN, x0);
     if (any_cl) {
@@ -262,15 +328,91 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
         d.v_raw[m] = select(on, clv[m], d.v_raw[m]);
       }
     }
-    const T th(t + 0.5 * h), t1(t + h);
-    derivative_lanes(p, d, t, x, trev, k1, o1);
-    for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k1[j];
-    derivative_lanes(p, d, th, xs, trev, k2, o2);
-    for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + 0.5 * h * k2[j];
-    derivative_lanes(p, d, th, xs, trev, k3, o3);
-    for (int j = 0; j < sx::kN; ++j) xs[j] = x[j] + h * k3[j];
-    derivative_lanes(p, d, t1, xs, trev, k4, o4);
-    for (int j = 0; j < sx::kN; ++j) x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    const T t1(t + h);
+    for (int j = 0; j < 3; ++j) s_lcf[j] = s_lct[j] = T(0.0);
+    for (int j = 0; j < 6; ++j) s_wf[j] = T(0.0);
+    for (int m = 0; m < 2; ++m) s_pe[m] = s_i2[m] = s_athd[m] = T(0.0);
+    s_pa = T(0.0);
+    if (!any_events) {
+      rk4(x, t, T(h), nullptr, x, false);
+      o1_first = o1;
+      const M all_m(true);
+      const T hh(h);  // the weights as the event path writes them (same bits)
+      acc_add(o1, x0, hh * T(1.0 / 6.0), all_m);
+      acc_add(o2, s2, hh * T(1.0 / 3.0), all_m);
+      acc_add(o3, s3, hh * T(1.0 / 3.0), all_m);
+      acc_add(o4, xs, hh * T(1.0 / 6.0), all_m);
+    } else {
+      StopperRegime<T> rg;
+      rg.hold = event_lanes;
+      T ex[2], push[2];
+      stopper_contact_lanes(p, x0, rg.contact, ex, push);
+      M pending(true);  // lanes whose substep is not finished
+      T ta = t, hh(h);
+      std::copy(x0, x0 + sx::kN, xseg);
+      for (int seg = 0; seg < kMaxSegments && any(pending); ++seg) {
+        rk4(xseg, ta, hh, &rg, xend, false);
+        if (seg == 0) o1_first = o1;
+        // the contact rule at the segment's end against the held state
+        M c1[2];
+        T ex1[2], push1[2];
+        stopper_contact_lanes(p, xend, c1, ex1, push1);
+        M ev(false), evw[2];
+        for (int m = 0; m < 2; ++m) {
+          evw[m] = pending && event_lanes && ((c1[m] && !rg.contact[m]) || (!c1[m] && rg.contact[m]));
+          ev = ev || evw[m];
+        }
+        if (seg == kMaxSegments - 1) ev = M(false);
+        // fraction theta of the segment at which the first switch happens, per lane
+        T theta(1.0);
+        M trig[2] = {M(false), M(false)};
+        if (any(ev)) {
+          T ex0[2], push0[2];
+          M c0[2];
+          stopper_contact_lanes(p, xseg, c0, ex0, push0);
+          const T c_stop = stopper_damping_lanes(p);
+          T th_w[2];
+          for (int m = 0; m < 2; ++m) {
+            th_w[m] = T(2.0);
+            const int jp = sx::kPhi + m, jv = sx::kPhiDot + m;
+            for (int l = 0; l < W; ++l) {
+              if (!evw[m][l]) continue;
+              const double ph[5] = {xseg[jp][l], k1[jp][l], k2[jp][l], k3[jp][l], k4[jp][l]};
+              const double phd[5] = {xseg[jv][l], k1[jv][l], k2[jv][l], k3[jv][l], k4[jv][l]};
+              th_w[m].set(l, stopper_switch_fraction(rg.contact[m][l], ph, phd, xend[jp][l], xend[jv][l], ex0[m][l],
+                                                     push1[m][l], p.phi_stop[l], p.k_stop[l], c_stop[l], hh[l]));
+            }
+          }
+          theta = min(th_w[0], th_w[1]);
+          // switches within 1e-9 of the segment of each other are one (both wings of a symmetric
+          // vehicle touch together: which is first is decided by rounding)
+          for (int m = 0; m < 2; ++m) trig[m] = evw[m] && th_w[m] <= theta + 1e-9;
+        }
+        const M done = pending && !ev;
+        // the segment's outputs: whole (finished lanes) or up to theta on the extension (RK4 dense
+        // output weights b_i(theta), b_i(1) = 1/6, 1/3, 1/3, 1/6)
+        const T th2 = theta * theta, th3 = th2 * theta;
+        const T b1 = select(ev, theta - 1.5 * th2 + (2.0 / 3.0) * th3, T(1.0 / 6.0));
+        const T b23 = select(ev, th2 - (2.0 / 3.0) * th3, T(1.0 / 3.0));
+        const T b4 = select(ev, -0.5 * th2 + (2.0 / 3.0) * th3, T(1.0 / 6.0));
+        acc_add(o1, xseg, hh * b1, pending);
+        acc_add(o2, s2, hh * b23, pending);
+        acc_add(o3, s3, hh * b23, pending);
+        acc_add(o4, xs, hh * b4, pending);
+        for (int j = 0; j < sx::kN; ++j) x[j] = select(done, xend[j], x[j]);
+        if (!any(ev)) break;
+        // the lanes with a switch: on to the located instant, the switched wing's contact toggled
+        for (int j = 0; j < sx::kN; ++j) {
+          const T xt = xseg[j] + hh * (b1 * k1[j] + b23 * (k2[j] + k3[j]) + b4 * k4[j]);
+          xseg[j] = select(ev, xt, xseg[j]);
+        }
+        ta = select(ev, ta + theta * hh, ta);
+        hh = select(ev, t1 - ta, hh);
+        for (int m = 0; m < 2; ++m) rg.contact[m] = select(trig[m], !rg.contact[m], rg.contact[m]);
+        pending = ev;
+      }
+    }
+    o1 = o1_first;
     if (any_free) {
       T nq(0.0);
       for (int j = 0; j < 4; ++j) nq += x[sx::kQuat + j] * x[sx::kQuat + j];
@@ -303,16 +445,17 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
     }
     live_m = mask_of(live);
     for (int j = 0; j < sx::kN; ++j) x[j] = select(live_m, x[j], x0[j]);
-    acc_add(o1, x0, h / 6.0);
-    // RK4-weighted integral of the outputs over the step, each stage with its own state
-    {
-      T tmp[sx::kN];
-      for (int j = 0; j < sx::kN; ++j) tmp[j] = x0[j] + 0.5 * h * k1[j];
-      acc_add(o2, tmp, h / 3.0);
-      for (int j = 0; j < sx::kN; ++j) tmp[j] = x0[j] + 0.5 * h * k2[j];
-      acc_add(o3, tmp, h / 3.0);
-      acc_add(o4, xs, h / 6.0);
+    for (int j = 0; j < 3; ++j) {
+      a_lcf[j] = select(live_m, a_lcf[j] + s_lcf[j], a_lcf[j]);
+      a_lct[j] = select(live_m, a_lct[j] + s_lct[j], a_lct[j]);
     }
+    for (int j = 0; j < 6; ++j) a_wf[j] = select(live_m, a_wf[j] + s_wf[j], a_wf[j]);
+    for (int m = 0; m < 2; ++m) {
+      a_pe[m] = select(live_m, a_pe[m] + s_pe[m], a_pe[m]);
+      a_i2[m] = select(live_m, a_i2[m] + s_i2[m], a_i2[m]);
+      a_athd[m] = select(live_m, a_athd[m] + s_athd[m], a_athd[m]);
+    }
+    a_pa = select(live_m, a_pa + s_pa, a_pa);
     a_t = select(live_m, a_t + h, a_t);
     // stroke reversal times (wake capture) and events, per vehicle
     for (int l = 0; l < nl; ++l) {

@@ -332,8 +332,10 @@ class ReferenceSwarm:
 
     # ------------------------------------------------------------------ the equations
     def derivative(self, t, x: np.ndarray, wake_t_rev: np.ndarray | None = None,
-                   idx: np.ndarray | None = None, extras: dict | None = None):
+                   idx: np.ndarray | None = None, extras: dict | None = None, stoppers=None):
         """State derivative dx = f(t, x) of all vehicles (or of the subset idx) and the outputs.
+        stoppers: None (the contact rule at x decides) or (hold (N,), contact (N,2)): the pitch
+        stoppers' contact state held in the rows `hold` (the integrator's event handling, step()).
 
         t: scalar or (N,); x: (N,33); wake_t_rev: (N,2) last stroke reversal times (default: the
         swarm's); extras: a dict that receives the mass matrix M, h, G, Q, u and u' (N,10[,10]).
@@ -352,7 +354,67 @@ class ReferenceSwarm:
             drv = tuple(a[idx] for a in (raw, self.vpp, self.vb, self.freq, self.phase, v_raw, self.wind))
             trev = self.wake_t_rev[idx] if wake_t_rev is None else wake_t_rev
         t = np.broadcast_to(np.asarray(t, dtype=float), (x.shape[0],))
-        return _derivative(P, drv, t, x, np.asarray(trev, dtype=float), extras)
+        return _derivative(P, drv, t, x, np.asarray(trev, dtype=float), extras, stoppers)
+
+    def _rk4(self, t, x, h, trev, sub, stoppers):
+        """One classical RK4 step of length h (N,) from (t, x): the end state, the four stages' slopes
+        and the first stage's outputs."""
+        hc = h[:, None]
+        k1, o1 = self.derivative(t, x, trev, sub, stoppers=stoppers)
+        k2, _ = self.derivative(t + 0.5 * h, x + 0.5 * hc * k1, trev, sub, stoppers=stoppers)
+        k3, _ = self.derivative(t + 0.5 * h, x + 0.5 * hc * k2, trev, sub, stoppers=stoppers)
+        k4, _ = self.derivative(t + h, x + hc * k3, trev, sub, stoppers=stoppers)
+        return x + hc / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), (k1, k2, k3, k4), o1
+
+    def _substep(self, t, x, h, trev, sub, Pa):
+        """One substep with the pitch stoppers as a switched system: the contact state of each wing
+        (rule: plate wing, stoppers on, penetration > 0 and spring-damper push > 0) is held over an
+        RK4 segment; where the rule at the segment's end differs, the first switch is located in the
+        segment (_switch_fraction: a root on the segment's dense output), the row goes back to that instant on RK4's dense output
+        b1 = th - 3/2 th^2 + 2/3 th^3, b2 = b3 = th^2 - 2/3 th^3, b4 = -th^2/2 + 2/3 th^3, and the
+        rest of the substep is a new segment with that wing's contact toggled; at most 4 segments.
+        Rows in prescribed mode use the rule at every stage."""
+        n = x.shape[0]
+        hold = Pa["mode"] != PRESCRIBED
+        contact, _, _ = _stopper_rule(Pa, x)
+        t_end = t + h
+        hh = np.full(n, h)
+        ta = t.copy()
+        xs = x.copy()
+        xn = x.copy()
+        pending = np.ones(n, bool)
+        o_first = None
+        for seg in range(4):
+            xe, (k1, k2, k3, k4), o1 = self._rk4(ta, xs, hh, trev, sub, (hold, contact))
+            if o_first is None:
+                o_first = o1
+            c1, ex1, push1 = _stopper_rule(Pa, xe)
+            evw = pending[:, None] & hold[:, None] & (c1 != contact)
+            if seg == 3:
+                evw[:] = False
+            ev = evw.any(1)
+            done = pending & ~ev
+            xn[done] = xe[done]
+            if not ev.any():
+                break
+            _, ex0, _ = _stopper_rule(Pa, xs)
+            k_stop, c_stop = _stopper_params(Pa)
+            fr = _switch_fraction(contact, xs, (k1, k2, k3, k4), xe[:, PHI:PHI + 2], xe[:, PHI_DOT:PHI_DOT + 2], ex0,
+                                  push1, k_stop[:, None], c_stop[:, None], Pa["phi_stop"][:, None], hh[:, None])
+            thw = np.where(evw, fr, 2.0)
+            th = thw.min(1)
+            trig = evw & (thw <= th[:, None] + 1e-9)  # switches within 1e-9 of the segment are one
+            th2, th3 = th * th, th * th * th
+            b1 = th - 1.5 * th2 + (2.0 / 3.0) * th3
+            b23 = th2 - (2.0 / 3.0) * th3
+            b4 = -0.5 * th2 + (2.0 / 3.0) * th3
+            xt = xs + hh[:, None] * (b1[:, None] * k1 + b23[:, None] * (k2 + k3) + b4[:, None] * k4)
+            xs = np.where(ev[:, None], xt, xs)
+            ta = np.where(ev, ta + th * hh, ta)
+            hh = np.where(ev, t_end - ta, hh)
+            contact = np.where(trig, ~contact, contact)
+            pending = ev
+        return xn, o_first
 
     # ------------------------------------------------------------------ integration
     def step(self, k: int = 1) -> None:
@@ -372,11 +434,7 @@ class ReferenceSwarm:
             t = self.time if every else self.time[act]
             trev = self.wake_t_rev if every else self.wake_t_rev[act]
             self._current_loop_update(act, x, Pa, h)
-            k1, o1 = self.derivative(t, x, trev, sub)
-            k2, _ = self.derivative(t + 0.5 * h, x + 0.5 * h * k1, trev, sub)
-            k3, _ = self.derivative(t + 0.5 * h, x + 0.5 * h * k2, trev, sub)
-            k4, _ = self.derivative(t + h, x + h * k3, trev, sub)
-            xn = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            xn, o1 = self._substep(t, x, h, trev, sub, Pa)
             free = Pa["mode"] == FREE
             if free.any():
                 q = xn[free, QUAT:QUAT + 4]
@@ -497,6 +555,59 @@ def from_swarm(swarm) -> ReferenceSwarm:
     return ReferenceSwarm.from_swarm(swarm)
 
 
+def _stopper_params(P: dict):
+    """Stopper stiffness k and damping c = 2 zeta sqrt(k I), zeta from the restitution (N,)."""
+    eon, ep0 = P["effects_on"], P["effects_p0"]
+    e_r = np.clip(np.where(eon[:, E_REBOUND], ep0[:, E_REBOUND], P["e_stop"]), 1e-6, 1.0)
+    ln_e = np.log(e_r)
+    zeta = -ln_e / np.sqrt(math.pi ** 2 + ln_e ** 2)
+    return P["k_stop"], 2.0 * zeta * np.sqrt(P["k_stop"] * np.maximum(P["pitch_inertia"], 1e-30))
+
+
+def _stopper_rule(P: dict, x: np.ndarray):
+    """The stoppers' contact rule at states x (N,33): (contact (N,2), penetration |phi| - phi_stop,
+    push k ex + c sign(phi) phidot)."""
+    ph, phd = x[:, PHI:PHI + 2], x[:, PHI_DOT:PHI_DOT + 2]
+    k, c = _stopper_params(P)
+    ex = np.abs(ph) - P["phi_stop"][:, None]
+    push = k[:, None] * ex + c[:, None] * np.where(ph > 0, 1.0, -1.0) * phd
+    plate = P["wing_model"] != PROOF_MASS
+    return plate & (P["stoppers_on"][:, None] != 0) & (ex > 0) & (push > 0), ex, push
+
+
+def _switch_fraction(held, x0, ks, ph_end, phd_end, ex0, push1, k_stop, c_stop, phi_stop, hh):
+    """Fraction of a segment at which a stopper contact switches, per row and wing (N,2): Newton
+    on the segment's dense output (see _substep) from the linear guess of the end values, on the
+    signed penetration s phi - phi_stop (a touch-down from outside, or a contact whose push stays
+    positive) or on the push k (s phi - phi_stop) + c s phidot (otherwise); s = sign(phi) at the end."""
+    s = np.where(ph_end > 0, 1.0, -1.0)
+    on_ex = (~held & (ex0 <= 0)) | (held & (push1 > 0))
+    wx = np.where(on_ex, 1.0, k_stop)
+    wv = np.where(on_ex, 0.0, c_stop)
+    P0, V0 = x0[:, PHI:PHI + 2], x0[:, PHI_DOT:PHI_DOT + 2]
+    kp = [k[:, PHI:PHI + 2] for k in ks]
+    kv = [k[:, PHI_DOT:PHI_DOT + 2] for k in ks]
+
+    def g(th):
+        b1, b23, b4 = th - 1.5 * th ** 2 + (2.0 / 3.0) * th ** 3, th ** 2 - (2.0 / 3.0) * th ** 3, -0.5 * th ** 2 + (2.0 / 3.0) * th ** 3
+        d1, d23, d4 = 1.0 - 3.0 * th + 2.0 * th ** 2, 2.0 * th - 2.0 * th ** 2, -th + 2.0 * th ** 2
+        p = P0 + hh * (b1 * kp[0] + b23 * (kp[1] + kp[2]) + b4 * kp[3])
+        v = V0 + hh * (b1 * kv[0] + b23 * (kv[1] + kv[2]) + b4 * kv[3])
+        dp = hh * (d1 * kp[0] + d23 * (kp[1] + kp[2]) + d4 * kp[3])
+        dv = hh * (d1 * kv[0] + d23 * (kv[1] + kv[2]) + d4 * kv[3])
+        return wx * (s * p - phi_stop) + wv * s * v, wx * s * dp + wv * s * dv
+
+    g0 = wx * (s * P0 - phi_stop) + wv * s * V0
+    g1 = wx * (s * ph_end - phi_stop) + wv * s * phd_end
+    with np.errstate(divide="ignore", invalid="ignore"):
+        th = np.where(g0 == g1, 1.0, np.clip(g0 / (g0 - g1), 0.0, 1.0))
+        for _ in range(8):
+            gv, dg = g(th)
+            ok = np.abs(dg) > 0
+            th = np.where(ok, np.clip(th - gv / np.where(ok, dg, 1.0), 0.0, 1.0), th)
+    return th
+
+
 def _state_ok(x: np.ndarray) -> np.ndarray:
     ok = np.all(np.isfinite(x), axis=1)
     with np.errstate(invalid="ignore"):
@@ -527,7 +638,7 @@ def _rigid_terms(m, I, Jv, Jw, V, A0, W, Al0, gB):
 
 
 def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
-                extras: dict | None = None):
+                extras: dict | None = None, stoppers=None):
     n = x.shape[0]
     raw, vpp, vb, freq, phase, v_raw, wind = drv
     mode = P["mode"]
@@ -808,13 +919,17 @@ def _derivative(P: dict, drv, t: np.ndarray, x: np.ndarray, trev: np.ndarray,
                                ep1[:, E_SPRING_LIMIT][:, None] * Ks * over * np.where(th > 0, 1.0, -1.0), 0.0)
     # flexure and pitch stoppers (penalty contact with a damping from the restitution)
     ex = np.abs(ph) - P["phi_stop"][:, None]
-    in_stop = (ex > 0) & (P["stoppers_on"][:, None] != 0) & plate
     e_r = np.clip(np.where(eon[:, E_REBOUND], ep0[:, E_REBOUND], P["e_stop"]), 1e-6, 1.0)
     ln_e = np.log(e_r)
     zeta = -ln_e / np.sqrt(math.pi ** 2 + ln_e ** 2)
     c_stop = 2.0 * zeta * np.sqrt(P["k_stop"] * np.maximum(P["pitch_inertia"], 1e-30))
     sgn = np.where(ph > 0, 1.0, -1.0)
-    push = np.maximum(P["k_stop"][:, None] * ex + c_stop[:, None] * sgn * phd, 0.0)
+    push = P["k_stop"][:, None] * ex + c_stop[:, None] * sgn * phd
+    # in contact where penetrating and pushing (the rule), or as the integrator holds it
+    in_stop = (ex > 0) & (P["stoppers_on"][:, None] != 0) & plate & (push > 0)
+    if stoppers is not None:
+        hold, held = stoppers
+        in_stop = np.where(hold[:, None], held, in_stop)
     tau_stop = np.where(in_stop, -sgn * push, 0.0)
     tau_flex = np.where(plate, -P["K_w"][:, None] * ph - P["b_w"][:, None] * phd + tau_stop, 0.0)
     Q[:, 6] += tau_m[:, 0] + tau_s[:, 0]

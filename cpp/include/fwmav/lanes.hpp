@@ -115,6 +115,14 @@ struct LaneOutputs {
   }
 };
 
+// The pitch stoppers' contact state per wing held over a substep in the lanes `hold` (the engine's
+// event handling, engine.cpp); elsewhere the contact rule decides at each state.
+template <class T>
+struct StopperRegime {
+  typename T::Mask hold;
+  typename T::Mask contact[2];
+};
+
 // Fills the derived members of p after its lanes are set.
 template <class T>
 void prepare_lanes(LaneParams<T>& p);
@@ -123,7 +131,13 @@ void prepare_lanes(LaneParams<T>& p);
 // Pack<kLanes>). x, dx: sx::kN packs.
 template <class T>
 void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T* x, const T wake_t_rev[2], T* dx,
-                      LaneOutputs<T>& out);
+                      LaneOutputs<T>& out, const StopperRegime<T>* rg = nullptr);
+// The stoppers' contact rule at state x, per wing (plate wings with stoppers on, penetrating and
+// pushing), with the penetration ex = |phi| - phi_stop and the push k ex + c sign(phi) phidot [N m].
+template <class T>
+T stopper_damping_lanes(const LaneParams<T>& p);  // the stoppers' damping c [N m s/rad]
+template <class T>
+void stopper_contact_lanes(const LaneParams<T>& p, const T* x, typename T::Mask contact[2], T ex[2], T push[2]);
 template <class T>
 T mechanical_energy_lanes(const LaneParams<T>& p, const T* x);
 template <class T>
