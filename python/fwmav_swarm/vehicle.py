@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.special import betainc
+from scipy.special import beta as beta_fn, betainc, roots_jacobi
 
 from . import effects as fx
 from .files import read_yaml
@@ -282,7 +282,7 @@ def wing_geometry(v: Vehicle, n_strips: int | None = None, n_fine: int = 400) ->
     R, dw, cbar, x0 = w["length"], w["offset"], w["mean_chord"], w["pitch_axis_fraction"]
     _, p, q = beta_planform(w["r2_hat"])
 
-    def strips(m: int):
+    def strips(m: int):  # equal strips, each with its exact area (the mass properties' fine grid)
         edges = np.linspace(0.0, 1.0, m + 1)
         area_frac = np.diff(betainc(p, q, edges))  # exact area of each strip
         dxi = 1.0 / m
@@ -290,7 +290,18 @@ def wing_geometry(v: Vehicle, n_strips: int | None = None, n_fine: int = 400) ->
         r = dw + R * 0.5 * (edges[:-1] + edges[1:])
         return r, chord, np.full(m, R * dxi)
 
-    r, c, dr = strips(n)
+    def gauss_jacobi_strips(m: int):
+        # the blade elements: Gauss-Jacobi nodes of the planform's own beta distribution, chord
+        # c = cbar xi^(p-1) (1-xi)^(q-1) / B(p, q): a spanwise integral of f(r) c(r) dr is
+        # sum f(r_j) c_j dr_j, exact for f a polynomial of degree 2m - 1 (the chord's endpoint
+        # singularities, which cost equal strips their accuracy, are in the weight)
+        x, wt = roots_jacobi(m, q - 1.0, p - 1.0)  # weight (1 - x)^(q-1) (1 + x)^(p-1) on [-1, 1]
+        xi = 0.5 * (x + 1.0)
+        W = wt / (2.0 ** (p + q - 1.0) * beta_fn(p, q))  # of the beta density on [0, 1]; sum 1
+        pdf = xi ** (p - 1.0) * (1.0 - xi) ** (q - 1.0) / beta_fn(p, q)
+        return dw + R * xi, cbar * pdf, R * W / pdf
+
+    r, c, dr = gauss_jacobi_strips(n)
     # mass properties from a fine strip grid: uniform plate plus a line spar on the leading edge
     rf, cf, drf = strips(n_fine)
     area = np.sum(cf * drf)

@@ -16,6 +16,9 @@
 #include <cstdint>
 
 #include <Eigen/Core>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace fwmav {
 
@@ -134,15 +137,18 @@ inline Pack<W> abs(Pack<W> a) {
 }
 template <int W>
 inline Pack<W> sqrt(Pack<W> a) {  // IEEE sqrt is correctly rounded: same bits in scalar and vector code
-#if defined(__GNUC__)
+#if defined(__AVX512F__)
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_sqrt_pd((__m512d)a.v));
+#endif
+#if defined(__AVX__)
+  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_sqrt_pd((__m256d)a.v));
+#endif
+#if defined(__SSE2__)
+  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_sqrt_pd((__m128d)a.v));
+#endif
   Pack<W> r;
   for (int l = 0; l < W; ++l) r.set(l, __builtin_sqrt(a[l]));
   return r;
-#else
-  Pack<W> r;
-  for (int l = 0; l < W; ++l) r.set(l, std::sqrt(a[l]));
-  return r;
-#endif
 }
 template <int W>
 inline Pack<W> max(Pack<W> a, Pack<W> b) { return select(a < b, b, a); }
@@ -201,7 +207,7 @@ inline void sincos(Pack<W> a, Pack<W>& s, Pack<W>& c) {
   const PMask<W> neg = a < T(0.0);
   const T x = abs(a);
   IV j = to_int(x * FOPI);
-  j = j + (j & IV{} + 1);  // to an even octant: j += j & 1
+  j = j + (j & (IV{} + 1));  // to an even octant: j += j & 1
   const T y = to_double<W>(j);
   j = j & (IV{} + 7);
   const T z = ((x - y * DP1) - y * DP2) - y * DP3;

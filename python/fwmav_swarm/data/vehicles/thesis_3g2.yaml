@@ -24,7 +24,7 @@ wing:
   offset: {value: 35.0, unit: mm, source: "Table 6.1 d_w"}
   mean_chord: {value: 20.5, unit: mm, source: "sec. 4.7"}
   r2_hat: {value: 0.54, unit: "-", source: "sec. 4.5, Fig. 4.8 (second moment of area)"}
-  n_strips: {value: 8, unit: "-", source: "estimate: chosen by the strip-convergence test (mean lift and aerodynamic power within 0.5 % of 32 strips)"}
+  n_strips: {value: 3, unit: "-", source: "estimate: chosen by the strip-convergence test (Gauss-Jacobi strips: mean lift and aerodynamic power within 0.05 % of 32 strips, flap and pitch amplitude in free flight within 0.1 %; docs/performance.md)"}
   pitch_axis_fraction: {value: 0.0, unit: "-", source: "estimate: the flexure pivots at the leading-edge spar (sec. 2.2, 5.3)"}
   cop_fraction: {value: 0.5, unit: "-", source: "estimate: forces at mid-chord, where eq. 2.9 evaluates U"}
   plate_mass: {value: 0.085, unit: g, source: "estimate: membrane and chord spars of the rigid wing (Table 4.2 spar pattern 93 mg less the LE rod)"}
