@@ -266,11 +266,15 @@ T restitution_damping_ratio(T e) {
 // Stopper contact law on the pitch DOF (penalty contact, pushes only): penetration ex = |phi| -
 // phi_stop and the spring-damper's push k ex + c sign(phi) phidot along -sign(phi). The stopper
 // touches where ex > 0 and push > 0 (the contact rule); its torque is then -sign(phi) push.
+// The stoppers' damping c = 2 zeta sqrt(k_stop I_pitch), zeta from the restitution (or the
+// stopper_rebound effect's): a parameter, computed once per lane group (prepare_lanes).
 template <class T>
-T stopper_damping(const LaneParams<T>& p) {
+T stopper_damping_of(const LaneParams<T>& p) {
   const T e = select(effect_on(p, effect::stopper_rebound), p.effects.p0[effect::stopper_rebound], p.e_stop);
   return 2.0 * restitution_damping_ratio(e) * sqrt(p.k_stop * max(p.pitch_inertia, T(1e-30)));
 }
+template <class T>
+T stopper_damping(const LaneParams<T>& p) { return p.stop_c; }
 
 template <class T>
 T stopper_push(const LaneParams<T>& p, T ph, T phd, T& ex) {
@@ -710,17 +714,22 @@ V10<T> solve_accelerations(const LaneParams<T>& p, Msk<T> free, Msk<T> presc, M1
   for (int i = 0; i < 2; ++i) locked[7 + 2 * i] = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
   const Msk<T> bench = !free && !presc;
   if (any(free)) {
-    M10<T> Mf = M;
-    V10<T> rf = rhs;
-    for (int j = 7; j < 10; j += 2) {
-      if (!any(locked[j])) continue;
-      for (int c = 0; c < 10; ++c) {
-        Mf(j, c) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(j, c));
-        Mf(c, j) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(c, j));
+    V10<T> uf;
+    if (any(locked[7] || locked[9])) {  // a proof-mass wing: its pitch row and column become the identity
+      M10<T> Mf = M;
+      V10<T> rf = rhs;
+      for (int j = 7; j < 10; j += 2) {
+        if (!any(locked[j])) continue;
+        for (int c = 0; c < 10; ++c) {
+          Mf(j, c) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(j, c));
+          Mf(c, j) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(c, j));
+        }
+        rf(j) = select(locked[j], T(0.0), rf(j));
       }
-      rf(j) = select(locked[j], T(0.0), rf(j));
+      uf = spd_solve<T, 10>(Mf, rf);  // M is symmetric positive definite
+    } else {
+      uf = spd_solve<T, 10>(M, rhs);  // (no copy of the 10x10 block)
     }
-    const V10<T> uf = spd_solve<T, 10>(Mf, rf);  // M is symmetric positive definite
     for (int j = 0; j < 10; ++j) ud(j) = select(free, uf(j), ud(j));
   }
   if (any(presc)) {
@@ -904,6 +913,7 @@ T stopper_damping_lanes(const LaneParams<T>& p) { return stopper_damping(p); }
 // z_j) (eq. 2.11; docs/model.md, "Added mass"), over the lanes where the wing has aerodynamics.
 template <class T>
 void prepare_lanes(LaneParams<T>& p) {
+  p.stop_c = stopper_damping_of(p);
   for (int i = 0; i < 2; ++i) {
     const Msk<T> wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
     T (&Wm)[3][3] = p.strip_moments[i];

@@ -60,6 +60,7 @@ struct LaneParams {
   // derived from the parameters once per group (prepare_lanes): the strips' added-mass moments
   // per wing
   T strip_moments[2][3][3];
+  T stop_c;  // the pitch stoppers' damping [N m s/rad]
 
   // Lane l <- vehicle p.
   void set_lane(int l, const VehicleParams& p) {
