@@ -23,7 +23,7 @@ each compared per vehicle and the worst vehicle reported:
 
 Why not the uncontrolled vehicle (docs/performance.md, "Accuracy of the substep"): it is unstable.
 A change of 1e-6 rad/s in its initial body rate moves its position after 2 s by 1.2e-5 m, growing
-like t^3 and then exponentially as it tumbles (and three of the eight hit the ground near 1.7 s),
+about like t^3 as its attitude error grows (and three of the eight hit the ground near 1.7 s),
 so the error of any step at 0.1 s is amplified ~1000 times by 2 s: the open-loop figure measures
 the vehicle's instability rather than the integrator. It is still reported (open_loop_position_m,
 no bound).
