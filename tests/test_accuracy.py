@@ -30,7 +30,7 @@ def test_stopper_switches_keep_rk4_high_order():
     """The stoppers' contact switches are located (engine.cpp, step_group): over the first 0.1 s of
     uncontrolled flight (every wing hits its stoppers twice per beat; no ground contact) the
     position error against 0.05 ms falls at least 6-fold when dt halves from 0.4 to 0.2 ms
-    (measured 12.5, order 3.7); it was 2.2 (order 1.1) while the damper's jump at each touch-down
+    (measured 12.5, order 3.7); it was 1.9 on main (b6bf52b) while the damper's jump at each touch-down
     was integrated across."""
     def pos(dt):
         s = _swarm(8, "free", dt, 1, None)
