@@ -5,7 +5,8 @@ side by side for candidate substeps (issue 14; the definition is fwmav_swarm.che
     python benchmarks/bench_accuracy.py --json     # {"results": [...]} on stdout only
 
 Per candidate dt: the four errors of checks.accuracy.compare (8 vehicles with sampled motor
-spreads, one lane group) and the engine's speed at N = 1000, 2 threads, default lanes (best of 3
+spreads; the position one under the closed-loop hover, the open-loop one reported beside it) and
+the engine's speed at N = 1000, 2 threads, default lanes (best of 3
 runs of 0.1 s simulated; the machine is shared), as vehicle-substeps/s and real-time factor.
 """
 from __future__ import annotations
