@@ -105,10 +105,11 @@ def test_small_sweep_completes(ray_local, tmp_path):
     for r in t:  # the summary.json of each run, as returned by its task
         assert r["n_vehicles"] == 1 and abs(r["sim_seconds"] - 1.5) < 0.05 and r["energy_j"] > 0
         assert r["attempts"] == 1 and r["error"] is None
-    # physics through the sweep: the heatsink doubles the case heat capacity, so it warms less
-    peak = {(r["swarm.heatsink"], r["seed"]): r["peak_case_temp_c"] for r in t}
+    # physics through the sweep: the heatsinks' 1.94 g (sec. 3.6.5) are on the body, so the
+    # vehicle with them hovers on more current and uses more energy in the same 1.5 s
+    energy = {(r["swarm.heatsink"], r["seed"]): r["energy_j"] for r in t}
     for s in (0, 1):
-        assert peak[(True, s)] < peak[(False, s)]
+        assert energy[(True, s)] > 1.3 * energy[(False, s)], energy
     assert res.plot is not None and res.plot.stat().st_size > 5000
     txt = summary_text(sw, res)
     assert "4 finished, 0 failed" in txt and "peak_case_temp_c" in txt
@@ -205,3 +206,113 @@ def test_unreachable_address_fails_fast(tmp_path):
                         "--address", f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and time.time() - t0 < 30 and "no Ray head node reachable" in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_run_past_its_timeout_is_failed_and_the_sweep_goes_on(ray_local, tmp_path):
+    """seed 1 hangs (sleeps for an hour): with timeout_s it is stopped (its worker process killed),
+    recorded as failed with reason "timeout", and seed 0 still finishes."""
+    pids = tmp_path / "pids"
+    pids.mkdir()
+
+    def hang_on_seed_1(scenario, run_dir, _pids=str(pids)):
+        import os as _os
+        import time as _time
+        from pathlib import Path as _P
+
+        from fwmav_swarm.sweep.task import run_scenario
+        (_P(_pids) / str(scenario.simulation.seed)).write_text(str(_os.getpid()))
+        if scenario.simulation.seed == 1:
+            _time.sleep(3600)
+        return run_scenario(scenario, run_dir)
+
+    timeout = 40.0
+    f = write_sweep(tmp_path / "s.yaml", grid={"swarm.heatsink": [False]}, seeds=[0, 1], retries=2, timeout_s=timeout)
+    sw = load_sweep(f)
+    assert sw.timeout_s == timeout
+    t0 = time.monotonic()
+    res = run_sweep(sw, tmp_path / "out", progress=False, run_fn=hang_on_seed_1, max_parallel=2)
+    took = time.monotonic() - t0
+    by = {r["seed"]: r for r in res.records}
+    assert by[0]["status"] == "finished" and by[0]["reason"] is None and by[0]["summary"]["sim_seconds"] > 1.4
+    assert by[1]["status"] == "failed" and by[1]["reason"] == "timeout" and by[1]["attempts"] == 1   # not retried
+    assert "timeout" in by[1]["error"] and by[1]["wall_seconds"] >= timeout
+    assert took < timeout + 60, took                    # stopped at its timeout, not after the hour
+    saved = json.loads((tmp_path / "out" / "runs" / f"{by[1]['run_id']}.json").read_text())
+    assert saved["reason"] == "timeout" and saved["status"] == "failed"
+    pid = int((pids / "1").read_text())
+    t1 = time.monotonic()
+    while time.monotonic() - t1 < 30:                   # the hanging worker process is gone
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.5)
+    else:
+        pytest.fail(f"the worker {pid} of the timed-out run is still alive")
+    assert (res.finished, res.failed) == (1, 1) and "FAILED" in summary_text(sw, res)
+
+
+def test_sweep_file_timeout_is_validated(tmp_path):
+    for bad in (0, -5, "soon", True):
+        f = write_sweep(tmp_path / "s.yaml", seeds=[0], timeout_s=bad)
+        with pytest.raises(SweepFileError, match="timeout_s"):
+            load_sweep(f)
+    assert load_sweep(write_sweep(tmp_path / "s.yaml", seeds=[0])).timeout_s is None
+
+
+def test_plot_ticks_at_the_swept_values(tmp_path):
+    """sweep.png: a numeric x with few values gets its ticks at those values (2, 4, 8 vehicles: no
+    tick at 2.5); many whole values get whole-number ticks only."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from fwmav_swarm.sweep.results import _numeric_ticks
+    fig, ax = plt.subplots()
+    ax.plot([2, 4, 8], [1, 2, 3])
+    _numeric_ticks(ax, [2, 4, 8, 2, 4, 8])
+    assert list(ax.get_xticks()) == [2.0, 4.0, 8.0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["2", "4", "8"]
+    ax.clear()
+    ax.plot(range(0, 40, 3), range(0, 40, 3))
+    _numeric_ticks(ax, list(range(0, 40, 3)))
+    fig.canvas.draw()
+    ticks = [t for t in ax.get_xticks() if 0 <= t <= 39]
+    assert len(ticks) >= 3 and all(float(t).is_integer() for t in ticks)
+    plt.close(fig)
+
+
+def test_progress_weighs_runs_by_their_work(tmp_path):
+    """The sweep's progress and ETA count work (vehicles x simulated seconds), so the 8-vehicle runs
+    weigh 3x the 2-vehicle ones."""
+    from fwmav_swarm.sweep.driver import run_work
+    sw = load_sweep(write_sweep(tmp_path / "s.yaml", grid={"swarm.n_vehicles": [2, 6]}, seeds=[1]))
+    w = {p.parameters["swarm.n_vehicles"]: run_work(p.scenario) for p in sw.points()}
+    assert w == {2: 2 * 1.5, 6: 6 * 1.5}
+
+
+def test_set_overrides_every_run_and_is_validated(tmp_path):
+    """`sweep --set KEY=VALUE`: added to the file's set for every run (and to its fingerprint, so a
+    resume into the same DIR tells the two apart); a key the grid varies, or a bad value, is an
+    error naming the key."""
+    f = write_sweep(tmp_path / "s.yaml", grid={"swarm.heatsink": [False, True]}, seeds=[1])
+    base = load_sweep(f)
+    sw = load_sweep(f, {"simulation.duration_s": 0.7})
+    assert all(p.scenario.simulation.duration_s == 0.7 for p in sw.points()) and len(sw.points()) == 2
+    assert sw.fingerprint != base.fingerprint
+    with pytest.raises(SweepFileError, match="swarm.heatsink"):
+        load_sweep(f, {"swarm.heatsink": True})
+    with pytest.raises(SweepFileError, match="duration_s"):
+        load_sweep(f, {"simulation.duration_s": -1})
+    assert main(["sweep", str(f), "--set", "simulation.duration_s=-1"]) == 2
+
+
+def test_a_string_override_such_as_the_vehicle_file_loads(tmp_path):
+    """set / grid values that are strings (swarm.vehicle: a shipped name or a file) build their
+    scenarios: the override's string marker is written out as a plain string in source_text."""
+    veh = tmp_path / "light.yaml"
+    veh.write_text("base: thesis_3g2\nname: light\n")
+    f = write_sweep(tmp_path / "s.yaml", grid={"swarm.vehicle": ["baseline", str(veh)]}, seeds=[1])
+    sw = load_sweep(f)
+    names = sorted(p.scenario.load_vehicle().name for p in sw.points())
+    assert names == ["baseline", "light"]
+    assert all("swarm" in yaml.safe_load(p.scenario.source_text) for p in sw.points())

@@ -212,24 +212,31 @@ def test_live_view_one_message_per_frame_and_no_process_left():
             sw.step(10)
             view.update(k * 0.01, sw, task)
             view.flush()
-        assert view.stats["messages"] - m0 == 5                      # one per frame for 40 vehicles
+        # one per frame for 40 vehicles, + one per vehicle whose state colour differs from the scene's
+        # initial (airborne) colour, on the first frame only
+        n_col = int(np.count_nonzero(np.asarray(task.status) != 0))
+        assert view.stats["messages"] - m0 == 5 + n_col
         task.flower_pollinated[1] = True
         view.update(0.06, sw, task)
         view.flush()
-        assert view.stats["messages"] - m0 == 7                      # + one re-coloured flower
+        assert view.stats["messages"] - m0 == 7 + n_col              # + one re-coloured flower
+        task.status[3] = 3                                           # crashed: re-coloured once
+        view.update(0.07, sw, task)
+        view.flush()
+        assert view.stats["messages"] - m0 == 9 + n_col
         # the simulation's thread only copies the state: frames arriving faster than the server
         # acknowledges replace each other instead of waiting
         for k in range(50):
             view.update(0.1 + k * 0.01, sw, task)
         view.flush()
         s = view.stats
-        assert s["frames"] == 56 and s["sent_frames"] + s["dropped_frames"] == 56 and s["sent_frames"] >= 7
+        assert s["frames"] == 57 and s["sent_frames"] + s["dropped_frames"] == 57 and s["sent_frames"] >= 8
         html = view.static_html()                                    # meshcat's own export, via the server
         assert "v0039_wl.quaternion" not in html and "MeshCat.Viewer" in html
         # throttling: a slow max_fps skips frames cheaply
         view.min_interval_s = 10.0
         view.update(0.7, sw, task)
-        assert view.stats["frames"] == 56 and view.stats["updates"] == 57
+        assert view.stats["frames"] == 57 and view.stats["updates"] == 58
     finally:
         view.close()
         view.close()
@@ -246,7 +253,7 @@ def test_live_view_unbatched_sends_per_object():
         m0 = view.stats["messages"]
         view.update(0.0, sw, None)
         view.flush()
-        assert view.stats["messages"] - m0 == 9                      # body + 2 wings per vehicle
+        assert view.stats["messages"] - m0 == 10                     # body + 2 wings per vehicle, the clock
     assert view._server.proc.poll() is not None
 
 
@@ -344,3 +351,65 @@ def test_live_view_failure_stops_the_view_not_the_run(capsys):
     view.update(0.1, sw, None)                # reports once, closes the view, does not raise
     view.update(0.2, sw, None)
     assert view._closed and "live view stopped" in capsys.readouterr().err
+
+
+def test_keep_view_reason():
+    from fwmav_swarm.cli import keep_view_reason
+    assert keep_view_reason(False, stdin_tty=True, env={}) is None                 # kept until Ctrl-C
+    assert keep_view_reason(True, stdin_tty=True, env={}) == "--close-view"
+    assert keep_view_reason(False, stdin_tty=True, env={"CI": "true"}) == "CI is set"
+    assert keep_view_reason(False, stdin_tty=False, env={}) == "standard input is not a terminal"
+
+
+def _run_with_view(tmp_path, stdin, env, extra=()):
+    import subprocess
+    import sys
+    cmd = [sys.executable, "-m", "fwmav_swarm.cli", "run", "hover", "--duration", "0.3", "--set", "swarm.n_vehicles=1",
+           "--out", str(tmp_path / "o"), "--no-progress", "--view", *extra]
+    return subprocess.Popen(cmd, stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True)
+
+
+def test_live_view_stays_open_after_the_run_until_ctrl_c(tmp_path):
+    """On a terminal the live view outlives the run: its page still answers, with the overlay, until
+    SIGINT; the run's summary names the playback command. Without a terminal it closes with the run."""
+    import os
+    import pty
+    import re
+    import signal
+    import subprocess
+    import time
+    import urllib.request
+
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    master, slave = pty.openpty()
+    p = _run_with_view(tmp_path, slave, env)
+    os.close(slave)
+    lines, url = [], None
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 240:
+            line = p.stdout.readline()
+            if not line:
+                break
+            lines.append(line)
+            if "still serving" in line:
+                url = re.search(r"(http://\S+)", line).group(1)
+                break
+        assert url, "".join(lines)
+        assert any("play it back: fwmav-swarm view " + str(tmp_path / "o" / "recording.h5") in x for x in lines)
+        time.sleep(1.0)
+        assert p.poll() is None                                     # still running after the run ended
+        page = urllib.request.urlopen(url, timeout=10).read().decode()
+        assert "fwmav-overlay" in page and "main.min.js" in page
+        p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=30) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        os.close(master)
+    with pytest.raises(OSError):
+        urllib.request.urlopen(url, timeout=5)                      # the server went with it
+    q = _run_with_view(tmp_path, subprocess.DEVNULL, env)
+    out, _ = q.communicate(timeout=240)
+    assert q.returncode == 0 and "live view: closed with the run (standard input is not a terminal)" in out

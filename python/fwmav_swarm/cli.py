@@ -24,11 +24,13 @@ commands:
              figures: diagnose thesis) among the effects and estimate: parameters, add it, show the
              gap shrink (report, repaired vehicle file)
   run        the pollination job: a scenario file with the baseline allocator on the PID stack ->
-             summary.json, recording.h5, plots (--view: live meshcat view in the browser)
+             summary.json, recording.h5, plots (--view: live meshcat view in the browser);
+             checkpoints, --resume DIR continues an interrupted or killed run
   view       play a recording back in meshcat (browser): play/pause, time slider, slow motion
   export-html  a recording as one self-contained HTML file (meshcat animation, opens offline)
   sweep      parameter sweep of a scenario on Ray (local cores or a cluster): one task per run,
-             retries, resume -> results.parquet + sweep.png (needs pip install '.[distributed]')
+             retries, per-run timeout, resume -> results.parquet + sweep.png (needs pip install
+             '.[distributed]')
 
 examples:
   fwmav-swarm validate
@@ -38,6 +40,7 @@ examples:
   fwmav-swarm calibrate thesis_3g2_flight -o calib.yaml --n-vehicles 20 --seed 1
   fwmav-swarm run quick                      # a first picture in about 20 s
   fwmav-swarm run scenarios/pollination.yaml --out runs/p1 --seed 2 --duration 120
+  fwmav-swarm run --resume runs/p1           # continue it after Ctrl-C, SIGTERM or a kill
   fwmav-swarm diagnose thesis --json         # the thesis's measurements against the model
   fwmav-swarm view runs/p1/recording.h5 --speed 0.05 --from 30 --to 32
   fwmav-swarm export-html runs/p1/recording.h5 -o run.html
@@ -201,18 +204,39 @@ def _cmd_run(args) -> int:
         overrides["duration"] = args.duration
     if args.threads is not None:
         overrides["simulation.threads"] = args.threads
-    try:
-        job = prepare(args.scenario, overrides, out_dir=args.out, progress=False if args.no_progress else None)
-    except ScenarioError as e:
-        print(f"error: {e}", file=sys.stderr)
+    if args.resume is not None:
+        from .pollination.checkpoint import ResumeError
+        from .pollination.run import prepare_resume
+        given = [f for f, on in (("SCENARIO", args.scenario is not None), ("--out", args.out is not None),
+                                 ("--set", bool(args.set)), ("--seed", args.seed is not None),
+                                 ("--duration", args.duration is not None), ("--threads", args.threads is not None))
+                 if on]
+        if given:
+            print(f"error: --resume DIR continues the run with the scenario saved in DIR; {', '.join(given)} "
+                  f"cannot be given with it", file=sys.stderr)
+            return 2
+        try:
+            job = prepare_resume(args.resume, progress=False if args.no_progress else None)
+        except (ResumeError, ScenarioError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    elif args.scenario is None:
+        print("error: give a SCENARIO (a YAML path or a shipped name), or --resume DIR", file=sys.stderr)
         return 2
+    else:
+        try:
+            job = prepare(args.scenario, overrides, out_dir=args.out, progress=False if args.no_progress else None)
+        except ScenarioError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         print(f"error: --out {args.out}: exists and is not a directory", file=sys.stderr)
         return 2
     view = None
     needs_view = [f for f, on in (("--open", args.open), ("--trails", args.trails),
                                   ("--temperature-colours", args.temperature_colours),
-                                  ("--zmq-url", args.zmq_url is not None), ("--view-fps", args.view_fps != 20.0)) if on]
+                                  ("--zmq-url", args.zmq_url is not None), ("--view-fps", args.view_fps != 20.0),
+                                  ("--close-view", args.close_view)) if on]
     if needs_view and not args.view:
         print(f"error: {', '.join(needs_view)}: only with --view (the live meshcat view)", file=sys.stderr)
         return 2
@@ -228,6 +252,7 @@ def _cmd_run(args) -> int:
             print(f"error: --view: could not start the meshcat live view: {e}", file=sys.stderr)
             return 2
         print(f"live view: open {view.url}", file=sys.stderr, flush=True)
+    summary = None
     try:
         summary = run(job, view=view) if view is not None else run(job)
     except KeyboardInterrupt:   # during the calibration, before the flight loop takes the signals over
@@ -235,6 +260,8 @@ def _cmd_run(args) -> int:
         return 130
     finally:
         if view is not None:
+            if summary is not None and not summary.get("interrupted"):
+                _keep_view_open(view, summary, args.close_view)
             view.close()
             s = view.stats
             print(f"live view: {s['sent_frames']} of {s['frames']} frames sent ({s['dropped_frames']} dropped while the "
@@ -244,9 +271,44 @@ def _cmd_run(args) -> int:
         import signal
         sig = signal.Signals[summary["signal"]]
         print(f"interrupted by {sig.name} at {summary['sim_seconds']:.1f} s simulated: the recording and "
-              f"summary.json up to then are in {job.out_dir}", file=sys.stderr)
+              f"summary.json up to then are in {job.out_dir}; continue with: fwmav-swarm run --resume "
+              f"{job.out_dir}", file=sys.stderr)
         return 128 + int(sig)
     return 0
+
+
+def keep_view_reason(close_view: bool, stdin_tty: bool | None = None, env=None) -> str | None:
+    """Why the live view is NOT kept open after its run (None: it is kept until Ctrl-C): --close-view,
+    standard input not a terminal (scripts, pipes) or CI=true in the environment (nothing would
+    ever press Ctrl-C there)."""
+    import os
+    env = os.environ if env is None else env
+    if close_view:
+        return "--close-view"
+    if str(env.get("CI", "")).strip().lower() in ("1", "true", "yes"):
+        return "CI is set"
+    if not (sys.stdin.isatty() if stdin_tty is None else stdin_tty):
+        return "standard input is not a terminal"
+    return None
+
+
+def _keep_view_open(view, summary: dict, close_view: bool) -> None:
+    from .pollination.recording import END_REASONS
+    if view.closed:             # it stopped during the run (its warning said why): nothing to keep
+        return
+    why = END_REASONS.get(summary.get("end_reason"), summary.get("end_reason") or "")
+    try:
+        view.mark_ended(f"run ended at {summary.get('sim_seconds', 0):.1f} s simulated" + (f": {why}" if why else ""))
+    except Exception as e:  # noqa: BLE001  (the view may have died with its server; the run is done)
+        print(f"live view: could not show the end of the run ({e})", file=sys.stderr)
+        return
+    reason = keep_view_reason(close_view)
+    if reason is not None:
+        print(f"live view: closed with the run ({reason})", file=sys.stderr)
+        return
+    print(f"live view: the run has ended; still serving {view.url} (the last frame) - press Ctrl-C to close it "
+          "(--close-view: close with the run)", file=sys.stderr, flush=True)
+    view.wait_until_interrupted(say=lambda m: print(m, file=sys.stderr))
 
 
 def _playback_kwargs(args) -> dict:
@@ -284,7 +346,8 @@ def _cmd_export_html(args) -> int:
 
 
 def _add_playback_args(p) -> None:
-    p.add_argument("recording", help="recording.h5 written by `fwmav-swarm run`")
+    p.add_argument("recording", help="recording.h5 written by `fwmav-swarm run`, or the run directory (of a run "
+                                     "killed hard or still running: its recording segments, up to the last checkpoint)")
     p.add_argument("--speed", type=float, default=1.0, metavar="X",
                    help="playback speed factor: 1 = real time, 0.05 = 20x slowed (the 23 Hz wing beats become "
                         "visible below ~0.1); the viewer's timeScale slider changes it further")
@@ -300,7 +363,7 @@ def _cmd_sweep(args) -> int:
         print("error: --max-parallel must be an integer >= 1", file=sys.stderr)
         return 2
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = load_sweep(args.sweep, dict(args.set or []))
         result = run_sweep(sweep, out_dir=args.out, address=args.address, max_parallel=args.max_parallel,
                            progress=not args.no_progress)
     except (SweepFileError, RayConnectionError) as e:
@@ -520,9 +583,16 @@ def build_parser() -> argparse.ArgumentParser:
                                    "DIR/temperatures.png and DIR/calibration.yaml. The run ends at the scenario's duration, "
                                    "or earlier when every flower is pollinated (task.end_when_done) or no vehicle is "
                                    "left. Ctrl-C (SIGINT) or SIGTERM during the flight finishes the control period and "
-                                   "writes the recording and summary.json up to then (\"interrupted\": true), exit "
-                                   "status 130 / 143. Exit status 2 for a bad scenario or option (nothing written).")
-    r.add_argument("scenario", help="scenario YAML path or shipped name")
+                                   "writes the recording and summary.json up to then (\"interrupted\": true) and a "
+                                   "checkpoint, exit status 130 / 143. Every simulation.checkpoint_s (default 30 s "
+                                   "simulated) DIR/checkpoint.pkl and a recording segment (DIR/recording.h5.segments/) "
+                                   "are written, so a hard kill loses at most that much; --resume DIR continues the "
+                                   "run from its last checkpoint to the scenario's end, bit-identical to an "
+                                   "uninterrupted run. Exit status 2 for a bad scenario or option (nothing written).")
+    r.add_argument("scenario", nargs="?", help="scenario YAML path or shipped name (not with --resume)")
+    r.add_argument("--resume", metavar="DIR",
+                   help="continue the interrupted or killed run in DIR from its last checkpoint (DIR/checkpoint.pkl, "
+                        "with DIR/scenario.yaml and DIR/calibration.yaml) to the scenario's end")
     r.add_argument("--out", metavar="DIR", help="output directory (default: output.out_dir, else runs/<scenario>-<UTC timestamp>)")
     r.add_argument("--seed", metavar="S", help="simulation.seed (integer >= 0)")
     r.add_argument("--duration", metavar="T", help="simulation.duration_s [s]")
@@ -539,6 +609,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--temperature-colours", action="store_true",
                    help="with --view: colour each vehicle by its hotter motor case")
     r.add_argument("--zmq-url", metavar="URL", help="with --view: use a running meshcat server (e.g. tcp://127.0.0.1:6000)")
+    r.add_argument("--close-view", action="store_true",
+                   help="with --view: close the live view when the run ends (default: keep it open until Ctrl-C; "
+                        "never kept when standard input is not a terminal or CI=true)")
     r.set_defaults(func=_cmd_run)
     w = sub.add_parser("view", help="play a recording back in meshcat (browser)",
                        description="Plays a recording back in meshcat: starts a meshcat server on localhost, prints "
@@ -546,7 +619,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "Animations panel has play, pause, reset, a time slider and timeScale. Wing flap "
                                    "and pitch come from the recording's 230 Hz wing samples, so --speed 0.05 shows "
                                    "the 23 Hz wing beats. Flowers: colour = species, pale = unvisited, medium = "
-                                   "pollen received, full = pollinated; hive pads yellow.")
+                                   "pollen received, full = pollinated; hive pads yellow; vehicles orange = airborne, pale "
+                                   "orange = resting, grey = out (the legend and the simulated time are drawn over "
+                                   "the view).")
     _add_playback_args(w)
     w.add_argument("--open", action="store_true", help="open the URL in the default browser")
     w.add_argument("--zmq-url", metavar="URL", help="use a running meshcat server instead of starting one")
@@ -575,6 +650,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "failed (or Ray is missing), 2 for a bad sweep file or option, 130 when interrupted.", 100),
                         epilog="examples:\n"
                                "  fwmav-swarm sweep scenarios/sweeps/heatsink_vs_swarm_size.yaml\n"
+                               "  fwmav-swarm sweep heatsink_quick                  # 4 runs, a few minutes\n"
+                               "  fwmav-swarm sweep heatsink_vs_swarm_size --set simulation.duration_s=60\n"
                                "  fwmav-swarm sweep my_sweep.yaml --out sweeps/s1 --max-parallel 2\n"
                                "  fwmav-swarm sweep my_sweep.yaml --address head-node:6379   # an existing cluster\n"
                                "Needs Ray and pyarrow: pip install '.[distributed]'.")
@@ -586,6 +663,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "the same DIR to resume")
     sw.add_argument("--max-parallel", type=int, metavar="K",
                     help="at most K runs at a time (default: as many as the cluster's CPUs hold)")
+    sw.add_argument("--set", action="append", type=_override, metavar="KEY=VALUE",
+                    help="add to the sweep file's `set:` for every run, e.g. --set simulation.duration_s=60 "
+                         "(repeatable; values parsed as YAML; a key the file varies is an error)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
     return p

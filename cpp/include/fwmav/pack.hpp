@@ -15,7 +15,16 @@
 #include <cmath>
 #include <cstdint>
 
+// Eigen's AVX-512 code trips GCC 12's -Wmaybe-uninitialized inside the compiler's intrinsics headers
+// (see cpp/src/dynamics.cpp): silenced for Eigen's headers only, wherever they are included first.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <Eigen/Core>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 #if defined(__SSE2__)
 #include <immintrin.h>
 #endif

@@ -1,8 +1,9 @@
 """The sweep's results: one Parquet table (a row per run) and a plot of the chosen metrics against
 the varied parameters.
 
-Table columns: `run_id`, `status` (finished | failed), `seed`, `attempts`, `error` (the last
-error of a failed run, else null), `wall_seconds`, then one column per varied parameter (named by
+Table columns: `run_id`, `status` (finished | failed), `reason` (a failed run: error | timeout),
+`seed`, `attempts`, `error` (the last error of a failed run, else null), `wall_seconds`, then one
+column per varied parameter (named by
 its dotted key path; list values as JSON text), then every number and string of summary.json
 (nested ones flattened: `allocator.sorties`); a failed run has nulls there.
 """
@@ -14,7 +15,7 @@ from collections import defaultdict
 from pathlib import Path
 from ..files import atomic_path, save_figure_atomic
 
-FIXED_COLUMNS = ("run_id", "status", "seed", "attempts", "error", "wall_seconds")
+FIXED_COLUMNS = ("run_id", "status", "reason", "seed", "attempts", "error", "wall_seconds")
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:
@@ -115,6 +116,17 @@ def _label(v) -> str:
     return json.dumps(v) if isinstance(v, (list, dict)) else str(v)
 
 
+def _numeric_ticks(ax, xs) -> None:
+    """Ticks of a numeric x axis: at the swept values themselves when there are at most 12 (no tick at
+    2.5 vehicles between 2 and 4), else at whole numbers only when every value is whole."""
+    vals = sorted({float(v) for v in xs})
+    if len(vals) <= 12:
+        ax.set_xticks(vals, [f"{v:g}" for v in vals])
+    elif all(v.is_integer() for v in vals):
+        from matplotlib.ticker import MaxNLocator
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
 def plot(records: list[dict], varied: list[str], metrics: list[str], x: str | None, path: Path,
          title: str = "") -> Path | None:
     """One panel per metric against parameter x: the mean over seeds (error bar: sample standard
@@ -158,6 +170,8 @@ def plot(records: list[dict], varied: list[str], metrics: list[str], x: str | No
                 ax.legend(fontsize=7)
         if not numeric_x:
             ax.set_xticks(range(len(cats)), cats, fontsize=7)
+        else:
+            _numeric_ticks(ax, xs_all)
         ax.set_xlabel(x)
         ax.set_ylabel(m)
         ax.grid(alpha=0.3)

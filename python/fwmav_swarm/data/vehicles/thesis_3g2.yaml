@@ -1,5 +1,6 @@
 # The thesis's flight vehicle: 3.2 g, two resonant GM15 actuators, 23 Hz (Table 6.1).
-# Every parameter: {value, unit, source}. "estimate: ..." marks values the thesis does not give.
+# Every parameter: {value, unit, source}. "estimate: ..." marks values the thesis does not give; "bound: ..."
+# values of which it gives only a bound (candidates of `diagnose thesis` only: diagnose/candidates.py).
 # Units are converted to SI when the file is loaded (fwmav_swarm.units).
 name: thesis-3.2g-23Hz
 description: Resonant, motor-driven flapping-wing vehicle of the thesis (Table 6.1), rigid wings, crossed dampers.
@@ -10,6 +11,7 @@ body:
   hinge_height: {value: 10.0, unit: mm, source: "Table 6.1 h_w (vertical wing offset above the CoM)"}
   shaft_lateral_offset: {value: 4.0, unit: mm, source: "estimate: half the spacing of two 6 mm GM15 gearmotors side by side"}
   shaft_forward_offset: {value: 0.0, unit: mm, source: "sec. 6.2 fixture aligns the CoM with the shafts in x"}
+  motor_height: {value: -5.0, unit: mm, source: "estimate: centre of each GM15 motor can on its vertical shaft axis (x = shaft_forward_offset, y = +-shaft_lateral_offset), about 15 mm below the shaft's wing hinge at h_w: gearbox above, motor can below (Fig. 5.8)"}
 
 dampers:
   enabled: {value: true, unit: "-", source: "sec. 5.4 (two crossed dampers)"}
@@ -34,7 +36,7 @@ wing:
 actuator:
   gear_ratio: {value: 25.0, unit: "-", source: "Table 3.1 (GM15 25:1 plastic planetary)"}
   gear_efficiency: {value: 0.6, unit: "-", source: "sec. 3.4 (plastic gearbox 60 %, up to 68.8 %)"}
-  winding_resistance: {value: 12.5, unit: ohm, source: "sec. 3.6.2 (R > 12.5 Ohm at 25 °C)"}
+  winding_resistance: {value: 12.5, unit: ohm, source: "bound: sec. 3.6.2 gives only R > 12.5 Ohm at 25 °C; the bound taken"}
   motor_constant: {value: 9.44e-4, unit: N*m/A, source: "estimate: stall torque 6.8 N mm at 6 V (Table 3.1) = eta N k_a V / R"}
   rotor_inertia: {value: 1.02e-9, unit: kg*m^2, source: "estimate: fitted to Table 3.2 (fwmav-swarm validate, check table3.2_rotor_inertia): proof-mass fit with b_m = 1.0e-5 N m s/rad and proof mass 5.6e-7 kg m^2, dominated by the resonant column (+-7 % from its torque spread)"}
   unloaded_current: {value: 63.7, unit: mA, source: "sec. 3.2.1 (mean of 50 motors at 6 V)"}
@@ -57,7 +59,8 @@ thermal:
   R12_min: {value: 1.0, unit: K/W, source: "sec. 3.6.4 (fit bounds 1 K/W up to the estimate)"}
   R4: {value: 154.76, unit: K/W, source: "Table 3.5 tuned"}
   R_fin: {value: 467.38, unit: K/W, source: "Table 3.5 tuned"}
-  heatsink: {value: false, unit: "-", source: "sec. 3.6.5 (optional 0.97 g heatsink)"}
+  heatsink: {value: false, unit: "-", source: "sec. 3.6.5 (optional 0.97 g heatsink on each motor)"}
+  heatsink_mass_each: {value: 0.97, unit: g, source: "sec. 3.6.5 ('The total weight was 0.97 g per motor'); two motors: 1.94 g on the body when fitted, at each motor (body.motor_height)"}
   speed_filter_tau: {value: 0.1, unit: s, source: "estimate: effective speed averaged over about two wing beats"}
   case_limit: {value: 80.0, unit: degC, source: "sec. 3.6.4"}
   winding_limit: {value: 105.0, unit: degC, source: "sec. 3.6.4"}

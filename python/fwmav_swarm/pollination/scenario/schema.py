@@ -166,7 +166,7 @@ class Placement:
 class SwarmCfg:
     n_vehicles: int = _f(20, "-", "number of vehicles", 1, 10000)
     vehicle: str = _f(DEFAULT_VEHICLE, "-", "vehicle parameter file: a shipped name (fwmav-swarm vehicle) or a path (relative to the scenario file)")
-    heatsink: bool = _f(False, "-", "fit the 0.97 g heatsink (sec. 3.6.5: doubles the case heat capacity)")
+    heatsink: bool = _f(False, "-", "fit a heatsink on each motor (sec. 3.6.5: doubles the case heat capacity; 0.97 g each, 1.94 g on the body)")
     variation: Variation = _f(factory=Variation, doc="vehicle-to-vehicle variation")
     placement: Placement = _f(factory=Placement, doc="initial placement")
 
@@ -199,6 +199,8 @@ class Simulation:
     duration_s: float = _f(300.0, "s", "simulated time (the run may end earlier: task.end_when_done)", 0.0, 1.0e6, lo_open=True)
     seed: int = _f(0, "-", "master seed: flower field, placement, wind, sensor noise, variation (unless swarm.variation.seed)", 0, 2**32 - 1)
     threads: int = _f(0, "-", "engine threads (0 = all cores)", 0, 1024)
+    checkpoint_s: float = _f(30.0, "s", "simulated time between two checkpoints of `run` (rounded to whole control periods, at least one): the state and the recording so far are saved in the output directory, so `run --resume DIR` continues from there and a hard kill loses at most this much", 0.0, 1.0e6, lo_open=True)
+    fidelity: str = _f("full", "-", "full: the engine (wings, motors, flexures every substep); averaged: body, motor currents and thermal nodes per control period from each vehicle's calibrated stroke-averaged wrench map and the full model's measured damping (fwmav_swarm.averaged, docs/model.md)", choices=("full", "averaged"))
 
 
 # ---- task
@@ -301,6 +303,11 @@ class Scenario:
     @property
     def n_control_steps(self) -> int:
         return int(round(self.simulation.duration_s / self.control_dt))
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Control periods between two checkpoints (simulation.checkpoint_s, at least one)."""
+        return max(1, int(round(self.simulation.checkpoint_s / self.control_dt)))
 
     @property
     def record_every(self) -> int:
