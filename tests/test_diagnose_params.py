@@ -5,8 +5,8 @@ Bench data (2 % noise, fixed seed) from the baseline vehicle with one `estimate:
 the true value: a third of the smallest change hidden here (15 %), so a pass means the value was
 recovered, not only the direction; the fits seen while writing this test were within 0.6 %. The 95 %
 bootstrap interval must also exclude the file's value (the change is resolved, not only fitted).
-The wing's two masses (plate and leading-edge spar) are not told apart by the bench record: that
-trial must name nothing and say so (docs/diagnose.md, "Vehicle parameters").
+The wing's two masses (plate and leading-edge spar) are told apart by the bench record once the
+leaders are compared at their refined resolution (docs/diagnose.md, "Vehicle parameters").
 All trials share one process's candidate simulations (diagnose/simulate.py cache): the first costs
 about 30 s idle (minutes on a loaded machine: marked slow), each further one seconds.
 """
@@ -54,13 +54,25 @@ def test_names_hidden_parameter(path, value):
 
 
 @pytest.mark.slow
-def test_wing_masses_not_told_apart_names_nothing():
-    """plate_mass +29 %: the plate and the spar mass fit the bench record almost equally well (both
-    add wing inertia about the stroke axis); the bootstrap splits and nothing is named."""
+def test_wing_masses_told_apart_at_refined_resolution():
+    """plate_mass +29 %: both wing masses add inertia about the stroke axis, but only the plate's adds
+    pitch inertia (the spar lies on the pitch axis, pitch_axis_fraction 0), which the pitch angle and
+    the stoppers' contacts show. Simulated directly, the plate mass fits with twice the spar mass's
+    evidence (about 17 600 against 9 200 at the top of the spar's range); on the 9-point screening grid
+    alone the plate mass's interpolation error hid that and the bootstrap split between the two
+    (docs/diagnose.md, "Vehicle parameters"). The split is decided at the leaders' refined resolution,
+    so the plate mass is named, within the 5 % tolerance and with an interval that excludes the file's
+    value, and the spar mass is not."""
     tr = trial("wing.plate_mass", noise=0.02, seed=3, kind="bench", value=0.11)
-    assert tr.named == [], tr.result.verdict
-    assert "the bootstrap splits between wing.plate_mass" in tr.result.verdict
-    assert "wing.spar_mass" in tr.result.verdict and "do not tell them apart" in tr.result.verdict
+    assert tr.named == ["wing.plate_mass"], tr.result.verdict
+    n = tr.result.named[0]
+    fit = n["params"]["plate_mass"]
+    assert abs(fit - 0.11) <= TOLERANCE * 0.11, fit
+    lo, hi = n["ci"]["plate_mass"]
+    assert lo <= fit <= hi and not (lo <= 0.085 <= hi), (lo, hi)
+    r1 = {c["name"]: c for c in tr.result.rounds[0]["candidates"]}
+    plate, spar = r1["wing.plate_mass"], r1["wing.spar_mass"]
+    assert plate["evidence"] > 1.5 * spar["evidence"] and spar["inclusion"] < 0.05, (plate, spar)
 
 
 @pytest.mark.slow

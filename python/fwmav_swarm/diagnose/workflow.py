@@ -54,7 +54,9 @@ EVIDENCE_MARGIN = 10.0   # -dBIC/2 in natural-log units (Bayes factor about e^10
 INCLUSION_MARGIN = 0.9   # bootstrap inclusion probability
 MIN_EFFECT = 0.005       # held-out RMS explained, fraction of a channel's spread
 MAX_EFFECTS = 2
-RESCORE_TOP = 3          # round-2 candidates re-simulated with the named effect on
+RESCORE_TOP = 3          # leading candidates fitted further before a split is decided (second parameter, densified grid)
+RESCORE_MAX = 8          # round 2: at most this many candidates with evidence past the margin on the superposed
+                         # screen are re-simulated with the named effect on
 SIMILAR = 0.9            # |cosine| of two fitted fingerprints above which they are hard to separate
 PATTERN_STARTS = 2       # grid nodes in separate basins the two-parameter search also starts from
 PATTERN_ITERATIONS = 14  # batched steps of that search (enough to shrink a step 64-fold with moves)
@@ -400,6 +402,50 @@ def _zoom(vals: np.ndarray, x: float, eff, log_axis: bool) -> np.ndarray:
     return new
 
 
+def _densified(prob: Problem, design: Design, veh: Vehicle, named: dict, name: str, vals: np.ndarray,
+               grid: np.ndarray, x: float, at, channels: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """A candidate's coarse grid (values, normalised predictions) with the named effect's local
+    grids about its fit x merged in (ZOOM_LEVELS levels, each 4x finer and centred on the last
+    level's fit; simulated with the effects named so far on, one batch per level). Between the
+    coarse grid's 9 points a candidate's response can be far from linear (a wing's rebounds move
+    with the stoppers' restitution, 0.12 apart on the coarse grid, within a few hundredths), so at
+    a high signal-to-noise ratio the interpolation error of the coarse fit can exceed the
+    difference between two candidates; merged, the grid keeps its whole range (bootstrap and fold
+    fits) and resolves the fit like the named effect's refinement does."""
+    eff = spec(name)
+    log_axis = name in LOG_AXIS
+    ones, n_all = np.ones((1, prob.n_blocks)), prob.counts.sum(1)[None]
+    all_v, all_p = [np.asarray(vals, float)], [grid]
+    local, xb = np.asarray(vals, float), x
+    for _ in range(ZOOM_LEVELS):
+        local = _zoom(local, xb, eff, log_axis)
+        P = np.nan_to_num(prob.normalise(simulate_cached(
+            design, [with_effects(veh, {**named, name: at(name, float(v))}) for v in local], channels)), nan=1e3)
+        _, xx, _, _ = GridFit.build(name, local, P, prob.y, prob, log_axis=log_axis).best(ones, n_all)
+        xb = float(xx[0])
+        all_v.append(local)
+        all_p.append(P)
+    v = np.concatenate(all_v)
+    P = np.concatenate(all_p)
+    v, idx = np.unique(v, return_index=True)   # sorted; a value on several grids once
+    return v, P[idx]
+
+
+def _rescore_densified(prob, design, veh, named, cands, grids, values, at, channels, y, base, rng, extra=None):
+    """Rescores a round after densifying the grids of its RESCORE_TOP leading candidates by evidence
+    (`_densified`): the naming margins (inclusion above all) then compare the leaders at the
+    resolution the winner is refined to, not at their coarse grids' interpolation errors. The
+    coarse grids and values are left as they are (the named effect's refinement zooms from them).
+    Returns (cands, aux, dense grids, dense values)."""
+    lead = sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP]
+    g2, v2 = dict(grids), dict(values)
+    for c in lead:
+        v2[c.name], g2[c.name] = _densified(prob, design, veh, named, c.name, values[c.name], grids[c.name],
+                                            c.value, at, channels)
+    cands, aux = _score_round(prob, y, base, g2, v2, rng, extra)
+    return cands, aux, g2, v2
+
+
 def _rms(prob: Problem, pred: np.ndarray) -> np.ndarray:
     """Residual RMS per channel [SI] of a normalised prediction (C, n)."""
     r = (prob.y - pred) * prob.mask
@@ -483,13 +529,19 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
         if rnd > 0 and max(c.evidence for c in cands) >= EVIDENCE_MARGIN:
             # evidence left after the first effect: superposed deltas miss how effects interact, so
             # the leading candidates are simulated again with the named effects on, and rescored
-            lead = sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP]
+            # (every candidate with evidence past the margin, up to RESCORE_MAX: the superposed
+            # screen's ranking is itself what the interaction distorts)
+            ranked = sorted(cands, key=lambda c: -c.evidence)
+            lead = [c for c in ranked if c.evidence >= EVIDENCE_MARGIN][:RESCORE_MAX] or ranked[:RESCORE_TOP]
             say(f"round {rnd + 1}: rescoring {', '.join(c.name for c in lead)} with {', '.join(named)} on")
             vs = [with_effects(veh, named)] + [with_effects(veh, {**named, c.name: at(c.name, float(x))})
                                                for c in lead for x in values[c.name]]
             rr = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
             real = {c.name: rr[1 + i * GRID_POINTS:1 + (i + 1) * GRID_POINTS] for i, c in enumerate(lead)}
             cands, aux = _score_round(prob, prob.y[None], rr[0], real, values, rng)
+            # and the leaders' grids densified about their fits (with the named effects on)
+            cands, aux, _, _ = _rescore_densified(prob, design, veh, named, cands, real, values, at, channels,
+                                                  prob.y[None], rr[0], rng)
             for c in cands:
                 c.variant = 0
         param_leads = pc.is_key_path(cands[0].name)
@@ -512,8 +564,8 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                     if ev2 > top_ev and name not in have and len(lead) < RESCORE_TOP:
                         lead.append(next(c for c in cands if c.name == name))
                         have.add(name)
+            real, extra = dict(live), {}
             if lead:
-                real, extra = dict(live), {}
                 for c in lead:
                     e = fx.get(c.name)
                     say("round 1: " + ("an estimate parameter leads" if param_leads else "evidence is split") + f"; fitting both parameters of {c.name}")
@@ -524,7 +576,12 @@ def run(data: MeasuredData, vehicle: str | None = None, seed: int = 0, progress=
                     extra[c.name] = 1
                 cands, aux = _score_round(prob, y_eff, base0, real, values, rng, extra)
                 grids.update({n: real[n] for n in extra})
-                similar = _fingerprints(prob, base0, real, values, cands)
+            # the split is decided at the leaders' refined resolution: their grids densified about
+            # their fits (the coarse grid's interpolation error can exceed what tells them apart)
+            cands, aux, dense, dvals = _rescore_densified(prob, design, veh, named, cands, real, values, at,
+                                                          channels, y_eff, base0, rng, extra)
+            similar = _fingerprints(prob, base0, dense, dvals, cands)
+            if extra:
                 # a refitted effect's second parameter was fitted on all blocks, so its held-out gain
                 # is optimistic: a candidate that clears the inclusion margin (at most one can) leads
                 clear = [c for c in cands if c.inclusion >= INCLUSION_MARGIN]
