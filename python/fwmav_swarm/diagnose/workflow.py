@@ -16,14 +16,17 @@ an effect's second parameter at its typical value.
 3. The best candidate (held-out score) is named only if it clears every preset margin:
    evidence >= EVIDENCE_MARGIN, held-out gain > 0, held-out effect size >= MIN_EFFECT of some
    channel's spread, and bootstrap inclusion probability >= INCLUSION_MARGIN (the share of block
-   resamples in which it is the best candidate and clears the evidence margin). A named effect is
-   refitted on two finer local grids (batched calls, lattice-aligned so repeated fits share
-   simulations) and added to the model.
+   resamples in which it is the best candidate and clears the evidence margin). When the evidence
+   is split (or a parameter leads), the leading candidates' grids are first densified about their
+   fits with the same local grids (`_densified`) and all are rescored: at a high signal-to-noise
+   ratio the coarse grid's interpolation error can exceed what tells two candidates apart. A named
+   effect is refitted on two finer local grids (batched calls, lattice-aligned so repeated fits
+   share simulations) and added to the model.
    Round 2 screens the remaining candidates on the residual, their grid deltas superposed on the
    named effect's (which is refitted alongside, over its local grid). If any candidate still has
-   evidence past the margin, the RESCORE_TOP leading ones are simulated again with the named effect
-   on (effects interact: a worn gearbox changes how the wing hits its stoppers) and rescored by the
-   same rules. A second named effect is refined likewise, and the first is then refitted with it on.
+   evidence past the margin, those with evidence past it (at most RESCORE_MAX) are simulated again
+   with the named effect on (effects interact: a worn gearbox changes how the wing hits its
+   stoppers), the leaders' grids densified, and rescored by the same rules. A second named effect is refined likewise, and the first is then refitted with it on.
    An effect with a second parameter is also fitted on a joint grid of both, then by a batched
    multi-start pattern search on direct simulations (`_second_parameter`, `_pattern_search`); the
    second is freed only if that clears the evidence margin by itself.
