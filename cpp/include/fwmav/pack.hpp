@@ -25,6 +25,9 @@
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace fwmav {
 
@@ -143,15 +146,18 @@ inline Pack<W> abs(Pack<W> a) {
 }
 template <int W>
 inline Pack<W> sqrt(Pack<W> a) {  // IEEE sqrt is correctly rounded: same bits in scalar and vector code
-#if defined(__GNUC__)
+#if defined(__AVX512F__)
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_sqrt_pd((__m512d)a.v));
+#endif
+#if defined(__AVX__)
+  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_sqrt_pd((__m256d)a.v));
+#endif
+#if defined(__SSE2__)
+  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_sqrt_pd((__m128d)a.v));
+#endif
   Pack<W> r;
   for (int l = 0; l < W; ++l) r.set(l, __builtin_sqrt(a[l]));
   return r;
-#else
-  Pack<W> r;
-  for (int l = 0; l < W; ++l) r.set(l, std::sqrt(a[l]));
-  return r;
-#endif
 }
 template <int W>
 inline Pack<W> max(Pack<W> a, Pack<W> b) { return select(a < b, b, a); }

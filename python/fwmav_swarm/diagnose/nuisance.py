@@ -37,7 +37,7 @@ ALL_TERMS = ("gain", "offset", "drift")
 # - load-cell forces and torques: an offset (the tare) and a drift (the strain gauges' thermal drift),
 #   no gain: the cell is factory-calibrated, and a free gain per axis would absorb every effect that
 #   scales the forces (a worn gearbox's smaller amplitude; the spar mass standing in for the plate mass
-#   with a 26 % force gain, measured on test_wing_masses_not_told_apart_names_nothing's record).
+#   with a 26 % force gain, measured on the plate-mass record of test_wing_masses_told_apart_at_refined_resolution).
 # - flap and pitch angles (video): an offset (the zero of the stroke) only; their scale is the image's
 #   geometry, and with it the amplitude that tells a scaling effect from a sensor.
 # - voltage and current (analogue, Hall sensor): gain, offset and drift (a Hall sensor's sensitivity

@@ -23,14 +23,17 @@ an effect's second parameter at its typical value.
 3. The best candidate (held-out score) is named only if it clears every preset margin:
    evidence >= EVIDENCE_MARGIN, held-out gain > 0, held-out effect size >= MIN_EFFECT of some
    channel's spread, and bootstrap inclusion probability >= INCLUSION_MARGIN (the share of block
-   resamples in which it is the best candidate and clears the evidence margin). A named effect is
-   refitted on two finer local grids (batched calls, lattice-aligned so repeated fits share
-   simulations) and added to the model.
+   resamples in which it is the best candidate and clears the evidence margin). When the evidence
+   is split (or a parameter leads), the leading candidates' grids are first densified about their
+   fits with the same local grids (`_densified`) and all are rescored: at a high signal-to-noise
+   ratio the coarse grid's interpolation error can exceed what tells two candidates apart. A named
+   effect is refitted on two finer local grids (batched calls, lattice-aligned so repeated fits
+   share simulations) and added to the model.
    Round 2 screens the remaining candidates on the residual, their grid deltas superposed on the
    named effect's (which is refitted alongside, over its local grid). If any candidate still has
-   evidence past the margin, the RESCORE_TOP leading ones are simulated again with the named effect
-   on (effects interact: a worn gearbox changes how the wing hits its stoppers) and rescored by the
-   same rules. A second named effect is refined likewise, and the first is then refitted with it on.
+   evidence past the margin, those with evidence past it (at most RESCORE_MAX) are simulated again
+   with the named effect on (effects interact: a worn gearbox changes how the wing hits its
+   stoppers), the leaders' grids densified, and rescored by the same rules. A second named effect is refined likewise, and the first is then refitted with it on.
    An effect with a second parameter is also fitted on a joint grid of both, then by a batched
    multi-start pattern search on direct simulations (`_second_parameter`, `_pattern_search`); the
    second is freed only if that clears the evidence margin by itself.
@@ -63,7 +66,9 @@ EVIDENCE_MARGIN = 10.0   # -dBIC/2 in natural-log units (Bayes factor about e^10
 INCLUSION_MARGIN = 0.9   # bootstrap inclusion probability
 MIN_EFFECT = 0.005       # held-out RMS explained, fraction of a channel's spread
 MAX_EFFECTS = 2
-RESCORE_TOP = 3          # round-2 candidates re-simulated with the named effect on
+RESCORE_TOP = 3          # leading candidates fitted further before a split is decided (second parameter, densified grid)
+RESCORE_MAX = 8          # round 2: at most this many candidates with evidence past the margin on the superposed
+                         # screen are re-simulated with the named effect on
 SIMILAR = 0.9            # |cosine| of two fitted fingerprints above which they are hard to separate
 PATTERN_STARTS = 2       # grid nodes in separate basins the two-parameter search also starts from
 PATTERN_ITERATIONS = 14  # batched steps of that search (enough to shrink a step 64-fold with moves)
@@ -420,6 +425,50 @@ def _zoom(vals: np.ndarray, x: float, eff, log_axis: bool) -> np.ndarray:
     return new
 
 
+def _densified(prob: Problem, design: Design, veh: Vehicle, named: dict, name: str, vals: np.ndarray,
+               grid: np.ndarray, x: float, at, channels: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """A candidate's coarse grid (values, normalised predictions) with the named effect's local
+    grids about its fit x merged in (ZOOM_LEVELS levels, each 4x finer and centred on the last
+    level's fit; simulated with the effects named so far on, one batch per level). Between the
+    coarse grid's 9 points a candidate's response can be far from linear (a wing's rebounds move
+    with the stoppers' restitution, 0.12 apart on the coarse grid, within a few hundredths), so at
+    a high signal-to-noise ratio the interpolation error of the coarse fit can exceed the
+    difference between two candidates; merged, the grid keeps its whole range (bootstrap and fold
+    fits) and resolves the fit like the named effect's refinement does."""
+    eff = spec(name)
+    log_axis = name in LOG_AXIS
+    ones, n_all = np.ones((1, prob.n_blocks)), prob.counts.sum(1)[None]
+    all_v, all_p = [np.asarray(vals, float)], [grid]
+    local, xb = np.asarray(vals, float), x
+    for _ in range(ZOOM_LEVELS):
+        local = _zoom(local, xb, eff, log_axis)
+        P = np.nan_to_num(prob.normalise(simulate_cached(
+            design, [with_effects(veh, {**named, name: at(name, float(v))}) for v in local], channels)), nan=1e3)
+        _, xx, _, _ = GridFit.build(name, local, P, prob.y, prob, log_axis=log_axis).best(ones, n_all)
+        xb = float(xx[0])
+        all_v.append(local)
+        all_p.append(P)
+    v = np.concatenate(all_v)
+    P = np.concatenate(all_p)
+    v, idx = np.unique(v, return_index=True)   # sorted; a value on several grids once
+    return v, P[idx]
+
+
+def _rescore_densified(prob, design, veh, named, cands, grids, values, at, channels, y, base, rng, extra=None):
+    """Rescores a round after densifying the grids of its RESCORE_TOP leading candidates by evidence
+    (`_densified`): the naming margins (inclusion above all) then compare the leaders at the
+    resolution the winner is refined to, not at their coarse grids' interpolation errors. The
+    coarse grids and values are left as they are (the named effect's refinement zooms from them).
+    Returns (cands, aux, dense grids, dense values)."""
+    lead = sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP]
+    g2, v2 = dict(grids), dict(values)
+    for c in lead:
+        v2[c.name], g2[c.name] = _densified(prob, design, veh, named, c.name, values[c.name], grids[c.name],
+                                            c.value, at, channels)
+    cands, aux = _score_round(prob, y, base, g2, v2, rng, extra)
+    return cands, aux, g2, v2
+
+
 def _rms(prob: Problem, pred: np.ndarray) -> np.ndarray:
     """Residual RMS per channel [SI] of a normalised prediction (C, n)."""
     r = (prob.y - pred) * prob.mask
@@ -605,13 +654,19 @@ def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, cha
         if rnd > 0 and max(c.evidence for c in cands) >= EVIDENCE_MARGIN:
             # evidence left after the first effect: superposed deltas miss how effects interact, so
             # the leading candidates are simulated again with the named effects on, and rescored
-            lead = sorted(cands, key=lambda c: -c.evidence)[:RESCORE_TOP]
+            # (every candidate with evidence past the margin, up to RESCORE_MAX: the superposed
+            # screen's ranking is itself what the interaction distorts)
+            ranked = sorted(cands, key=lambda c: -c.evidence)
+            lead = [c for c in ranked if c.evidence >= EVIDENCE_MARGIN][:RESCORE_MAX] or ranked[:RESCORE_TOP]
             say(f"round {rnd + 1}: rescoring {', '.join(c.name for c in lead)} with {', '.join(named)} on")
             vs = [with_effects(veh, named)] + [with_effects(veh, {**named, c.name: at(c.name, float(x))})
                                                for c in lead for x in values[c.name]]
             rr = np.nan_to_num(prob.normalise(simulate_cached(design, vs, channels)), nan=1e3)
             real = {c.name: rr[1 + i * GRID_POINTS:1 + (i + 1) * GRID_POINTS] for i, c in enumerate(lead)}
             cands, aux = _score_round(prob, prob.y[None], rr[0], real, values, rng)
+            # and the leaders' grids densified about their fits (with the named effects on)
+            cands, aux, _, _ = _rescore_densified(prob, design, veh, named, cands, real, values, at, channels,
+                                                  prob.y[None], rr[0], rng)
             for c in cands:
                 c.variant = 0
         param_leads = pc.is_key_path(cands[0].name)
@@ -634,8 +689,8 @@ def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, cha
                     if ev2 > top_ev and name not in have and len(lead) < RESCORE_TOP:
                         lead.append(next(c for c in cands if c.name == name))
                         have.add(name)
+            real, extra = dict(live), {}
             if lead:
-                real, extra = dict(live), {}
                 for c in lead:
                     e = fx.get(c.name)
                     say("round 1: " + ("an estimate parameter leads" if param_leads else "evidence is split") + f"; fitting both parameters of {c.name}")
@@ -646,7 +701,12 @@ def _search(data: MeasuredData, veh: Vehicle, design: Design, prob: Problem, cha
                     extra[c.name] = 1
                 cands, aux = _score_round(prob, y_eff, base0, real, values, rng, extra)
                 grids.update({n: real[n] for n in extra})
-                similar = _fingerprints(prob, base0, real, values, cands)
+            # the split is decided at the leaders' refined resolution: their grids densified about
+            # their fits (the coarse grid's interpolation error can exceed what tells them apart)
+            cands, aux, dense, dvals = _rescore_densified(prob, design, veh, named, cands, real, values, at,
+                                                          channels, y_eff, base0, rng, extra)
+            similar = _fingerprints(prob, base0, dense, dvals, cands)
+            if extra:
                 # a refitted effect's second parameter was fitted on all blocks, so its held-out gain
                 # is optimistic: a candidate that clears the inclusion margin (at most one can) leads
                 clear = [c for c in cands if c.inclusion >= INCLUSION_MARGIN]
