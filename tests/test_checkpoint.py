@@ -168,20 +168,22 @@ def test_sigkill_keeps_the_recording_to_the_last_checkpoint_and_resume_completes
     out = tmp_path / "killed"
     p = _start_with_calibration(reference, out)
     _wait_for_checkpoint(p, out)
-    time.sleep(0.7)
+    # killed at once: 0.7 s later the faster engine had run 8 s of this scenario in CI (no kill)
     assert p.poll() is None, "the run ended before it could be killed"
     p.send_signal(signal.SIGKILL)
     p.communicate(timeout=60)
     assert p.returncode == -signal.SIGKILL
     assert not (out / "summary.json").exists() and not (out / "recording.h5").exists()
     ck = read_checkpoint(out / CHECKPOINT_FILE)
-    rec = load_recording(out)                        # the segments, up to the last checkpoint
+    rec = load_recording(out)                        # the segments: up to the last checkpoint or one past it
     ref = load_recording(reference / "recording.h5")
-    n = ck["recorder"]["frames"]
-    assert rec.attrs["incomplete"] and len(rec.time) == n and 0 < n < len(ref.time)
-    assert rec.time[-1] <= ck["sim_seconds"] < rec.time[-1] + 1.0 / scn_rate(ref)
+    n, m = ck["recorder"]["frames"], len(rec.time)
+    # the segment is written before the checkpoint, so a kill between the two leaves one segment more
+    # than the checkpoint counts (measured in CI: 70 frames against 47); --resume drops it
+    assert rec.attrs["incomplete"] and 0 < n <= m < len(ref.time)
+    assert ck["sim_seconds"] < rec.time[-1] + 1.0 / scn_rate(ref)
     for k, arr in ref.vehicles.items():
-        assert np.array_equal(rec.vehicles[k], arr[:n]), k
+        assert np.array_equal(rec.vehicles[k], arr[:m]), k
     assert main(["export-html", str(out), "-o", str(tmp_path / "killed.html")]) == 0   # the playback reads it too
     assert (tmp_path / "killed.html").stat().st_size > 10000
     q = _cli("--resume", str(out), "--no-progress")
