@@ -1,18 +1,20 @@
 """Flowers pollinated per minute of a trained policy against uniform random actions and the scripted
-allocator of `fwmav-swarm run`, on seeds not used in training (docs/env.md, "Training on the
-vectorised env").
+allocator of `fwmav-swarm run`, on seeds not used in training (docs/env.md, "A policy that learns").
 
-    python benchmarks/eval_policy.py --policy runs/vec-ppo-x/model.zip --scenario hover
-    python benchmarks/eval_policy.py --policy model.zip --json      # {"policy", "fidelity", "scenario", "seeds", "flowers_per_min": {...}}
-    python benchmarks/eval_policy.py --baselines-only               # random and allocator only
+    python benchmarks/eval_policy.py                                # the shipped policy, as trained
+    python benchmarks/eval_policy.py --json                         # {"policy", "fidelity", "scenario", "seeds", "flowers_per_min": {...}}
+    python benchmarks/eval_policy.py --policy runs/vec-ppo-x/model.zip
+    python benchmarks/eval_policy.py --baselines-only --scenario hover   # random and allocator only
 
 Each of the `--seeds` seeds (10000, 10001, ...; training uses seeds from 0) is one episode of
 `--duration` simulated seconds at `--fidelity` (default full): the policy (a stable-baselines3 PPO
 file from examples/train_vec_ppo.py, deterministic actions) and the random actions run in the
 vectorised env (all seeds in one engine), the allocator in `pollination.stepper.PeriodStepper` as
-`fwmav-swarm run` runs it. flowers per minute = flowers pollinated over all seeds / simulated
-minutes over all seeds (an episode that ends early, every vehicle down, counts its minutes only).
-The policy's action mode is the scenario's `control.action_mode` (use the training `--set` flags).
+`fwmav-swarm run` runs it. flowers per minute = flowers pollinated over all seeds / (seeds x
+duration): a swarm that is down early (crashed, burnt out) scores its flowers over the whole window.
+The scenario and overrides (action mode, observation options, swarm size) are those the policy was
+trained with, read from the policy.json beside the model (written by train_vec_ppo.py); --scenario
+and --set replace them.
 """
 from __future__ import annotations
 
@@ -20,10 +22,12 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 SEED0 = 10_000
+SHIPPED = Path(__file__).resolve().parent.parent / "examples" / "policies" / "pollination4_velocity_ppo.zip"
 
 
 def _overrides(pairs):
@@ -40,18 +44,14 @@ def run_env(scenario, overrides, seeds, cycles: int, fidelity: str, policy=None)
     E, N, d = venv.num_envs, venv.n_agents, venv.action_dim
     rng = np.random.default_rng(12345)
     done = np.zeros(E, bool)
-    flowers, minutes = 0, 0.0
-    cdt = venv.scenario.control_dt
+    flowers = 0
     while not done.all():
         A = rng.uniform(-1, 1, (E, N, d)) if policy is None else policy(obs.reshape(E * N, -1)).reshape(E, N, d)
-        cycles_before = np.array([c.num_cycles for c in venv.copies])
         obs, _, _, _, info = venv.step(A)
         flowers += int(np.where(done, 0, info["pollinated"]).sum())
-        ended = ~done & info["reset"]
-        minutes += float(np.sum((cycles_before[ended] + 1) * cdt / 60.0))
-        done |= ended
+        done |= info["reset"]
     venv.close()
-    return flowers, minutes
+    return flowers, len(seeds) * cycles * venv.scenario.control_dt / 60.0
 
 
 def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibration) -> tuple[int, float]:
@@ -81,51 +81,70 @@ def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibr
             if not st.task.alive.any():
                 break
         flowers += int(st.task.n_pollinated)
-        minutes += k * scn.control_dt / 60.0
+        minutes += cycles * scn.control_dt / 60.0
     return flowers, minutes
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--policy", default=None, help="stable-baselines3 PPO file (model.zip of examples/train_vec_ppo.py)")
+    ap.add_argument("--policy", type=Path, default=SHIPPED,
+                    help=f"stable-baselines3 PPO file (model.zip of examples/train_vec_ppo.py; default the shipped {SHIPPED.name})")
     ap.add_argument("--baselines-only", action="store_true", help="only random actions and the allocator")
-    ap.add_argument("--scenario", default="hover", help="scenario name or YAML path (default hover)")
+    ap.add_argument("--scenario", default=None, help="scenario name or YAML path (default: the policy's, from its policy.json; else hover)")
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                    help="scenario override (as in training), repeatable")
+                    help="scenario override on top of the policy's own (policy.json), repeatable")
     ap.add_argument("--seeds", type=int, default=10, help="evaluation episodes, seeds 10000, 10001, ... (default 10)")
-    ap.add_argument("--duration", type=float, default=30.0, help="[s] simulated time per episode (default 30)")
+    ap.add_argument("--duration", type=float, default=None, help="[s] simulated time per episode (default: the policy's training episode, else 30)")
     ap.add_argument("--fidelity", default="full", choices=["full", "averaged"], help="evaluation fidelity (default full)")
     ap.add_argument("--json", action="store_true", help="print the result as JSON only")
     a = ap.parse_args(argv)
-    if a.policy is None and not a.baselines_only:
-        ap.error("--policy is required (or --baselines-only)")
-    if a.seeds < 1 or not a.duration > 0:
+    meta = {}
+    if not a.baselines_only:
+        if not a.policy.is_file():
+            ap.error(f"--policy: {a.policy} not found (a model.zip written by examples/train_vec_ppo.py)")
+        side = a.policy.with_suffix(".json") if a.policy.name != "model.zip" else a.policy.parent / "policy.json"
+        if side.is_file():
+            try:
+                meta = json.loads(side.read_text())
+                meta["overrides"] = dict(meta.get("overrides", {}))
+            except ValueError as e:
+                ap.error(f"--policy: {side} is not valid JSON ({e})")
+    a.scenario = a.scenario or meta.get("scenario", "hover")
+    if a.seeds < 1 or (a.duration is not None and not a.duration > 0):
         ap.error("--seeds must be >= 1 and --duration > 0")
     try:
-        ov = _overrides(a.overrides)
+        ov = {**{k: v for k, v in meta.get("overrides", {}).items() if k != "simulation.fidelity"}, **_overrides(a.overrides)}
     except ValueError as e:
         ap.error(f"--set: {e}")
     from fwmav_swarm.envs.pollination import PollinationEnv
     probe = PollinationEnv(a.scenario, overrides=ov)
     cdt = probe.scenario.control_dt
-    cycles = max(1, int(round(a.duration / cdt)))
+    if a.duration is None:
+        cycles = int(meta["max_cycles"]) if "max_cycles" in meta else int(round(30.0 / cdt))
+    else:
+        cycles = max(1, int(round(a.duration / cdt)))
+    a.duration = cycles * cdt
     seeds = list(range(SEED0, SEED0 + a.seeds))
     t0 = time.perf_counter()
     rates = {}
-    if a.policy is not None:
+    if not a.baselines_only:
         from stable_baselines3 import PPO
         try:
             model = PPO.load(a.policy, device="cpu")
         except (OSError, ValueError) as e:
             ap.error(f"--policy: cannot load {a.policy}: {e}")
+        if model.observation_space.shape != probe.observation_space(probe.possible_agents[0]).shape:
+            ap.error(f"--policy: {a.policy} takes observations of shape {model.observation_space.shape}, the scenario "
+                     f"gives {probe.observation_space(probe.possible_agents[0]).shape}: use the scenario and --set flags it was trained with")
         f, mnt = run_env(a.scenario, ov, seeds, cycles, a.fidelity, lambda o: model.predict(o, deterministic=True)[0])
         rates["trained"] = f / mnt
     f, mnt = run_env(a.scenario, ov, seeds, cycles, a.fidelity, None)
     rates["random"] = f / mnt
     f, mnt = run_allocator(a.scenario, ov, seeds, cycles, a.fidelity, probe.calibration)
     rates["allocator"] = f / mnt
-    out = {"policy": a.policy, "fidelity": a.fidelity, "scenario": str(a.scenario), "seeds": seeds,
-           "flowers_per_min": rates, "duration_s": a.duration, "wall_s": time.perf_counter() - t0}
+    out = {"policy": None if a.baselines_only else str(a.policy), "fidelity": a.fidelity, "scenario": str(a.scenario), "seeds": seeds,
+           "flowers_per_min": rates, "duration_s": a.duration, "overrides": ov,
+           "wall_s": time.perf_counter() - t0}
     if a.json:
         print(json.dumps(out, indent=1))
         return 0

@@ -13,7 +13,13 @@ own generators; evaluation seeds start at 10_000) at `--eval-fidelity` (default 
     nice -n 10 python examples/train_vec_ppo.py --scenario hover --num-envs 8 --timesteps 50000 \\
         --set control.action_mode=wrench --set task.reward.alive=1 --out runs/vec-ppo-hover
 
-Writes into --out: model.zip (stable_baselines3.PPO.load), training.json, learning_curve.png.
+Writes into --out: model.zip (stable_baselines3.PPO.load), policy.json (the scenario and overrides
+the policy was trained with: benchmarks/eval_policy.py reads it), training.json, learning_curve.png.
+
+Interrupted runs resume: every --checkpoint-every agent-steps (and on Ctrl-C or SIGTERM) the model,
+its optimiser and the learning curve so far are saved to --out/checkpoint/; `--resume DIR` continues
+that run with its own settings up to --timesteps (the copies restart their episodes from fresh
+seeds, so a resumed run is not bitwise the uninterrupted one).
 """
 from __future__ import annotations
 
@@ -21,6 +27,7 @@ import argparse
 import datetime as _dt
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -46,12 +53,37 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch size (default 256)")
     p.add_argument("--n-epochs", type=int, default=5, help="PPO epochs per rollout (default 5)")
     p.add_argument("--learning-rate", type=float, default=3e-4, help="Adam learning rate (default 3e-4)")
+    p.add_argument("--gamma", type=float, default=0.99, help="discount per environment step (default 0.99: a 100-step, 4.3 s horizon at 23 Hz)")
+    p.add_argument("--gae-lambda", type=float, default=0.95, help="GAE lambda (default 0.95)")
+    p.add_argument("--ent-coef", type=float, default=0.0, help="entropy bonus (default 0)")
+    p.add_argument("--log-std-init", type=float, default=0.0, help="initial log standard deviation of the Gaussian actions (default 0: sigma 1 on [-1, 1])")
+    p.add_argument("--net-arch", default="64,64", help="hidden layer sizes of the policy and value MLPs, comma-separated (default 64,64)")
     p.add_argument("--seed", type=int, default=0, help="seed of PyTorch, NumPy and the copies (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="scenario override (dotted key, YAML value), repeatable")
     p.add_argument("--out", type=Path, default=None, help="output directory (default runs/vec-ppo-<scenario>-<UTC time>)")
+    p.add_argument("--checkpoint-every", type=int, default=100_000, metavar="AGENT_STEPS",
+                   help="save a resumable checkpoint to OUT/checkpoint/ this often (default 100000; 0 = only on interrupt and at the end)")
+    p.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                   help="continue the run in DIR (its checkpoint/ and settings) up to --timesteps agent-steps in all")
     p.add_argument("--no-plot", action="store_true", help="no learning_curve.png")
     a = p.parse_args(argv)
+    if a.checkpoint_every < 0:
+        p.error(f"--checkpoint-every must be >= 0, got {a.checkpoint_every}")
+    if a.resume is not None:
+        state = a.resume / "checkpoint" / "state.json"
+        if not state.is_file():
+            p.error(f"--resume: {state} not found (expected a directory written by train_vec_ppo.py with a checkpoint/ in it)")
+        try:
+            saved = json.loads(state.read_text())["args"]
+        except (ValueError, KeyError) as e:
+            p.error(f"--resume: {state} is not a train_vec_ppo checkpoint state ({e})")
+        timesteps = a.timesteps if "--timesteps" in (argv if argv is not None else sys.argv[1:]) else saved["timesteps"]
+        a = argparse.Namespace(**{**saved, "resume": a.resume, "out": a.resume, "timesteps": timesteps,
+                                  "no_plot": a.no_plot})
+        a.override_dict = dict(parse_override(x) for x in a.overrides)
+        a.net_arch_list = [int(x) for x in a.net_arch.split(",")]
+        return a
     for name in ("timesteps", "num_envs", "max_cycles", "n_steps", "batch_size", "n_epochs"):
         if getattr(a, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(a, name)}")
@@ -59,6 +91,17 @@ def parse_args(argv=None) -> argparse.Namespace:
         p.error(f"--eval-seeds must be >= 0, got {a.eval_seeds}")
     if not a.learning_rate > 0:
         p.error(f"--learning-rate must be > 0, got {a.learning_rate}")
+    for name in ("gamma", "gae_lambda"):
+        if not 0.0 < getattr(a, name) <= 1.0:
+            p.error(f"--{name.replace('_', '-')} must be in (0, 1], got {getattr(a, name)}")
+    if not a.ent_coef >= 0:
+        p.error(f"--ent-coef must be >= 0, got {a.ent_coef}")
+    try:
+        a.net_arch_list = [int(x) for x in a.net_arch.split(",")]
+        if not a.net_arch_list or min(a.net_arch_list) < 1:
+            raise ValueError
+    except ValueError:
+        p.error(f"--net-arch: expected positive integers separated by commas (e.g. 64,64), got {a.net_arch!r}")
     try:
         a.override_dict = dict(parse_override(s) for s in a.overrides)
     except ValueError as e:
@@ -112,27 +155,61 @@ def main(argv=None) -> int:
     set_random_seed(a.seed)
     out = a.out or Path("runs") / f"vec-ppo-{Path(str(a.scenario)).stem}-{_dt.datetime.now(_dt.timezone.utc):%Y%m%d-%H%M%S}"
     ov = {**a.override_dict, "simulation.fidelity": a.fidelity}
-    venv = VecPollinationEnv(a.scenario, num_envs=a.num_envs, max_cycles=a.max_cycles, overrides=ov)
-    env = AgentVecEnv(venv, seed=a.seed)
+    ckpt = out / "checkpoint"
+    resumed = a.resume is not None
+    done_before = 0
     curve: list[dict] = []
+    wall_before = 0.0
+    if resumed:
+        st = json.loads((ckpt / "state.json").read_text())
+        curve, done_before, wall_before = st["curve"], int(st["timesteps_done"]), float(st["wall_s"])
+        if done_before >= a.timesteps:
+            print(f"--resume: {out} has {done_before} agent-steps already (>= --timesteps {a.timesteps}); "
+                  f"pass a larger --timesteps to train on", file=sys.stderr)
+            return 2
+        # fresh episode seeds for the resumed copies (the saved copies' generators are not restored)
+        a_seed = a.seed + done_before
+    else:
+        a_seed = a.seed
+    venv = VecPollinationEnv(a.scenario, num_envs=a.num_envs, max_cycles=a.max_cycles, overrides=ov)
+    env = AgentVecEnv(venv, seed=a_seed)
+    saved_args = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()
+                  if k not in ("override_dict", "net_arch_list", "resume")}
+
+    def save_checkpoint(model, wall_s: float) -> None:
+        """The model with its optimiser, and the state to continue from, each written atomically
+        (a kill during a save leaves the previous checkpoint whole)."""
+        with atomic_path(ckpt / "model.zip") as tmp:
+            model.save(str(tmp))
+            if Path(str(tmp) + ".zip").exists():
+                os.replace(str(tmp) + ".zip", tmp)
+        with atomic_path(ckpt / "state.json") as tmp:
+            Path(tmp).write_text(json.dumps({"args": saved_args, "timesteps_done": int(model.num_timesteps),
+                                             "wall_s": wall_s, "curve": curve}, indent=1))
 
     class Curve(BaseCallback):
         """Mean return of the agent-episodes that ended in each rollout (dead padding excluded) and
-        flowers pollinated per simulated minute of each copy."""
+        flowers pollinated per simulated minute of each copy; checkpoints every --checkpoint-every."""
 
         def __init__(self):
             super().__init__()
             self.acc = np.zeros(env.num_envs)
             self.done_returns: list[float] = []
             self.t0 = time.perf_counter()
+            self.next_ckpt = None
 
         def _on_rollout_start(self):
             self.pol = 0
+            self.rsum = 0.0
             self.k0 = self.num_timesteps
+            if self.next_ckpt is None:
+                every = a.checkpoint_every
+                self.next_ckpt = (self.num_timesteps // every + 1) * every if every else None
 
         def _on_step(self) -> bool:
             r, d, infos = self.locals["rewards"], self.locals["dones"], self.locals["infos"]
             self.acc += r
+            self.rsum += float(np.sum(r))
             self.pol += int(venv.last_infos["pollinated"].sum())
             for k in np.flatnonzero(d):
                 if not infos[k].get("padding"):
@@ -144,29 +221,58 @@ def main(argv=None) -> int:
             steps = (self.num_timesteps - self.k0) / env.num_envs          # env steps of every copy
             minutes = steps * venv.scenario.control_dt / 60.0 * venv.num_envs
             pol = self.pol
-            curve.append({"agent_steps": int(self.num_timesteps), "wall_s": time.perf_counter() - self.t0,
+            curve.append({"agent_steps": int(self.num_timesteps), "wall_s": wall_before + time.perf_counter() - self.t0,
                           "episodes": len(self.done_returns),
                           "mean_return": float(np.mean(self.done_returns)) if self.done_returns else None,
+                          "reward_per_agent_step": self.rsum / max(self.num_timesteps - self.k0, 1),
                           "flowers_per_min": float(max(pol, 0) / minutes) if minutes > 0 else None})
             c = curve[-1]
             print(f"agent-steps {c['agent_steps']}, {c['wall_s']:.0f} s: {c['episodes']} agent-episodes, mean return "
                   f"{c['mean_return'] if c['mean_return'] is None else round(c['mean_return'], 3)}, flowers/min "
-                  f"{c['flowers_per_min']:.3g}", file=sys.stderr, flush=True)
+                  f"{c['flowers_per_min']:.3g}, reward per agent-step {c['reward_per_agent_step']:.4g}", file=sys.stderr, flush=True)
             self.done_returns = []
+            if self.next_ckpt is not None and self.num_timesteps >= self.next_ckpt:
+                save_checkpoint(self.model, c["wall_s"])
+                self.next_ckpt += a.checkpoint_every
 
-    model = PPO("MlpPolicy", env, n_steps=a.n_steps, batch_size=a.batch_size, n_epochs=a.n_epochs,
-                learning_rate=a.learning_rate, seed=a.seed, verbose=0, device="cpu")
+    if resumed:
+        model = PPO.load(str(ckpt / "model.zip"), env=env, device="cpu")
+        print(f"resuming {out} at {done_before} agent-steps", file=sys.stderr, flush=True)
+    else:
+        model = PPO("MlpPolicy", env, n_steps=a.n_steps, batch_size=a.batch_size, n_epochs=a.n_epochs,
+                    learning_rate=a.learning_rate, gamma=a.gamma, gae_lambda=a.gae_lambda, ent_coef=a.ent_coef,
+                    policy_kwargs={"log_std_init": a.log_std_init, "net_arch": a.net_arch_list},
+                    seed=a.seed, verbose=0, device="cpu")
+
+    def on_term(signum, frame):   # SIGTERM: as Ctrl-C, so the checkpoint below is written
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_term)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=a.timesteps, callback=Curve())
-    wall = time.perf_counter() - t0
+    try:
+        model.learn(total_timesteps=a.timesteps - done_before, callback=Curve(),
+                    reset_num_timesteps=not resumed)
+    except KeyboardInterrupt:
+        save_checkpoint(model, wall_before + time.perf_counter() - t0)
+        print(f"interrupted at {model.num_timesteps} agent-steps: checkpoint in {ckpt}; continue with "
+              f"python examples/train_vec_ppo.py --resume {out}", file=sys.stderr, flush=True)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+    wall = wall_before + time.perf_counter() - t0
+    save_checkpoint(model, wall)
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(out / "model.zip") as tmp:
         model.save(str(tmp))
         if Path(str(tmp) + ".zip").exists():
             os.replace(str(tmp) + ".zip", tmp)
+    with atomic_path(out / "policy.json") as tmp:
+        Path(tmp).write_text(json.dumps({"scenario": str(a.scenario), "overrides": a.override_dict,
+                                         "max_cycles": a.max_cycles, "trained_fidelity": a.fidelity,
+                                         "agent_steps": int(model.num_timesteps)}, indent=1))
     info = {"scenario": str(a.scenario), "overrides": a.override_dict, "fidelity": a.fidelity, "num_envs": a.num_envs,
             "n_agents": venv.n_agents, "timesteps": int(model.num_timesteps), "wall_s": wall,
-            "agent_steps_per_s": model.num_timesteps / wall, "max_cycles": a.max_cycles, "seed": a.seed,
+            "agent_steps_per_s": model.num_timesteps / wall, "resumed": resumed, "max_cycles": a.max_cycles, "seed": a.seed,
             "curve": curve}
     if a.eval_seeds:
         seeds = list(range(EVAL_SEED0, EVAL_SEED0 + a.eval_seeds))

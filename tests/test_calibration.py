@@ -83,6 +83,39 @@ def test_inversion_roundtrip_saturation_and_report(calib):
     assert inv.outside.all() and not inv.saturated.any()
 
 
+def _invert_reference(c, target, iterations=12):
+    """Plain Newton with numpy.linalg.solve on the einsum-built Jacobian (the form invert had before
+    it was written out), projected onto the same box: the independent reference of the fast form."""
+    N = c.n
+    vr, br = c.vpp_range, c.vb_range
+    lo = np.concatenate([np.maximum(vr[:, :, 0] - c.extrapolate_vpp, 0.0), (br[:, :, 0].max(1) - c.extrapolate_vb)[:, None]], 1)
+    hi = np.concatenate([vr[:, :, 1] + c.extrapolate_vpp, (br[:, :, 1].min(1) + c.extrapolate_vb)[:, None]], 1)
+    x = np.concatenate([c.v_trim, np.full((N, 1), 2.5)], 1)
+    for _ in range(iterations):
+        vpp, vb = x[:, :2], np.repeat(x[:, 2:], 2, 1)
+        B = cal.basis(vpp, vb)
+        Ga, Gb = cal.basis_grad(vpp, vb)
+        f = np.einsum("nwqk,nwk->nq", c.coef, B) - target
+        J = np.stack([np.einsum("nqk,nk->nq", c.coef[:, 0], Ga[:, 0]), np.einsum("nqk,nk->nq", c.coef[:, 1], Ga[:, 1]),
+                      np.einsum("nwqk,nwk->nq", c.coef, Gb)], 2)
+        x = np.clip(x + np.linalg.solve(J, -f[..., None])[..., 0], lo, hi)
+        half = np.maximum(x[:, :2].max(1), 0.0) / 2
+        x[:, 2] = np.clip(x[:, 2], half, 5.0 - half)
+    return x
+
+
+def test_inversion_equals_plain_newton(calib):
+    """The written-out Newton step (Cramer's rule, early exit) lands where 12 plain Newton steps with
+    a LAPACK solve land, inside the calibrated box and beyond it (clipped)."""
+    rng = np.random.default_rng(4)
+    trim = calib.trim_wrench()
+    for spread in (np.array([2e-3, 1e-4, 2e-5]), np.array([3e-2, 1e-3, 3e-4])):
+        w = trim + rng.uniform(-1, 1, (calib.n, 3)) * spread
+        inv = calib.invert(w[:, 0], w[:, 1], w[:, 2])
+        x = _invert_reference(calib, w)
+        assert np.allclose(inv.vpp, x[:, :2], rtol=0, atol=1e-9) and np.allclose(inv.vb[:, 0], x[:, 2], rtol=0, atol=1e-9)
+
+
 def test_inverting_and_remeasuring_reproduces_fz_within_5_percent(calib):
     """Issue 3: invert the fit, measure again on the load cell: F_z within 5 % over the range."""
     r = cal.verify_inversion("thesis_3g2", calib, fz_fractions=(0.0, 0.33, 0.67, 1.0))

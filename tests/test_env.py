@@ -77,6 +77,50 @@ def test_waypoint_takeoff_and_hold():
     assert trunc == {"vehicle_0": True, "vehicle_1": True} and not any(term.values()) and e.agents == []
 
 
+def test_velocity_mode_takeoff_hold_move_land():
+    """velocity mode: a_z > 0 takes a landed vehicle off, the set point moves at a x
+    env.velocity_max_mps (0.5 m/s), zero actions hold it, a_z < 0 lands it below touchdown."""
+    e = small(max_cycles=600, overrides={**SMALL["overrides"], "control.action_mode": "velocity"})
+    e.reset(seed=0)
+    assert e.action_space("vehicle_0").shape == (3,)
+    sl = e.layout.slices()
+    st = e.stepper
+
+    def run(a, n):
+        for _ in range(n):
+            obs, rew, term, trunc, info = e.step({ag: np.float32(a) for ag in e.agents})
+        return obs, info
+    run([0, 0, -0.2], 10)                                        # no climb command: stays down
+    assert np.all(st.ctl.phase == st.ctl.OFF)
+    run([0, 0, 1.0], 46)                                         # 2 s up at 0.5 m/s
+    z_sp = st.ctl.setpoint[:, 2].copy()
+    assert np.allclose(z_sp - st.home[:, 2], 46 * 0.5 / 23.0 - 0.5 / 23.0, atol=0.03), z_sp
+    obs, _ = run([0, 0, 0], 115)                                 # 5 s hold
+    p0 = st.swarm.pos.copy()
+    assert np.allclose(p0[:, 2], z_sp, atol=0.06) and np.allclose(st.ctl.setpoint[:, 2], z_sp)
+    run([0.4, 0, 0], 46)                                          # 0.2 m/s for 2 s: 0.4 m in x
+    assert np.allclose(st.ctl.setpoint[:, 0] - p0[:, 0], 0.4, atol=0.03)
+    obs, info = run([0, 0, -1.0], 150)                           # down, motors off below touchdown
+    assert np.all(st.ctl.phase == st.ctl.OFF)
+    assert all(obs[a][sl["motors_on"]][0] == 0.0 for a in obs)
+    assert {i["status"] for i in info.values()} <= {"on_hive", "on_ground"}
+
+
+def test_flower_rows_useful_first():
+    """env.flower_order=useful: the flowers where a visit would do some good come first, nearest first."""
+    ov = {**SMALL["overrides"], "env.flower_order": "useful"}
+    e = small(max_cycles=5, overrides=ov)
+    e.reset(seed=0)
+    st = e.stepper
+    st.task.flower_pollinated[:] = [True, False]       # the first flower is done: the second comes first
+    o = e.obs_builder.observe(e._m, st.home, e._motors_on(), st.task.alive, 0.0)
+    fl = o[0, e.layout.slices()["flowers"]].reshape(5, e.layout.flower_width)
+    vp = e.obs_builder.visit_points
+    assert np.allclose(fl[0, :3], vp[1] - st.home[0], atol=1e-6) and fl[0, 6] == 1 and fl[0, 4] == 0
+    assert np.allclose(fl[1, :3], vp[0] - st.home[0], atol=1e-6) and fl[1, 6] == 0 and fl[1, 4] == 1
+    assert np.all(fl[2:] == 0)
+
+
 def test_observation_layout_at_reset():
     """Blocks at reset for vehicle 0 on the pad centre (2, 2): the hive below it, the two flowers'
     visit points (flower top + task.hover_height_m) 0.6 m away, the other vehicles one spot away."""
@@ -92,7 +136,9 @@ def test_observation_layout_at_reset():
     fl = o[sl["flowers"]].reshape(5, L.flower_width)
     vis = fl[:2]
     assert np.allclose(sorted(map(tuple, np.round(vis[:, :3], 4))), [(0.0, 0.6, round(0.6 - z0, 4)), (0.6, 0.0, round(0.6 - z0, 4))])
-    assert np.all(vis[:, 3] == 1) and np.all(vis[:, 4] == 0) and np.all(vis[:, 5] == 1) and np.all(vis[:, 6] == 1)
+    # present, not pollinated, full of pollen, useful (a first visit picks up), clover
+    assert np.all(vis[:, 3] == 1) and np.all(vis[:, 4] == 0) and np.all(vis[:, 5] == 1) and np.all(vis[:, 6] == 1) \
+        and np.all(vis[:, 7] == 1)
     assert np.all(fl[2:] == 0)        # only two flowers: padded, present = 0
     veh = o[sl["vehicles"]].reshape(3, L.vehicle_width)
     assert veh[0, 6] == 1 and np.all(veh[1:] == 0)             # one other vehicle, two empty slots

@@ -320,3 +320,37 @@ def test_jammed_patch_is_placed_again():
             xy = f.pos[start:start + p.count, :2]
             assert pdist(xy).min() >= p.min_spacing_m - 1e-12
             start += p.count
+
+
+def test_useful_flowers_follow_the_visit_rules():
+    """A flower is useful while a visit there would pick up (carrying none of its species) or deliver
+    (carrying its species from another flower), and is not pollinated and not the one just visited."""
+    f = three_flowers()
+    tm = model(f)
+    r = Runner(tm)
+    assert tm.useful_flowers().tolist() == [[True, True, True]]        # empty: a pickup anywhere
+    r.hold(above(f, 0), 1.0)                                          # picked up at A, still latched there
+    assert tm.useful_flowers().tolist() == [[False, True, True]]      # A: own pollen; C: tulip pickup
+    r.hold(above(f, 1), 1.0)                                          # B pollinated with A's pollen
+    assert tm.flower_pollinated[1]
+    assert tm.useful_flowers().tolist() == [[True, False, True]]      # B's pollen makes A useful again
+
+
+def test_approach_term_pays_progress_to_the_nearest_useful_flower():
+    f = three_flowers()
+    tm = model(f, reward=Reward(approach=2.0))
+    start = above(f, 0) + [0.0, 1.0, 0.0]                             # 1 m from A's visit point
+    res = tm.step(start, np.zeros((1, 3)), np.full((1, 2), 30.0), np.zeros(1), DT)
+    assert res.terms["approach"][0] == 0.0                           # no previous position yet
+    res = tm.step(start - [0.0, 0.25, 0.0], np.zeros((1, 3)), np.full((1, 2), 30.0), np.zeros(1), DT)
+    assert res.terms["approach"][0] == pytest.approx(0.25) and res.reward[0] == pytest.approx(0.5)
+    res = tm.step(start, np.zeros((1, 3)), np.full((1, 2), 30.0), np.zeros(1), DT)
+    assert res.terms["approach"][0] == pytest.approx(-0.25)          # moving away costs as much
+    # completing a visit (A stops being useful) costs nothing: judged with the flowers useful at the step's start
+    r = Runner(tm)
+    res = r.hold(above(f, 0), 1.0)
+    assert tm.visits[0] == 1 and all(x.terms["approach"][0] >= -1e-12 for x in res[1:])
+    # off by default
+    tm0 = model(f)
+    Runner(tm0).hold(start, 0.1)
+    assert tm0.step(start - 0.1, np.zeros((1, 3)), np.full((1, 2), 30.0), np.zeros(1), DT).terms["approach"][0] == 0.0

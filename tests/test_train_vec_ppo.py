@@ -28,3 +28,26 @@ def test_return_rises(tmp_path):
     # random wrench actions crash within the 2 s episode (return about -9); the policy learns to survive longer
     assert first < -7.0 and last > first + 2.5, r
     assert (out / "model.zip").stat().st_size > 1000
+
+
+def test_checkpoint_and_resume(tmp_path):
+    """A run checkpoints every --checkpoint-every agent-steps; --resume DIR continues it with its own
+    settings to the new --timesteps (its learning curve goes on from the checkpoint's)."""
+    mod = load_example("train_vec_ppo")
+    out = tmp_path / "ppo"
+    args = ["--scenario", "hover", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64",
+            "--max-cycles", "46", "--eval-seeds", "0", "--no-plot", "--set", "simulation.threads=1",
+            "--checkpoint-every", "128", "--out", str(out)]
+    assert mod.main(args + ["--timesteps", "256"]) == 0
+    st = json.loads((out / "checkpoint" / "state.json").read_text())
+    assert st["timesteps_done"] == 256 and len(st["curve"]) == 2 and st["args"]["n_steps"] == 64
+    assert mod.main(["--resume", str(out), "--timesteps", "384", "--no-plot"]) == 0
+    info = json.loads((out / "training.json").read_text())
+    assert info["resumed"] and info["timesteps"] == 384 and info["num_envs"] == 2
+    assert [c["agent_steps"] for c in info["curve"]] == [128, 256, 384]
+    pol = json.loads((out / "policy.json").read_text())
+    assert pol["scenario"] == "hover" and pol["overrides"] == {"simulation.threads": "1"}
+    # nothing left to do, and a directory that is not a run: clear errors
+    assert mod.main(["--resume", str(out), "--timesteps", "384"]) == 2
+    with pytest.raises(SystemExit):
+        mod.main(["--resume", str(tmp_path / "nothing")])

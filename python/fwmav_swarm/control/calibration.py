@@ -79,6 +79,33 @@ def basis_grad(vpp, vb) -> tuple[np.ndarray, np.ndarray]:
     return ga, gb
 
 
+def _solve3(j0: np.ndarray, j1: np.ndarray, j2: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Solves J dx = r per row for the 3 x 3 matrices J with columns j0, j1, j2 (each (N, 3)), by
+    Cramer's rule written out per component (a few dozen array operations in all: for the handful of
+    agents of one swarm, numpy's per-call overhead is the cost); rows whose J is (near) singular get
+    the pseudo-inverse solution."""
+    a0, a1, a2 = j0.T
+    b0, b1, b2 = j1.T
+    c0, c1, c2 = j2.T
+    r0, r1, r2 = r.T
+    m0 = b1 * c2 - b2 * c1          # (j1 x j2)
+    m1 = b2 * c0 - b0 * c2
+    m2 = b0 * c1 - b1 * c0
+    det = a0 * m0 + a1 * m1 + a2 * m2
+    scale = np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2) * (c0 * c0 + c1 * c1 + c2 * c2))
+    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
+    inv = 1.0 / np.where(ok, det, 1.0)
+    dx = np.empty_like(r)
+    dx[:, 0] = (r0 * m0 + r1 * m1 + r2 * m2) * inv
+    dx[:, 1] = (a0 * (r1 * c2 - r2 * c1) + a1 * (r2 * c0 - r0 * c2) + a2 * (r0 * c1 - r1 * c0)) * inv
+    dx[:, 2] = (a0 * (b1 * r2 - b2 * r1) + a1 * (b2 * r0 - b0 * r2) + a2 * (b0 * r1 - b1 * r0)) * inv
+    if not ok.all():
+        bad = ~ok
+        J = np.stack([j0[bad], j1[bad], j2[bad]], 2)
+        dx[bad] = np.einsum("nij,nj->ni", np.linalg.pinv(J), r[bad])
+    return dx
+
+
 def fit_surface(vpp: np.ndarray, vb: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
     """SVD least-squares fit of y (P,) to the quadratic basis; returns (coef (6,), rms residual)."""
     A = basis(vpp, vb)
@@ -194,25 +221,24 @@ class Calibration:
         hi = np.concatenate([vr[:, :, 1] + self.extrapolate_vpp,
                              (br[:, :, 1].min(1) + self.extrapolate_vb)[:, None]], 1)
         x = np.concatenate([self.v_trim, np.full((N, 1), DRIVER_NEUTRAL_V)], 1)  # [vpp_L, vpp_R, vb]
-        cf = self.coef
+        # the surfaces' coefficients per basis term, each (N, 2 wings, 3 quantities): the residual and
+        # the Jacobian written out (einsum and a batched LAPACK solve on 3 x 3 systems cost ~10x more)
+        c0, c1, c2, c3, c4, c5 = (self.coef[..., k] for k in range(6))
         for _ in range(iterations):
-            vpp, vb = x[:, :2], np.repeat(x[:, 2:], 2, 1)
-            B = basis(vpp, vb)
-            Ga, Gb = basis_grad(vpp, vb)
-            f = np.einsum("nwqk,nwk->nq", cf, B) - target
-            J = np.empty((N, 3, 3))
-            J[:, :, 0] = np.einsum("nqk,nk->nq", cf[:, 0], Ga[:, 0])
-            J[:, :, 1] = np.einsum("nqk,nk->nq", cf[:, 1], Ga[:, 1])
-            J[:, :, 2] = np.einsum("nwqk,nwk->nq", cf, Gb)
-            try:
-                dx = np.linalg.solve(J, -f[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                dx = np.einsum("nij,nj->ni", np.linalg.pinv(J), -f)
-            x = x + dx
+            a = x[:, :2, None]                                   # (N, 2, 1) V_pp per wing
+            b = (x[:, 2] - DRIVER_NEUTRAL_V)[:, None, None]      # (N, 1, 1) common bias - 2.5
+            f = (c0 + a * (c1 + c3 * a + c4 * b) + b * (c2 + c5 * b)).sum(1) - target   # (N, 3)
+            ja = c1 + 2.0 * c3 * a + c4 * b                      # (N, 2, 3) d/d V_pp of each wing
+            jb = (c2 + c4 * a + 2.0 * c5 * b).sum(1)             # (N, 3) d/d V_b
+            dx = _solve3(ja[:, 0], ja[:, 1], jb, -f)
+            x_new = np.clip(x + dx, lo, hi)
             # driver input range 0-5 V: vb +- vpp/2 must stay inside it
-            x = np.clip(x, lo, hi)
-            half = np.maximum(x[:, :2].max(1), 0.0) / 2
-            x[:, 2] = np.clip(x[:, 2], half, 5.0 - half)
+            half = np.maximum(x_new[:, :2].max(1), 0.0) / 2
+            x_new[:, 2] = np.clip(x_new[:, 2], half, 5.0 - half)
+            moved = np.max(np.abs(x_new - x)) if N else 0.0
+            x = x_new
+            if moved <= 1e-13:                                   # converged (or pinned at the box) for every agent
+                break
         vpp, vb = x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1)
         ach = self.wrench(vpp, vb)
         tol = 1e-9

@@ -7,6 +7,10 @@ all agents at once (docs/env.md, "Actions").
                     touchdown height (resting CoM height + TOUCHDOWN_MARGIN_M) lands the vehicle: the
                     motors stop once its sensed height is below that height; a higher target takes it
                     off again.
+    velocity  (3,)  set-point velocity (a_x, a_y, a_z) x env.velocity_max_mps for the same PID stack: zero
+                    actions hold the vehicle where it is; the set point stays inside the field and
+                    env.waypoint_z_m. A landed vehicle takes off for a_z > TAKEOFF_ACTION (0); a vehicle whose
+                    set point sinks below the touchdown height while it descends (a_z < 0) lands there.
     wrench    (3,)  F_z = weight (1 + a0 env.wrench_fz_fraction), tau_x, tau_y = a1, a2 env.wrench_torque_nm,
                     through the inverse calibration (calibration.Calibration.invert).
     drive     (4,)  V_pp left, right = the vehicle's trim + a0, a1 env.drive_vpp_span_v (clipped to [0, 10] V);
@@ -19,11 +23,12 @@ import numpy as np
 from ..control.pid import Controller
 from ..motor_driver import DRIVER_NEUTRAL_V
 
-ACTION_DIMS = {"waypoint": 3, "wrench": 3, "drive": 4}
-ACTION_NAMES = {"waypoint": ("x", "y", "z"), "wrench": ("F_z", "tau_x", "tau_y"),
+ACTION_DIMS = {"waypoint": 3, "velocity": 3, "wrench": 3, "drive": 4}
+ACTION_NAMES = {"waypoint": ("x", "y", "z"), "velocity": ("v_x", "v_y", "v_z"), "wrench": ("F_z", "tau_x", "tau_y"),
                 "drive": ("vpp_left", "vpp_right", "vb_left", "vb_right")}
 TOUCHDOWN_MARGIN_M = 0.02    # [m] above the resting CoM height: a landing vehicle's motors stop below this
 TAKEOFF_MARGIN_M = 0.05      # [m] a landed vehicle takes off again for targets this far above touchdown
+TAKEOFF_ACTION = 0.0         # velocity mode: a landed vehicle takes off for a_z above this (any climb command)
 
 
 class ActionMapper:
@@ -57,6 +62,8 @@ class ActionMapper:
         n = len(a)
         if self.mode == "waypoint":
             return self._waypoint(a, m, ctl, alive, dt)
+        if self.mode == "velocity":
+            return self._velocity(a, m, ctl, alive, dt)
         if self.mode == "wrench":
             c = self.cfg
             inv = self.calib.invert(self.calib.weight * (1.0 + a[:, 0] * c.wrench_fz_fraction),
@@ -93,6 +100,31 @@ class ActionMapper:
         ctl.sp_vel[:] = np.where((dist > v * dt)[:, None], u * v, 0.0)
         # landing: motors off once below touchdown with a target below it
         down = (ctl.phase != Controller.OFF) & (tgt[:, 2] < td) & (pos[:, 2] <= td)
+        return self._land_and_update(down, m, ctl, alive)
+
+    def _velocity(self, a, m, ctl: Controller, alive, dt):
+        td = self.touchdown_z
+        v = a * self.cfg.velocity_max_mps
+        self.target = None
+        if not m.valid:   # no measurement yet: motors off
+            ctl.phase[:] = Controller.OFF
+            return np.zeros((len(a), 2)), np.full((len(a), 2), DRIVER_NEUTRAL_V)
+        pos = m.pos
+        off = ctl.phase == Controller.OFF
+        start = off & alive & (a[:, 2] > TAKEOFF_ACTION)
+        ctl.phase[start] = Controller.HOVER
+        ctl.setpoint[start] = pos[start]
+        lo = np.array([self.lo[0], self.lo[1], max(self.lo[2], td - 0.05)])
+        sp = np.clip(ctl.setpoint + v * dt, lo, self.hi)
+        ctl.sp_vel[:] = (sp - ctl.setpoint) / dt
+        ctl.setpoint[:] = sp
+        down = (ctl.phase != Controller.OFF) & (a[:, 2] < 0.0) & (sp[:, 2] < td) & (pos[:, 2] <= td)
+        return self._land_and_update(down, m, ctl, alive)
+
+    def _land_and_update(self, down, m, ctl: Controller, alive):
+        """Motors off for the landing (down) and the ended vehicles, set points and integrators of
+        every vehicle that is off reset to where it is; then the PID stack's commands."""
+        pos = m.pos
         ctl.phase[down | ~alive] = Controller.OFF
         off = ctl.phase == Controller.OFF
         ctl.setpoint[off] = pos[off]

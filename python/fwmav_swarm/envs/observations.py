@@ -25,7 +25,7 @@ class Layout:
 
     @property
     def flower_width(self) -> int:
-        return 6 + self.n_species         # dx, dy, dz, present, pollinated, pollen left, species one-hot
+        return 7 + self.n_species         # dx, dy, dz, present, pollinated, pollen left, useful, species one-hot
 
     @property
     def vehicle_width(self) -> int:
@@ -68,6 +68,7 @@ class ObservationBuilder:
         self.species_onehot = np.eye(layout.n_species)[fl.species] if fl.n else np.zeros((0, layout.n_species))
         self.flower_capacity = np.maximum(fl.capacity, 1e-9)
         self._ftree = cKDTree(self.visit_points) if fl.n else None
+        self.flower_order = scn.env.flower_order
         self._htree = cKDTree(self.hives)
 
     def observe(self, m, pos_fallback: np.ndarray, motors_on: np.ndarray, alive: np.ndarray, time_frac: float) -> np.ndarray:
@@ -107,14 +108,23 @@ class ObservationBuilder:
         if F == 0:
             return block
         k = min(L.k_flowers, F)
-        _, idx = self._ftree.query(pos, k=k)
-        idx = idx.reshape(N, k)
         task = self.task
+        useful = task.useful_flowers()                                               # (N, F)
+        if self.flower_order == "useful":
+            # useful flowers first (nearest first), then the others (nearest first)
+            d = np.linalg.norm(self.visit_points[None, :, :] - pos[:, None, :], axis=2)
+            key = d + np.where(useful, 0.0, 1.0e9)
+            idx = np.argpartition(key, k - 1, axis=1)[:, :k] if k < F else np.broadcast_to(np.arange(F), (N, F)).copy()
+            idx = np.take_along_axis(idx, np.argsort(np.take_along_axis(key, idx, 1), axis=1, kind="stable"), 1)
+        else:
+            _, idx = self._ftree.query(pos, k=k)
+            idx = idx.reshape(N, k)
         block[:, :k, 0:3] = self.visit_points[idx] - pos[:, None, :]
         block[:, :k, 3] = 1.0
         block[:, :k, 4] = task.flower_pollinated[idx]
         block[:, :k, 5] = task.flower_pollen[idx] / self.flower_capacity[idx]
-        block[:, :k, 6:] = self.species_onehot[idx]
+        block[:, :k, 6] = np.take_along_axis(useful, idx, 1)
+        block[:, :k, 7:] = self.species_onehot[idx]
         return block
 
     def _vehicles(self, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:

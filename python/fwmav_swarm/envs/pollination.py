@@ -136,7 +136,7 @@ class PollinationEnv(ParallelEnv):
         self.obs_builder = ObservationBuilder(scn, st.flowers, st.task, self.layout)
         if self._n_flowers != st.flowers.n:
             raise RuntimeError("the flower count changed with the seed")
-        if self.mode == "waypoint":   # on the pad, motors off, until a target above touchdown arrives
+        if self.mode in ("waypoint", "velocity"):   # on the pad, motors off, until a take-off command arrives
             st.ctl.phase[:] = st.ctl.OFF
         self.agents = list(self.possible_agents)
         self.num_cycles = 0
@@ -149,7 +149,7 @@ class PollinationEnv(ParallelEnv):
 
     def _motors_on(self) -> np.ndarray:
         st = self.stepper
-        if self.mode == "waypoint":
+        if self.mode in ("waypoint", "velocity"):
             return (st.ctl.phase != st.ctl.OFF).astype(float)
         return st.task.alive.astype(float)
 

@@ -39,7 +39,8 @@ from scipy.spatial import cKDTree
 from .scenario import Scenario, ScenarioError, Task, hex_spots
 from ..swarm import EVENT_BITS
 
-REWARD_TERMS = ("pollination", "delivery", "pickup", "visit", "collision", "crash", "burnout", "energy", "thermal", "alive")
+REWARD_TERMS = ("pollination", "delivery", "pickup", "visit", "collision", "crash", "burnout", "energy", "thermal", "alive",
+                "approach")
 
 
 class Status(IntEnum):
@@ -287,6 +288,7 @@ class TaskModel:
         self.dwell_flower = np.full(N, -1, np.int64)
         self.dwell_time = np.zeros(N)
         self.latched = np.zeros(N, bool)
+        self._approach_pos = None                      # (N, 3) [m] positions of the last step (approach term)
         self.reward_total = np.zeros(N)
         self.ended_at = np.full(N, np.nan)             # [s]
         self.time = 0.0
@@ -336,6 +338,30 @@ class TaskModel:
             "vehicles_alive": int(self.alive.sum()),
         }
 
+    def useful_flowers(self) -> np.ndarray:
+        """(N, F) True where a visit completed now by vehicle v at flower f would do some good: f is
+        not pollinated yet, v is not latched at f (it has just visited it and not left), and v either
+        carries pollen of f's species from another flower (a delivery) or none of f's species while
+        f has pollen left and v has room (a pickup)."""
+        F = self.flowers.n
+        s = self.flowers.species
+        load = self.load[:, s]                                                    # (N, F)
+        fi = np.arange(F)[None, :]
+        foreign = (load > 1e-12) & (self.load_mixed[:, s] | (self.load_source[:, s] != fi))
+        room = (self.cfg.vehicle_pollen_capacity - self.load.sum(axis=1)) > 1e-12
+        pick = (load <= 1e-12) & (self.flower_pollen[None, :] > 1e-12) & room[:, None]
+        here = self.latched[:, None] & (self.dwell_flower[:, None] == fi)
+        return ~self.flower_pollinated[None, :] & ~here & (foreign | pick)
+
+    def _nearest_useful_distance(self, pos, useful) -> np.ndarray:
+        """(N,) 3-D distance [m] from each position to the visit point (flower top + hover_height_m)
+        of its nearest useful flower; nan where none is useful."""
+        vp = self.flowers.pos + np.array([0.0, 0.0, self.cfg.hover_height_m])
+        d = np.linalg.norm(pos[:, None, :] - vp[None, :, :], axis=2)
+        d = np.where(useful, d, np.inf)
+        out = d.min(axis=1) if self.flowers.n else np.full(len(pos), np.inf)
+        return np.where(np.isfinite(out), out, np.nan)
+
     def flowers_at(self, pos, mask=None) -> np.ndarray:
         """(N,) index of the flower each vehicle is at (nearest horizontally among those whose visit
         zone contains it), -1 for none or where mask is False."""
@@ -370,6 +396,15 @@ class TaskModel:
         terms = {k: np.zeros(N) for k in REWARD_TERMS}
         alive0 = self.alive.copy()
         speed = np.linalg.norm(vel, axis=1)
+        # --- approach (shaping): progress towards the nearest useful flower, judged with the flowers
+        # that were useful at the start of the step, so completing a visit costs nothing; computed
+        # only when its weight is non-zero
+        if self.cfg.reward.approach != 0.0 and self.flowers.n:
+            if self._approach_pos is not None:
+                U = self.useful_flowers()
+                gain = self._nearest_useful_distance(self._approach_pos, U) - self._nearest_useful_distance(pos, U)
+                terms["approach"] = np.where(alive0 & np.isfinite(gain), gain, 0.0)
+            self._approach_pos = pos.copy()
         self.time += dt
         self.n_steps += 1
 

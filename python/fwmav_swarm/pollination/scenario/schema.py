@@ -184,7 +184,7 @@ class Allocator:
 @dataclass(frozen=True)
 class Control:
     policy: str = _f("baseline", "-", "baseline (thermal-aware allocator), hover (take off and hold above the start spot at allocator.cruise_height_m), none (motors off), or 'module:callable' (a policy reference)")
-    action_mode: str = _f("waypoint", "-", "environment actions: waypoint (target position for the PID stack), wrench (F_z, tau_x, tau_y), drive (V_pp, V_b per wing)", choices=("waypoint", "wrench", "drive"))
+    action_mode: str = _f("waypoint", "-", "environment actions: waypoint (target position for the PID stack), velocity (set-point velocity for the PID stack), wrench (F_z, tau_x, tau_y), drive (V_pp, V_b per wing)", choices=("waypoint", "velocity", "wrench", "drive"))
     pid: FreeForm = _f(factory=dict, doc="PID gains overriding the controller's defaults (names and SI units of fwmav_swarm.control.Gains); empty = defaults")
     sensing: FreeForm = _f(factory=dict, doc="sensing parameters overriding the defaults by name: mocap_<field of fwmav_swarm.control.sensing.MocapConfig>, imu_<field of ImuConfig> (SI); empty = defaults")
     allocator: Allocator = _f(factory=Allocator, doc="baseline policy parameters")
@@ -217,6 +217,7 @@ class Reward:
     thermal: float = _f(-0.01, "reward / (K s)", "per kelvin the hotter case is above thermal_soft_c, per second", -1e6, 1e6)
     thermal_soft_c: float = _f(70.0, "°C", "case temperature above which the thermal term applies", 0.0, 200.0)
     alive: float = _f(0.0, "reward / s", "per second while the vehicle is in the game", -1e6, 1e6)
+    approach: float = _f(0.0, "reward / m", "shaping for training: per metre the vehicle came closer in the step to the visit point of its nearest useful flower (one where a visit now would deliver or pick up pollen; TaskModel.useful_flowers), judged with the flowers useful at the step's start; 0 = off", -1e6, 1e6)
 
 
 @dataclass(frozen=True)
@@ -255,10 +256,12 @@ class Output:
 @dataclass(frozen=True)
 class EnvCfg:
     k_flowers: int = _f(5, "-", "observations: the K nearest flowers (relative position, species, state); fewer flowers are zero-padded with present = 0", 0, 256)
+    flower_order: str = _f("nearest", "-", "observations: which K flowers fill the flower rows: nearest = the K nearest; useful = the nearest flowers where a visit would deliver or pick up pollen (the row's useful flag) first, then the nearest others", choices=("nearest", "useful"))
     k_vehicles: int = _f(3, "-", "observations: the K nearest other live vehicles (relative sensed position and velocity); zero-padded with present = 0", 0, 256)
     max_cycles: int | None = _f(None, "-", "environment steps (control periods) before truncation; null = simulation.duration_s / control period", 1, 10**9)
     waypoint_z_m: tuple[float, float] = _f((0.0, 2.0), "m", "waypoint mode: action z in [-1, 1] maps linearly onto this height range (x, y onto the field); a target below the touchdown height (resting CoM height + 0.02 m = 0.17 m for the thesis vehicle) lands the vehicle", 0.0, 100.0)
     waypoint_speed_mps: float = _f(0.5, "m/s", "waypoint mode: the PID set point moves towards the target at most this fast", 0.01, 5.0)
+    velocity_max_mps: float = _f(0.5, "m/s", "velocity mode: the set point moves at (a_x, a_y, a_z) x this; it stays inside the field and env.waypoint_z_m", 0.01, 5.0)
     wrench_fz_fraction: float = _f(0.5, "-", "wrench mode: F_z = weight x (1 + a_0 x this)", 0.0, 2.0)
     wrench_torque_nm: float = _f(4.0e-4, "N m", "wrench mode: tau_x, tau_y = a_1, a_2 x this", 0.0, 1.0e-2, lo_open=True)
     drive_vpp_span_v: float = _f(1.0, "V", "drive mode: V_pp per wing = the vehicle's calibrated trim + a x this (clipped to [0, 10] V)", 0.0, 10.0, lo_open=True)
