@@ -176,13 +176,22 @@ def main(argv=None) -> int:
     saved_args = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()
                   if k not in ("override_dict", "net_arch_list", "resume")}
 
-    def save_checkpoint(model, wall_s: float) -> None:
-        """The model with its optimiser, and the state to continue from, each written atomically
-        (a kill during a save leaves the previous checkpoint whole)."""
-        with atomic_path(ckpt / "model.zip") as tmp:
+    def save_policy(model, folder: Path) -> None:
+        """model.zip and, beside it, policy.json: the scenario and overrides benchmarks/eval_policy.py
+        needs to evaluate it."""
+        with atomic_path(folder / "model.zip") as tmp:
             model.save(str(tmp))
             if Path(str(tmp) + ".zip").exists():
                 os.replace(str(tmp) + ".zip", tmp)
+        with atomic_path(folder / "policy.json") as tmp:
+            Path(tmp).write_text(json.dumps({"scenario": str(a.scenario), "overrides": a.override_dict,
+                                             "max_cycles": a.max_cycles, "trained_fidelity": a.fidelity,
+                                             "agent_steps": int(model.num_timesteps)}, indent=1))
+
+    def save_checkpoint(model, wall_s: float) -> None:
+        """The model with its optimiser, and the state to continue from, each written atomically
+        (a kill during a save leaves the previous checkpoint whole)."""
+        save_policy(model, ckpt)
         with atomic_path(ckpt / "state.json") as tmp:
             Path(tmp).write_text(json.dumps({"args": saved_args, "timesteps_done": int(model.num_timesteps),
                                              "wall_s": wall_s, "curve": curve}, indent=1))
@@ -261,15 +270,7 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, old_term)
     wall = wall_before + time.perf_counter() - t0
     save_checkpoint(model, wall)
-    out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out / "model.zip") as tmp:
-        model.save(str(tmp))
-        if Path(str(tmp) + ".zip").exists():
-            os.replace(str(tmp) + ".zip", tmp)
-    with atomic_path(out / "policy.json") as tmp:
-        Path(tmp).write_text(json.dumps({"scenario": str(a.scenario), "overrides": a.override_dict,
-                                         "max_cycles": a.max_cycles, "trained_fidelity": a.fidelity,
-                                         "agent_steps": int(model.num_timesteps)}, indent=1))
+    save_policy(model, out)
     info = {"scenario": str(a.scenario), "overrides": a.override_dict, "fidelity": a.fidelity, "num_envs": a.num_envs,
             "n_agents": venv.n_agents, "timesteps": int(model.num_timesteps), "wall_s": wall,
             "agent_steps_per_s": model.num_timesteps / wall, "resumed": resumed, "max_cycles": a.max_cycles, "seed": a.seed,

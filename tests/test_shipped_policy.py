@@ -1,0 +1,43 @@
+"""The shipped policy (examples/policies/pollination4_velocity_ppo.zip, trained by
+examples/train_vec_ppo.py; docs/env.md "A policy that learns") loads with the settings of its
+policy.json, fits the scenario's spaces, and pollinates where uniform random actions do not.
+The 10-seed full-fidelity evaluation against the allocator is benchmarks/eval_policy.py (minutes)."""
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")
+
+REPO = Path(__file__).resolve().parents[1]
+POLICY = REPO / "examples" / "policies" / "pollination4_velocity_ppo.zip"
+
+
+def _eval_module():
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    try:
+        import eval_policy
+    finally:
+        sys.path.pop(0)
+    return eval_policy
+
+
+def test_shipped_policy_pollinates_where_random_does_not():
+    from stable_baselines3 import PPO
+
+    from fwmav_swarm.envs.pollination import PollinationEnv
+    meta = json.loads(POLICY.with_suffix(".json").read_text())
+    assert meta["scenario"] == "pollination" and meta["overrides"]["control.action_mode"] == "velocity"
+    model = PPO.load(str(POLICY), device="cpu")
+    probe = PollinationEnv(meta["scenario"], overrides=meta["overrides"])
+    assert model.observation_space.shape == probe.observation_space(probe.possible_agents[0]).shape
+    assert model.action_space.shape == probe.action_space(probe.possible_agents[0]).shape
+    ep = _eval_module()
+    seeds, cycles = [10000, 10001], 690                  # 30 s at averaged fidelity: seconds of wall time
+    trained, minutes = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged",
+                                  lambda o: model.predict(o, deterministic=True)[0])
+    rand, _ = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged", None)
+    assert minutes == pytest.approx(2 * 30.0 / 60.0, rel=1e-3)
+    assert trained >= 3 and rand == 0, (trained, rand)
