@@ -141,6 +141,40 @@ def evaluate(policy, scenario, overrides: dict, calibration, seeds, max_cycles: 
             "flowers_per_min": float(np.sum(flowers) / max(np.sum(minutes), 1e-12))}
 
 
+def plot_curve(curve: list[dict], title: str, path: Path, window: int = 25) -> None:
+    """learning_curve.png: mean return per agent-episode, flowers pollinated per simulated minute
+    per copy, and reward per agent-step against agent-steps, each rollout a faint point with the
+    running mean over `window` rollouts drawn over it."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fwmav_swarm.files import atomic_path
+    x = np.array([c["agent_steps"] for c in curve], float)
+    cols = [("mean_return", "mean return per agent-episode"), ("flowers_per_min", "flowers pollinated / min / copy"),
+            ("reward_per_agent_step", "reward per agent-step")]
+    cols = [(k, lab) for k, lab in cols if any(c.get(k) is not None for c in curve)]
+    fig, axs = plt.subplots(1, len(cols), figsize=(4.6 * len(cols), 3.6))
+    for ax, (k, lab) in zip(np.atleast_1d(axs), cols):
+        y = np.array([c.get(k) if c.get(k) is not None else np.nan for c in curve], float)
+        ax.plot(x, y, ".", color="C0", alpha=0.25, ms=3, label="per rollout")
+        if len(y) >= window:
+            ok = np.isfinite(y)
+            ker = np.ones(window)
+            num = np.convolve(np.where(ok, y, 0.0), ker, "valid")
+            den = np.convolve(ok.astype(float), ker, "valid")
+            ax.plot(x[window - 1:], num / np.maximum(den, 1), "-", color="C1", lw=2, label=f"mean of {window} rollouts")
+        ax.set_xlabel("agent-steps")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axs)[0].legend(loc="lower right", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=90)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
     import torch
@@ -289,20 +323,8 @@ def main(argv=None) -> int:
     with atomic_path(out / "training.json") as tmp:
         Path(tmp).write_text(json.dumps(info, indent=1))
     if not a.no_plot and curve:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-        x = [c["agent_steps"] for c in curve]
-        ax[0].plot(x, [c["mean_return"] if c["mean_return"] is not None else np.nan for c in curve], "o-")
-        ax[0].set_xlabel("agent-steps"); ax[0].set_ylabel("mean return per agent-episode")
-        ax[1].plot(x, [c["flowers_per_min"] for c in curve], "o-")
-        ax[1].set_xlabel("agent-steps"); ax[1].set_ylabel("flowers pollinated / min / copy")
-        fig.suptitle(f"PPO, {a.scenario}, {a.fidelity} fidelity, {a.num_envs} copies x {venv.n_agents} agents")
-        fig.tight_layout()
-        with atomic_path(out / "learning_curve.png") as tmp:
-            fig.savefig(tmp, format="png", dpi=90)
-        plt.close(fig)
+        plot_curve(curve, f"PPO, {a.scenario}, {a.fidelity} fidelity, {a.num_envs} copies x {venv.n_agents} agents",
+                   out / "learning_curve.png")
     print(json.dumps({k: v for k, v in info.items() if k != "curve"}, indent=1))
     print(f"output: {out}")
     return 0
