@@ -14,7 +14,9 @@ own generators; evaluation seeds start at 10_000) at `--eval-fidelity` (default 
         --set control.action_mode=wrench --set task.reward.alive=1 --out runs/vec-ppo-hover
 
 Writes into --out: model.zip (stable_baselines3.PPO.load), policy.json (the scenario and overrides
-the policy was trained with: benchmarks/eval_policy.py reads it), training.json, learning_curve.png.
+the policy was trained with: benchmarks/eval_policy.py reads it), training.json, learning_curve.png,
+and best/ (model.zip, policy.json): the policy when the mean flowers pollinated per minute over the
+last 25 rollouts was highest (the final policy need not be the best one; training can sag).
 
 Interrupted runs resume: every --checkpoint-every agent-steps (and on Ctrl-C or SIGTERM) the model,
 its optimiser and the learning curve so far are saved to --out/checkpoint/; `--resume DIR` continues
@@ -37,6 +39,7 @@ import numpy as np
 from fwmav_swarm.pollination.scenario import parse_override
 
 EVAL_SEED0 = 10_000
+BEST_WINDOW = 25   # rollouts: OUT/best/ keeps the policy with the best mean flowers/min over this many
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -53,6 +56,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch size (default 256)")
     p.add_argument("--n-epochs", type=int, default=5, help="PPO epochs per rollout (default 5)")
     p.add_argument("--learning-rate", type=float, default=3e-4, help="Adam learning rate (default 3e-4)")
+    p.add_argument("--lr-schedule", default="constant", choices=["constant", "linear"],
+                   help="constant, or linear decay from --learning-rate to 0 over --timesteps (default constant)")
     p.add_argument("--gamma", type=float, default=0.99, help="discount per environment step (default 0.99: a 100-step, 4.3 s horizon at 23 Hz)")
     p.add_argument("--gae-lambda", type=float, default=0.95, help="GAE lambda (default 0.95)")
     p.add_argument("--ent-coef", type=float, default=0.0, help="entropy bonus (default 0)")
@@ -79,7 +84,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         except (ValueError, KeyError) as e:
             p.error(f"--resume: {state} is not a train_vec_ppo checkpoint state ({e})")
         timesteps = a.timesteps if "--timesteps" in (argv if argv is not None else sys.argv[1:]) else saved["timesteps"]
-        a = argparse.Namespace(**{**saved, "resume": a.resume, "out": a.resume, "timesteps": timesteps,
+        a = argparse.Namespace(**{**vars(p.parse_args([])), **saved, "resume": a.resume, "out": a.resume, "timesteps": timesteps,
                                   "no_plot": a.no_plot})
         a.override_dict = dict(parse_override(x) for x in a.overrides)
         a.net_arch_list = [int(x) for x in a.net_arch.split(",")]
@@ -240,6 +245,7 @@ def main(argv=None) -> int:
             self.done_returns: list[float] = []
             self.t0 = time.perf_counter()
             self.next_ckpt = None
+            self.best = -np.inf
 
         def _on_rollout_start(self):
             self.pol = 0
@@ -274,6 +280,11 @@ def main(argv=None) -> int:
                   f"{c['mean_return'] if c['mean_return'] is None else round(c['mean_return'], 3)}, flowers/min "
                   f"{c['flowers_per_min']:.3g}, reward per agent-step {c['reward_per_agent_step']:.4g}", file=sys.stderr, flush=True)
             self.done_returns = []
+            # the best policy so far by flowers/min over the last BEST_WINDOW rollouts (training can sag)
+            recent = [x["flowers_per_min"] for x in curve[-BEST_WINDOW:] if x["flowers_per_min"] is not None]
+            if len(recent) == BEST_WINDOW and np.mean(recent) > self.best and np.mean(recent) > 0:
+                self.best = float(np.mean(recent))
+                save_policy(self.model, out / "best")
             if self.next_ckpt is not None and self.num_timesteps >= self.next_ckpt:
                 save_checkpoint(self.model, c["wall_s"])
                 self.next_ckpt += a.checkpoint_every
@@ -283,7 +294,9 @@ def main(argv=None) -> int:
         print(f"resuming {out} at {done_before} agent-steps", file=sys.stderr, flush=True)
     else:
         model = PPO("MlpPolicy", env, n_steps=a.n_steps, batch_size=a.batch_size, n_epochs=a.n_epochs,
-                    learning_rate=a.learning_rate, gamma=a.gamma, gae_lambda=a.gae_lambda, ent_coef=a.ent_coef,
+                    learning_rate=(a.learning_rate if a.lr_schedule == "constant"
+                                   else (lambda remaining, lr0=a.learning_rate: lr0 * remaining)),
+                    gamma=a.gamma, gae_lambda=a.gae_lambda, ent_coef=a.ent_coef,
                     policy_kwargs={"log_std_init": a.log_std_init, "net_arch": a.net_arch_list},
                     seed=a.seed, verbose=0, device="cpu")
 

@@ -41,10 +41,11 @@ def test_checkpoint_and_resume(tmp_path):
     out = tmp_path / "ppo"
     args = ["--scenario", "hover", "--num-envs", "2", "--n-steps", "64", "--batch-size", "64",
             "--max-cycles", "46", "--eval-seeds", "0", "--no-plot", "--set", "simulation.threads=1",
-            "--checkpoint-every", "128", "--out", str(out)]
+            "--checkpoint-every", "128", "--lr-schedule", "linear", "--out", str(out)]
     assert mod.main(args + ["--timesteps", "256"]) == 0
     st = json.loads((out / "checkpoint" / "state.json").read_text())
     assert st["timesteps_done"] == 256 and len(st["curve"]) == 2 and st["args"]["n_steps"] == 64
+    assert st["args"]["lr_schedule"] == "linear"
     assert mod.main(["--resume", str(out), "--timesteps", "384", "--no-plot"]) == 0
     info = json.loads((out / "training.json").read_text())
     assert info["resumed"] and info["timesteps"] == 384 and info["num_envs"] == 2
