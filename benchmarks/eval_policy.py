@@ -69,8 +69,7 @@ def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibr
         fl = generate_flowers(scn)
         st = PeriodStepper(scn, scn.load_vehicle(), calibration, fl, duration_s=cycles * scn.control_dt + 1.0)
         alloc = BaselineAllocator(st.ctl, st.task, st.home, AllocatorParams.from_scenario(scn, fl))
-        k = 0
-        for k in range(1, cycles + 1):
+        for _ in range(cycles):
             m = st.measure()
             alloc.update(m, st.t, st.control_dt)
             vpp, vb = st.ctl.update(m)

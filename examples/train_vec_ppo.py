@@ -86,9 +86,6 @@ def parse_args(argv=None) -> argparse.Namespace:
         timesteps = a.timesteps if "--timesteps" in (argv if argv is not None else sys.argv[1:]) else saved["timesteps"]
         a = argparse.Namespace(**{**vars(p.parse_args([])), **saved, "resume": a.resume, "out": a.resume, "timesteps": timesteps,
                                   "no_plot": a.no_plot})
-        a.override_dict = dict(parse_override(x) for x in a.overrides)
-        a.net_arch_list = [int(x) for x in a.net_arch.split(",")]
-        return a
     for name in ("timesteps", "num_envs", "max_cycles", "n_steps", "batch_size", "n_epochs"):
         if getattr(a, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(a, name)}")

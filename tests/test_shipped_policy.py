@@ -40,5 +40,5 @@ def test_shipped_policy_pollinates_where_random_does_not():
     trained, minutes = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged",
                                   lambda o: model.predict(o, deterministic=True)[0])
     rand, _ = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged", None)
-    assert minutes == pytest.approx(2 * 30.0 / 60.0, rel=5e-3)     # 690 periods of 217 substeps of 0.2 ms
+    assert minutes == pytest.approx(2 * cycles * probe.scenario.control_dt / 60.0, rel=1e-12)   # the whole window
     assert trained >= 3 and rand == 0, (trained, rand)

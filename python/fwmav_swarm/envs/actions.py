@@ -60,10 +60,12 @@ class ActionMapper:
         and the latest measurement m."""
         a = np.clip(a, -1.0, 1.0)
         n = len(a)
-        if self.mode == "waypoint":
-            return self._waypoint(a, m, ctl, alive, dt)
-        if self.mode == "velocity":
-            return self._velocity(a, m, ctl, alive, dt)
+        if self.mode in ("waypoint", "velocity"):
+            self.target = self.waypoint_target(a) if self.mode == "waypoint" else None
+            if not m.valid:   # no measurement yet: motors off
+                ctl.phase[:] = Controller.OFF
+                return np.zeros((n, 2)), np.full((n, 2), DRIVER_NEUTRAL_V)
+            return (self._waypoint if self.mode == "waypoint" else self._velocity)(a, m, ctl, alive, dt)
         if self.mode == "wrench":
             c = self.cfg
             inv = self.calib.invert(self.calib.weight * (1.0 + a[:, 0] * c.wrench_fz_fraction),
@@ -77,12 +79,8 @@ class ActionMapper:
         return np.where(off[:, None], 0.0, vpp), np.where(off[:, None], DRIVER_NEUTRAL_V, np.broadcast_to(vb, (n, 2)))
 
     def _waypoint(self, a, m, ctl: Controller, alive, dt):
-        tgt = self.waypoint_target(a)
-        self.target = tgt
+        tgt = self.target
         td = self.touchdown_z
-        if not m.valid:   # no measurement yet: motors off
-            ctl.phase[:] = Controller.OFF
-            return np.zeros((len(a), 2)), np.full((len(a), 2), DRIVER_NEUTRAL_V)
         pos = m.pos
         off = ctl.phase == Controller.OFF
         # take off (or restart after the first measurement): hold the sensed position, integrators reset
@@ -105,10 +103,6 @@ class ActionMapper:
     def _velocity(self, a, m, ctl: Controller, alive, dt):
         td = self.touchdown_z
         v = a * self.cfg.velocity_max_mps
-        self.target = None
-        if not m.valid:   # no measurement yet: motors off
-            ctl.phase[:] = Controller.OFF
-            return np.zeros((len(a), 2)), np.full((len(a), 2), DRIVER_NEUTRAL_V)
         pos = m.pos
         off = ctl.phase == Controller.OFF
         start = off & alive & (a[:, 2] > TAKEOFF_ACTION)

@@ -64,7 +64,7 @@ class ObservationBuilder:
         self.hives = np.c_[task.hives_xy, np.zeros(len(task.hives_xy))]
         self.task = task
         fl = flowers
-        self.visit_points = np.c_[fl.pos[:, :2], fl.pos[:, 2] + scn.task.hover_height_m]     # (F, 3)
+        self.visit_points = task.visit_points                                            # (F, 3)
         self.species_onehot = np.eye(layout.n_species)[fl.species] if fl.n else np.zeros((0, layout.n_species))
         self.flower_capacity = np.maximum(fl.capacity, 1e-9)
         self._ftree = cKDTree(self.visit_points) if fl.n else None
@@ -109,11 +109,10 @@ class ObservationBuilder:
             return block
         k = min(L.k_flowers, F)
         task = self.task
-        useful = task.useful_flowers()                                               # (N, F)
         if self.flower_order == "useful":
             # useful flowers first (nearest first), then the others (nearest first)
             d = np.linalg.norm(self.visit_points[None, :, :] - pos[:, None, :], axis=2)
-            key = d + np.where(useful, 0.0, 1.0e9)
+            key = d + np.where(task.useful_flowers(), 0.0, 1.0e9)
             idx = np.argpartition(key, k - 1, axis=1)[:, :k] if k < F else np.broadcast_to(np.arange(F), (N, F)).copy()
             idx = np.take_along_axis(idx, np.argsort(np.take_along_axis(key, idx, 1), axis=1, kind="stable"), 1)
         else:
@@ -123,7 +122,7 @@ class ObservationBuilder:
         block[:, :k, 3] = 1.0
         block[:, :k, 4] = task.flower_pollinated[idx]
         block[:, :k, 5] = task.flower_pollen[idx] / self.flower_capacity[idx]
-        block[:, :k, 6] = np.take_along_axis(useful, idx, 1)
+        block[:, :k, 6] = task.useful_flowers(idx)
         block[:, :k, 7:] = self.species_onehot[idx]
         return block
 

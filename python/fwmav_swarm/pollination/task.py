@@ -338,28 +338,33 @@ class TaskModel:
             "vehicles_alive": int(self.alive.sum()),
         }
 
-    def useful_flowers(self) -> np.ndarray:
+    @property
+    def visit_points(self) -> np.ndarray:
+        """(F, 3) [m] where a visit is made: each flower's top raised by hover_height_m."""
+        return self.flowers.pos + np.array([0.0, 0.0, self.cfg.hover_height_m])
+
+    def useful_flowers(self, idx: np.ndarray | None = None) -> np.ndarray:
         """(N, F) True where a visit completed now by vehicle v at flower f would do some good: f is
         not pollinated yet, v is not latched at f (it has just visited it and not left), and v either
         carries pollen of f's species from another flower (a delivery) or none of f's species while
-        f has pollen left and v has room (a pickup)."""
-        F = self.flowers.n
-        s = self.flowers.species
-        load = self.load[:, s]                                                    # (N, F)
-        fi = np.arange(F)[None, :]
-        foreign = (load > 1e-12) & (self.load_mixed[:, s] | (self.load_source[:, s] != fi))
+        f has pollen left and v has room (a pickup). idx (N, K) flower indices: only those pairs, (N, K)."""
+        N = int(self.n_vehicles)
+        fi = np.broadcast_to(np.arange(self.flowers.n), (N, self.flowers.n)) if idx is None else np.asarray(idx)
+        s = self.flowers.species[fi]                                              # (N, K)
+        load = np.take_along_axis(self.load, s, 1)
+        mixed = np.take_along_axis(self.load_mixed, s, 1)
+        source = np.take_along_axis(self.load_source, s, 1)
+        foreign = (load > 1e-12) & (mixed | (source != fi))
         room = (self.cfg.vehicle_pollen_capacity - self.load.sum(axis=1)) > 1e-12
-        pick = (load <= 1e-12) & (self.flower_pollen[None, :] > 1e-12) & room[:, None]
+        pick = (load <= 1e-12) & (self.flower_pollen[fi] > 1e-12) & room[:, None]
         here = self.latched[:, None] & (self.dwell_flower[:, None] == fi)
-        return ~self.flower_pollinated[None, :] & ~here & (foreign | pick)
+        return ~self.flower_pollinated[fi] & ~here & (foreign | pick)
 
     def _nearest_useful_distance(self, pos, useful) -> np.ndarray:
-        """(N,) 3-D distance [m] from each position to the visit point (flower top + hover_height_m)
-        of its nearest useful flower; nan where none is useful."""
-        vp = self.flowers.pos + np.array([0.0, 0.0, self.cfg.hover_height_m])
-        d = np.linalg.norm(pos[:, None, :] - vp[None, :, :], axis=2)
-        d = np.where(useful, d, np.inf)
-        out = d.min(axis=1) if self.flowers.n else np.full(len(pos), np.inf)
+        """(N,) 3-D distance [m] from each position to the visit point of its nearest useful flower;
+        nan where none is useful."""
+        d = np.linalg.norm(pos[:, None, :] - self.visit_points[None, :, :], axis=2)
+        out = np.where(useful, d, np.inf).min(axis=1)
         return np.where(np.isfinite(out), out, np.nan)
 
     def flowers_at(self, pos, mask=None) -> np.ndarray:
@@ -400,7 +405,7 @@ class TaskModel:
         # that were useful at the start of the step, so completing a visit costs nothing; computed
         # only when its weight is non-zero
         if self.cfg.reward.approach != 0.0 and self.flowers.n:
-            if self._approach_pos is not None:
+            if getattr(self, "_approach_pos", None) is not None:   # (absent in checkpoints of older versions)
                 U = self.useful_flowers()
                 gain = self._nearest_useful_distance(self._approach_pos, U) - self._nearest_useful_distance(pos, U)
                 terms["approach"] = np.where(alive0 & np.isfinite(gain), gain, 0.0)
