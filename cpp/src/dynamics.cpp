@@ -31,9 +31,7 @@ namespace {
 
 template <class T> using V3 = Eigen::Matrix<T, 3, 1>;
 template <class T> using M3 = Eigen::Matrix<T, 3, 3>;
-template <class T> using M10 = Eigen::Matrix<T, 10, 10>;
 template <class T> using V10 = Eigen::Matrix<T, 10, 1>;
-template <class T> using M8 = Eigen::Matrix<T, 8, 8>;
 template <class T> using V8 = Eigen::Matrix<T, 8, 1>;
 template <class T> using Msk = typename T::Mask;
 
@@ -114,100 +112,130 @@ T gearbox_efficiency(const LaneParams<T>& p) {
   return p.gear_eff * select(effect_on(p, effect::gearbox_wear), T(1.0) - p.effects.p0[effect::gearbox_wear], T(1.0));
 }
 
-// Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF).
-// Generalized inertia of rigid parts, written block by block over the local speeds
-// [v(3), omega(3), thetadot_i, phidot_i] of one wing (the body uses the first six only).
+// Rigid-body mass matrix M (by blocks, MassMatrix in lanes.hpp), velocity terms h and gravity
+// forces G (generalized, 10 DOF). Each rigid part enters through the partials of its velocity and
+// angular velocity with respect to the speeds it depends on: the body's six, and for a wing part
+// also that wing's flap and pitch rates (c1, c2 for a point, a, b for a rotation). Only the lower
+// triangle of M is summed. Wing = false: a part of the body (no wing partials).
 
-// Point mass m at body position pc with flap/pitch partials c1, c2 of its velocity; a0 its
-// acceleration at u' = 0; f an applied force (gravity) at the point.
-template <class T>
-inline void add_point_mass(M8<T>& M, V8<T>& h, V8<T>& G, T m, const V3<T>& pc, const V3<T>& c1, const V3<T>& c2,
-                           const V3<T>& a0, const V3<T>& f) {
+// Point mass m at body position pc: its entries of M.
+template <bool Wing, class T>
+inline void point_mass_M(MassMatrix<T>& M, int i, T m, const V3<T>& pc, const V3<T>& c1, const V3<T>& c2) {
+  for (int j = 0; j < 3; ++j) M.a(j, j) += m;
+  // omega rows, v columns: m [pc]x
+  M.a(3, 1) += m * -pc.z(); M.a(3, 2) += m * pc.y();
+  M.a(4, 0) += m * pc.z();  M.a(4, 2) += m * -pc.x();
+  M.a(5, 0) += m * -pc.y(); M.a(5, 1) += m * pc.x();
+  // omega block: m (|pc|^2 I - pc pc^T)
   const T pp = pc.squaredNorm();
-  for (int j = 0; j < 3; ++j) M(j, j) += m;
-  M3<T> px;
-  px << T(0.0), -pc.z(), pc.y(), pc.z(), T(0.0), -pc.x(), -pc.y(), pc.x(), T(0.0);
-  M.template block<3, 3>(0, 3) -= m * px;
-  M.template block<3, 3>(3, 0) += m * px;
-  M.template block<3, 3>(3, 3) += m * (pp * M3<T>::Identity() - pc * pc.transpose());
-  const V3<T> pc1 = pc.cross(c1), pc2 = pc.cross(c2);
-  M.template block<3, 1>(0, 6) += m * c1; M.template block<1, 3>(6, 0) += m * c1.transpose();
-  M.template block<3, 1>(0, 7) += m * c2; M.template block<1, 3>(7, 0) += m * c2.transpose();
-  M.template block<3, 1>(3, 6) += m * pc1; M.template block<1, 3>(6, 3) += m * pc1.transpose();
-  M.template block<3, 1>(3, 7) += m * pc2; M.template block<1, 3>(7, 3) += m * pc2.transpose();
-  M(6, 6) += m * c1.dot(c1);
-  M(6, 7) += m * c1.dot(c2); M(7, 6) += m * c1.dot(c2);
-  M(7, 7) += m * c2.dot(c2);
-  const V3<T> ma0 = m * a0;
-  h.template segment<3>(0) += ma0; h.template segment<3>(3) += pc.cross(ma0); h(6) += c1.dot(ma0); h(7) += c2.dot(ma0);
-  G.template segment<3>(0) += f; G.template segment<3>(3) += pc.cross(f); G(6) += c1.dot(f); G(7) += c2.dot(f);
-}
-
-// Rotational inertia I (about the part's CoM, body axes) with angular partials [I3, a, b]; tau0 =
-// I alpha0 + omega_part x I omega_part.
-template <class T>
-inline void add_rotational_inertia(M8<T>& M, V8<T>& h, const M3<T>& I, const V3<T>& a, const V3<T>& b,
-                                   const V3<T>& tau0) {
-  const V3<T> Ia = I * a, Ib = I * b;
-  M.template block<3, 3>(3, 3) += I;
-  M.template block<3, 1>(3, 6) += Ia; M.template block<1, 3>(6, 3) += Ia.transpose();
-  M.template block<3, 1>(3, 7) += Ib; M.template block<1, 3>(7, 3) += Ib.transpose();
-  M(6, 6) += a.dot(Ia);
-  M(6, 7) += a.dot(Ib); M(7, 6) += a.dot(Ib);
-  M(7, 7) += b.dot(Ib);
-  h.template segment<3>(3) += tau0; h(6) += a.dot(tau0); h(7) += b.dot(tau0);
-}
-
-// Adds a wing's local 8x8 block to the 10-DOF system (rows 0..5 and 6+2i, 7+2i).
-template <class T>
-inline void scatter8(M10<T>& M, V10<T>& h, V10<T>& G, const M8<T>& m8, const V8<T>& h8, const V8<T>& g8, int i) {
-  const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
-  for (int r = 0; r < 8; ++r) {
-    h(idx[r]) += h8(r);
-    G(idx[r]) += g8(r);
-    for (int c = 0; c < 8; ++c) M(idx[r], idx[c]) += m8(r, c);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < r; ++c) M.a(3 + r, 3 + c) += m * -(pc(r) * pc(c));
+    M.a(3 + r, 3 + r) += m * (pp - pc(r) * pc(r));
+  }
+  if constexpr (Wing) {
+    const V3<T> pc1 = pc.cross(c1), pc2 = pc.cross(c2);
+    for (int j = 0; j < 3; ++j) {
+      M.C[i][0][j] += m * c1(j); M.C[i][0][3 + j] += m * pc1(j);
+      M.C[i][1][j] += m * c2(j); M.C[i][1][3 + j] += m * pc2(j);
+    }
+    M.D[i][0] += m * c1.dot(c1);
+    M.D[i][1] += m * c1.dot(c2);
+    M.D[i][2] += m * c2.dot(c2);
   }
 }
 
-// Rigid-body mass matrix M, velocity terms h and gravity forces G (generalized, 10 DOF). A part a
+// The same point mass's velocity terms (ma0 = m times its acceleration at u' = 0) and the applied
+// force f at the point (gravity).
+template <bool Wing, class T>
+inline void point_mass_h(V10<T>& h, V10<T>& G, int i, const V3<T>& pc, const V3<T>& c1, const V3<T>& c2,
+                         const V3<T>& ma0, const V3<T>& f) {
+  h.template segment<3>(0) += ma0; h.template segment<3>(3) += pc.cross(ma0);
+  G.template segment<3>(0) += f; G.template segment<3>(3) += pc.cross(f);
+  if constexpr (Wing) {
+    h(6 + 2 * i) += c1.dot(ma0); h(7 + 2 * i) += c2.dot(ma0);
+    G(6 + 2 * i) += c1.dot(f); G(7 + 2 * i) += c2.dot(f);
+  }
+}
+
+// Rotational inertia I (about the part's CoM, body axes) with angular partials [I3, a, b]: its
+// entries of M.
+template <bool Wing, class T>
+inline void rot_inertia_M(MassMatrix<T>& M, int i, const M3<T>& I, const V3<T>& a, const V3<T>& b) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c <= r; ++c) M.a(3 + r, 3 + c) += I(r, c);
+  if constexpr (Wing) {
+    const V3<T> Ia = I * a, Ib = I * b;
+    for (int j = 0; j < 3; ++j) { M.C[i][0][3 + j] += Ia(j); M.C[i][1][3 + j] += Ib(j); }
+    M.D[i][0] += a.dot(Ia);
+    M.D[i][1] += a.dot(Ib);
+    M.D[i][2] += b.dot(Ib);
+  }
+}
+
+// Its velocity terms, tau0 = I alpha0 + omega_part x I omega_part.
+template <bool Wing, class T>
+inline void rot_inertia_h(V10<T>& h, int i, const V3<T>& a, const V3<T>& b, const V3<T>& tau0) {
+  h.template segment<3>(3) += tau0;
+  if constexpr (Wing) { h(6 + 2 * i) += a.dot(tau0); h(7 + 2 * i) += b.dot(tau0); }
+}
+
+template <class T>
+inline V3<T> flap_axis(int i) { return V3<T>(T(0.0), T(0.0), T(i == 0 ? -1.0 : 1.0)); }  // WingFrame::a
+
+// The hub's flap-only inertia about the shaft axis (plus the proof mass in that mode) [kg m^2].
+template <class T>
+inline T hub_inertia(const LaneParams<T>& p, int i) {
+  const Msk<T> proof = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
+  return p.hub_inertia + select(proof, p.proof_mass_inertia, T(0.0));
+}
+
+// The state-independent part of M (LaneParams::rigid_const, prepare_lanes): the core body, the
+// hubs (rotating about the fixed shaft axis a) and the reflected rotor inertias (eq. 2.4, through
+// the same, possibly worn, gearbox as the torque).
+template <class T>
+void rigid_constant_part(const LaneParams<T>& p, MassMatrix<T>& M) {
+  M.set_zero();
+  const V3<T> zero = V3<T>::Zero();
+  const V3<T> pb(p.body_com[0], p.body_com[1], p.body_com[2]);
+  point_mass_M<false>(M, 0, p.body_mass, pb, zero, zero);
+  rot_inertia_M<false>(M, 0, sym3(p.body_inertia), zero, zero);
+  for (int i = 0; i < 2; ++i) {
+    const V3<T> a = flap_axis<T>(i);
+    rot_inertia_M<true>(M, i, M3<T>(hub_inertia(p, i) * a * a.transpose()), a, zero);
+    M.D[i][0] += gearbox_efficiency(p) * p.gear_ratio * p.gear_ratio * p.J_m;
+  }
+}
+
+// Rigid-body mass matrix M, velocity terms h and gravity forces G at the kinematics k. A part a
 // lane does not have (the plate of a proof-mass wing) enters that lane with zero mass and inertia.
 template <class T>
-void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, M10<T>& M, V10<T>& h, V10<T>& G) {
-  M.setZero();
+void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, MassMatrix<T>& M, V10<T>& h, V10<T>& G) {
+  M = p.rigid_const;
   h.setZero();
   G.setZero();
   const V3<T>& v = k.v;
   const V3<T>& om = k.om;
   const V3<T> zero = V3<T>::Zero();
-  // core body (with dampers folded in by the Python layer)
+  // core body (with dampers folded in by the Python layer): its entries of M are constant
   {
-    M8<T> m8 = M8<T>::Zero();
-    V8<T> h8 = V8<T>::Zero(), g8 = V8<T>::Zero();
     const V3<T> pb(p.body_com[0], p.body_com[1], p.body_com[2]);
     const M3<T> I = sym3(p.body_inertia);
-    add_point_mass<T>(m8, h8, g8, p.body_mass, pb, zero, zero, om.cross(v) + om.cross(om.cross(pb)), p.body_mass * k.gB);
-    add_rotational_inertia<T>(m8, h8, I, zero, zero, om.cross(I * om));
-    M.template block<6, 6>(0, 0) += m8.template block<6, 6>(0, 0);
-    h.template segment<6>(0) += h8.template segment<6>(0);
-    G.template segment<6>(0) += g8.template segment<6>(0);
+    point_mass_h<false>(h, G, 0, pb, zero, zero, V3<T>(p.body_mass * (om.cross(v) + om.cross(om.cross(pb)))),
+                        V3<T>(p.body_mass * k.gB));
+    rot_inertia_h<false>(h, 0, zero, zero, om.cross(I * om));
   }
   for (int i = 0; i < 2; ++i) {
     const WingFrame<T>& w = k.w[i];
     const V3<T> Om = k.thd[i] * w.a + k.phd[i] * w.b;
     const V3<T> Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
     const Msk<T> proof = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
-    M8<T> m8 = M8<T>::Zero();
-    V8<T> h8 = V8<T>::Zero(), g8 = V8<T>::Zero();
-    // hub: flap-only inertia about the shaft axis (plus the proof mass in that mode); a zero
-    // inertia adds zeros
-    const T Jh = p.hub_inertia + select(proof, p.proof_mass_inertia, T(0.0));
+    // hub: flap-only inertia Jh a a^T (its entries of M are constant); a zero inertia adds zeros
     {
-      const M3<T> I = Jh * w.a * w.a.transpose();
+      const T Jh = hub_inertia(p, i);
+      const auto Iv = [&](const V3<T>& u) { return V3<T>((Jh * w.a.dot(u)) * w.a); };  // (Jh a a^T) u
       const V3<T> omh = om + k.thd[i] * w.a;
-      add_rotational_inertia<T>(m8, h8, I, w.a, zero, I * om.cross(k.thd[i] * w.a) + omh.cross(I * omh));
+      rot_inertia_h<true>(h, i, w.a, zero, V3<T>(Iv(om.cross(k.thd[i] * w.a)) + omh.cross(Iv(omh))));
     }
-    // reflected rotor inertia (eq. 2.4), through the same (possibly worn) gearbox as the torque
-    m8(6, 6) += gearbox_efficiency(p) * p.gear_ratio * p.gear_ratio * p.J_m;
     const Msk<T> plate = !proof && p.wing_mass > T(0.0);
     if (any(plate)) {
       // wing plate (zero mass and inertia in the lanes without one)
@@ -219,11 +247,29 @@ void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, M10<T>& M, V10<T>& 
       const V3<T> a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
                        Omd0.cross(d) + Om.cross(Om.cross(d));
       const V3<T> al0 = Omd0 + om.cross(Om);
-      add_point_mass<T>(m8, h8, g8, mw, pc, w.a.cross(d), w.b.cross(d), a0, mw * k.gB);
-      add_rotational_inertia<T>(m8, h8, I, w.a, w.b, I * al0 + omw.cross(I * omw));
+      const V3<T> c1 = w.a.cross(d), c2 = w.b.cross(d);
+      point_mass_M<true>(M, i, mw, pc, c1, c2);
+      point_mass_h<true>(h, G, i, pc, c1, c2, V3<T>(mw * a0), V3<T>(mw * k.gB));
+      rot_inertia_M<true>(M, i, I, w.a, w.b);
+      rot_inertia_h<true>(h, i, w.a, w.b, V3<T>(I * al0 + omw.cross(I * omw)));
     }
-    scatter8(M, h, G, m8, h8, g8, i);
   }
+}
+
+// u^T M u (twice the kinetic energy).
+template <class T>
+T mass_quadratic_form(const MassMatrix<T>& M, const V10<T>& u) {
+  T s(0.0);
+  for (int r = 0; r < 6; ++r) {
+    s += M.a(r, r) * u(r) * u(r);
+    for (int c = 0; c < r; ++c) s += 2.0 * M.a(r, c) * u(r) * u(c);
+  }
+  for (int i = 0; i < 2; ++i) {
+    const T uf = u(6 + 2 * i), up = u(7 + 2 * i);
+    for (int c = 0; c < 6; ++c) s += 2.0 * (M.C[i][0][c] * uf + M.C[i][1][c] * up) * u(c);
+    s += M.D[i][0] * uf * uf + 2.0 * M.D[i][1] * uf * up + M.D[i][2] * up * up;
+  }
+  return s;
 }
 
 // Spring stiffness at deflection th: K_s, stiffer coiling than uncoiling with spring_asymmetry (sec. 5.2).
@@ -514,7 +560,7 @@ struct AddedMass {
 };
 
 template <class T>
-void added_mass(const Kin<T>& k, int i, const WingRates<T>& wr, const T Wm[3][3], M10<T>& M, V10<T>& h,
+void added_mass(const Kin<T>& k, int i, const WingRates<T>& wr, const T Wm[3][3], MassMatrix<T>& M, V10<T>& h,
                 AddedMass<T>& am) {
   const WingFrame<T>& w = k.w[i];
   const V3<T> &Om = wr.Om, &Omd0 = wr.Omd0, &omw = wr.omw;
@@ -540,13 +586,18 @@ void added_mass(const Kin<T>& k, int i, const WingRates<T>& wr, const T Wm[3][3]
   M3<T> W;
   W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
   const Eigen::Matrix<T, 8, 3> BW = B.lazyProduct(W);
-  const M8<T> m8 = BW.lazyProduct(B.transpose());
-  const V8<T> h8 = BW.lazyProduct(E);
+  // B W B^T (lower triangle) into the blocks of M, B W E into h (local rows 0..5: the body, 6, 7:
+  // wing i's flap and pitch)
+  const auto bwb = [&](int r, int c) { return T(BW(r, 0) * B(c, 0) + BW(r, 1) * B(c, 1) + BW(r, 2) * B(c, 2)); };
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c <= r; ++c) M.a(r, c) += bwb(r, c);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 6; ++c) M.C[i][r][c] += bwb(6 + r, c);
+  M.D[i][0] += bwb(6, 6);
+  M.D[i][1] += bwb(7, 6);
+  M.D[i][2] += bwb(7, 7);
   const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
-  for (int r = 0; r < 8; ++r) {
-    h(idx[r]) += h8(r);
-    for (int c = 0; c < 8; ++c) M(idx[r], idx[c]) += m8(r, c);
-  }
+  for (int r = 0; r < 8; ++r) h(idx[r]) += BW(r, 0) * E(0) + BW(r, 1) * E(1) + BW(r, 2) * E(2);
   am.B = B;
   am.E = E;
   am.W1 = W.col(0);  // sum of m_j e_j
@@ -670,99 +721,127 @@ void motor_thermal_rates(const LaneParams<T>& p, const T* x, int i, T I, T thd, 
   dx[sx::kOmegaEff + i] = (abs(thd) * 30.0 / kPi - x[sx::kOmegaEff + i]) / p.omega_filter_tau;
 }
 
-// Solves A y = b for a symmetric positive definite n x n A (Cholesky A = L L^T, per lane; only the
-// lower triangle of A is read). Written out for packs: Eigen's LLT needs scalar comparisons.
-template <class T, int n, class MA, class VB>
-Eigen::Matrix<T, n, 1> spd_solve(const MA& A, const VB& b) {
+// Solves A y = b for a symmetric positive definite n x n A given by its packed lower triangle
+// (MassMatrix::li; Cholesky A = L L^T, per lane). Written out for packs: Eigen's LLT needs scalar
+// comparisons.
+template <class T, int n>
+void spd_solve_packed(const T* A, const T* b, T* y) {
   T L[n][n];
   T inv_d[n];
   for (int j = 0; j < n; ++j) {
-    T s = A(j, j);
+    T s = A[MassMatrix<T>::li(j, j)];
     for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k];
     const T d = sqrt(s);
     inv_d[j] = 1.0 / d;
     L[j][j] = d;
     for (int i = j + 1; i < n; ++i) {
-      T a = A(i, j);
+      T a = A[MassMatrix<T>::li(i, j)];
       for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
       L[i][j] = a * inv_d[j];
     }
   }
-  Eigen::Matrix<T, n, 1> y;
   for (int i = 0; i < n; ++i) {  // L z = b
-    T s = b(i);
-    for (int k = 0; k < i; ++k) s -= L[i][k] * y(k);
-    y(i) = s * inv_d[i];
+    T s = b[i];
+    for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
+    y[i] = s * inv_d[i];
   }
   for (int i = n - 1; i >= 0; --i) {  // L^T y = z
-    T s = y(i);
-    for (int k = i + 1; k < n; ++k) s -= L[k][i] * y(k);
-    y(i) = s * inv_d[i];
+    T s = y[i];
+    for (int k = i + 1; k < n; ++k) s -= L[k][i] * y[k];
+    y[i] = s * inv_d[i];
   }
-  return y;
 }
 
-// Accelerations u' from M u' = rhs: the 10x10 system in free flight, the 4x4 wing block with the body
-// clamped (bench), the imposed ones in prescribed mode; proof-mass wings lock their pitch. Each
-// lane takes the solve of its mode.
+// Accelerations u' from M u' = rhs: the 10-DOF system in free flight, the two wing blocks with the
+// body clamped (bench), the imposed ones in prescribed mode; proof-mass wings lock their pitch (its
+// row and column of M the identity, its force zero). Each lane takes the solve of its mode.
+//
+// Free flight, by block elimination of the wings (M is an arrow, MassMatrix in lanes.hpp): with
+// the wings' 2 x 2 blocks D_i inverted in closed form, the body's accelerations solve the 6 x 6
+// Schur complement S = A - sum_i C_i^T D_i^-1 C_i (symmetric positive definite as M is),
+//   S u_b = r_b - sum_i C_i^T D_i^-1 r_i,   then   u_i = D_i^-1 (r_i - C_i u_b).
+// About a third of the arithmetic of a dense 10 x 10 Cholesky. The bench lanes' wing
+// accelerations are the D_i^-1 r_i of the same step.
 template <class T>
-V10<T> solve_accelerations(const LaneParams<T>& p, Msk<T> free, Msk<T> presc, M10<T>& M, V10<T> rhs,
-                           const T thdd_p[2], const T phdd_p[2]) {
+V10<T> solve_accelerations(const LaneParams<T>& p, Msk<T> free, Msk<T> presc, const MassMatrix<T>& M,
+                           const V10<T>& rhs, const T thdd_p[2], const T phdd_p[2]) {
   V10<T> ud = V10<T>::Zero();
-  Msk<T> locked[10];
-  for (int j = 0; j < 10; ++j) locked[j] = Msk<T>(false);
-  for (int i = 0; i < 2; ++i) locked[7 + 2 * i] = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
   const Msk<T> bench = !free && !presc;
-  if (any(free)) {
-    V10<T> uf;
-    if (any(locked[7] || locked[9])) {  // a proof-mass wing: its pitch row and column become the identity
-      M10<T> Mf = M;
-      V10<T> rf = rhs;
-      for (int j = 7; j < 10; j += 2) {
-        if (!any(locked[j])) continue;
-        for (int c = 0; c < 10; ++c) {
-          Mf(j, c) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(j, c));
-          Mf(c, j) = select(locked[j], T(c == j ? 1.0 : 0.0), Mf(c, j));
-        }
-        rf(j) = select(locked[j], T(0.0), rf(j));
-      }
-      uf = spd_solve<T, 10>(Mf, rf);  // M is symmetric positive definite
-    } else {
-      uf = spd_solve<T, 10>(M, rhs);  // (no copy of the 10x10 block)
-    }
-    for (int j = 0; j < 10; ++j) ud(j) = select(free, uf(j), ud(j));
+  if (!any(free) && !any(bench)) {
+    for (int i = 0; i < 2; ++i) { ud(6 + 2 * i) = thdd_p[i]; ud(7 + 2 * i) = phdd_p[i]; }
+    return ud;
   }
+  T Dw[2][3], Cw[2][2][6], rw[2][2];
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 3; ++j) Dw[i][j] = M.D[i][j];
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 6; ++c) Cw[i][r][c] = M.C[i][r][c];
+      rw[i][r] = rhs(6 + 2 * i + r);
+    }
+    const Msk<T> locked = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
+    if (any(locked)) {
+      Dw[i][1] = select(locked, T(0.0), Dw[i][1]);
+      Dw[i][2] = select(locked, T(1.0), Dw[i][2]);
+      for (int c = 0; c < 6; ++c) Cw[i][1][c] = select(locked, T(0.0), Cw[i][1][c]);
+      rw[i][1] = select(locked, T(0.0), rw[i][1]);
+    }
+  }
+  // D_i^-1 (packed like D_i) and z_i = D_i^-1 r_i
+  T Di[2][3], z[2][2];
+  for (int i = 0; i < 2; ++i) {
+    const T inv_det = 1.0 / (Dw[i][0] * Dw[i][2] - Dw[i][1] * Dw[i][1]);
+    Di[i][0] = Dw[i][2] * inv_det;
+    Di[i][1] = -Dw[i][1] * inv_det;
+    Di[i][2] = Dw[i][0] * inv_det;
+    z[i][0] = Di[i][0] * rw[i][0] + Di[i][1] * rw[i][1];
+    z[i][1] = Di[i][1] * rw[i][0] + Di[i][2] * rw[i][1];
+  }
+  if (any(free)) {
+    T Gw[2][2][6];  // D_i^-1 C_i
+    for (int i = 0; i < 2; ++i)
+      for (int c = 0; c < 6; ++c) {
+        Gw[i][0][c] = Di[i][0] * Cw[i][0][c] + Di[i][1] * Cw[i][1][c];
+        Gw[i][1][c] = Di[i][1] * Cw[i][0][c] + Di[i][2] * Cw[i][1][c];
+      }
+    T S[21], rb[6], ub[6];
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c <= r; ++c)
+        S[MassMatrix<T>::li(r, c)] = M.a(r, c) - (Cw[0][0][r] * Gw[0][0][c] + Cw[0][1][r] * Gw[0][1][c]) -
+                                     (Cw[1][0][r] * Gw[1][0][c] + Cw[1][1][r] * Gw[1][1][c]);
+      rb[r] = rhs(r) - (Cw[0][0][r] * z[0][0] + Cw[0][1][r] * z[0][1]) - (Cw[1][0][r] * z[1][0] + Cw[1][1][r] * z[1][1]);
+    }
+    spd_solve_packed<T, 6>(S, rb, ub);
+    for (int j = 0; j < 6; ++j) ud(j) = select(free, ub[j], T(0.0));
+    for (int i = 0; i < 2; ++i)
+      for (int r = 0; r < 2; ++r) {
+        T g(0.0);
+        for (int c = 0; c < 6; ++c) g += Gw[i][r][c] * ub[c];
+        ud(6 + 2 * i + r) = select(free, z[i][r] - g, T(0.0));
+      }
+  }
+  for (int i = 0; i < 2; ++i)
+    for (int r = 0; r < 2; ++r) ud(6 + 2 * i + r) = select(bench, z[i][r], ud(6 + 2 * i + r));
   if (any(presc)) {
     ud(6) = select(presc, thdd_p[0], ud(6)); ud(7) = select(presc, phdd_p[0], ud(7));
     ud(8) = select(presc, thdd_p[1], ud(8)); ud(9) = select(presc, phdd_p[1], ud(9));
-  }
-  if (any(bench)) {
-    Eigen::Matrix<T, 4, 4> Mw = M.template block<4, 4>(6, 6);
-    Eigen::Matrix<T, 4, 1> rw = rhs.template segment<4>(6);
-    for (int j = 6; j < 10; ++j) {
-      if (!any(locked[j])) continue;
-      for (int c = 0; c < 4; ++c) {
-        Mw(j - 6, c) = select(locked[j], T(c == j - 6 ? 1.0 : 0.0), Mw(j - 6, c));
-        Mw(c, j - 6) = select(locked[j], T(c == j - 6 ? 1.0 : 0.0), Mw(c, j - 6));
-      }
-      rw(j - 6) = select(locked[j], T(0.0), rw(j - 6));
-    }
-    const Eigen::Matrix<T, 4, 1> uw = spd_solve<T, 4>(Mw, rw);
-    for (int j = 0; j < 4; ++j) ud(6 + j) = select(bench, uw(j), ud(6 + j));
   }
   return ud;
 }
 
 // Load cell (clamped modes): the wrench the vehicle applies to the clamp, gravity tared.
 template <class T>
-void load_cell_wrench(Msk<T> free, const M10<T>& M, const V10<T>& h, const V10<T>& Q, const V10<T>& ud,
+void load_cell_wrench(Msk<T> free, const MassMatrix<T>& M, const V10<T>& h, const V10<T>& Q, const V10<T>& ud,
                       LaneOutputs<T>& out) {
   if (!all(free)) {
-    const Eigen::Matrix<T, 6, 1> W =
-        Q.template segment<6>(0) - h.template segment<6>(0) - M.template block<6, 4>(0, 6).lazyProduct(ud.template segment<4>(6));
+    T W[6];
+    for (int j = 0; j < 6; ++j) {
+      T s = Q(j) - h(j);
+      for (int i = 0; i < 2; ++i) s -= M.C[i][0][j] * ud(6 + 2 * i) + M.C[i][1][j] * ud(7 + 2 * i);
+      W[j] = s;
+    }
     for (int j = 0; j < 3; ++j) {
-      out.lc_force[j] = select(free, T(0.0), W(j));
-      out.lc_torque[j] = select(free, T(0.0), W(3 + j));
+      out.lc_force[j] = select(free, T(0.0), W[j]);
+      out.lc_torque[j] = select(free, T(0.0), W[3 + j]);
     }
   } else {
     for (int j = 0; j < 3; ++j) { out.lc_force[j] = T(0.0); out.lc_torque[j] = T(0.0); }
@@ -806,7 +885,7 @@ void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const 
   fill_kinematics(p, d, t, x, k, thdd_p, phdd_p);
 
   // rigid bodies: mass matrix, velocity terms, gravity (Kane's equations, eq. 2.1-2.3, 6.2)
-  M10<T> M;
+  MassMatrix<T> M;
   V10<T> h, G;
   assemble_rigid(p, k, M, h, G);
   V10<T> Q = V10<T>::Zero();
@@ -875,10 +954,10 @@ T mechanical_energy_lanes(const LaneParams<T>& p, const T* x) {
   Kin<T> k;
   T a[2], b[2];
   fill_kinematics(p, d, T(0.0), x, k, a, b);
-  M10<T> M;
+  MassMatrix<T> M;
   V10<T> h, G;
   assemble_rigid(p, k, M, h, G);
-  T E = 0.5 * k.u.dot(M.lazyProduct(k.u));
+  T E = 0.5 * mass_quadratic_form(M, k.u);
   for (int i = 0; i < 2; ++i) {
     E += spring_energy(p, k.th[i]);
     const Msk<T> plate = p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
@@ -914,6 +993,7 @@ T stopper_damping_lanes(const LaneParams<T>& p) { return stopper_damping(p); }
 template <class T>
 void prepare_lanes(LaneParams<T>& p) {
   p.stop_c = stopper_damping_of(p);
+  rigid_constant_part(p, p.rigid_const);
   for (int i = 0; i < 2; ++i) {
     const Msk<T> wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
     T (&Wm)[3][3] = p.strip_moments[i];

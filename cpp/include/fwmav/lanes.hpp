@@ -47,6 +47,32 @@ inline void put(std::array<T, kMaxLaneArray>& d, int l, const std::vector<double
 }
 }  // namespace lane_detail
 
+// The 10-DOF mass matrix of a lane group by blocks (generalized speeds: body v, omega (0..5), then
+// flap and pitch rate of wing 0 (6, 7) and wing 1 (8, 9)). No inertia couples the two wings' speeds
+// directly (each wing part moves with the body and its own two angles), so M is an arrow:
+//   M = [ A    C0^T  C1^T ]     A: 6 x 6 body block, symmetric: its lower triangle, packed
+//       [ C0   D0    0    ]     C_i: 2 x 6, wing i's rows against the body columns
+//       [ C1   0     D1   ]     D_i: 2 x 2, symmetric: (0,0), (1,0), (1,1)
+// which the solve (dynamics.cpp, solve_accelerations) eliminates wing by wing instead of factoring
+// a dense 10 x 10 matrix, and only the 51 entries that can be nonzero are stored and summed.
+template <class T>
+struct MassMatrix {
+  static constexpr int li(int r, int c) { return r * (r + 1) / 2 + c; }  // packed lower, r >= c
+  T A[21];
+  T C[2][2][6];
+  T D[2][3];
+  T& a(int r, int c) { return A[li(r, c)]; }
+  const T& a(int r, int c) const { return A[li(r, c)]; }
+  void set_zero() {
+    for (T& v : A) v = T(0.0);
+    for (int i = 0; i < 2; ++i) {
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 6; ++c) C[i][r][c] = T(0.0);
+      for (int j = 0; j < 3; ++j) D[i][j] = T(0.0);
+    }
+  }
+};
+
 template <class T>
 struct LaneParams {
 #define FWMAV_X(ftype, name, unit, doc, ...) typename LaneField<T, ftype>::type name;
@@ -61,6 +87,9 @@ struct LaneParams {
   // per wing
   T strip_moments[2][3][3];
   T stop_c;  // the pitch stoppers' damping [N m s/rad]
+  // the part of the mass matrix that does not depend on the state: the core body, the hubs
+  // (their flap-only inertia about the fixed shaft axis) and the reflected rotor inertias
+  MassMatrix<T> rigid_const;
 
   // Lane l <- vehicle p.
   void set_lane(int l, const VehicleParams& p) {
