@@ -32,7 +32,6 @@ namespace {
 template <class T> using V3 = Eigen::Matrix<T, 3, 1>;
 template <class T> using M3 = Eigen::Matrix<T, 3, 3>;
 template <class T> using V10 = Eigen::Matrix<T, 10, 1>;
-template <class T> using V8 = Eigen::Matrix<T, 8, 1>;
 template <class T> using Msk = typename T::Mask;
 
 template <class T> inline Msk<T> is_on(T flag) { return flag != T(0.0); }
@@ -554,9 +553,18 @@ T wake_capture_gain(const LaneParams<T>& p, const LaneDrive<T>& d, T t, T t_rev,
 // without aerodynamics on this wing have Wm = 0 and so add nothing.
 template <class T>
 struct AddedMass {
-  Eigen::Matrix<T, 8, 3> B;  // over the wing's local speeds [v, omega, thetadot_i, phidot_i]
+  // the nonzero entries of B, the partials of the mid-chord normal velocity R_j = A0 + r_j A1 +
+  // z_j A2 over the wing's local speeds [v, omega, thetadot_i, phidot_i] (8 x 3):
+  //   column 0: (n, h x n, 0, 0), column 1: (0, -sigma c, n.t, 0), column 2: (0, b, n.(a x c), 1)
+  T n[3], hn[3], mc[3], b[3], nt, nac;
   V3<T> E, W1;
   bool on = false;
+  // B^T u for the wing's local speeds u
+  V3<T> Bt(const T* u) const {
+    return V3<T>(n[0] * u[0] + n[1] * u[1] + n[2] * u[2] + hn[0] * u[3] + hn[1] * u[4] + hn[2] * u[5],
+                 mc[0] * u[3] + mc[1] * u[4] + mc[2] * u[5] + nt * u[6],
+                 b[0] * u[3] + b[1] * u[4] + b[2] * u[5] + nac * u[6] + u[7]);
+  }
 };
 
 template <class T>
@@ -564,43 +572,51 @@ void added_mass(const Kin<T>& k, int i, const WingRates<T>& wr, const T Wm[3][3]
                 AddedMass<T>& am) {
   const WingFrame<T>& w = k.w[i];
   const V3<T> &Om = wr.Om, &Omd0 = wr.Omd0, &omw = wr.omw;
-  // row R_j = A0 + r_j A1 + z_j A2 of the normal velocity at the mid-chord point
-  Eigen::Matrix<T, 8, 3> B = Eigen::Matrix<T, 8, 3>::Zero();
-  B.template block<3, 1>(0, 0) = w.n;
-  B.template block<3, 1>(3, 0) = w.h.cross(w.n);
-  B.template block<3, 1>(3, 1) = -w.sigma * w.c;
-  B(6, 1) = w.n.dot(w.t);
-  B.template block<3, 1>(3, 2) = w.b;
-  B(6, 2) = w.n.dot(w.a.cross(w.c));
-  B(7, 2) = T(1.0);
-  // velocity part of the normal acceleration, affine in the point offset d: e0 + r e1 + z e2
-  auto an0 = [&](const V3<T>& dd) {
-    const V3<T> pp = w.h + dd;
-    const V3<T> am0 = k.om.cross(k.v) + k.om.cross(k.om.cross(pp)) + 2.0 * k.om.cross(Om.cross(dd)) +
-                      Omd0.cross(dd) + Om.cross(Om.cross(dd));
-    const V3<T> vm = k.v + k.om.cross(pp) + Om.cross(dd) - k.windB;
-    return T(w.n.dot(am0) + omw.cross(w.n).dot(vm));
+  const V3<T> hn = w.h.cross(w.n);
+  for (int j = 0; j < 3; ++j) {
+    am.n[j] = w.n(j); am.hn[j] = hn(j); am.mc[j] = -w.sigma * w.c(j); am.b[j] = w.b(j);
+  }
+  am.nt = w.n.dot(w.t);
+  am.nac = w.n.dot(w.a.cross(w.c));
+  // velocity part of the normal acceleration at the point h + d, affine in the offset d: e0 + g.d
+  // (the terms of the acceleration and of the frame's rotation linear in d, written as g.d with
+  // n.(a x (b x d)) = ((n x a) x b).d)
+  const T e0 = w.n.dot(k.om.cross(k.v) + k.om.cross(k.om.cross(w.h))) + omw.cross(w.n).dot(k.v + k.om.cross(w.h) - k.windB);
+  const V3<T> nom = w.n.cross(k.om), nOm = w.n.cross(Om);
+  const V3<T> g = nom.cross(k.om + 2.0 * Om) + nOm.cross(Om) + w.n.cross(Omd0) + omw.cross(w.n).cross(omw);
+  const V3<T> E(e0, g.dot(w.s), g.dot(w.c));
+  // B W (8 x 3), by B's nonzero entries
+  T BW[8][3];
+  for (int a = 0; a < 3; ++a) {
+    for (int r = 0; r < 3; ++r) BW[r][a] = am.n[r] * Wm[0][a];
+    for (int r = 0; r < 3; ++r) BW[3 + r][a] = am.hn[r] * Wm[0][a] + am.mc[r] * Wm[1][a] + am.b[r] * Wm[2][a];
+    BW[6][a] = am.nt * Wm[1][a] + am.nac * Wm[2][a];
+    BW[7][a] = Wm[2][a];
+  }
+  // B W B^T (lower triangle) into the blocks of M (local rows 0..5: the body, 6, 7: wing i's flap
+  // and pitch), B W E into h; column c of B^T has B's row c: (n_c, 0, 0) for c < 3
+  const auto bwb_v = [&](int r, int c) { return T(BW[r][0] * am.n[c]); };                       // c < 3
+  const auto bwb_w = [&](int r, int c) {                                                          // c = 3..5
+    return T(BW[r][0] * am.hn[c] + BW[r][1] * am.mc[c] + BW[r][2] * am.b[c]);
   };
-  const T e0 = an0(V3<T>::Zero());
-  const V3<T> E(e0, an0(w.s) - e0, an0(w.c) - e0);
-  M3<T> W;
-  W << Wm[0][0], Wm[0][1], Wm[0][2], Wm[1][0], Wm[1][1], Wm[1][2], Wm[2][0], Wm[2][1], Wm[2][2];
-  const Eigen::Matrix<T, 8, 3> BW = B.lazyProduct(W);
-  // B W B^T (lower triangle) into the blocks of M, B W E into h (local rows 0..5: the body, 6, 7:
-  // wing i's flap and pitch)
-  const auto bwb = [&](int r, int c) { return T(BW(r, 0) * B(c, 0) + BW(r, 1) * B(c, 1) + BW(r, 2) * B(c, 2)); };
-  for (int r = 0; r < 6; ++r)
-    for (int c = 0; c <= r; ++c) M.a(r, c) += bwb(r, c);
-  for (int r = 0; r < 2; ++r)
-    for (int c = 0; c < 6; ++c) M.C[i][r][c] += bwb(6 + r, c);
-  M.D[i][0] += bwb(6, 6);
-  M.D[i][1] += bwb(7, 6);
-  M.D[i][2] += bwb(7, 7);
+  const auto bwb_f = [&](int r) { return T(BW[r][1] * am.nt + BW[r][2] * am.nac); };             // c = 6
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c <= r; ++c) M.a(r, c) += bwb_v(r, c);
+  for (int r = 3; r < 6; ++r) {
+    for (int c = 0; c < 3; ++c) M.a(r, c) += bwb_v(r, c);
+    for (int c = 3; c <= r; ++c) M.a(r, c) += bwb_w(r, c - 3);
+  }
+  for (int q = 0; q < 2; ++q) {
+    for (int c = 0; c < 3; ++c) M.C[i][q][c] += bwb_v(6 + q, c);
+    for (int c = 0; c < 3; ++c) M.C[i][q][3 + c] += bwb_w(6 + q, c);
+  }
+  M.D[i][0] += bwb_f(6);
+  M.D[i][1] += bwb_f(7);
+  M.D[i][2] += BW[7][2];
   const int idx[8] = {0, 1, 2, 3, 4, 5, 6 + 2 * i, 7 + 2 * i};
-  for (int r = 0; r < 8; ++r) h(idx[r]) += BW(r, 0) * E(0) + BW(r, 1) * E(1) + BW(r, 2) * E(2);
-  am.B = B;
+  for (int r = 0; r < 8; ++r) h(idx[r]) += BW[r][0] * E(0) + BW[r][1] * E(1) + BW[r][2] * E(2);
   am.E = E;
-  am.W1 = W.col(0);  // sum of m_j e_j
+  am.W1 = V3<T>(Wm[0][0], Wm[1][0], Wm[2][0]);  // sum of m_j e_j
   am.on = true;
 }
 
@@ -937,9 +953,8 @@ void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const 
   // aerodynamic force per wing including the added-mass force -sum m_j a_n,j n (eq. 2.11)
   for (int i = 0; i < 2; ++i)
     if (am[i].on) {
-      V8<T> ul;
-      ul << ud.template segment<6>(0), ud(6 + 2 * i), ud(7 + 2 * i);
-      wingF[i] -= am[i].W1.dot(am[i].B.transpose().lazyProduct(ul) + am[i].E) * k.w[i].n;
+      const T ul[8] = {ud(0), ud(1), ud(2), ud(3), ud(4), ud(5), ud(6 + 2 * i), ud(7 + 2 * i)};
+      wingF[i] -= am[i].W1.dot(am[i].Bt(ul) + am[i].E) * k.w[i].n;
     }
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 3; ++j) out.wing_force[3 * i + j] = wingF[i](j);

@@ -19,7 +19,7 @@ TEST_CASE("Dickinson coefficients at fixed angles") {
   CHECK(rotational_coefficient(0.15) == doctest::Approx(0.60 * kPi));
 }
 
-TEST_CASE("fast Chebyshev coefficients equal the Dickinson formulas on [0, 90 deg]") {
+TEST_CASE("the loop's polynomial coefficients equal the Dickinson formulas on [0, 90 deg]") {
   double worst = 0.0;
   for (int j = 0; j <= 9000; ++j) {
     const double a = 0.5 * kPi * j / 9000.0;
@@ -27,7 +27,8 @@ TEST_CASE("fast Chebyshev coefficients equal the Dickinson formulas on [0, 90 de
     lift_drag_coefficients(a, CL, CD);
     worst = std::max(worst, std::max(std::abs(CL - lift_coefficient(a)), std::abs(CD - drag_coefficient(a))));
   }
-  CHECK(worst < 2e-14);
+  MESSAGE("worst deviation " << worst);
+  CHECK(worst < 4e-15);  // measured 8.9e-16 (the fits are within 9e-16 of the exact values, libm within 7e-16)
 }
 
 TEST_CASE("thermal rates vanish at the analytic steady state of the linear circuit") {

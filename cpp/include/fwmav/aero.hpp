@@ -15,33 +15,33 @@ inline double lift_coefficient(double alpha) {
 inline double drag_coefficient(double alpha) {
   return 1.92 - 1.55 * std::cos(2.04 * alpha - 9.82 * kDeg);
 }
-// Both coefficients at once for alpha in [0, pi/2], from degree-18 Chebyshev expansions of the two
-// formulas above (max deviation 1.3e-15 for C_L and 7.5e-15 for C_D over the interval, checked in
-// cpp/tests): the blade-element loop calls this instead of two libm calls per strip.
-// A template so that the lane code (T = Pack<W>, pack.hpp) evaluates the same polynomial.
+// Both coefficients at once for alpha in [0, pi/2], the blade-element loop's form of the two
+// formulas above (same polynomials in every lane width, so Pack<1> and Pack<W> agree bitwise):
+//   sin(2.13 alpha - 7.20 deg) = cos(w),  w = 2.13 alpha - (7.20 deg + pi/2)  in [-1.70, 1.65],
+//   cos(2.04 alpha - 9.82 deg) = sin(v),  v = (9.82 deg + pi/2) - 2.04 alpha  in [-1.47, 1.75],
+// cos(w) = P(w^2) and sin(v) = v S(v^2) with P, S of degree 8, least-squares fits of cos(sqrt z)
+// and sin(sqrt z) / sqrt z on z in [0, 1.02 * 3.04] (computed at 40 digits, rounded to double).
+// Max deviation from the libm formulas over the interval: 6.7e-16 for C_L, 8.9e-16 for C_D (as
+// close to the exact values as libm's own; checked in cpp/tests). 2 x 8 Horner steps, against 17
+// three-term Chebyshev recurrences (degree 18 on the whole interval) before.
 template <class T>
 inline void lift_drag_coefficients(T alpha, T& CL, T& CD) {
-  static constexpr double cl[19] = {0.8783392911298448, 0.04288542333592023, -0.8689196509539044,
-      -0.006076857490413897, 0.055926093210303486, 0.0002258405283880371, -0.0013589020549002258,
-      -3.875570060686927e-06, 1.7364728697247988e-05, 3.833255154815275e-08, -1.3693097633257038e-07,
-      -2.4669381449907306e-10, 7.329678362793202e-10, 1.1157697572889747e-12, -2.837919957511902e-12,
-      -3.760150086033096e-15, 8.402635312689343e-15, 5.843279076974508e-17, -8.764918615461762e-17};
-  static constexpr double cd[19] = {1.8217901188224181, 1.7500689839987145, 0.11137858497342822,
-      -0.22344618926136373, -0.006519112317977597, 0.0075778819958636804, 0.00014479515053997689,
-      -0.00011898612308695804, -1.6940031058834244e-06, 1.0779209913897903e-06, 1.2238604235311582e-08,
-      -6.35701888790071e-09, -6.004248560331187e-11, 2.6354532591342735e-11, 2.1435484965973285e-13,
-      -7.988931154039547e-14, 7.47939721852737e-16, 1.0751633501633095e-15, 7.47939721852737e-16};
-  const T x = 4.0 * alpha / kPi - 1.0;  // [0, pi/2] -> [-1, 1]
-  T t0 = 1.0, t1 = x;
-  CL = cl[0] + cl[1] * x;
-  CD = cd[0] + cd[1] * x;
-  for (int k = 2; k < 19; ++k) {
-    const T t2 = 2.0 * x * t1 - t0;
-    CL += cl[k] * t2;
-    CD += cd[k] * t2;
-    t0 = t1;
-    t1 = t2;
+  static constexpr double pc[9] = {1.0, -0.499999999999999, 0.04166666666665734, -0.00138888888885623,
+      2.4801587244315365e-05, -2.7557313580091504e-07, 2.087643005689641e-09, -1.1459693270102643e-11,
+      4.5773014504989514e-14};
+  static constexpr double ps[9] = {1.0, -0.16666666666666657, 0.00833333333333262, -0.00019841269841032943,
+      2.7557319184596455e-06, -2.505210470511216e-08, 1.6058841711797978e-10, -7.640685648438703e-13,
+      2.6991306339493028e-15};
+  constexpr double kShiftL = 7.20 * kDeg + 0.5 * kPi, kShiftD = 9.82 * kDeg + 0.5 * kPi;
+  const T w = 2.13 * alpha - kShiftL, v = kShiftD - 2.04 * alpha;
+  const T zw = w * w, zv = v * v;
+  T c = T(pc[8]), s = T(ps[8]);
+  for (int k = 7; k >= 0; --k) {
+    c = c * zw + pc[k];
+    s = s * zv + ps[k];
   }
+  CL = 0.225 + 1.58 * c;
+  CD = 1.92 - 1.55 * (v * s);
 }
 
 // Sane & Dickinson (2002): C_rot = pi (0.75 - x0_hat), x0_hat = pitch axis / chord from the LE.

@@ -80,18 +80,28 @@ struct PMask {
   bool operator[](int l) const { return lget(m, l) != 0; }
 };
 
+// The lanes' sign bits in one integer (bit l = lane l; a mask lane is all ones or all zeros): one
+// instruction instead of a lane-by-lane extraction (any() guards every optional term of the
+// derivative).
 template <int W>
-inline bool any(PMask<W> a) {
-  for (int l = 0; l < W; ++l)
-    if (lget(a.m, l)) return true;
-  return false;
+inline unsigned sign_bits(PMask<W> a) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) return _mm512_test_epi64_mask((__m512i)a.m, (__m512i)a.m);
+#endif
+#if defined(__AVX__)
+  if constexpr (W == 4) return (unsigned)_mm256_movemask_pd((__m256d)a.m);
+#endif
+#if defined(__SSE2__)
+  if constexpr (W == 2) return (unsigned)_mm_movemask_pd((__m128d)a.m);
+#endif
+  unsigned b = 0;
+  for (int l = 0; l < W; ++l) b |= (lget(a.m, l) != 0 ? 1u : 0u) << l;
+  return b;
 }
 template <int W>
-inline bool all(PMask<W> a) {
-  for (int l = 0; l < W; ++l)
-    if (!lget(a.m, l)) return false;
-  return true;
-}
+inline bool any(PMask<W> a) { return sign_bits(a) != 0u; }
+template <int W>
+inline bool all(PMask<W> a) { return sign_bits(a) == (W >= 32 ? ~0u : (1u << W) - 1u); }
 
 template <int W>
 struct Pack {
