@@ -96,9 +96,17 @@ M3<T> quat_to_R(const T* q) {
   return R;
 }
 
+// Angular velocity of wing i relative to the body (Om), its part of the angular acceleration at
+// u' = 0 (Omd0) and the wing's total angular velocity (omw).
+template <class T>
+struct WingRates {
+  V3<T> Om, Omd0, omw;
+};
+
 template <class T>
 struct Kin {
   WingFrame<T> w[2];
+  WingRates<T> wr[2];
   T th[2], ph[2], thd[2], phd[2];
   V3<T> v, om, gB, windB;
   M3<T> Rq;
@@ -225,8 +233,7 @@ void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, MassMatrix<T>& M, V
   }
   for (int i = 0; i < 2; ++i) {
     const WingFrame<T>& w = k.w[i];
-    const V3<T> Om = k.thd[i] * w.a + k.phd[i] * w.b;
-    const V3<T> Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
+    const V3<T> &Om = k.wr[i].Om, &Omd0 = k.wr[i].Omd0, &omw = k.wr[i].omw;
     const Msk<T> proof = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
     // hub: flap-only inertia Jh a a^T (its entries of M are constant); a zero inertia adds zeros
     {
@@ -242,7 +249,6 @@ void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, MassMatrix<T>& M, V
       const V3<T> d = w.R * V3<T>(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
       const V3<T> pc = w.h + d;
       const M3<T> I = select_m<T, 3, 3>(plate, M3<T>(w.R * sym3(p.wing_inertia) * w.R.transpose()), M3<T>::Zero());
-      const V3<T> omw = om + Om;
       const V3<T> a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
                        Omd0.cross(d) + Om.cross(Om.cross(d));
       const V3<T> al0 = Omd0 + om.cross(Om);
@@ -374,6 +380,13 @@ void fill_kinematics(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T
   for (int j = 0; j < 3; ++j) k.gB(j) = select(is_on(p.gravity_on), g(j), T(0.0));
   k.windB = k.Rq.transpose() * V3<T>(d.wind[0], d.wind[1], d.wind[2]);
   k.u << k.v, k.om, k.thd[0], k.phd[0], k.thd[1], k.phd[1];
+  for (int i = 0; i < 2; ++i) {
+    const WingFrame<T>& w = k.w[i];
+    WingRates<T>& r = k.wr[i];
+    r.Om = k.thd[i] * w.a + k.phd[i] * w.b;
+    r.Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
+    r.omw = k.om + r.Om;
+  }
 }
 
 }  // namespace
@@ -431,26 +444,8 @@ namespace {
 // them (docs/model.md names the equation of each). Each adds its generalized forces to Q (and, for
 // the added mass, to M and h) over plain values: the parameters, the kinematics k, the state x.
 
-// Angular velocity of wing i relative to the body (Om), its part of the angular acceleration at
-// u' = 0 (Omd0) and the wing's total angular velocity (omw).
-template <class T>
-struct WingRates {
-  V3<T> Om, Omd0, omw;
-};
-
-template <class T>
-WingRates<T> wing_rates(const Kin<T>& k, int i) {
-  const WingFrame<T>& w = k.w[i];
-  WingRates<T> r;
-  r.Om = k.thd[i] * w.a + k.phd[i] * w.b;
-  r.Omd0 = k.phd[i] * k.thd[i] * w.a.cross(w.b);
-  r.omw = k.om + r.Om;
-  return r;
-}
-
 template <class T>
 struct BladeElementInputs {
-  T Crot;         // rotational coefficient C_rot(x0_hat)
   Msk<T> twist;   // twist_lift_factor on: the translational force's lift and drag parts are scaled
   T Lf, Df;       // its lift and drag factors (L_correct, D_correct of Table 4.6)
   T wake;         // wake_capture gain on the translational force (1 when off)
@@ -460,8 +455,18 @@ struct BladeElementInputs {
 // Blade elements of wing i (eq. 2.8-2.10): lift/drag and rotational force per spanwise strip.
 // Adds the wing's total force and moment about its hinge to Q, the aerodynamic power to p_aero,
 // and returns the total force in Ftot. Lanes outside in.wing, and strips beyond a lane's
-// n_strips, contribute nothing. (The strips' added-mass moments depend on the parameters only:
-// LaneParams::strip_moments, prepared once per lane group by prepare_lanes.)
+// n_strips, contribute nothing. (The strips' added-mass moments and their constant factors depend
+// on the parameters only: LaneParams::strip_*, prepared once per lane group by prepare_lanes.)
+//
+// A strip's air velocity enters only through its normal and chordwise components vn, vc (the
+// spanwise part is dropped), and both are affine in the span r: vn = n.v0 + r n.v1. Its force lies
+// in the plate's normal-chord plane, F_j = Fn_j n + Fc_j c: the translational force f = -sign(vn)
+// F_tr along n (Fc = 0) and the rotational one along n; with twist_lift_factor, f's drag part
+// along the strip's velocity e_d = (vn n + vc c) / U_t is scaled by D_f and the rest by L_f
+// (sec. 4.7.1, Table 4.6), which is Fn = L_f f + k vn^2 - F_rot, Fc = k vn vc with
+// k = (D_f - L_f) f / U_t^2 (k = 0 without the effect, where L_f = D_f = 1). So the strip loop
+// works on lane values alone, and the wing's force, moment about the hinge and power are sums of
+// Fn_j, Fc_j (times 1, r_j, z_j) times per-wing vectors: moment sum (r_j s + z_j c) x F_j.
 template <class T>
 void blade_element_forces(const LaneParams<T>& p, const Kin<T>& k, int i, const WingRates<T>& wr,
                           const BladeElementInputs<T>& in, V10<T>& Q, V3<T>& Ftot_out, T& p_aero) {
@@ -471,60 +476,39 @@ void blade_element_forces(const LaneParams<T>& p, const Kin<T>& k, int i, const 
   const V3<T> v1e = k.om.cross(w.s) + k.thd[i] * w.a.cross(w.s);
   const V3<T> wce = wr.omw.cross(w.c);  // velocity per unit chordwise offset
   const T prate = k.phd[i] + w.b.dot(k.om);  // pitch rate of the plate relative to the air
-  const bool any_twist = any(in.twist);
-  // the strip loop over plain lane values (x, y, z components), so that they stay in registers
-  const T v0[3] = {v0e(0), v0e(1), v0e(2)}, v1[3] = {v1e(0), v1e(1), v1e(2)}, wc[3] = {wce(0), wce(1), wce(2)};
-  const T es[3] = {w.s(0), w.s(1), w.s(2)}, en[3] = {w.n(0), w.n(1), w.n(2)}, ec[3] = {w.c(0), w.c(1), w.c(2)};
-  T Ft3[3] = {T(0.0), T(0.0), T(0.0)}, Mh[3] = {T(0.0), T(0.0), T(0.0)};
-  const T zc_hat = p.cop_hat - p.x0_hat, zm_hat = 0.5 - p.x0_hat;
+  const T n0 = w.n.dot(v0e), n1 = w.n.dot(v1e), c0 = w.c.dot(v0e), c1 = w.c.dot(v1e);
+  const T nwc = w.n.dot(wce), cwc = w.c.dot(wce);
+  const T dLf = in.Df - in.Lf;
+  // sums over the strips: Fn, Fc, r Fn, r Fc, z Fn and the power F . (v + z w x c)
+  T sFn(0.0), sFc(0.0), sFnr(0.0), sFcr(0.0), sFnz(0.0), pw(0.0);
   for (int j = 0; j < p.max_strips; ++j) {
     const Msk<T> strip = in.wing && T((double)j) < p.n_strips;
-    const T r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
-    T vrel[3], vt[3];
-    for (int a = 0; a < 3; ++a) vrel[a] = v0[a] + r * v1[a];
-    const T vs = vrel[0] * es[0] + vrel[1] * es[1] + vrel[2] * es[2];
-    for (int a = 0; a < 3; ++a) vt[a] = vrel[a] - vs * es[a];  // without the spanwise part
-    const T Ut = sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
-    const T zc = zc_hat * cj;
-    const T zm = zm_hat * cj;
+    const T r = p.strip_r[j];
+    const T vn = n0 + r * n1, vc = c0 + r * c1;
+    const T Ut2 = vn * vn + vc * vc;
+    const T Ut = sqrt(Ut2);  // speed without the spanwise part
     const Msk<T> flow = strip && Ut > T(1e-12);
     if (!any(flow)) continue;
-    const T vn = en[0] * vt[0] + en[1] * vt[1] + en[2] * vt[2];
-    const T vc = ec[0] * vt[0] + ec[1] * vt[1] + ec[2] * vt[2];
+    const T zc = p.strip_zc[j];
     const T alpha = atan2_pos(abs(vn), abs(vc));
     T CL, CD;
     lift_drag_coefficients(alpha, CL, CD);
-    const T U = Ut + prate * zm * vn / Ut;  // eq. 2.9
-    const T Ftr = 0.5 * p.rho * U * U * cj * dr * sqrt(CL * CL + CD * CD) * in.wake;
-    const T sgn = select(vn >= T(0.0), T(1.0), T(-1.0));
-    const T Frot = in.Crot * p.rho * Ut * prate * cj * cj * dr;
-    const T Fn = -sgn * Ftr - Frot;  // eq. 2.8, 2.10
-    T F[3];
-    for (int a = 0; a < 3; ++a) F[a] = Fn * en[a];
-    if (any_twist) {
-      // twist_lift_factor (sec. 4.7.1, Table 4.6): the translational force splits into its drag
-      // part along the strip's air-relative velocity and its lift part across it; each is scaled
-      // by its own factor (L_correct, D_correct), the rotational force is left as it is
-      T Ft[3], ed[3];
-      for (int a = 0; a < 3; ++a) { Ft[a] = (-sgn * Ftr) * en[a]; ed[a] = vt[a] / Ut; }
-      const T fd = Ft[0] * ed[0] + Ft[1] * ed[1] + Ft[2] * ed[2];
-      for (int a = 0; a < 3; ++a) {
-        const T Fd = fd * ed[a];
-        F[a] = select(in.twist, in.Lf * (Ft[a] - Fd) + in.Df * Fd - Frot * en[a], F[a]);
-      }
-    }
-    T dcp[3];
-    for (int a = 0; a < 3; ++a) dcp[a] = r * es[a] + zc * ec[a];
-    const T M3c[3] = {dcp[1] * F[2] - dcp[2] * F[1], dcp[2] * F[0] - dcp[0] * F[2], dcp[0] * F[1] - dcp[1] * F[0]};
-    T pw = T(0.0);
-    for (int a = 0; a < 3; ++a) {
-      Ft3[a] = select(flow, Ft3[a] + F[a], Ft3[a]);
-      Mh[a] = select(flow, Mh[a] + M3c[a], Mh[a]);
-      pw += F[a] * (vrel[a] + zc * wc[a]);
-    }
-    p_aero = select(flow, p_aero - pw, p_aero);
+    const T U = Ut + prate * p.strip_zm[j] * vn / Ut;  // eq. 2.9
+    const T f = select(vn >= T(0.0), T(-1.0), T(1.0)) * (p.strip_q[j] * U * U * sqrt(CL * CL + CD * CD) * in.wake);
+    const T Frot = p.strip_rot[j] * Ut * prate;
+    const T kd = dLf * f / Ut2;
+    const T Fn = select(flow, in.Lf * f + kd * vn * vn - Frot, T(0.0));  // eq. 2.8, 2.10
+    const T Fc = select(flow, kd * vn * vc, T(0.0));
+    sFn += Fn;
+    sFc += Fc;
+    sFnr += Fn * r;
+    sFcr += Fc * r;
+    sFnz += Fn * zc;
+    pw += Fn * (vn + zc * nwc) + Fc * (vc + zc * cwc);
   }
-  const V3<T> Ftot(Ft3[0], Ft3[1], Ft3[2]), Mhv(Mh[0], Mh[1], Mh[2]);
+  const V3<T> Ftot = sFn * w.n + sFc * w.c;
+  const V3<T> Mhv = sFnr * w.s.cross(w.n) + sFcr * w.s.cross(w.c) + sFnz * w.c.cross(w.n);
+  p_aero = select(in.wing, p_aero - pw, p_aero);
   Ftot_out = Ftot;
   const V3<T> Qm = w.h.cross(Ftot) + Mhv;
   for (int j = 0; j < 3; ++j) {
@@ -738,33 +722,35 @@ void motor_thermal_rates(const LaneParams<T>& p, const T* x, int i, T I, T thd, 
 }
 
 // Solves A y = b for a symmetric positive definite n x n A given by its packed lower triangle
-// (MassMatrix::li; Cholesky A = L L^T, per lane). Written out for packs: Eigen's LLT needs scalar
-// comparisons.
+// (MassMatrix::li), per lane, by A = L D L^T with unit lower L: one division per column and no
+// square root (the factorization is on the derivative's critical path: everything after it waits
+// for the accelerations). Written out for packs: Eigen's LDLT needs scalar comparisons.
 template <class T, int n>
 void spd_solve_packed(const T* A, const T* b, T* y) {
-  T L[n][n];
+  T L[n][n];     // unit lower triangle, below the diagonal
+  T LD[n][n];    // L[i][k] * D[k], kept for the updates
   T inv_d[n];
   for (int j = 0; j < n; ++j) {
-    T s = A[MassMatrix<T>::li(j, j)];
-    for (int k = 0; k < j; ++k) s -= L[j][k] * L[j][k];
-    const T d = sqrt(s);
+    T d = A[MassMatrix<T>::li(j, j)];
+    for (int k = 0; k < j; ++k) d -= LD[j][k] * L[j][k];
     inv_d[j] = 1.0 / d;
-    L[j][j] = d;
     for (int i = j + 1; i < n; ++i) {
       T a = A[MassMatrix<T>::li(i, j)];
-      for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
+      for (int k = 0; k < j; ++k) a -= LD[i][k] * L[j][k];
+      LD[i][j] = a;            // L[i][j] D[j]
       L[i][j] = a * inv_d[j];
     }
   }
   for (int i = 0; i < n; ++i) {  // L z = b
     T s = b[i];
     for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
-    y[i] = s * inv_d[i];
+    y[i] = s;
   }
-  for (int i = n - 1; i >= 0; --i) {  // L^T y = z
+  for (int i = 0; i < n; ++i) y[i] = y[i] * inv_d[i];  // D w = z
+  for (int i = n - 1; i >= 0; --i) {  // L^T y = w
     T s = y[i];
     for (int k = i + 1; k < n; ++k) s -= L[k][i] * y[k];
-    y[i] = s * inv_d[i];
+    y[i] = s;
   }
 }
 
@@ -916,14 +902,13 @@ void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const 
   AddedMass<T> am[2];
   {
     BladeElementInputs<T> in;
-    in.Crot = kPi * (0.75 - p.x0_hat);  // rotational_coefficient (aero.hpp)
     in.twist = effect_on(p, effect::twist_lift_factor);
     in.Lf = select(in.twist, ef.p0[effect::twist_lift_factor], T(1.0));
     in.Df = select(in.twist, ef.p1[effect::twist_lift_factor], T(1.0));
     for (int i = 0; i < 2; ++i) {
       in.wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
       if (!any(in.wing)) continue;
-      const WingRates<T> wr = wing_rates(k, i);
+      const WingRates<T>& wr = k.wr[i];
       in.wake = wake_capture_gain(p, d, t, wake_t_rev[i], i, presc);
       blade_element_forces(p, k, i, wr, in, Q, wingF[i], out.p_aero);
       added_mass(k, i, wr, p.strip_moments[i], M, h, am[i]);
@@ -1017,6 +1002,12 @@ void prepare_lanes(LaneParams<T>& p) {
     for (int j = 0; j < p.max_strips; ++j) {
       const Msk<T> strip = wing && T((double)j) < p.n_strips;
       const T r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
+      if (i == 0) {  // the blade-element loop's constant factors (eq. 2.8-2.10)
+        p.strip_q[j] = 0.5 * p.rho * cj * dr;
+        p.strip_rot[j] = kPi * (0.75 - p.x0_hat) * p.rho * cj * cj * dr;  // rotational_coefficient (aero.hpp)
+        p.strip_zc[j] = (p.cop_hat - p.x0_hat) * cj;
+        p.strip_zm[j] = (0.5 - p.x0_hat) * cj;
+      }
       const T zm = (0.5 - p.x0_hat) * cj;
       const T ma = p.rho * kPi * cj * cj * dr / 4.0;
       const T e[3] = {T(1.0), r, zm};

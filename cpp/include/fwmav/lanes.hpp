@@ -86,6 +86,9 @@ struct LaneParams {
   // derived from the parameters once per group (prepare_lanes): the strips' added-mass moments
   // per wing
   T strip_moments[2][3][3];
+  // per strip: 0.5 rho c dr, C_rot rho c^2 dr, the centre of pressure's and the mid-chord's offset
+  // from the pitch axis (z_cp = (cop_hat - x0_hat) c, z_m = (0.5 - x0_hat) c)
+  T strip_q[kMaxLaneArray], strip_rot[kMaxLaneArray], strip_zc[kMaxLaneArray], strip_zm[kMaxLaneArray];
   T stop_c;  // the pitch stoppers' damping [N m s/rad]
   // the part of the mass matrix that does not depend on the state: the core body, the hubs
   // (their flap-only inertia about the fixed shaft axis) and the reflected rotor inertias
