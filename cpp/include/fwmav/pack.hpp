@@ -205,30 +205,52 @@ inline Pack<W> atan2(Pack<W> y, Pack<W> x) {
 // docs/performance.md). Same polynomials in every lane width, so Pack<1> and Pack<W> still agree
 // bitwise; against libm they differ by an ulp or two (the accuracy test in benchmarks/ and tests/
 // decides whether that matters: it does not, docs/performance.md).
+// Rounding toward zero and toward -infinity, lane by lane (vroundpd: AVX2 has no packed
+// double -> int64 conversion, which GCC would emulate lane by lane through general registers).
 template <int W>
-inline typename PMask<W>::V to_int(Pack<W> a) {  // truncation toward zero
-  if constexpr (W == 1) return static_cast<std::int64_t>(a.v);
-  else return __builtin_convertvector(a.v, typename PMask<W>::V);
+inline Pack<W> trunc(Pack<W> a) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_roundscale_pd((__m512d)a.v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+#endif
+#if defined(__AVX__)
+  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_round_pd((__m256d)a.v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+#endif
+#if defined(__SSE4_1__)
+  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_round_pd((__m128d)a.v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+#endif
+  Pack<W> r;
+  for (int l = 0; l < W; ++l) r.set(l, std::trunc(a[l]));
+  return r;
 }
 template <int W>
-inline Pack<W> to_double(typename PMask<W>::V i) {
-  if constexpr (W == 1) return Pack<W>(typename Pack<W>::Raw{}, static_cast<double>(i));
-  else return Pack<W>(typename Pack<W>::Raw{}, __builtin_convertvector(i, typename Pack<W>::V));
+inline Pack<W> floor(Pack<W> a) {
+#if defined(__AVX512F__)
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_roundscale_pd((__m512d)a.v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+#endif
+#if defined(__AVX__)
+  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_floor_pd((__m256d)a.v));
+#endif
+#if defined(__SSE4_1__)
+  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_floor_pd((__m128d)a.v));
+#endif
+  Pack<W> r;
+  for (int l = 0; l < W; ++l) r.set(l, std::floor(a[l]));
+  return r;
 }
 
 // sin and cos of a (|a| up to ~1e8: Cody-Waite reduction by pi/4 in three parts, as Cephes sin.c).
 template <int W>
 inline void sincos(Pack<W> a, Pack<W>& s, Pack<W>& c) {
   using T = Pack<W>;
-  using IV = typename PMask<W>::V;
   constexpr double DP1 = 7.85398125648498535156E-1, DP2 = 3.77489470793079817668E-8,
                    DP3 = 2.69515142907905952645E-15, FOPI = 1.27323954473516268615;  // 4/pi
   const PMask<W> neg = a < T(0.0);
   const T x = abs(a);
-  IV j = to_int(x * FOPI);
-  j = j + (j & (IV{} + 1));  // to an even octant: j += j & 1
-  const T y = to_double<W>(j);
-  j = j & (IV{} + 7);
+  // the octant, in doubles (exact: integers below 2^53): y = j + (j & 1) for j = trunc(x 4 / pi),
+  // and e = y mod 8 in {0, 2, 4, 6}
+  const T tj = trunc(x * FOPI);
+  const T y = tj + (tj - 2.0 * floor(tj * 0.5));
+  const T e = y - 8.0 * floor(y * 0.125);
   const T z = ((x - y * DP1) - y * DP2) - y * DP3;
   const T zz = z * z;
   const T ps = z + z * zz * (((((1.58962301576546568060E-10 * zz - 2.50507477628578072866E-8) * zz + 2.75573136213857245213E-6) * zz -
@@ -236,8 +258,8 @@ inline void sincos(Pack<W> a, Pack<W>& s, Pack<W>& c) {
   const T pc = 1.0 - 0.5 * zz + zz * zz * (((((-1.13585365213876817300E-11 * zz + 2.08757008419747316778E-9) * zz - 2.75573141792967388112E-7) * zz +
                                               2.48015872888517045348E-5) * zz - 1.38888888888730564116E-3) * zz + 4.16666666666665929218E-2);
   // octant j in {0, 2, 4, 6}: sin = ps, pc, -ps, -pc; cos = pc, -ps, -pc, ps
-  const PMask<W> j2(typename PMask<W>::Raw{}, to_mask((j & (IV{} + 2)) != (IV{} + 0)));
-  const PMask<W> j4(typename PMask<W>::Raw{}, to_mask((j & (IV{} + 4)) != (IV{} + 0)));
+  const PMask<W> j2 = (e == T(2.0)) || (e == T(6.0));
+  const PMask<W> j4 = e >= T(4.0);
   T sv = select(j2, pc, ps), cv = select(j2, -ps, pc);
   sv = select(j4, -sv, sv);
   cv = select(j4, -cv, cv);
