@@ -233,29 +233,52 @@ void assemble_rigid(const LaneParams<T>& p, const Kin<T>& k, MassMatrix<T>& M, V
   }
   for (int i = 0; i < 2; ++i) {
     const WingFrame<T>& w = k.w[i];
-    const V3<T> &Om = k.wr[i].Om, &Omd0 = k.wr[i].Omd0, &omw = k.wr[i].omw;
+    const V3<T> &Om = k.wr[i].Om, &Omd0 = k.wr[i].Omd0;
     const Msk<T> proof = p.wing_model[i] == T((double)static_cast<int>(WingModel::ProofMass));
-    // hub: flap-only inertia Jh a a^T (its entries of M are constant); a zero inertia adds zeros
+    // hub: flap-only inertia Jh a a^T about the shaft axis a = (0, 0, -sigma) (its entries of M are
+    // constant). Its velocity terms omh x (Jh a a^T omh), omh = om + thetadot a (the other term,
+    // Jh a a^T (om x thetadot a), vanishes: om x a has no z component), have no z component, so
+    // none on the flap rate either.
     {
-      const T Jh = hub_inertia(p, i);
-      const auto Iv = [&](const V3<T>& u) { return V3<T>((Jh * w.a.dot(u)) * w.a); };  // (Jh a a^T) u
-      const V3<T> omh = om + k.thd[i] * w.a;
-      rot_inertia_h<true>(h, i, w.a, zero, V3<T>(Iv(om.cross(k.thd[i] * w.a)) + omh.cross(Iv(omh))));
+      const T Jz = hub_inertia(p, i) * (om.z() - w.sigma * k.thd[i]);  // Jh omh_z
+      h(3) += Jz * om.y();
+      h(4) -= Jz * om.x();
     }
     const Msk<T> plate = !proof && p.wing_mass > T(0.0);
     if (any(plate)) {
       // wing plate (zero mass and inertia in the lanes without one)
-      const T mw = select(plate, p.wing_mass, T(0.0));
+      const bool all_plate = all(plate);
+      const T mw = all_plate ? p.wing_mass : select(plate, p.wing_mass, T(0.0));
       const V3<T> d = w.R * V3<T>(p.wing_com[0], p.wing_com[1], p.wing_com[2]);
       const V3<T> pc = w.h + d;
-      const M3<T> I = select_m<T, 3, 3>(plate, M3<T>(w.R * sym3(p.wing_inertia) * w.R.transpose()), M3<T>::Zero());
       const V3<T> a0 = om.cross(v) + om.cross(om.cross(pc)) + 2.0 * om.cross(Om.cross(d)) +
                        Omd0.cross(d) + Om.cross(Om.cross(d));
       const V3<T> al0 = Omd0 + om.cross(Om);
-      const V3<T> c1 = w.a.cross(d), c2 = w.b.cross(d);
+      const V3<T> c1(w.sigma * d.y(), -w.sigma * d.x(), T(0.0)), c2 = w.b.cross(d);  // a x d, b x d
       point_mass_M<true>(M, i, mw, pc, c1, c2);
       point_mass_h<true>(h, G, i, pc, c1, c2, V3<T>(mw * a0), V3<T>(mw * k.gB));
-      rot_inertia_M<true>(M, i, I, w.a, w.b);
+      // rotational inertia I = R I_w R^T (body axes) with angular partials a (flap) and b = sigma s
+      // (pitch): with RI = R I_w, I b = sigma RI e_1 (R^T s = e_1), b.I b = I_w(0, 0), I a = -sigma
+      // I e_3
+      M3<T> Iw = sym3(p.wing_inertia);
+      if (!all_plate) Iw = select_m<T, 3, 3>(plate, Iw, M3<T>::Zero());
+      const M3<T> RI = w.R * Iw;
+      M3<T> I;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c <= r; ++c) {
+          I(r, c) = RI(r, 0) * w.R(c, 0) + RI(r, 1) * w.R(c, 1) + RI(r, 2) * w.R(c, 2);
+          I(c, r) = I(r, c);
+        }
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c <= r; ++c) M.a(3 + r, 3 + c) += I(r, c);
+      for (int j = 0; j < 3; ++j) {
+        M.C[i][0][3 + j] += -w.sigma * I(j, 2);
+        M.C[i][1][3 + j] += w.sigma * RI(j, 0);
+      }
+      M.D[i][0] += I(2, 2);
+      M.D[i][1] += -RI(2, 0);  // a . I b = -sigma (sigma RI(2, 0))
+      M.D[i][2] += Iw(0, 0);
+      const V3<T> omw = k.wr[i].omw;
       rot_inertia_h<true>(h, i, w.a, w.b, V3<T>(I * al0 + omw.cross(I * omw)));
     }
   }
