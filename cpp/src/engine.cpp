@@ -123,18 +123,21 @@ void Engine::scatter(int i, const double* x) {
 }
 
 namespace {
-bool state_ok(const double* x) {
-  for (int j = 0; j < sx::kN; ++j)
-    if (!std::isfinite(x[j])) return false;
-  for (int j = 0; j < 3; ++j) {
-    if (std::abs(x[sx::kVel + j]) > 1e3 || std::abs(x[sx::kOmega + j]) > 1e5 || std::abs(x[sx::kPos + j]) > 1e6) return false;
-  }
+// The state's validity bounds, per lane: every component finite (x - x is 0 only for finite x), and
+// the speeds, angles and temperatures within physical bounds. A lane outside them has diverged.
+template <class T>
+typename T::Mask state_ok(const T* x) {
+  using M = typename T::Mask;
+  M ok(true);
+  for (int j = 0; j < sx::kN; ++j) ok = ok && (x[j] - x[j] == T(0.0));
+  for (int j = 0; j < 3; ++j)
+    ok = ok && abs(x[sx::kVel + j]) <= T(1e3) && abs(x[sx::kOmega + j]) <= T(1e5) && abs(x[sx::kPos + j]) <= T(1e6);
   for (int m = 0; m < 2; ++m) {
-    if (std::abs(x[sx::kThetaDot + m]) > 1e5 || std::abs(x[sx::kPhiDot + m]) > 1e6) return false;
-    if (std::abs(x[sx::kTheta + m]) > 100.0 || std::abs(x[sx::kPhi + m]) > 100.0) return false;
-    if (std::abs(x[sx::kTw + m]) > 1e4 || std::abs(x[sx::kTc + m]) > 1e4) return false;
+    ok = ok && abs(x[sx::kThetaDot + m]) <= T(1e5) && abs(x[sx::kPhiDot + m]) <= T(1e6);
+    ok = ok && abs(x[sx::kTheta + m]) <= T(100.0) && abs(x[sx::kPhi + m]) <= T(100.0);
+    ok = ok && abs(x[sx::kTw + m]) <= T(1e4) && abs(x[sx::kTc + m]) <= T(1e4);
   }
-  return true;
+  return ok;
 }
 
 // Fraction theta in [0, 1] of an RK4 segment at which a pitch stopper's contact switches
@@ -316,6 +319,11 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
   };
   LaneOutputs<T> o1_first;
   T xseg[sx::kN], xend[sx::kN];
+  // lanes whose ground-contact (or landed) event bit is set: the event loop clears it when the
+  // contact ends
+  bool contact0[W];
+  for (int l = 0; l < W; ++l) contact0[l] = l < nl && (events[idx[l]] & (kEvGroundContact | kEvLanded));
+  M in_contact = mask_of(contact0);
   for (int s = 0; s < k; ++s) {
     std::copy(x, x + sx::kN, x0);
     if (any_cl) {
@@ -436,19 +444,17 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
     }
     // divergence, per lane: the vehicle is put back to the start of the substep and frozen; its
     // lane keeps being computed (on the frozen state) and discarded, its neighbours are unaffected
-    any_live = false;
-    for (int l = 0; l < nl; ++l) {
-      if (!live[l]) continue;
-      double xl[sx::kN];
-      for (int j = 0; j < sx::kN; ++j) xl[j] = x[j][l];
-      if (!state_ok(xl)) {
+    const M diverged = live_m && !state_ok(x);
+    if (any(diverged)) {
+      for (int l = 0; l < nl; ++l) {
+        if (!diverged[l]) continue;
         live[l] = false;
         events[idx[l]] |= kEvDiverged;
         active[idx[l]] = 0;
       }
-      any_live = any_live || live[l];
+      live_m = mask_of(live);
     }
-    live_m = mask_of(live);
+    any_live = any(live_m);
     for (int j = 0; j < sx::kN; ++j) x[j] = select(live_m, x[j], x0[j]);
     for (int j = 0; j < 3; ++j) {
       a_lcf[j] = select(live_m, a_lcf[j] + s_lcf[j], a_lcf[j]);
@@ -462,16 +468,22 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
     }
     a_pa = select(live_m, a_pa + s_pa, a_pa);
     a_t = select(live_m, a_t + h, a_t);
-    // stroke reversal times (wake capture) and events, per vehicle
-    for (int l = 0; l < nl; ++l) {
-      if (!live[l]) continue;
+    // stroke reversal times (wake capture), and events per vehicle (the lane loop only where a
+    // lane has one: limits, stopper hits, ground contact or a contact that just ended)
+    M hot(false), cold(false);
+    for (int m = 0; m < 2; ++m) {
+      const M rev = live_m && ((x0[sx::kThetaDot + m] > T(0.0)) != (x[sx::kThetaDot + m] > T(0.0)));
+      trev[m] = select(rev, t1, trev[m]);
+      hot = hot || x[sx::kTc + m] > p.case_limit_c;
+      cold = cold || x[sx::kTw + m] > p.winding_limit_c;
+    }
+    const M ev_any = live_m && (hot || cold || o1.stopper || (free && (o1.contact || in_contact)));
+    for (int l = 0; l < nl && any(ev_any); ++l) {
+      if (!ev_any[l]) continue;
       const int i = idx[l];
       const VehicleParams& pv = params_[i];
-      for (int m = 0; m < 2; ++m) {
-        if ((x0[sx::kThetaDot + m][l] > 0) != (x[sx::kThetaDot + m][l] > 0)) trev[m].set(l, t1[l]);
-        if (x[sx::kTc + m][l] > pv.case_limit_c) events[i] |= kEvCaseLimit;
-        if (x[sx::kTw + m][l] > pv.winding_limit_c) events[i] |= kEvWindingLimit;
-      }
+      if (hot[l]) events[i] |= kEvCaseLimit;
+      if (cold[l]) events[i] |= kEvWindingLimit;
       if (o1.stopper[l]) events[i] |= kEvStopperHit;
       if (pv.mode == static_cast<int>(Mode::Free)) {
         if (o1.contact[l]) {
@@ -488,6 +500,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
         }
       }
     }
+    in_contact = select(live_m, free && o1.contact, in_contact);
     t = select(live_m, t1, t);
     if (next_at < n_at && s + 1 == at[next_at]) write_snaps(s + 1);
     if (!any_live) break;  // the whole group diverged: the remaining snapshots below

@@ -77,6 +77,7 @@ struct PMask {
   friend PMask operator&&(PMask a, PMask b) { return PMask(Raw{}, a.m & b.m); }
   friend PMask operator||(PMask a, PMask b) { return PMask(Raw{}, a.m | b.m); }
   friend PMask operator!(PMask a) { return PMask(Raw{}, ~a.m); }
+  friend PMask operator!=(PMask a, PMask b) { return PMask(Raw{}, a.m ^ b.m); }  // exclusive or
   bool operator[](int l) const { return lget(m, l) != 0; }
 };
 
