@@ -516,10 +516,11 @@ void blade_element_forces(const LaneParams<T>& p, const Kin<T>& k, int i, const 
     const T alpha = atan2_pos(abs(vn), abs(vc));
     T CL, CD;
     lift_drag_coefficients(alpha, CL, CD);
-    const T U = Ut + prate * p.strip_zm[j] * vn / Ut;  // eq. 2.9
+    const T iUt = 1.0 / Ut;
+    const T U = Ut + prate * p.strip_zm[j] * vn * iUt;  // eq. 2.9
     const T f = select(vn >= T(0.0), T(-1.0), T(1.0)) * (p.strip_q[j] * U * U * sqrt(CL * CL + CD * CD) * in.wake);
     const T Frot = p.strip_rot[j] * Ut * prate;
-    const T kd = dLf * f / Ut2;
+    const T kd = dLf * f * (iUt * iUt);
     const T Fn = select(flow, in.Lf * f + kd * vn * vn - Frot, T(0.0));  // eq. 2.8, 2.10
     const T Fc = select(flow, kd * vn * vc, T(0.0));
     sFn += Fn;

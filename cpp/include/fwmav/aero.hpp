@@ -22,8 +22,8 @@ inline double drag_coefficient(double alpha) {
 // cos(w) = P(w^2) and sin(v) = v S(v^2) with P, S of degree 8, least-squares fits of cos(sqrt z)
 // and sin(sqrt z) / sqrt z on z in [0, 1.02 * 3.04] (computed at 40 digits, rounded to double).
 // Max deviation from the libm formulas over the interval: 6.7e-16 for C_L, 8.9e-16 for C_D (as
-// close to the exact values as libm's own; checked in cpp/tests). 2 x 8 Horner steps, against 17
-// three-term Chebyshev recurrences (degree 18 on the whole interval) before.
+// close to the exact values as libm's own; checked in cpp/tests), evaluated by Estrin's scheme;
+// before, 17 three-term Chebyshev recurrences (degree 18 on the whole interval).
 template <class T>
 inline void lift_drag_coefficients(T alpha, T& CL, T& CD) {
   static constexpr double pc[9] = {1.0, -0.499999999999999, 0.04166666666665734, -0.00138888888885623,
@@ -35,11 +35,13 @@ inline void lift_drag_coefficients(T alpha, T& CL, T& CD) {
   constexpr double kShiftL = 7.20 * kDeg + 0.5 * kPi, kShiftD = 9.82 * kDeg + 0.5 * kPi;
   const T w = 2.13 * alpha - kShiftL, v = kShiftD - 2.04 * alpha;
   const T zw = w * w, zv = v * v;
-  T c = T(pc[8]), s = T(ps[8]);
-  for (int k = 7; k >= 0; --k) {
-    c = c * zw + pc[k];
-    s = s * zv + ps[k];
-  }
+  // Estrin's scheme (pairs, then powers z^2, z^4, z^8): 4 dependent steps instead of Horner's 8
+  const auto poly8 = [](const double* q, T z) {
+    const T z2 = z * z, z4 = z2 * z2;
+    const T a01 = q[0] + q[1] * z, a23 = q[2] + q[3] * z, a45 = q[4] + q[5] * z, a67 = q[6] + q[7] * z;
+    return T((a01 + a23 * z2) + ((a45 + a67 * z2) + q[8] * z4) * z4);
+  };
+  const T c = poly8(pc, zw), s = poly8(ps, zv);
   CL = 0.225 + 1.58 * c;
   CD = 1.92 - 1.55 * (v * s);
 }
