@@ -260,7 +260,8 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
   M live_m = mask_of(live);
   const M cl_m = mask_of(cl_lane);
   const double h = dt_;
-  LaneOutputs<T> o1, o2, o3, o4;
+  LaneOutputs<T> o1, o1_later, o2, o3, o4;
+  LaneOutputs<T>* po1 = &o1;  // where rk4 writes its first stage's outputs (o1: the substep's first)
   // RK4-weighted integrals of the outputs, this call
   T a_lcf[3], a_lct[3], a_wf[6], a_pe[2], a_i2[2], a_athd[2], a_pa(0.0), a_t(0.0);
   for (int j = 0; j < 3; ++j) a_lcf[j] = a_lct[j] = T(0.0);
@@ -308,7 +309,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
   T s2[sx::kN], s3[sx::kN];  // stage states 2 and 3 (stage 4 is xs)
   const auto rk4 = [&](const T* xa, T ta, T hh, const StopperRegime<T>* rg, T* xo, bool have_k1) {
     const T hm = ta + 0.5 * hh, he = ta + hh;
-    if (!have_k1) derivative_lanes(p, d, ta, xa, trev, k1, o1, rg);
+    if (!have_k1) derivative_lanes(p, d, ta, xa, trev, k1, *po1, rg);
     for (int j = 0; j < sx::kN; ++j) s2[j] = xa[j] + 0.5 * hh * k1[j];
     derivative_lanes(p, d, hm, s2, trev, k2, o2, rg);
     for (int j = 0; j < sx::kN; ++j) s3[j] = xa[j] + 0.5 * hh * k2[j];
@@ -317,7 +318,6 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
     derivative_lanes(p, d, he, xs, trev, k4, o4, rg);
     for (int j = 0; j < sx::kN; ++j) xo[j] = xa[j] + hh / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
   };
-  LaneOutputs<T> o1_first;
   T xseg[sx::kN], xend[sx::kN];
   // lanes whose ground-contact (or landed) event bit is set: the event loop clears it when the
   // contact ends
@@ -347,8 +347,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
     for (int m = 0; m < 2; ++m) s_pe[m] = s_i2[m] = s_athd[m] = T(0.0);
     s_pa = T(0.0);
     if (!any_events) {
-      rk4(x, t, T(h), nullptr, x, false);
-      o1_first = o1;
+      rk4(x, t, T(h), nullptr, x, false);  // (o1 stays the substep's first evaluation)
       const M all_m(true);
       const T hh(h);  // the weights as the event path writes them (same bits)
       acc_add(o1, x0, hh * T(1.0 / 6.0), all_m);
@@ -365,7 +364,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
       std::copy(x0, x0 + sx::kN, xseg);
       for (int seg = 0; seg < kMaxSegments && any(pending); ++seg) {
         rk4(xseg, ta, hh, &rg, xend, false);
-        if (seg == 0) o1_first = o1;
+        po1 = &o1_later;  // later segments: o1 keeps the substep's first evaluation
         // the contact rule at the segment's end against the held state
         M c1[2];
         T ex1[2], push1[2];
@@ -408,7 +407,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
         const T b1 = select(ev, theta - 1.5 * th2 + (2.0 / 3.0) * th3, T(1.0 / 6.0));
         const T b23 = select(ev, th2 - (2.0 / 3.0) * th3, T(1.0 / 3.0));
         const T b4 = select(ev, -0.5 * th2 + (2.0 / 3.0) * th3, T(1.0 / 6.0));
-        acc_add(o1, xseg, hh * b1, pending);
+        acc_add(seg == 0 ? o1 : o1_later, xseg, hh * b1, pending);
         acc_add(o2, s2, hh * b23, pending);
         acc_add(o3, s3, hh * b23, pending);
         acc_add(o4, xs, hh * b4, pending);
@@ -425,7 +424,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
         pending = ev;
       }
     }
-    o1 = o1_first;
+    po1 = &o1;
     if (any_free) {
       T nq(0.0);
       for (int j = 0; j < 4; ++j) nq += x[sx::kQuat + j] * x[sx::kQuat + j];
