@@ -40,6 +40,11 @@ target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
 # kLanes-lane instantiations of the equations of motion (cpp/include/fwmav/pack.hpp) round alike and
 # give bitwise the same trajectories (tests/test_lanes.py); its cost is measured in docs/performance.md.
 target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=off)
+# GCC: unroll the equations' small fixed-size loops over packs completely (the default limits leave
+# the 6 x 6 factorization and the mass-matrix loops rolled: -4 % instructions; docs/performance.md)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(fwmav_core PRIVATE --param=max-completely-peeled-insns=800 --param=max-completely-peel-times=32)
+endif()
 if(OpenMP_CXX_FOUND)
   target_link_libraries(fwmav_core PUBLIC OpenMP::OpenMP_CXX)
 endif()

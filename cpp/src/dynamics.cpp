@@ -751,29 +751,39 @@ void motor_thermal_rates(const LaneParams<T>& p, const T* x, int i, T I, T thd, 
 // for the accelerations). Written out for packs: Eigen's LDLT needs scalar comparisons.
 template <class T, int n>
 void spd_solve_packed(const T* A, const T* b, T* y) {
-  T L[n][n];     // unit lower triangle, below the diagonal
-  T LD[n][n];    // L[i][k] * D[k], kept for the updates
+  constexpr auto li = MassMatrix<T>::li;
+  T L[n * (n + 1) / 2];   // unit lower triangle (packed; its diagonal unused)
+  T LD[n * (n + 1) / 2];  // L[i][k] * D[k], kept for the updates
   T inv_d[n];
+#pragma GCC unroll 8
   for (int j = 0; j < n; ++j) {
-    T d = A[MassMatrix<T>::li(j, j)];
-    for (int k = 0; k < j; ++k) d -= LD[j][k] * L[j][k];
+    T d = A[li(j, j)];
+#pragma GCC unroll 8
+    for (int k = 0; k < j; ++k) d -= LD[li(j, k)] * L[li(j, k)];
     inv_d[j] = 1.0 / d;
+#pragma GCC unroll 8
     for (int i = j + 1; i < n; ++i) {
-      T a = A[MassMatrix<T>::li(i, j)];
-      for (int k = 0; k < j; ++k) a -= LD[i][k] * L[j][k];
-      LD[i][j] = a;            // L[i][j] D[j]
-      L[i][j] = a * inv_d[j];
+      T a = A[li(i, j)];
+#pragma GCC unroll 8
+      for (int k = 0; k < j; ++k) a -= LD[li(i, k)] * L[li(j, k)];
+      LD[li(i, j)] = a;  // L[i][j] D[j]
+      L[li(i, j)] = a * inv_d[j];
     }
   }
+#pragma GCC unroll 8
   for (int i = 0; i < n; ++i) {  // L z = b
     T s = b[i];
-    for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
+#pragma GCC unroll 8
+    for (int k = 0; k < i; ++k) s -= L[li(i, k)] * y[k];
     y[i] = s;
   }
+#pragma GCC unroll 8
   for (int i = 0; i < n; ++i) y[i] = y[i] * inv_d[i];  // D w = z
+#pragma GCC unroll 8
   for (int i = n - 1; i >= 0; --i) {  // L^T y = w
     T s = y[i];
-    for (int k = i + 1; k < n; ++k) s -= L[k][i] * y[k];
+#pragma GCC unroll 8
+    for (int k = i + 1; k < n; ++k) s -= L[li(k, i)] * y[k];
     y[i] = s;
   }
 }
