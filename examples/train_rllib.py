@@ -2,7 +2,9 @@
 """Train one policy shared by every vehicle with RLlib PPO on the pollination environment, on Ray.
 
 The environment is `fwmav_swarm.envs.pollination_v0.parallel_env` (PettingZoo ParallelEnv) seen by
-RLlib through its PettingZoo wrapper (`ray.rllib.env.wrappers.pettingzoo_env.ParallelPettingZooEnv`).
+RLlib through its PettingZoo wrapper (`ray.rllib.env.wrappers.pettingzoo_env.ParallelPettingZooEnv`),
+or with `--num-envs E` the vectorised environment: E copies of the scenario in one engine call per
+step (`fwmav_swarm.envs.rllib_vector.RLlibVecMultiAgentEnv`, agents "c<e>_vehicle_<i>").
 Every agent maps to the one policy "shared" (parameter sharing: all vehicles' experience trains it).
 `--num-env-runners N` environment runners (Ray actors, one CPU each) collect the experience in
 parallel, each with its own copy of the swarm; 0 collects in the driver process. Without
@@ -13,6 +15,8 @@ that cluster (every node needs fwmav-swarm installed).
     python examples/train_rllib.py --scenario hover --iterations 20 --num-env-runners 2 \\
         --set task.reward.alive=1 --out runs/rllib-hover
     python examples/train_rllib.py --scenario pollination --set swarm.n_vehicles=4 --num-env-runners 2
+    python examples/train_rllib.py --scenario pollination --set swarm.n_vehicles=4 --num-envs 16 \
+        --set simulation.fidelity=averaged --num-env-runners 1      # 16 swarms per runner, one engine
 
 Writes into --out: checkpoint/ (Algorithm.save_to_path; restore with
 ray.rllib.algorithms.algorithm.Algorithm.from_checkpoint) and training.json (settings and, per
@@ -44,6 +48,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--num-env-runners", type=int, default=2,
                    help="RLlib environment runners collecting experience in parallel (Ray actors, one CPU each; "
                         "0 = in the driver; default 2)")
+    p.add_argument("--num-envs", type=int, default=0,
+                   help="copies of the scenario per env runner, stepped in one engine call "
+                        "(envs.rllib_vector; 0 = one PettingZoo env per runner; default 0)")
     p.add_argument("--iterations", type=int, default=10, help="training iterations (default 10)")
     p.add_argument("--train-batch-size", type=int, default=1000,
                    help="env steps per training iteration, summed over the runners (default 1000)")
@@ -63,6 +70,8 @@ def parse_args(argv=None) -> argparse.Namespace:
             p.error(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(a, name)}")
     if a.num_env_runners < 0:
         p.error(f"--num-env-runners must be >= 0, got {a.num_env_runners}")
+    if a.num_envs < 0:
+        p.error(f"--num-envs must be >= 0 (0: the PettingZoo env), got {a.num_envs}")
     if a.minibatch_size > a.train_batch_size:
         p.error(f"--minibatch-size ({a.minibatch_size}) must not exceed --train-batch-size ({a.train_batch_size})")
     if not a.learning_rate > 0:
@@ -82,7 +91,8 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 def make_env(env_config: dict):
-    """RLlib env creator: the ParallelEnv in RLlib's PettingZoo wrapper (runs in every env runner)."""
+    """RLlib env creator (runs in every env runner): the ParallelEnv in RLlib's PettingZoo wrapper, or
+    with num_envs > 0 that many copies in one engine (RLlibVecMultiAgentEnv)."""
     from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
     from fwmav_swarm.envs import pollination_v0
@@ -91,6 +101,13 @@ def make_env(env_config: dict):
     ov.setdefault("simulation.threads", 1)   # one engine thread per runner: runners are the parallelism
     worker = getattr(env_config, "worker_index", 0)
     ov.setdefault("simulation.seed", int(env_config.get("seed", 0)) + int(worker))
+    E = int(env_config.get("num_envs", 0))
+    if E > 0:
+        from fwmav_swarm.envs.rllib_vector import RLlibVecMultiAgentEnv
+        # copy e of runner w starts with episode seed (seed + w) E + e: no two copies of two runners share one
+        return RLlibVecMultiAgentEnv({"scenario": env_config["scenario"], "num_envs": E,
+                                      "max_cycles": env_config["max_cycles"], "overrides": ov,
+                                      "seed": ov["simulation.seed"] * max(E, 1)})
     return ParallelPettingZooEnv(pollination_v0.parallel_env(scenario=env_config["scenario"],
                                                               max_cycles=env_config["max_cycles"], overrides=ov))
 
@@ -106,7 +123,7 @@ def build_config(a: argparse.Namespace):
     return (
         PPOConfig()
         .environment(ENV_NAME, env_config={"scenario": a.scenario, "max_cycles": a.max_cycles,
-                                           "overrides": a.overrides, "seed": a.seed})
+                                           "overrides": a.overrides, "seed": a.seed, "num_envs": a.num_envs})
         .framework("torch")
         .env_runners(num_env_runners=a.num_env_runners, num_envs_per_env_runner=1, num_cpus_per_env_runner=1)
         .multi_agent(policies={POLICY}, policy_mapping_fn=lambda agent_id, *args, **kwargs: POLICY)
@@ -176,7 +193,8 @@ def main(argv=None) -> int:
     history = []
     try:
         algo = build_config(a).build_algo()
-        print(f"PPO, one shared policy for every vehicle of {a.scenario!r}, {a.num_env_runners} env runner(s), "
+        copies = f", {a.num_envs} copies per runner in one engine" if a.num_envs else ""
+        print(f"PPO, one shared policy for every vehicle of {a.scenario!r}, {a.num_env_runners} env runner(s){copies}, "
               f"{a.train_batch_size} env steps per iteration", flush=True)
         for i in range(1, a.iterations + 1):
             r = algo.train()
@@ -199,7 +217,7 @@ def main(argv=None) -> int:
     finally:
         if started:
             ray.shutdown()
-    info = {"scenario": a.scenario, "overrides": a.overrides, "num_env_runners": a.num_env_runners,
+    info = {"scenario": a.scenario, "overrides": a.overrides, "num_env_runners": a.num_env_runners, "num_envs": a.num_envs,
             "iterations": a.iterations, "train_batch_size": a.train_batch_size, "minibatch_size": a.minibatch_size,
             "num_epochs": a.num_epochs, "learning_rate": a.learning_rate, "hidden": a.hidden,
             "max_cycles": a.max_cycles, "seed": a.seed, "policy": POLICY, "checkpoint": str(ckpt),

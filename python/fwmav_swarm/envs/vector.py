@@ -50,12 +50,17 @@ class VecPollinationEnv:
     """E copies of the pollination environment in one engine (module docstring).
 
     scenario, max_cycles, overrides, calibration and further keyword overrides: as
-    `pollination_v0.parallel_env`; num_envs: E >= 1."""
+    `pollination_v0.parallel_env`; num_envs: E >= 1. autoreset False: a copy whose agents have all
+    ended is not reset but waits, its agents inactive, until `reset()` (the RLlib adapter's episodes:
+    envs.rllib_vector)."""
 
     def __init__(self, scenario="pollination", num_envs: int = 1, max_cycles: int | None = None,
-                 overrides: dict | None = None, calibration=None, **more_overrides):
+                 overrides: dict | None = None, calibration=None, autoreset: bool = True, **more_overrides):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs: expected a positive integer number of copies, got {num_envs!r}")
+        if not isinstance(autoreset, (bool, np.bool_)):
+            raise ValueError(f"autoreset: expected True or False, got {autoreset!r}")
+        self.autoreset = bool(autoreset)
         E = int(num_envs)
         first = PollinationEnv(scenario=scenario, max_cycles=max_cycles, overrides=overrides, calibration=calibration,
                                **more_overrides)
@@ -173,8 +178,9 @@ class VecPollinationEnv:
             live = act & ~term[e] & ~trunc[e]
             self.active[e] = live
             c.agents = [a for a, ok in zip(self.possible_agents, live) if ok]
-            if not live.any():
+            if not live.any() and act.any():
                 final[e] = o
+            if not live.any() and self.autoreset:
                 reset[e] = True
                 o2, _ = c.reset()
                 obs[e] = np.stack([o2[a] for a in self.possible_agents])
