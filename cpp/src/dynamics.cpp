@@ -60,8 +60,7 @@ struct WingFrame {
 };
 
 template <class T>
-WingFrame<T> wing_frame(const LaneParams<T>& p, int i, T th, T ph) {
-  WingFrame<T> w;
+void wing_frame(const LaneParams<T>& p, int i, T th, T ph, WingFrame<T>& w) {  // filled in place
   w.sigma = (i == 0) ? 1.0 : -1.0;
   w.h = V3<T>(p.hinge[0], w.sigma * p.hinge[1], p.hinge[2]);
   T ct, st, cp, sp;
@@ -76,7 +75,6 @@ WingFrame<T> wing_frame(const LaneParams<T>& p, int i, T th, T ph) {
   w.R.col(0) = w.s;
   w.R.col(1) = w.c;
   w.R.col(2) = w.n;
-  return w;
 }
 
 template <class T>
@@ -392,7 +390,7 @@ void fill_kinematics(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const T
     k.phd[i] = select(presc, ph[1], select(proof, T(0.0), x[sx::kPhiDot + i]));
     thdd_presc[i] = select(presc, th[2], T(0.0));
     phdd_presc[i] = select(presc, ph[2], T(0.0));
-    k.w[i] = wing_frame(p, i, k.th[i], k.ph[i]);
+    wing_frame(p, i, k.th[i], k.ph[i], k.w[i]);
   }
   for (int j = 0; j < 3; ++j) {
     k.v(j) = select(clamped, T(0.0), x[sx::kVel + j]);
