@@ -469,20 +469,20 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
     a_t = select(live_m, a_t + h, a_t);
     // stroke reversal times (wake capture), and events per vehicle (the lane loop only where a
     // lane has one: limits, stopper hits, ground contact or a contact that just ended)
-    M hot(false), cold(false);
+    M case_hot(false), winding_hot(false);
     for (int m = 0; m < 2; ++m) {
       const M rev = live_m && ((x0[sx::kThetaDot + m] > T(0.0)) != (x[sx::kThetaDot + m] > T(0.0)));
       trev[m] = select(rev, t1, trev[m]);
-      hot = hot || x[sx::kTc + m] > p.case_limit_c;
-      cold = cold || x[sx::kTw + m] > p.winding_limit_c;
+      case_hot = case_hot || x[sx::kTc + m] > p.case_limit_c;
+      winding_hot = winding_hot || x[sx::kTw + m] > p.winding_limit_c;
     }
-    const M ev_any = live_m && (hot || cold || o1.stopper || (free && (o1.contact || in_contact)));
+    const M ev_any = live_m && (case_hot || winding_hot || o1.stopper || (free && (o1.contact || in_contact)));
     for (int l = 0; l < nl && any(ev_any); ++l) {
       if (!ev_any[l]) continue;
       const int i = idx[l];
       const VehicleParams& pv = params_[i];
-      if (hot[l]) events[i] |= kEvCaseLimit;
-      if (cold[l]) events[i] |= kEvWindingLimit;
+      if (case_hot[l]) events[i] |= kEvCaseLimit;
+      if (winding_hot[l]) events[i] |= kEvWindingLimit;
       if (o1.stopper[l]) events[i] |= kEvStopperHit;
       if (pv.mode == static_cast<int>(Mode::Free)) {
         if (o1.contact[l]) {
