@@ -53,7 +53,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                         "(envs.rllib_vector; 0 = one PettingZoo env per runner; default 0)")
     p.add_argument("--iterations", type=int, default=10, help="training iterations (default 10)")
     p.add_argument("--train-batch-size", type=int, default=1000,
-                   help="env steps per training iteration, summed over the runners (default 1000)")
+                   help="env steps per training iteration, summed over the runners (default 1000); with "
+                        "--num-envs E one env step is E x N agent-steps")
     p.add_argument("--minibatch-size", type=int, default=128, help="PPO minibatch size (default 128)")
     p.add_argument("--num-epochs", type=int, default=5, help="PPO epochs over each batch (default 5)")
     p.add_argument("--learning-rate", type=float, default=3e-4, help="Adam learning rate (default 3e-4)")
@@ -125,7 +126,10 @@ def build_config(a: argparse.Namespace):
         .environment(ENV_NAME, env_config={"scenario": a.scenario, "max_cycles": a.max_cycles,
                                            "overrides": a.overrides, "seed": a.seed, "num_envs": a.num_envs})
         .framework("torch")
-        .env_runners(num_env_runners=a.num_env_runners, num_envs_per_env_runner=1, num_cpus_per_env_runner=1)
+        # sample_timeout_s: RLlib's default (60 s) drops a runner's samples when collecting them takes
+        # longer, which a batch of E copies' env steps can (one env step = E x N agent-steps)
+        .env_runners(num_env_runners=a.num_env_runners, num_envs_per_env_runner=1, num_cpus_per_env_runner=1,
+                     sample_timeout_s=3600.0)
         .multi_agent(policies={POLICY}, policy_mapping_fn=lambda agent_id, *args, **kwargs: POLICY)
         .rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs={POLICY: RLModuleSpec(
             model_config=DefaultModelConfig(fcnet_hiddens=a.hidden, vf_share_layers=False))}))
