@@ -208,36 +208,30 @@ inline Pack<W> atan2(Pack<W> y, Pack<W> x) {
 // decides whether that matters: it does not, docs/performance.md).
 // Rounding toward zero and toward -infinity, lane by lane (vroundpd: AVX2 has no packed
 // double -> int64 conversion, which GCC would emulate lane by lane through general registers).
-template <int W>
-inline Pack<W> trunc(Pack<W> a) {
+enum class Rounding { TowardZero, Down };
+template <Rounding R, int W>
+inline Pack<W> round_to(Pack<W> a) {
+  using V = typename Pack<W>::V;
+#if defined(__SSE4_1__) || defined(__AVX__) || defined(__AVX512F__)
+  constexpr int mode = (R == Rounding::TowardZero ? _MM_FROUND_TO_ZERO : _MM_FROUND_TO_NEG_INF) | _MM_FROUND_NO_EXC;
+#endif
 #if defined(__AVX512F__)
-  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_roundscale_pd((__m512d)a.v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm512_roundscale_pd((__m512d)a.v, mode));
 #endif
 #if defined(__AVX__)
-  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_round_pd((__m256d)a.v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm256_round_pd((__m256d)a.v, mode));
 #endif
 #if defined(__SSE4_1__)
-  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_round_pd((__m128d)a.v, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC));
+  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm_round_pd((__m128d)a.v, mode));
 #endif
   Pack<W> r;
-  for (int l = 0; l < W; ++l) r.set(l, std::trunc(a[l]));
+  for (int l = 0; l < W; ++l) r.set(l, R == Rounding::TowardZero ? std::trunc(a[l]) : std::floor(a[l]));
   return r;
 }
 template <int W>
-inline Pack<W> floor(Pack<W> a) {
-#if defined(__AVX512F__)
-  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_roundscale_pd((__m512d)a.v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
-#endif
-#if defined(__AVX__)
-  if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_floor_pd((__m256d)a.v));
-#endif
-#if defined(__SSE4_1__)
-  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_floor_pd((__m128d)a.v));
-#endif
-  Pack<W> r;
-  for (int l = 0; l < W; ++l) r.set(l, std::floor(a[l]));
-  return r;
-}
+inline Pack<W> trunc(Pack<W> a) { return round_to<Rounding::TowardZero>(a); }
+template <int W>
+inline Pack<W> floor(Pack<W> a) { return round_to<Rounding::Down>(a); }
 
 // sin and cos of a (|a| up to ~1e8: Cody-Waite reduction by pi/4 in three parts, as Cephes sin.c).
 template <int W>
