@@ -1,4 +1,6 @@
 """Shared set-ups for the tests."""
+import signal
+
 import numpy as np
 
 import fwmav_swarm as fs
@@ -47,3 +49,10 @@ def load_example(name: str):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def sigint_default():
+    """preexec_fn for a subprocess that a test interrupts with SIGINT: the default disposition, so that
+    its Python turns SIGINT into KeyboardInterrupt even when the test run itself was started with
+    SIGINT ignored (a shell's background job: `pytest ... &`), which the child would inherit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -17,6 +17,7 @@ import yaml
 
 from fwmav_swarm.cli import main
 from fwmav_swarm.sweep import SweepFileError, load_sweep, run_key, run_sweep, summary_text
+from helpers import sigint_default
 
 BASE = {"scenario": "hover",
         "set": {"simulation.duration_s": 1.5, "output.record": False, "output.plots": False},
@@ -168,7 +169,8 @@ def test_interrupted_sweep_resumes_without_redoing(ray_local, tmp_path):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     p = subprocess.Popen([sys.executable, "-m", "fwmav_swarm.cli", "sweep", str(f), "--out", str(out),
                           "--address", addr, "--max-parallel", "1", "--no-progress"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=sigint_default)
     runs = out / "runs"
     t0 = time.time()
     while time.time() - t0 < 120 and p.poll() is None and len(list(runs.glob("*.json"))) < 2:

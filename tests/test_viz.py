@@ -366,7 +366,9 @@ def _run_with_view(tmp_path, stdin, env, extra=()):
     import sys
     cmd = [sys.executable, "-m", "fwmav_swarm.cli", "run", "hover", "--duration", "0.3", "--set", "swarm.n_vehicles=1",
            "--out", str(tmp_path / "o"), "--no-progress", "--view", *extra]
-    return subprocess.Popen(cmd, stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True)
+    from helpers import sigint_default
+    return subprocess.Popen(cmd, stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True,
+                            preexec_fn=sigint_default)
 
 
 def test_live_view_stays_open_after_the_run_until_ctrl_c(tmp_path):
