@@ -108,7 +108,7 @@ def make_env(env_config: dict):
         # copy e of runner w starts with episode seed (seed + w) E + e: no two copies of two runners share one
         return RLlibVecMultiAgentEnv({"scenario": env_config["scenario"], "num_envs": E,
                                       "max_cycles": env_config["max_cycles"], "overrides": ov,
-                                      "seed": ov["simulation.seed"] * max(E, 1)})
+                                      "seed": ov["simulation.seed"] * E})
     return ParallelPettingZooEnv(pollination_v0.parallel_env(scenario=env_config["scenario"],
                                                               max_cycles=env_config["max_cycles"], overrides=ov))
 

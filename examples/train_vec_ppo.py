@@ -143,7 +143,7 @@ def evaluate(policy, scenario, overrides: dict, calibration, seeds, max_cycles: 
             "flowers_per_min": float(np.sum(flowers) / max(np.sum(minutes), 1e-12))}
 
 
-def plot_curve(curve: list[dict], title: str, path: Path, window: int = 25) -> None:
+def plot_curve(curve: list[dict], title: str, path: Path, window: int = BEST_WINDOW) -> None:
     """learning_curve.png: mean return per agent-episode, flowers pollinated per simulated minute
     per copy, and reward per agent-step against agent-steps, each rollout a faint point with the
     running mean over `window` rollouts drawn over it."""

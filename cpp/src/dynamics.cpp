@@ -59,6 +59,10 @@ struct WingFrame {
   M3<T> R;  // columns s, c, n: wing coordinates -> body
 };
 
+// The flap axis of wing i in the body frame, (0, 0, -sigma): fixed (the shaft is fixed in the body).
+template <class T>
+inline V3<T> flap_axis(int i) { return V3<T>(T(0.0), T(0.0), T(i == 0 ? -1.0 : 1.0)); }
+
 template <class T>
 void wing_frame(const LaneParams<T>& p, int i, T th, T ph, WingFrame<T>& w) {  // filled in place
   w.sigma = (i == 0) ? 1.0 : -1.0;
@@ -66,7 +70,7 @@ void wing_frame(const LaneParams<T>& p, int i, T th, T ph, WingFrame<T>& w) {  /
   T ct, st, cp, sp;
   sincos(th, st, ct);
   sincos(ph, sp, cp);
-  w.a = V3<T>(T(0.0), T(0.0), T(-w.sigma));
+  w.a = flap_axis<T>(i);
   w.s = V3<T>(st, w.sigma * ct, T(0.0));
   w.b = w.sigma * w.s;
   w.t = V3<T>(ct, -w.sigma * st, T(0.0));
@@ -183,9 +187,6 @@ inline void rot_inertia_h(V10<T>& h, int i, const V3<T>& a, const V3<T>& b, cons
   h.template segment<3>(3) += tau0;
   if constexpr (Wing) { h(6 + 2 * i) += a.dot(tau0); h(7 + 2 * i) += b.dot(tau0); }
 }
-
-template <class T>
-inline V3<T> flap_axis(int i) { return V3<T>(T(0.0), T(0.0), T(i == 0 ? -1.0 : 1.0)); }  // WingFrame::a
 
 // The hub's flap-only inertia about the shaft axis (plus the proof mass in that mode) [kg m^2].
 template <class T>
@@ -467,8 +468,7 @@ namespace {
 
 template <class T>
 struct BladeElementInputs {
-  Msk<T> twist;   // twist_lift_factor on: the translational force's lift and drag parts are scaled
-  T Lf, Df;       // its lift and drag factors (L_correct, D_correct of Table 4.6)
+  T Lf, Df;       // twist_lift_factor's lift and drag factors (L_correct, D_correct of Table 4.6; 1 when off)
   T wake;         // wake_capture gain on the translational force (1 when off)
   Msk<T> wing;    // lanes where this wing has aerodynamics (aero on, plate model)
 };
@@ -794,7 +794,8 @@ void spd_solve_packed(const T* A, const T* b, T* y) {
 // the wings' 2 x 2 blocks D_i inverted in closed form, the body's accelerations solve the 6 x 6
 // Schur complement S = A - sum_i C_i^T D_i^-1 C_i (symmetric positive definite as M is),
 //   S u_b = r_b - sum_i C_i^T D_i^-1 r_i,   then   u_i = D_i^-1 (r_i - C_i u_b).
-// About a third of the arithmetic of a dense 10 x 10 Cholesky. The bench lanes' wing
+// (Fewer operations than a dense 10 x 10 Cholesky, about a third by count; the engine's time per
+// substep is measured in docs/performance.md.) The bench lanes' wing
 // accelerations are the D_i^-1 r_i of the same step.
 template <class T>
 V10<T> solve_accelerations(const LaneParams<T>& p, Msk<T> free, Msk<T> presc, const MassMatrix<T>& M,
@@ -934,9 +935,9 @@ void derivative_lanes(const LaneParams<T>& p, const LaneDrive<T>& d, T t, const 
   AddedMass<T> am[2];
   {
     BladeElementInputs<T> in;
-    in.twist = effect_on(p, effect::twist_lift_factor);
-    in.Lf = select(in.twist, ef.p0[effect::twist_lift_factor], T(1.0));
-    in.Df = select(in.twist, ef.p1[effect::twist_lift_factor], T(1.0));
+    const Msk<T> twist = effect_on(p, effect::twist_lift_factor);
+    in.Lf = select(twist, ef.p0[effect::twist_lift_factor], T(1.0));
+    in.Df = select(twist, ef.p1[effect::twist_lift_factor], T(1.0));
     for (int i = 0; i < 2; ++i) {
       in.wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
       if (!any(in.wing)) continue;
@@ -1026,6 +1027,13 @@ template <class T>
 void prepare_lanes(LaneParams<T>& p) {
   p.stop_c = stopper_damping_of(p);
   rigid_constant_part(p, p.rigid_const);
+  for (int j = 0; j < p.max_strips; ++j) {  // the blade-element loop's constant factors (eq. 2.8-2.10)
+    const T cj = p.strip_chord[j], dr = p.strip_dr[j];
+    p.strip_q[j] = 0.5 * p.rho * cj * dr;
+    p.strip_rot[j] = kPi * (0.75 - p.x0_hat) * p.rho * cj * cj * dr;  // rotational_coefficient (aero.hpp)
+    p.strip_zc[j] = (p.cop_hat - p.x0_hat) * cj;
+    p.strip_zm[j] = (0.5 - p.x0_hat) * cj;
+  }
   for (int i = 0; i < 2; ++i) {
     const Msk<T> wing = is_on(p.aero_on) && p.wing_model[i] != T((double)static_cast<int>(WingModel::ProofMass));
     T (&Wm)[3][3] = p.strip_moments[i];
@@ -1034,15 +1042,8 @@ void prepare_lanes(LaneParams<T>& p) {
     for (int j = 0; j < p.max_strips; ++j) {
       const Msk<T> strip = wing && T((double)j) < p.n_strips;
       const T r = p.strip_r[j], cj = p.strip_chord[j], dr = p.strip_dr[j];
-      if (i == 0) {  // the blade-element loop's constant factors (eq. 2.8-2.10)
-        p.strip_q[j] = 0.5 * p.rho * cj * dr;
-        p.strip_rot[j] = kPi * (0.75 - p.x0_hat) * p.rho * cj * cj * dr;  // rotational_coefficient (aero.hpp)
-        p.strip_zc[j] = (p.cop_hat - p.x0_hat) * cj;
-        p.strip_zm[j] = (0.5 - p.x0_hat) * cj;
-      }
-      const T zm = (0.5 - p.x0_hat) * cj;
       const T ma = p.rho * kPi * cj * cj * dr / 4.0;
-      const T e[3] = {T(1.0), r, zm};
+      const T e[3] = {T(1.0), r, p.strip_zm[j]};
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) Wm[a][b] = select(strip, Wm[a][b] + ma * e[a] * e[b], Wm[a][b]);
     }

@@ -61,8 +61,8 @@ class RLlibVecMultiAgentEnv(MultiAgentEnv):
         self.action_space = v.single_action_space
 
     def _live(self) -> list:
-        act = self.venv.active
-        return [n for e, row in enumerate(self._names) for i, n in enumerate(row) if act[e, i]]
+        """The agents still in the episode (possible_agents is in copy-major order, as venv.active)."""
+        return [self.possible_agents[k] for k in np.flatnonzero(self.venv.active.ravel())]
 
     def reset(self, *, seed=None, options=None):
         if seed is None and self._first_seed is not None:
