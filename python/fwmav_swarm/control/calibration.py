@@ -205,14 +205,19 @@ class Calibration:
     def trim_wrench(self) -> np.ndarray:
         return self.wrench(self.v_trim, np.full_like(self.v_trim, DRIVER_NEUTRAL_V))
 
-    def invert(self, F_z, tau_x, tau_y, iterations: int = 12) -> InversionResult:
+    def invert(self, F_z, tau_x, tau_y, iterations: int = 12, group_size: int | None = None) -> InversionResult:
         """Commands (V_pp per wing, common V_b) that produce the requested wrench per agent.
 
         Newton's method on the fitted surfaces, vectorised over agents, projected onto the command
         box after every step: the calibrated range widened by `extrapolate_vpp` / `extrapolate_vb`,
         and the driver's 0-5 V input range. `outside` flags commands beyond the calibrated range,
         `saturated` those that hit the box (the request is then met only in the least-squares sense
-        of the Newton step)."""
+        of the Newton step).
+
+        The iteration stops once no agent's step exceeds 1e-13 V. group_size G: the agents are
+        consecutive groups of G (the copies of a vectorised env, envs.vector), and that early exit
+        applies per group: a group's commands stop changing after the step at which its own agents
+        converged, so each group gets exactly what inverting it alone would give."""
         N = self.n
         target = np.stack(np.broadcast_arrays(*(np.asarray(a, float) * np.ones(N) for a in (F_z, tau_x, tau_y))), -1)
         vr, br = self.vpp_range, self.vb_range
@@ -224,6 +229,9 @@ class Calibration:
         # the surfaces' coefficients per basis term, each (N, 2 wings, 3 quantities): the residual and
         # the Jacobian written out (einsum and a batched LAPACK solve on 3 x 3 systems cost ~10x more)
         c0, c1, c2, c3, c4, c5 = (self.coef[..., k] for k in range(6))
+        if group_size is not None and (group_size < 1 or N % group_size):
+            raise ValueError(f"group_size: expected a divisor of the {N} agents, got {group_size!r}")
+        live = None                                              # per group: still iterating
         for _ in range(iterations):
             a = x[:, :2, None]                                   # (N, 2, 1) V_pp per wing
             b = (x[:, 2] - DRIVER_NEUTRAL_V)[:, None, None]      # (N, 1, 1) common bias - 2.5
@@ -235,9 +243,19 @@ class Calibration:
             # driver input range 0-5 V: vb +- vpp/2 must stay inside it
             half = np.maximum(x_new[:, :2].max(1), 0.0) / 2
             x_new[:, 2] = np.clip(x_new[:, 2], half, 5.0 - half)
-            moved = np.max(np.abs(x_new - x)) if N else 0.0
-            x = x_new
-            if moved <= 1e-13:                                   # converged (or pinned at the box) for every agent
+            if group_size is None or group_size >= N:
+                moved = np.max(np.abs(x_new - x)) if N else 0.0
+                x = x_new
+                if moved <= 1e-13:                               # converged (or pinned at the box) for every agent
+                    break
+                continue
+            if live is None:
+                live = np.ones(N // group_size, bool)
+            moved = np.abs(x_new - x).reshape(-1, 3 * group_size).max(1)
+            rows = np.repeat(live, group_size)
+            x = np.where(rows[:, None], x_new, x)                # groups that converged earlier keep theirs
+            live &= moved > 1e-13
+            if not live.any():
                 break
         vpp, vb = x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1)
         ach = self.wrench(vpp, vb)

@@ -112,13 +112,21 @@ class FlightLog:
 
 
 class Controller:
-    """Vectorised cascaded PID for N agents through their own calibrations."""
+    """Vectorised cascaded PID for N agents through their own calibrations.
+
+    The state arrays (`STATE`) are per agent and updated in place, so that `view(start, stop)` (a
+    Controller over a range of agents sharing that state) stays valid: the vectorised env
+    (envs.vector) runs one Controller over every agent of its copies, `group_size` agents per copy,
+    and each copy sees its rows through a view."""
 
     HOVER, WAYPOINTS, LANDING, OFF = 0, 1, 2, 3
+    STATE = ("setpoint", "sp_vel", "phase", "wp_index", "wp_timer", "int_att", "int_z", "int_xy", "t_last",
+             "att_offset", "enabled")
 
     def __init__(self, calib: Calibration, gains: Gains | None = None, setpoint=None, mission: Mission | None = None,
-                 mass: float | None = None, case_guard: float | None = None, enabled=True):
+                 mass: float | None = None, case_guard: float | None = None, enabled=True, group_size: int | None = None):
         self.calib = calib
+        self.group_size = group_size    # agents per copy (the inversion's early exit is per copy), None: one group
         self.n = calib.n
         self.g = (gains or Gains()).broadcast(self.n)
         self.mass = (calib.weight / G) if mass is None else mass
@@ -134,9 +142,33 @@ class Controller:
         self.int_z = np.zeros(self.n)
         self.int_xy = np.zeros((self.n, 2))    # world frame [m/s^2]
         self.att_offset = np.zeros((self.n, 2))  # [rad] added to the desired roll, pitch (scripted tests)
-        self.t_last = None
+        self.t_last = np.full(self.n, np.nan)    # [s] each agent's last update (nan: none yet)
         self.last_inversion = None
         self.trim_vpp = calib.v_trim.copy()
+
+    def __setstate__(self, d):   # checkpoints of older versions: one scalar t_last (None before the first update)
+        t = d.get("t_last")
+        if not isinstance(t, np.ndarray):
+            d["t_last"] = np.full(len(d["phase"]), np.nan if t is None else float(t))
+        d.setdefault("group_size", None)
+        self.__dict__.update(d)
+
+    def view(self, start: int, stop: int) -> "Controller":
+        """A Controller over agents start..stop-1 whose state arrays are views of this one's."""
+        v = object.__new__(Controller)
+        v.__dict__.update(self.__dict__)
+        sl = slice(start, stop)
+        for k in self.STATE + ("trim_vpp",):
+            setattr(v, k, getattr(self, k)[sl])
+        v.g = replace(self.g, **{f.name: getattr(self.g, f.name)[sl] for f in fields(self.g)})
+        v.calib = self.calib.subset(np.arange(start, stop))
+        v.n, v.group_size, v.last_inversion = stop - start, None, None
+        return v
+
+    def load(self, start: int, other: "Controller") -> None:
+        """Copies the state of `other` (a Controller of other.n agents) into agents start.. of this one."""
+        for k in self.STATE:
+            getattr(self, k)[start:start + other.n] = getattr(other, k)
 
     # ------------------------------------------------------------------ mission logic (vectorised)
     def _mission(self, m: Measurement, dt: float) -> None:
@@ -153,34 +185,43 @@ class Controller:
         step = np.minimum(dist, ms.speed * dt)
         u = d / np.maximum(dist, 1e-12)[:, None]
         move = flying[:, None] & (dist[:, None] > 0)
-        self.sp_vel = np.where(move & (dist[:, None] > ms.speed * dt), u * ms.speed, 0.0)
-        self.setpoint = np.where(move, self.setpoint + u * step[:, None], self.setpoint)
+        self.sp_vel[:] = np.where(move & (dist > ms.speed * dt)[:, None], u * ms.speed, 0.0)
+        self.setpoint[:] = np.where(move, self.setpoint + u * step[:, None], self.setpoint)
         near = flying & (dist < 1e-9) & (np.linalg.norm(m.pos - tgt, axis=1) < ms.tolerance)
-        self.wp_timer = np.where(near, self.wp_timer + dt, 0.0)
+        self.wp_timer[:] = np.where(near, self.wp_timer + dt, 0.0)
         done = near & (self.wp_timer >= ms.hold)
-        self.wp_index = np.where(done, self.wp_index + 1, self.wp_index)
-        self.wp_timer = np.where(done, 0.0, self.wp_timer)
+        self.wp_index[:] = np.where(done, self.wp_index + 1, self.wp_index)
+        self.wp_timer[:] = np.where(done, 0.0, self.wp_timer)
         finished = flying & (self.wp_index >= K)
-        self.phase = np.where(finished, self.LANDING if ms.land else self.HOVER, self.phase)
+        self.phase[:] = np.where(finished, self.LANDING if ms.land else self.HOVER, self.phase)
         landing = self.phase == self.LANDING
         self.sp_vel[landing] = [0.0, 0.0, -ms.land_speed]
-        self.setpoint[landing, 2] = np.maximum(self.setpoint[landing, 2] - ms.land_speed * dt, ms.touchdown_z - 0.05)
+        self.setpoint[landing, 2] = np.maximum(self.setpoint[landing, 2] - ms.land_speed * dt[landing], ms.touchdown_z - 0.05)
         touched = landing & (m.pos[:, 2] <= ms.touchdown_z)
-        self.phase = np.where(touched, self.OFF, self.phase)
+        self.phase[:] = np.where(touched, self.OFF, self.phase)
 
     # ------------------------------------------------------------------ one control update
     def update(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
-        """(V_pp (N,2), V_b (N,2)) for the next wing beat from a measurement."""
-        g = self.g
-        dt = 0.0 if self.t_last is None else m.t - self.t_last
-        self.t_last = m.t
-        if not m.valid:
-            return self.trim_vpp.copy(), np.full((self.n, 2), DRIVER_NEUTRAL_V)
+        """(V_pp (N,2), V_b (N,2)) for the next wing beat from a measurement. m.t and m.valid may be
+        per agent ((N,) arrays: the stacked measurement of a vectorised env's copies). An agent without
+        a valid measurement gets trim V_pp and neutral V_b and keeps its state (its update time
+        advances)."""
+        g, n = self.g, self.n
+        t = np.broadcast_to(np.asarray(m.t, float), (n,))
+        valid = np.broadcast_to(np.asarray(m.valid, bool), (n,))
+        # dt per agent: 0 at an agent's first update (elementwise the same numbers as one scalar dt)
+        dt = np.where(np.isnan(self.t_last), 0.0, t - self.t_last)
+        self.t_last[:] = t
+        keep = ~valid                              # agents whose state must not change
+        trim, neutral = self.trim_vpp.copy(), np.full((n, 2), DRIVER_NEUTRAL_V)
+        if keep.all():
+            return trim, neutral
+        saved = {k: getattr(self, k)[keep].copy() for k in self.STATE[:8]} if keep.any() else None   # t_last: above
         if self.case_guard is not None:
-            hot = (m.T_case.max(1) >= self.case_guard) & (self.phase != self.OFF)
+            hot = (m.T_case.max(1) >= self.case_guard) & (self.phase != self.OFF) & ~keep
             if hot.any() and self.mission is None:
                 self.mission = Mission(waypoints=self.setpoint[:, None, :].copy())
-            self.phase = np.where(hot, self.LANDING, self.phase)
+            self.phase[:] = np.where(hot, self.LANDING, self.phase)
         self._mission(m, dt)
         roll, pitch, yaw = m.euler.T
         droll, dpitch = m.euler_rate[:, 0], m.euler_rate[:, 1]
@@ -194,8 +235,8 @@ class Controller:
         # the integrator is kept in the world frame (the wind and other disturbances it cancels are world-
         # fixed while the unactuated yaw drifts), with the heading frame's per-axis gains
         ki = np.stack([g.fwd_i, g.lat_i], -1)
-        di_h = ki * e_h * dt
-        self.int_xy = np.clip(self.int_xy + np.stack([c * di_h[:, 0] - s * di_h[:, 1], s * di_h[:, 0] + c * di_h[:, 1]], -1),
+        di_h = ki * e_h * dt[:, None]
+        self.int_xy[:] = np.clip(self.int_xy + np.stack([c * di_h[:, 0] - s * di_h[:, 1], s * di_h[:, 0] + c * di_h[:, 1]], -1),
                               -g.i_limit_xy[:, None], g.i_limit_xy[:, None])
         i_h = np.stack([c * self.int_xy[:, 0] + s * self.int_xy[:, 1], -s * self.int_xy[:, 0] + c * self.int_xy[:, 1]], -1)
         a_fwd = g.fwd_p * e_h[:, 0] + g.fwd_d * ev_h[:, 0] + i_h[:, 0]
@@ -211,11 +252,11 @@ class Controller:
         # altitude PID -> F_z (weight feed-forward, tilt compensation)
         ez = self.setpoint[:, 2] - m.pos[:, 2]
         evz = self.sp_vel[:, 2] - m.vel[:, 2]
-        self.int_z = np.clip(self.int_z + g.z_i * ez * dt, -g.i_limit_z, g.i_limit_z)
+        self.int_z[:] = np.clip(self.int_z + g.z_i * ez * dt, -g.i_limit_z, g.i_limit_z)
         fz_pid = np.clip(g.z_p * ez + g.z_d * evz, -self.mass * g.max_z_acc, self.mass * g.max_z_acc) + self.int_z
         tilt = np.clip(np.cos(roll) * np.cos(pitch), 0.7, 1.0)
         F_z = (self.mass * G + fz_pid) / tilt
-        inv = self.calib.invert(F_z, tau_x, tau_y)
+        inv = self.calib.invert(F_z, tau_x, tau_y, group_size=self.group_size)
         self.last_inversion = inv
         vpp, vb = inv.vpp, inv.vb
         open_loop = ~self.enabled
@@ -224,6 +265,10 @@ class Controller:
         off = self.phase == self.OFF
         vpp = np.where(off[:, None], 0.0, vpp)
         vb = np.where(off[:, None], DRIVER_NEUTRAL_V, vb)
+        if saved is not None:
+            for k, v in saved.items():
+                getattr(self, k)[keep] = v
+            vpp[keep], vb[keep] = trim[keep], neutral[keep]
         return vpp, vb
 
 

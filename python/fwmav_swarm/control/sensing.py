@@ -100,10 +100,37 @@ class Sensors:
     def sample_state(self, t: float, pos, quat, omega, T_case, current) -> None:
         """One mocap frame at time t [s] from true (N, ...) arrays: pos [m], quat (w, x, y, z), omega
         [rad/s, body], T_case [°C], current [A]."""
+        Sensors.sample_states([self], [t], pos, quat, omega, T_case, current)
+
+    def _draw(self) -> tuple:
+        """This frame's noise from this sensor's own generator: position, attitude, gyro (or None)."""
         c = self.mocap
-        pos = pos + self.rng.normal(0.0, c.pos_noise, (self.n, 3))
-        q = _qmul(quat, _small_rotation_quat(self.rng.normal(0.0, c.att_noise, (self.n, 3))))
-        e = euler_zyx(q)
+        dp = self.rng.normal(0.0, c.pos_noise, (self.n, 3))
+        da = self.rng.normal(0.0, c.att_noise, (self.n, 3))
+        return dp, da, (self.rng.normal(0.0, self.imu.gyro_noise, (self.n, 3)) if self.imu.enabled else None)
+
+    @staticmethod
+    def sample_states(sensors: list, times, pos, quat, omega, T_case, current) -> None:
+        """One mocap frame for each Sensors of `sensors` (consecutive blocks of rows of the true arrays,
+        as `sample_state`; times: one time [s] per sensor). Each draws its noise from its own generator;
+        the rest is computed once over all rows (the vectorised env's copies: envs.vector), with the
+        numbers each sensor would compute alone."""
+        if len(sensors) == 1:
+            draws = [sensors[0]._draw()]
+            dp, da = draws[0][0], draws[0][1]
+        else:
+            draws = [s._draw() for s in sensors]
+            dp, da = np.concatenate([d[0] for d in draws]), np.concatenate([d[1] for d in draws])
+        pos = pos + dp
+        e = euler_zyx(_qmul(quat, _small_rotation_quat(da)))
+        r = 0
+        for s, t, d in zip(sensors, times, draws):
+            sl = slice(r, r + s.n)
+            r += s.n
+            s._store(float(t), pos[sl], e[sl], omega[sl], T_case[sl], current[sl], d[2])
+
+    def _store(self, t: float, pos, e, omega, T_case, current, gyro_noise) -> None:
+        c = self.mocap
         if self._last_yaw is not None:  # unwrap yaw so that fits and differences are continuous
             d = e[:, 2] + self._yaw_offset - self._last_yaw
             self._yaw_offset -= 2 * np.pi * np.round(d / (2 * np.pi))
@@ -114,7 +141,7 @@ class Sensors:
         while self.frames and self.frames[0][0] < t - keep:
             self.frames.popleft()
         if self.imu.enabled:
-            self._gyro = omega + self._bias + self.rng.normal(0.0, self.imu.gyro_noise, (self.n, 3))
+            self._gyro = omega + self._bias + gyro_noise
         self._T_case = np.array(T_case, dtype=float)
         self._current = np.array(current, dtype=float)
 

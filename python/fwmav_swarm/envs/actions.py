@@ -62,14 +62,25 @@ class ActionMapper:
         n = len(a)
         if self.mode in ("waypoint", "velocity"):
             self.target = self.waypoint_target(a) if self.mode == "waypoint" else None
-            if not m.valid:   # no measurement yet: motors off
+            # m.valid may be per agent (a vectorised env's copies): agents without a measurement yet
+            # keep their controller state, motors off
+            invalid = ~np.broadcast_to(np.asarray(m.valid, bool), (n,))
+            if invalid.all():
                 ctl.phase[:] = Controller.OFF
                 return np.zeros((n, 2)), np.full((n, 2), DRIVER_NEUTRAL_V)
-            return (self._waypoint if self.mode == "waypoint" else self._velocity)(a, m, ctl, alive, dt)
+            saved = {k: getattr(ctl, k)[invalid].copy() for k in ctl.STATE} if invalid.any() else None
+            vpp, vb = (self._waypoint if self.mode == "waypoint" else self._velocity)(a, m, ctl, alive, dt)
+            if saved is not None:
+                for k, v in saved.items():
+                    getattr(ctl, k)[invalid] = v
+                ctl.phase[invalid] = Controller.OFF
+                vpp[invalid], vb[invalid] = 0.0, DRIVER_NEUTRAL_V
+            return vpp, vb
         if self.mode == "wrench":
             c = self.cfg
             inv = self.calib.invert(self.calib.weight * (1.0 + a[:, 0] * c.wrench_fz_fraction),
-                                    a[:, 1] * c.wrench_torque_nm, a[:, 2] * c.wrench_torque_nm)
+                                    a[:, 1] * c.wrench_torque_nm, a[:, 2] * c.wrench_torque_nm,
+                                    group_size=ctl.group_size)
             vpp, vb = inv.vpp, inv.vb
         else:
             c = self.cfg

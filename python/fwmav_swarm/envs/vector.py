@@ -30,8 +30,11 @@ import time
 
 import numpy as np
 
+from ..control.pid import Controller
+from ..control.sensing import Measurement, Sensors
+from ..pollination.scenario import controller_config
 from ..swarm_slice import SwarmSlice
-from .actions import ACTION_DIMS
+from .actions import ACTION_DIMS, ActionMapper
 from .pollination import PollinationEnv
 
 
@@ -81,6 +84,12 @@ class VecPollinationEnv:
         self.slices = [SwarmSlice(self.engine, e * N, N) for e in range(E)]
         for e, c in enumerate(self.copies):
             c._swarm_slot = (lambda sl=self.slices[e]: sl)
+        # one controller and one action mapper over all E x N agents (each copy's controller is a view of
+        # its rows: PollinationEnv reads it, this env updates it); the calibration is the copies' N
+        # vehicles E times, inverted with a per-copy early exit (Calibration.invert's group_size)
+        self.calib_all = first.calibration.subset(np.tile(np.arange(N), E))
+        self.ctl = Controller(self.calib_all, controller_config(scn)[0], group_size=N)
+        self.mapper = None      # built at the first reset (it needs the task model's resting height)
         self.active = np.zeros((E, N), bool)
         self.render_mode = None
         self.engine_s = 0.0
@@ -109,11 +118,31 @@ class VecPollinationEnv:
         seeds = _seed_list(seed, self.num_envs)
         obs = np.zeros((self.num_envs, self.n_agents, self.obs_size), np.float32)
         for e, c in enumerate(self.copies):
-            o, _ = c.reset(seed=seeds[e])
-            obs[e] = np.stack([o[a] for a in self.possible_agents])
+            obs[e] = self._reset_copy(e, seeds[e])
         self.active[:] = True
         self._started = True
         return obs, {"seed": np.array([c.episode_seed for c in self.copies], np.int64)}
+
+    def _reset_copy(self, e: int, seed) -> np.ndarray:
+        """Resets copy e (seed None: its own next seed); its controller's state moves into the shared
+        controller's rows, which the copy then sees through a view. Returns its (N, obs_size) observations."""
+        c, N = self.copies[e], self.n_agents
+        o, _ = c.reset(seed=seed)
+        st = c.stepper
+        if self.mapper is None:
+            self.mapper = ActionMapper(self.mode, self.scenario, self.calib_all, st.task.rest_height_m)
+        self.ctl.load(e * N, st.ctl)
+        st.ctl = self.ctl.view(e * N, (e + 1) * N)
+        return np.stack([o[a] for a in self.possible_agents])
+
+    def _measurement(self) -> Measurement:
+        """The copies' latest measurements stacked over all E x N agents (t and valid per agent)."""
+        ms = [c._m for c in self.copies]
+        N = self.n_agents
+        cat = lambda k: np.concatenate([getattr(m, k) for m in ms])   # noqa: E731
+        return Measurement(t=np.repeat([m.t for m in ms], N), frame_time=np.repeat([m.frame_time for m in ms], N),
+                           pos=cat("pos"), vel=cat("vel"), euler=cat("euler"), euler_rate=cat("euler_rate"),
+                           T_case=cat("T_case"), current=cat("current"), valid=np.repeat([m.valid for m in ms], N))
 
     def _check_actions(self, actions) -> np.ndarray:
         E, N, d = self.num_envs, self.n_agents, self.action_dim
@@ -138,13 +167,12 @@ class VecPollinationEnv:
             raise RuntimeError("call reset() before step()")
         A = self._check_actions(actions)
         E, N = self.num_envs, self.n_agents
+        alive = np.concatenate([c.stepper.task.alive for c in self.copies])
+        vpp, vb = self.mapper.commands(A.reshape(E * N, -1), self._measurement(), self.ctl, alive,
+                                       self.copies[0].stepper.control_dt)
         at_all: set[int] = set()
-        ats = []
         for e, c in enumerate(self.copies):
-            vpp, vb = c._commands(A[e])
-            at = c.stepper.begin(vpp, vb)
-            ats.append(at)
-            at_all.update(at)
+            at_all.update(c.stepper.begin(vpp[e * N:(e + 1) * N], vb[e * N:(e + 1) * N]))
         at = sorted(at_all)
         row = {k: j for j, k in enumerate(at)}
         eng = self.engine
@@ -164,9 +192,10 @@ class VecPollinationEnv:
         npol = np.zeros(E, np.int64)
         final = [None] * E
         active0 = self.active.copy()
+        self._take_frames(snaps, row)
         for e, c in enumerate(self.copies):
             st = c.stepper
-            res = st.finish(self.slices[e].snapshots(snaps), row)
+            res = st.finish(self.slices[e].snapshots(snaps), row, frames_taken=True)
             npol[e] = int(np.count_nonzero(res.pollinated)) if res.pollinated.dtype == bool else len(res.pollinated)
             o, r, ended, truncated = c._conclude(res)
             act = active0[e]
@@ -182,13 +211,29 @@ class VecPollinationEnv:
                 final[e] = o
             if not live.any() and self.autoreset:
                 reset[e] = True
-                o2, _ = c.reset()
-                obs[e] = np.stack([o2[a] for a in self.possible_agents])
+                obs[e] = self._reset_copy(e, None)
                 self.active[e] = True
         infos = {"status": status, "reset": reset, "active": active0, "pollinated": npol,
                  "final_observation": final, "episode_seed": np.array([c.episode_seed for c in self.copies], np.int64)}
         self.last_infos = infos
         return obs, rew, term, trunc, infos
+
+    def _take_frames(self, snaps, row: dict) -> None:
+        """Every copy's mocap frames of this period, one batched `Sensors.sample_states` per snapshot
+        (over the copies that take a frame there; copies that reset at different steps take theirs
+        at different substeps)."""
+        E, N = self.num_envs, self.n_agents
+        by_snap: dict[int, list[int]] = {}
+        for e, c in enumerate(self.copies):
+            for j in c.stepper.frame_rows(row):
+                by_snap.setdefault(j, []).append(e)
+        for j in sorted(by_snap):
+            es = by_snap[j]
+            rows = slice(None) if len(es) == E else np.concatenate([np.arange(e * N, (e + 1) * N) for e in es])
+            times = snaps.time[j].reshape(E, N).max(1)[es]
+            Sensors.sample_states([self.copies[e].stepper.sensors for e in es], times, snaps.pos[j][rows],
+                                  snaps.quat[j][rows], snaps.omega[j][rows], snaps.T_case[j][rows],
+                                  snaps.current[j][rows])
 
     def state(self) -> np.ndarray:
         """(E, state_size) true global states (PollinationEnv.state of each copy)."""

@@ -166,14 +166,19 @@ class PeriodStepper:
         self._frames, self._wings, self._rec = frames, wings, rec
         return sorted(k - k0 for k in set(frames) | set(wings))
 
-    def finish(self, snaps, row: dict):
+    def frame_rows(self, row: dict) -> list[int]:
+        """The snapshot indices (`row` as in `finish`) of this period's mocap frames, in time order."""
+        return [row[kf - self.k_sub] for kf in self._frames]
+
+    def finish(self, snaps, row: dict, frames_taken: bool = False):
         """Second half of `advance`, after the engine call: the mocap frames and wing samples from the
         call's snapshots (`row` maps a substep offset to its snapshot index) and the task's judgement
-        of the period; returns the task's StepResult."""
+        of the period; returns the task's StepResult. frames_taken: the caller has already fed the
+        frames of `frame_rows` to the sensors (the vectorised env, for all its copies at once)."""
         swarm, dt = self.swarm, self.dt
         k0 = self.k_sub
-        for kf in self._frames:
-            self.sensors.sample_snapshot(snaps, row[kf - k0])
+        for j in ([] if frames_taken else self.frame_rows(row)):
+            self.sensors.sample_snapshot(snaps, j)
         for kw in self._wings:
             j = row[kw - k0]
             self._rec.sample_wing_angles(kw * dt, snaps.theta[j], snaps.phi[j])
