@@ -148,25 +148,57 @@ class Sensors:
     def read(self, t: float) -> Measurement:
         """Delivered frames (taken at least `latency` before t), fitted over `fit_window`: a straight
         line per coordinate by least squares, evaluated at the newest frame."""
+        return Sensors.read_many([self], [t])[0]
+
+    def _fit_frames(self, t: float):
+        """The frames `read(t)` fits, or None with the delivered ones if fewer than two are delivered."""
         c = self.mocap
         fr = [f for f in self.frames if f[0] <= t - c.latency + 1e-9]
         if len(fr) < 2:
-            z = np.zeros((self.n, 3))
-            last = fr[-1] if fr else None
-            return Measurement(t, last[0] if last else -np.inf, last[1] if last else z, z,
-                               last[2] if last else z, z, self._T_case, self._current, valid=False)
+            return None, fr
         t_new = fr[-1][0]
-        fr = [f for f in fr if f[0] >= t_new - c.fit_window - 1e-9]
-        if len(fr) < 2:
-            fr = [f for f in self.frames if f[0] <= t_new][-2:]
-        ts = np.array([f[0] for f in fr]) - t_new
-        P = np.stack([f[1] for f in fr])  # (K, N, 3)
-        E = np.stack([f[2] for f in fr])
-        tm = ts.mean()
-        w = (ts - tm) / np.sum((ts - tm) ** 2)
-        vp = np.einsum("k,knj->nj", w, P)
-        ve = np.einsum("k,knj->nj", w, E)
-        p0 = P.mean(0) - vp * tm
-        e0 = E.mean(0) - ve * tm
-        rate = self._gyro.copy() if self.imu.enabled else ve
-        return Measurement(t, t_new, p0, vp, e0, rate, self._T_case, self._current, valid=True)
+        fit = [f for f in fr if f[0] >= t_new - c.fit_window - 1e-9]
+        if len(fit) < 2:
+            fit = [f for f in self.frames if f[0] <= t_new][-2:]
+        return fit, fr
+
+    @staticmethod
+    def read_many(sensors: list, times) -> list:
+        """`read` of each Sensors of `sensors` at its time [s]; the fits of sensors whose frames were
+        taken at the same times (the vectorised env's copies in step) are computed in one batch, with
+        the numbers each would compute alone."""
+        out = [None] * len(sensors)
+        groups: dict = {}
+        for i, (s, t) in enumerate(zip(sensors, times)):
+            fit, fr = s._fit_frames(t)
+            if fit is None:
+                z = np.zeros((s.n, 3))
+                last = fr[-1] if fr else None
+                out[i] = Measurement(t, last[0] if last else -np.inf, last[1] if last else z, z,
+                                     last[2] if last else z, z, s._T_case, s._current, valid=False)
+            else:
+                groups.setdefault(tuple(f[0] for f in fit), []).append((i, fit))
+        for key, members in groups.items():
+            t_new = key[-1]
+            ts = np.array(key) - t_new
+            if len(members) == 1:
+                fit = members[0][1]
+                P = np.stack([f[1] for f in fit])  # (K, N, 3)
+                E = np.stack([f[2] for f in fit])
+            else:
+                P = np.stack([np.concatenate([m[1][k][1] for m in members]) for k in range(len(key))])
+                E = np.stack([np.concatenate([m[1][k][2] for m in members]) for k in range(len(key))])
+            tm = ts.mean()
+            w = (ts - tm) / np.sum((ts - tm) ** 2)
+            vp = np.einsum("k,knj->nj", w, P)
+            ve = np.einsum("k,knj->nj", w, E)
+            p0 = P.mean(0) - vp * tm
+            e0 = E.mean(0) - ve * tm
+            r = 0
+            for i, _ in members:
+                s = sensors[i]
+                sl = slice(r, r + s.n)
+                r += s.n
+                rate = s._gyro.copy() if s.imu.enabled else ve[sl]
+                out[i] = Measurement(times[i], t_new, p0[sl], vp[sl], e0[sl], rate, s._T_case, s._current, valid=True)
+        return out

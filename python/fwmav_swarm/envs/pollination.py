@@ -201,12 +201,13 @@ class PollinationEnv(ParallelEnv):
         st = self.stepper
         return self.mapper.commands(A, self._m, st.ctl, st.task.alive.copy(), st.control_dt)
 
-    def _conclude(self, res):
-        """After the period: the next measurement and the (N, size) observations, with the period's
-        rewards (N,), which vehicles have ended (N,) and whether the episode is truncated."""
+    def _conclude(self, res, m=None):
+        """After the period: the next measurement (m: taken already, as `stepper.measure()` would) and
+        the (N, size) observations, with the period's rewards (N,), which vehicles have ended (N,) and
+        whether the episode is truncated."""
         st = self.stepper
         self.num_cycles += 1
-        self._m = st.measure()
+        self._m = st.measure() if m is None else m
         truncated = self.num_cycles >= self.max_cycles
         o = self.obs_builder.observe(self._m, st.home, self._motors_on(), st.task.alive,
                                      self.num_cycles / self.max_cycles)

@@ -82,6 +82,7 @@ class VecPollinationEnv:
         self.obs_size = self.single_observation_space.shape[0]
         self.engine = self._build_engine(scn, first.vehicle, first.calibration, E, N)
         self.slices = [SwarmSlice(self.engine, e * N, N) for e in range(E)]
+        self._everyone = SwarmSlice(self.engine, 0, E * N)   # writes every copy's rows in place
         for e, c in enumerate(self.copies):
             c._swarm_slot = (lambda sl=self.slices[e]: sl)
         # one controller and one action mapper over all E x N agents (each copy's controller is a view of
@@ -193,11 +194,13 @@ class VecPollinationEnv:
         final = [None] * E
         active0 = self.active.copy()
         self._take_frames(snaps, row)
+        results = [c.stepper.finish(self.slices[e].snapshots(snaps), row, frames_taken=True)
+                   for e, c in enumerate(self.copies)]
+        ms = self._measure()
         for e, c in enumerate(self.copies):
-            st = c.stepper
-            res = st.finish(self.slices[e].snapshots(snaps), row, frames_taken=True)
+            st, res = c.stepper, results[e]
             npol[e] = int(np.count_nonzero(res.pollinated)) if res.pollinated.dtype == bool else len(res.pollinated)
-            o, r, ended, truncated = c._conclude(res)
+            o, r, ended, truncated = c._conclude(res, ms[e])
             act = active0[e]
             rew[e] = np.where(act, r, 0.0)
             term[e] = act & ended
@@ -217,6 +220,13 @@ class VecPollinationEnv:
                  "final_observation": final, "episode_seed": np.array([c.episode_seed for c in self.copies], np.int64)}
         self.last_infos = infos
         return obs, rew, term, trunc, infos
+
+    def _measure(self) -> list:
+        """PeriodStepper.measure of every copy: the wind of the coming period set in one call, the
+        measurements read in one batch (Sensors.read_many)."""
+        sts = [c.stepper for c in self.copies]
+        self._everyone.set_wind(np.concatenate([st.wind.at(st.swarm.pos, st.t) for st in sts]))
+        return Sensors.read_many([st.sensors for st in sts], [st.t for st in sts])
 
     def _take_frames(self, snaps, row: dict) -> None:
         """Every copy's mocap frames of this period, one batched `Sensors.sample_states` per snapshot
