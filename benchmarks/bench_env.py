@@ -173,8 +173,12 @@ Set-up: `fwmav_swarm.envs.vector.VecPollinationEnv(scenario, num_envs=E)` in way
 vehicle of every copy told to hold 1 m above its start spot, untimed take-off steps first, then
 timed `step` calls. One step = one control period of all E copies: their E x N vehicles advanced
 in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.AveragedSwarm`,
-numpy, every vehicle in one array). *Engine* = that call; *Python* = the rest, which runs per copy
-(actions to commands, PID, sensing, task model, observations, vectorised over the copy's agents).
+numpy, every vehicle in one array). *Engine* = that call; *Python* = the rest. Batched over all
+E x N agents at once: actions to commands, the PID stack and the inverse calibration (one
+`Controller`), the mocap frames and the estimator's fits (`Sensors.sample_states`,
+`Sensors.read_many`; each copy's noise from its own generator), the wind, the observations except
+the flower rows. Still once per copy: the task model (its flowers are the copy's), the flower rows
+of the observations, the frame schedule and the bookkeeping of each copy's episode.
 
 {vec_table(results)}
 """

@@ -74,32 +74,43 @@ class ObservationBuilder:
     def observe(self, m, pos_fallback: np.ndarray, motors_on: np.ndarray, alive: np.ndarray, time_frac: float) -> np.ndarray:
         """(N, size) float32 observations from measurement m (before the first valid measurement the
         known start spots `pos_fallback` stand in for the position, zeros for the rest)."""
-        L = self.layout
-        N = len(pos_fallback)
-        task = self.task
-        if m.valid:
-            pos, vel, eul, rate = m.pos, m.vel, m.euler.copy(), m.euler_rate
-            eul[:, 2] = np.angle(np.exp(1j * eul[:, 2]))      # yaw wrapped to [-pi, pi]
-        else:
-            pos, vel, eul, rate = pos_fallback, np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 3))
-        out = np.zeros((N, L.size))
+        return ObservationBuilder.observe_many([self], [m], [pos_fallback], [motors_on], [alive], [time_frac])[0]
+
+    @staticmethod
+    def observe_many(builders: list, ms: list, pos_fallbacks: list, motors_on: list, alive: list, time_fracs) -> np.ndarray:
+        """(E, N, size) float32: `observe` of each builder of `builders` (copies of one scenario: the
+        vectorised env) with its own arguments; the blocks that need no copy's flowers or neighbours
+        are computed once over all E x N rows."""
+        b0 = builders[0]
+        L, E, N = b0.layout, len(builders), len(pos_fallbacks[0])
+        cat = np.concatenate if E > 1 else (lambda xs: xs[0])
+        z = np.zeros((N, 3))
+        pos = cat([m.pos if m.valid else fb for m, fb in zip(ms, pos_fallbacks)])
+        vel = cat([m.vel if m.valid else z for m in ms])
+        eul = np.array(cat([m.euler if m.valid else z for m in ms]))
+        rate = cat([m.euler_rate if m.valid else z for m in ms])
+        eul[:, 2] = np.angle(np.exp(1j * eul[:, 2]))      # yaw wrapped to [-pi, pi] (0 stays 0)
+        out = np.zeros((E * N, L.size))
         sl = L.slices()
-        out[:, sl["position"]] = np.c_[(pos[:, :2] - self.centre) / self.half, pos[:, 2] / self.z_scale]
+        out[:, sl["position"]] = np.c_[(pos[:, :2] - b0.centre) / b0.half, pos[:, 2] / b0.z_scale]
         out[:, sl["velocity"]] = vel
         out[:, sl["attitude"]] = eul
         out[:, sl["attitude_rate"]] = rate * RATE_SCALE
-        out[:, sl["case_temperature"]] = (m.T_case - self.ambient) / self.t_range
-        out[:, sl["current"]] = m.current * CURRENT_SCALE
-        out[:, sl["pollen"]] = task.load / self.capacity
-        _, hi = self._htree.query(pos, k=1)
-        out[:, sl["hive"]] = self.hives[hi] - pos
-        out[:, sl["motors_on"]] = motors_on[:, None]
-        out[:, sl["time"]] = time_frac
+        out[:, sl["case_temperature"]] = (cat([m.T_case for m in ms]) - b0.ambient) / b0.t_range
+        out[:, sl["current"]] = cat([m.current for m in ms]) * CURRENT_SCALE
+        out[:, sl["pollen"]] = cat([b.task.load for b in builders]) / b0.capacity
+        _, hi = b0._htree.query(pos, k=1)                # the hives are the scenario's: the same in every copy
+        out[:, sl["hive"]] = b0.hives[hi] - pos
+        out[:, sl["motors_on"]] = cat(list(motors_on))[:, None]
+        out[:, sl["time"]] = np.repeat(np.asarray(time_fracs, float), N)[:, None]
         if L.k_flowers:
-            out[:, sl["flowers"]] = self._flowers(pos).reshape(N, -1)
+            for e, b in enumerate(builders):
+                rows = slice(e * N, (e + 1) * N)
+                out[rows, sl["flowers"]] = b._flowers(pos[rows]).reshape(N, -1)
         if L.k_vehicles:
-            out[:, sl["vehicles"]] = self._vehicles(pos, vel, alive).reshape(N, -1)
-        return out.astype(np.float32)
+            out[:, sl["vehicles"]] = _vehicle_blocks(L, pos.reshape(E, N, 3), vel.reshape(E, N, 3),
+                                                     np.stack(alive)).reshape(E * N, -1)
+        return out.astype(np.float32).reshape(E, N, L.size)
 
     def _flowers(self, pos: np.ndarray) -> np.ndarray:
         L, N = self.layout, len(pos)
@@ -126,26 +137,6 @@ class ObservationBuilder:
         block[:, :k, 7:] = self.species_onehot[idx]
         return block
 
-    def _vehicles(self, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:
-        L, N = self.layout, len(pos)
-        block = np.zeros((N, L.k_vehicles, L.vehicle_width))
-        live = np.flatnonzero(alive)
-        k = min(L.k_vehicles + 1, live.size)
-        if k < 2:
-            return block
-        _, j = cKDTree(pos[live]).query(pos, k=k)
-        j = live[j.reshape(N, k)]
-        # drop each agent itself (a dead agent's own row holds only live others)
-        not_self = j != np.arange(N)[:, None]
-        keep = np.argsort(~not_self, axis=1, kind="stable")[:, :k - 1]
-        j = np.take_along_axis(j, keep, 1)
-        ok = np.take_along_axis(not_self, keep, 1)
-        kk = k - 1
-        block[:, :kk, 0:3] = np.where(ok[..., None], pos[j] - pos[:, None, :], 0.0)
-        block[:, :kk, 3:6] = np.where(ok[..., None], vel[j] - vel[:, None, :], 0.0)
-        block[:, :kk, 6] = ok
-        return block
-
     # ------------------------------------------------------------------ global state
     def state_size(self, n: int, n_flowers: int) -> int:
         return n * (17 + self.layout.n_species) + 2 * n_flowers + 1
@@ -161,3 +152,30 @@ class ObservationBuilder:
         fl = np.concatenate([task.flower_pollinated.astype(float), task.flower_pollen / self.flower_capacity])
         # a diverged vehicle's engine state may be non-finite: zeros there (its alive flag is 0)
         return np.nan_to_num(np.concatenate([veh.ravel(), fl, [time_frac]]), nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
+
+
+def _vehicle_blocks(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:
+    """(E, N, k_vehicles, vehicle_width): for every agent of each of E copies its k_vehicles nearest
+    live other agents of the same copy (nearest first; ties in index order), relative position [m]
+    and velocity [m/s] and a present flag (0 rows where there are fewer). A dead agent sees live
+    others only: k_e - 1 of them, k_e = min(k_vehicles + 1, live agents of its copy)."""
+    E, N = alive.shape
+    block = np.zeros((E, N, L.k_vehicles, L.vehicle_width))
+    kmax = min(L.k_vehicles + 1, N)
+    if kmax < 2:
+        return block
+    k_e = np.minimum(L.k_vehicles + 1, alive.sum(1))                    # (E,)
+    d2 = ((pos[:, :, None, :] - pos[:, None, :, :]) ** 2).sum(-1)      # (E, N, N)
+    d2 = np.where(alive[:, None, :], d2, np.inf)
+    j = np.argsort(d2, axis=2, kind="stable")[:, :, :kmax]              # (E, N, kmax) nearest live first
+    present = np.arange(kmax) < k_e[:, None, None]
+    not_self = present & (j != np.arange(N)[None, :, None])
+    keep = np.argsort(~not_self, axis=2, kind="stable")[:, :, :kmax - 1]
+    j = np.take_along_axis(j, keep, 2)
+    ok = np.take_along_axis(not_self, keep, 2) & (np.arange(kmax - 1) < (k_e - 1)[:, None, None])
+    rows = np.arange(E)[:, None, None]
+    kk = kmax - 1
+    block[:, :, :kk, 0:3] = np.where(ok[..., None], pos[rows, j] - pos[:, :, None, :], 0.0)
+    block[:, :, :kk, 3:6] = np.where(ok[..., None], vel[rows, j] - vel[:, :, None, :], 0.0)
+    block[:, :, :kk, 6] = ok
+    return block

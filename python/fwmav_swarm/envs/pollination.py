@@ -154,9 +154,7 @@ class PollinationEnv(ParallelEnv):
         return st.task.alive.astype(float)
 
     def _observe(self) -> dict:
-        st = self.stepper
-        o = self.obs_builder.observe(self._m, st.home, self._motors_on(), st.task.alive,
-                                     self.num_cycles / self.max_cycles)
+        o = self._observe_rows()
         return {a: o[self._index[a]] for a in self.agents}
 
     def step(self, actions: dict):
@@ -201,17 +199,24 @@ class PollinationEnv(ParallelEnv):
         st = self.stepper
         return self.mapper.commands(A, self._m, st.ctl, st.task.alive.copy(), st.control_dt)
 
-    def _conclude(self, res, m=None):
-        """After the period: the next measurement (m: taken already, as `stepper.measure()` would) and
-        the (N, size) observations, with the period's rewards (N,), which vehicles have ended (N,) and
-        whether the episode is truncated."""
-        st = self.stepper
+    def _conclude(self, res):
+        """After the period: the next measurement and the (N, size) observations, with the period's
+        rewards (N,), which vehicles have ended (N,) and whether the episode is truncated."""
+        self._close_period(self.stepper.measure())
+        return self._observe_rows(), res.reward, ~self.stepper.task.alive, self.num_cycles >= self.max_cycles
+
+    def _close_period(self, m) -> None:
+        """The period is over: m is the next measurement (`stepper.measure()`)."""
         self.num_cycles += 1
-        self._m = st.measure() if m is None else m
-        truncated = self.num_cycles >= self.max_cycles
-        o = self.obs_builder.observe(self._m, st.home, self._motors_on(), st.task.alive,
-                                     self.num_cycles / self.max_cycles)
-        return o, res.reward, ~st.task.alive, truncated
+        self._m = m
+
+    def _observe_args(self) -> tuple:
+        """ObservationBuilder.observe's arguments now (after `_close_period`)."""
+        st = self.stepper
+        return self._m, st.home, self._motors_on(), st.task.alive, self.num_cycles / self.max_cycles
+
+    def _observe_rows(self) -> np.ndarray:
+        return self.obs_builder.observe(*self._observe_args())
 
     def state(self) -> np.ndarray:
         if self.stepper is None:

@@ -35,6 +35,7 @@ from ..control.sensing import Measurement, Sensors
 from ..pollination.scenario import controller_config
 from ..swarm_slice import SwarmSlice
 from .actions import ACTION_DIMS, ActionMapper
+from .observations import ObservationBuilder
 from .pollination import PollinationEnv
 
 
@@ -196,11 +197,14 @@ class VecPollinationEnv:
         self._take_frames(snaps, row)
         results = [c.stepper.finish(self.slices[e].snapshots(snaps), row, frames_taken=True)
                    for e, c in enumerate(self.copies)]
-        ms = self._measure()
+        for c, m in zip(self.copies, self._measure()):
+            c._close_period(m)
+        args = [c._observe_args() for c in self.copies]
+        obs_all = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args))
         for e, c in enumerate(self.copies):
             st, res = c.stepper, results[e]
             npol[e] = int(np.count_nonzero(res.pollinated)) if res.pollinated.dtype == bool else len(res.pollinated)
-            o, r, ended, truncated = c._conclude(res, ms[e])
+            o, r, ended, truncated = obs_all[e], res.reward, ~st.task.alive, c.num_cycles >= c.max_cycles
             act = active0[e]
             rew[e] = np.where(act, r, 0.0)
             term[e] = act & ended
