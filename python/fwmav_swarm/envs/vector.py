@@ -172,9 +172,10 @@ class VecPollinationEnv:
         alive = np.concatenate([c.stepper.task.alive for c in self.copies])
         vpp, vb = self.mapper.commands(A.reshape(E * N, -1), self._measurement(), self.ctl, alive,
                                        self.copies[0].stepper.control_dt)
+        self._everyone.set_drive(vpp=vpp, vb=vb)
         at_all: set[int] = set()
-        for e, c in enumerate(self.copies):
-            at_all.update(c.stepper.begin(vpp[e * N:(e + 1) * N], vb[e * N:(e + 1) * N]))
+        for c in self.copies:
+            at_all.update(c.stepper.begin(None, None))
         at = sorted(at_all)
         row = {k: j for j, k in enumerate(at)}
         eng = self.engine

@@ -136,10 +136,12 @@ class PeriodStepper:
         return self.finish(snaps, {k: j for j, k in enumerate(at)})
 
     def begin(self, vpp, vb, rec=None) -> list[int]:
-        """First half of `advance`: sets the drive, takes a mocap frame due now, and returns the
-        substep offsets (1..substeps, ascending) at which the engine call must take snapshots."""
+        """First half of `advance`: sets the drive (vpp, vb None: set already), takes a mocap frame
+        due now, and returns the substep offsets (1..substeps, ascending) at which the engine call
+        must take snapshots."""
         swarm, dt = self.swarm, self.dt
-        swarm.set_drive(vpp=vpp, vb=vb)
+        if vpp is not None or vb is not None:
+            swarm.set_drive(vpp=vpp, vb=vb)
         swarm.reset_accumulators()
         self._p_start = swarm.pos.copy()
         k0, end = self.k_sub, self.k_sub + self.substeps
