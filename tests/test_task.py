@@ -354,3 +354,60 @@ def test_approach_term_pays_progress_to_the_nearest_useful_flower():
     tm0 = model(f)
     Runner(tm0).hold(start, 0.1)
     assert tm0.step(start - 0.1, np.zeros((1, 3)), np.full((1, 2), 30.0), np.zeros(1), DT).terms["approach"][0] == 0.0
+
+
+def test_copies_in_one_model_equal_separate_models():
+    """TaskModel(copies=E) over E flower fields equals E separate models fed the same arrays, bitwise:
+    rewards and every reward term, terminations, visits, and the whole state (vehicles flying between
+    their own copy's flowers, dwelling, colliding, one crash and one burn-out); a copy put back by
+    load_copy starts afresh while the others go on; views read their copy's rows."""
+    scn = load_scenario("pollination", {"swarm.n_vehicles": 5, "task.reward.approach": 0.5})
+    E, N = 3, 5
+    fields = [generate_flowers(load_scenario("pollination", {"simulation.seed": 10 + e})) for e in range(E)]
+    F = fields[0].n
+    single = [TaskModel.from_scenario(scn, f) for f in fields]
+    multi = TaskModel.from_scenario(scn, FlowerField.concat(fields), copies=E)
+    rng = np.random.default_rng(4)
+    target = rng.integers(0, F, (E, N))
+    target[:, 1] = target[:, 0]                      # two vehicles of each copy share a flower: contact
+    pos = np.stack([f.pos[target[e]] + [0, 0, HOVER] for e, f in enumerate(fields)])   # (E, N, 3)
+    visits = 0
+    for k in range(600):
+        if k % 70 == 69:                             # on to another flower of the same species (deliveries)
+            for e, f in enumerate(fields):
+                for i in range(N):
+                    same = np.flatnonzero(f.species == f.species[target[e, i]])
+                    target[e, i] = rng.choice(same[same != target[e, i]]) if same.size > 1 else target[e, i]
+        goal = np.stack([f.pos[target[e]] + [0, 0, HOVER] for e, f in enumerate(fields)])
+        step = np.clip(goal - pos, -0.1, 0.1)
+        pos = pos + step + rng.normal(0, 1e-3, pos.shape)
+        vel = step / DT
+        T = np.full((E, N, 2), 50.0)
+        T[1, 3] = 85.0 if k == 200 else 50.0          # burn-out of copy 1's vehicle 3
+        ev = np.zeros((E, N), np.int64)
+        if k == 150:
+            ev[2, 4] = EVENT_BITS["crashed"]
+        p = rng.uniform(0.5, 1.0, (E, N, 2))
+        if k == 250:                                  # copy 0 starts again
+            fresh = TaskModel.from_scenario(scn, fields[0])
+            single[0] = fresh
+            multi.load_copy(0, TaskModel.from_scenario(scn, fields[0]))
+        rm = multi.step(pos.reshape(-1, 3), vel.reshape(-1, 3), T.reshape(-1, 2), ev.reshape(-1), DT, p.reshape(-1, 2))
+        for e in range(E):
+            rs = single[e].step(pos[e], vel[e], T[e], ev[e], DT, p[e])
+            rows = slice(e * N, (e + 1) * N)
+            assert np.array_equal(rm.reward[rows], rs.reward), (k, e)
+            for name in rs.terms:
+                assert np.array_equal(rm.terms[name][rows], rs.terms[name]), (k, e, name)
+            assert np.array_equal(rm.visits[rows], rs.visits) and np.array_equal(rm.terminated[rows], rs.terminated)
+            mine = rm.pollinated[multi._fcopy[rm.pollinated] == e] - e * F
+            assert np.array_equal(np.sort(mine), np.sort(rs.pollinated)), (k, e)
+            visits += int((rs.visits >= 0).sum())
+    for e in range(E):
+        v = multi.view(e, fields[e])
+        for key in TaskModel._VEHICLE_STATE + TaskModel._FLOWER_STATE:
+            assert np.array_equal(getattr(v, key), getattr(single[e], key), equal_nan=True), (e, key)
+        assert np.array_equal(v.useful_flowers(), single[e].useful_flowers())
+        assert multi.collisions_total[e] == single[e].collisions_total and multi.time[e] == single[e].time
+    assert visits > 20 and multi.flower_pollinated.sum() > 0 and multi.collisions_total.sum() > 0
+    assert multi.status[1 * N + 3] == Status.BURNT_OUT and multi.status[2 * N + 4] == Status.CRASHED

@@ -163,32 +163,12 @@ def test_vector_equals_separate_envs_averaged():
             assert all(rew[e, i] == r[a] for i, a in enumerate(ags) if a in r)
 
 
-def _kdtree_vehicle_block(L, pos, vel, alive):
-    """The per-copy reference: k nearest live others by scipy's cKDTree (the env's former code)."""
-    from scipy.spatial import cKDTree
-    N = len(pos)
-    block = np.zeros((N, L.k_vehicles, L.vehicle_width))
-    live = np.flatnonzero(alive)
-    k = min(L.k_vehicles + 1, live.size)
-    if k < 2:
-        return block
-    _, j = cKDTree(pos[live]).query(pos, k=k)
-    j = live[j.reshape(N, k)]
-    not_self = j != np.arange(N)[:, None]
-    keep = np.argsort(~not_self, axis=1, kind="stable")[:, :k - 1]
-    j = np.take_along_axis(j, keep, 1)
-    ok = np.take_along_axis(not_self, keep, 1)
-    block[:, :k - 1, 0:3] = np.where(ok[..., None], pos[j] - pos[:, None, :], 0.0)
-    block[:, :k - 1, 3:6] = np.where(ok[..., None], vel[j] - vel[:, None, :], 0.0)
-    block[:, :k - 1, 6] = ok
-    return block
-
-
-@pytest.mark.parametrize("N,k", [(20, 4), (5, 4), (3, 4), (2, 1), (30, 8)])
+@pytest.mark.parametrize("N,k", [(20, 4), (5, 4), (3, 4), (2, 1), (30, 8), (64, 6)])
 def test_neighbour_blocks_batched_equal_kdtree(N, k):
-    """The vehicles block, computed for E copies at once by brute force, equals a per-copy k-d tree
-    query: random positions, some agents dead, a copy with one live agent and one with none."""
-    from fwmav_swarm.envs.observations import Layout, _vehicle_blocks
+    """The vehicles block, computed for E copies at once from all pairs, equals a per-copy k-d tree
+    query (the path above BRUTE_FORCE_MAX_AGENTS agents): random positions, some agents dead, a copy
+    with one live agent and one with none."""
+    from fwmav_swarm.envs.observations import Layout, _vehicle_block_kdtree, _vehicle_blocks
     L = Layout(2, 3, k)
     rng = np.random.default_rng(N)
     E = 6
@@ -200,4 +180,4 @@ def test_neighbour_blocks_batched_equal_kdtree(N, k):
     alive[2, 0] = True
     got = _vehicle_blocks(L, pos, vel, alive)
     for e in range(E):
-        assert np.array_equal(got[e], _kdtree_vehicle_block(L, pos[e], vel[e], alive[e])), e
+        assert np.array_equal(got[e], _vehicle_block_kdtree(L, pos[e], vel[e], alive[e])), e

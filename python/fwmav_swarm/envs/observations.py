@@ -154,12 +154,41 @@ class ObservationBuilder:
         return np.nan_to_num(np.concatenate([veh.ravel(), fl, [time_frac]]), nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
 
 
+BRUTE_FORCE_MAX_AGENTS = 64   # agents per copy up to which the neighbour rows come from all pairs at once
+
+
+def _vehicle_block_kdtree(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:
+    """`_vehicle_blocks` of one copy, (N, k_vehicles, vehicle_width), by a k-d tree of its live agents."""
+    N = len(pos)
+    block = np.zeros((N, L.k_vehicles, L.vehicle_width))
+    live = np.flatnonzero(alive)
+    k = min(L.k_vehicles + 1, live.size)
+    if k < 2:
+        return block
+    _, j = cKDTree(pos[live]).query(pos, k=k)
+    j = live[j.reshape(N, k)]
+    # drop each agent itself (a dead agent's own row holds only live others)
+    not_self = j != np.arange(N)[:, None]
+    keep = np.argsort(~not_self, axis=1, kind="stable")[:, :k - 1]
+    j = np.take_along_axis(j, keep, 1)
+    ok = np.take_along_axis(not_self, keep, 1)
+    block[:, :k - 1, 0:3] = np.where(ok[..., None], pos[j] - pos[:, None, :], 0.0)
+    block[:, :k - 1, 3:6] = np.where(ok[..., None], vel[j] - vel[:, None, :], 0.0)
+    block[:, :k - 1, 6] = ok
+    return block
+
+
 def _vehicle_blocks(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:
     """(E, N, k_vehicles, vehicle_width): for every agent of each of E copies its k_vehicles nearest
-    live other agents of the same copy (nearest first; ties in index order), relative position [m]
+    live other agents of the same copy (nearest first), relative position [m]
     and velocity [m/s] and a present flag (0 rows where there are fewer). A dead agent sees live
-    others only: k_e - 1 of them, k_e = min(k_vehicles + 1, live agents of its copy)."""
+    others only: k_e - 1 of them, k_e = min(k_vehicles + 1, live agents of its copy). Among agents at
+    equal distances the choice and order are numpy's (argpartition, then a stable sort) up to
+    BRUTE_FORCE_MAX_AGENTS agents per copy, the k-d tree's above: made per row or per copy, so that a
+    copy's rows are the same whatever the other copies hold."""
     E, N = alive.shape
+    if N > BRUTE_FORCE_MAX_AGENTS:    # per copy, by a k-d tree (all pairs would cost N^2)
+        return np.stack([_vehicle_block_kdtree(L, pos[e], vel[e], alive[e]) for e in range(E)])
     block = np.zeros((E, N, L.k_vehicles, L.vehicle_width))
     kmax = min(L.k_vehicles + 1, N)
     if kmax < 2:
@@ -167,7 +196,11 @@ def _vehicle_blocks(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarr
     k_e = np.minimum(L.k_vehicles + 1, alive.sum(1))                    # (E,)
     d2 = ((pos[:, :, None, :] - pos[:, None, :, :]) ** 2).sum(-1)      # (E, N, N)
     d2 = np.where(alive[:, None, :], d2, np.inf)
-    j = np.argsort(d2, axis=2, kind="stable")[:, :, :kmax]              # (E, N, kmax) nearest live first
+    if kmax < N:    # the kmax nearest (a deterministic choice among equal distances), then in order
+        j = np.argpartition(d2, kmax - 1, axis=2)[:, :, :kmax]
+        j = np.take_along_axis(j, np.argsort(np.take_along_axis(d2, j, 2), axis=2, kind="stable"), 2)
+    else:
+        j = np.argsort(d2, axis=2, kind="stable")                       # (E, N, kmax) nearest live first
     present = np.arange(kmax) < k_e[:, None, None]
     not_self = present & (j != np.arange(N)[None, :, None])
     keep = np.argsort(~not_self, axis=2, kind="stable")[:, :, :kmax - 1]

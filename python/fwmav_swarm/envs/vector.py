@@ -33,6 +33,7 @@ import numpy as np
 from ..control.pid import Controller
 from ..control.sensing import Measurement, Sensors
 from ..pollination.scenario import controller_config
+from ..pollination.task import FlowerField, TaskModel
 from ..swarm_slice import SwarmSlice
 from .actions import ACTION_DIMS, ActionMapper
 from .observations import ObservationBuilder
@@ -92,6 +93,8 @@ class VecPollinationEnv:
         self.calib_all = first.calibration.subset(np.tile(np.arange(N), E))
         self.ctl = Controller(self.calib_all, controller_config(scn)[0], group_size=N)
         self.mapper = None      # built at the first reset (it needs the task model's resting height)
+        # one task model over all copies (TaskModel(copies=E)); each copy's is a view of its rows
+        self.task = None        # built at the first reset
         self.active = np.zeros((E, N), bool)
         self.render_mode = None
         self.engine_s = 0.0
@@ -135,6 +138,11 @@ class VecPollinationEnv:
             self.mapper = ActionMapper(self.mode, self.scenario, self.calib_all, st.task.rest_height_m)
         self.ctl.load(e * N, st.ctl)
         st.ctl = self.ctl.view(e * N, (e + 1) * N)
+        if self.task is None:   # the flowers of each copy are put in at its reset
+            self.task = TaskModel.from_scenario(self.scenario, FlowerField.concat([st.flowers] * self.num_envs),
+                                                c.vehicle, copies=self.num_envs)
+        self.task.load_copy(e, st.task)
+        st.task = c.obs_builder.task = self.task.view(e, st.flowers)
         return np.stack([o[a] for a in self.possible_agents])
 
     def _measurement(self) -> Measurement:
@@ -182,6 +190,7 @@ class VecPollinationEnv:
         eng._push_drive()
         eng.reset_accumulators()
         substeps = self.copies[0].stepper.substeps
+        p_start = eng.pos.copy()
         te = time.perf_counter()
         snaps = eng.step_sampled(substeps, at)
         self.engine_s += time.perf_counter() - te
@@ -192,20 +201,22 @@ class VecPollinationEnv:
         trunc = np.zeros((E, N), bool)
         status = np.zeros((E, N), np.int8)
         reset = np.zeros(E, bool)
-        npol = np.zeros(E, np.int64)
         final = [None] * E
         active0 = self.active.copy()
         self._take_frames(snaps, row)
-        results = [c.stepper.finish(self.slices[e].snapshots(snaps), row, frames_taken=True)
-                   for e, c in enumerate(self.copies)]
+        for e, c in enumerate(self.copies):
+            c.stepper.finish(self.slices[e].snapshots(snaps), row, frames_taken=True, judge=False)
+        cdt = self.copies[0].stepper.control_dt
+        res = self.task.step(eng.pos, (eng.pos - p_start) / cdt, eng.T_case, eng.events, cdt,
+                             self._everyone.means()["p_elec"])
+        npol = np.bincount(self.task._fcopy[res.pollinated], minlength=E)
         for c, m in zip(self.copies, self._measure()):
             c._close_period(m)
         args = [c._observe_args() for c in self.copies]
         obs_all = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args))
         for e, c in enumerate(self.copies):
-            st, res = c.stepper, results[e]
-            npol[e] = int(np.count_nonzero(res.pollinated)) if res.pollinated.dtype == bool else len(res.pollinated)
-            o, r, ended, truncated = obs_all[e], res.reward, ~st.task.alive, c.num_cycles >= c.max_cycles
+            st = c.stepper
+            o, r, ended, truncated = obs_all[e], res.reward[e * N:(e + 1) * N], ~st.task.alive, c.num_cycles >= c.max_cycles
             act = active0[e]
             rew[e] = np.where(act, r, 0.0)
             term[e] = act & ended

@@ -172,11 +172,12 @@ class PeriodStepper:
         """The snapshot indices (`row` as in `finish`) of this period's mocap frames, in time order."""
         return [row[kf - self.k_sub] for kf in self._frames]
 
-    def finish(self, snaps, row: dict, frames_taken: bool = False):
+    def finish(self, snaps, row: dict, frames_taken: bool = False, judge: bool = True):
         """Second half of `advance`, after the engine call: the mocap frames and wing samples from the
         call's snapshots (`row` maps a substep offset to its snapshot index) and the task's judgement
         of the period; returns the task's StepResult. frames_taken: the caller has already fed the
-        frames of `frame_rows` to the sensors (the vectorised env, for all its copies at once)."""
+        frames of `frame_rows` to the sensors; judge False: the caller runs the task model (and None
+        is returned): the vectorised env, for all its copies at once."""
         swarm, dt = self.swarm, self.dt
         k0 = self.k_sub
         for j in ([] if frames_taken else self.frame_rows(row)):
@@ -188,5 +189,7 @@ class PeriodStepper:
         self.k += 1
         # the task judges the stroke-averaged velocity (displacement over the wing beat): the body's
         # periodic wing-beat velocity (0.1-0.3 m/s, docs/control.md) is not movement over the flower
+        if not judge:
+            return None
         v_mean = (swarm.pos - self._p_start) / self.control_dt
         return self.task.step(swarm.pos, v_mean, swarm.T_case, swarm.events, self.control_dt, swarm.means()["p_elec"])

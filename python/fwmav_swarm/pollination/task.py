@@ -72,6 +72,12 @@ class FlowerField:
         return len(self.pos)
 
     @classmethod
+    def concat(cls, fields: list) -> "FlowerField":
+        """The flowers of `fields` (of one scenario: the same species) one after another."""
+        return cls(*(np.concatenate([getattr(f, k) for f in fields]) for k in
+                     ("pos", "species", "radius", "dwell", "capacity", "needed")), fields[0].species_names)
+
+    @classmethod
     def from_arrays(cls, pos, species, species_names, radius=0.15, dwell=2.0, capacity=3.0, needed=1.0) -> "FlowerField":
         pos = np.asarray(pos, float).reshape(-1, 3)
         F = len(pos)
@@ -254,18 +260,28 @@ class TaskModel:
     impact_speed_mps: float = 1.0
     burnout_case_c: float = 80.0
     rest_height_m: float = 0.1525           # CoM height when resting on the ground [m]
+    # E copies of one scenario in one model (the vectorised env, envs.vector): `flowers` holds the
+    # copies' fields one after another (F each), the vehicle rows are copy-major (n_vehicles each).
+    # Copies never interact; flower indices in the state and in StepResult.visits are the copy's own
+    # (0..F-1), StepResult.pollinated holds indices into `flowers`. time, n_steps and
+    # collisions_total are then (E,) arrays.
+    copies: int = 1
 
     def __post_init__(self):
-        F, N = self.flowers.n, int(self.n_vehicles)
+        E = int(self.copies)
+        F, N = self.flowers.n // E, int(self.n_vehicles)
+        if F * E != self.flowers.n:
+            raise ValueError(f"copies: {E} copies need a multiple of {E} flowers, got {self.flowers.n}")
+        M = E * N
         S = max(1, len(self.flowers.species_names))
         self.hives_xy = np.asarray(self.hives_xy, float).reshape(-1, 2)
         self.hives_radius = np.broadcast_to(np.asarray(self.hives_radius, float), (len(self.hives_xy),)).copy()
-        self._tree = cKDTree(self.flowers.pos[:, :2]) if F else None
-        self._rmax = float(self.flowers.radius.max()) if F else 0.0
-        # enough neighbours to be exact: every flower whose zone holds a vehicle lies within 2 rmax
-        # of any other such flower, so no ball of radius rmax holds more than this many flowers
-        self._k = int(min(F, self._tree.query_ball_point(self.flowers.pos[:, :2], 2 * self._rmax + 1e-9,
-                                                          return_length=True).max())) if F else 0
+        self._n_flowers, self._rows = F, M
+        self._vcopy = np.repeat(np.arange(E), N)          # copy of each vehicle row
+        self._fbase = self._vcopy * F                       # its flowers' offset in `flowers`
+        self._fcopy = np.repeat(np.arange(E), F)
+        self._index_flowers()
+        F, N = self.flowers.n, M        # the state below: every copy's flowers and vehicles
         # flowers
         self.flower_visits = np.zeros(F, np.int64)
         self.flower_received = np.zeros(F)             # [pollen units] foreign same-species pollen received
@@ -288,16 +304,87 @@ class TaskModel:
         self.dwell_flower = np.full(N, -1, np.int64)
         self.dwell_time = np.zeros(N)
         self.latched = np.zeros(N, bool)
-        self._approach_pos = None                      # (N, 3) [m] positions of the last step (approach term)
+        self._approach_pos = np.zeros((N, 3))          # (N, 3) [m] positions of the last step (approach term)
+        self._approach_ok = np.zeros(E, bool)          # per copy: _approach_pos holds them
         self.reward_total = np.zeros(N)
         self.ended_at = np.full(N, np.nan)             # [s]
-        self.time = 0.0
-        self.n_steps = 0
-        self.collisions_total = 0
+        self.time = 0.0 if E == 1 else np.zeros(E)
+        self.n_steps = 0 if E == 1 else np.zeros(E, np.int64)
+        self.collisions_total = 0 if E == 1 else np.zeros(E, np.int64)
         self._contacts = np.zeros(0, np.int64)         # pair keys i * N + j of current contacts
 
+    # copy-aware search structures: one k-d tree over every copy's flowers (and, per step, live
+    # vehicles) with the copy as an extra coordinate COPY_GAP apart, so that a query never finds
+    # another copy's points and the distances within a copy are those of the plain coordinates
+    COPY_GAP = 1.0e7    # [m]
+
+    def _index_flowers(self) -> None:
+        fl = self.flowers
+        F = self._n_flowers
+        self._tree = cKDTree(np.c_[fl.pos[:, :2], self._fcopy * self.COPY_GAP]) if F else None
+        self._rmax = float(fl.radius.max()) if F else 0.0
+        # enough neighbours to be exact: every flower whose zone holds a vehicle lies within 2 rmax
+        # of any other such flower, so no ball of radius rmax holds more than this many flowers
+        self._k = int(min(F, self._tree.query_ball_point(self._tree.data, 2 * self._rmax + 1e-9,
+                                                          return_length=True).max())) if F else 0
+
+    def __setstate__(self, d):   # checkpoints of older versions (one copy, no copy-aware fields)
+        self.__dict__.update(d)
+        if "copies" not in d:
+            self.copies = 1
+            N = int(self.n_vehicles)
+            self._n_flowers, self._rows = self.flowers.n, N
+            self._vcopy = np.zeros(N, np.int64)
+            self._fbase = np.zeros(N, np.int64)
+            self._fcopy = np.zeros(self.flowers.n, np.int64)
+            ap = d.get("_approach_pos")
+            self._approach_ok = np.array([ap is not None])
+            self._approach_pos = np.zeros((N, 3)) if ap is None else ap
+            self._index_flowers()
+
+    def load_copy(self, e: int, task: "TaskModel") -> None:
+        """Puts `task` (a fresh one-copy TaskModel of the same scenario: its flowers and state) into
+        copy e of this model."""
+        N, F = int(self.n_vehicles), self._n_flowers
+        v, f = slice(e * N, (e + 1) * N), slice(e * F, (e + 1) * F)
+        for k in ("pos", "species", "radius", "dwell", "capacity", "needed"):
+            getattr(self.flowers, k)[f] = getattr(task.flowers, k)
+        for k in self._VEHICLE_STATE:
+            getattr(self, k)[v] = getattr(task, k)
+        for k in self._FLOWER_STATE:
+            getattr(self, k)[f] = getattr(task, k)
+        self._approach_ok[e] = bool(task._approach_ok[0])
+        self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
+        M = self._rows
+        self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
+        self._tree = None                                  # rebuilt by the next flowers_at
+
+    _VEHICLE_STATE = ("status", "load", "load_source", "load_mixed", "visits", "deliveries", "pollinations", "collisions",
+                      "energy_j", "thermal_ks", "peak_case_c", "time_on_hive_s", "dwell_flower", "dwell_time", "latched",
+                      "_approach_pos", "reward_total", "ended_at")
+    _FLOWER_STATE = ("flower_visits", "flower_received", "flower_pollen", "flower_pollinated", "flower_pollinated_at")
+
+    def view(self, e: int, flowers: FlowerField) -> "TaskModel":
+        """Copy e as a one-copy TaskModel whose state arrays are views of this model's (for reading:
+        observations, state; `flowers` is the copy's own field). Its time, n_steps and
+        collisions_total are not kept up to date."""
+        N, F = int(self.n_vehicles), self._n_flowers
+        v = object.__new__(TaskModel)
+        v.__dict__.update(self.__dict__)
+        vs, fs = slice(e * N, (e + 1) * N), slice(e * F, (e + 1) * F)
+        for k in self._VEHICLE_STATE:
+            setattr(v, k, getattr(self, k)[vs])
+        for k in self._FLOWER_STATE:
+            setattr(v, k, getattr(self, k)[fs])
+        v.flowers, v.copies, v._rows = flowers, 1, N
+        v._vcopy, v._fbase, v._fcopy = np.zeros(N, np.int64), np.zeros(N, np.int64), np.zeros(F, np.int64)
+        v._approach_ok = self._approach_ok[e:e + 1]
+        v.time, v.n_steps, v.collisions_total = float(self.time[e]), int(self.n_steps[e]), int(self.collisions_total[e])
+        v._tree = None
+        return v
+
     @classmethod
-    def from_scenario(cls, scn: Scenario, flowers: FlowerField | None = None, vehicle=None) -> "TaskModel":
+    def from_scenario(cls, scn: Scenario, flowers: FlowerField | None = None, vehicle=None, copies: int = 1) -> "TaskModel":
         v = vehicle if vehicle is not None else scn.load_vehicle()
         t = scn.task
         crash = scn.crash_speed_mps if scn.crash_speed_mps is not None else v.p["ground"]["crash_speed"]
@@ -308,12 +395,19 @@ class TaskModel:
                    collision_radius_m=t.collision_radius_m if t.collision_radius_m is not None else half_span(v),
                    impact_speed_mps=float(crash),
                    burnout_case_c=t.burnout_case_c if t.burnout_case_c is not None else v.p["thermal"]["case_limit"],
-                   rest_height_m=resting_height(v))
+                   rest_height_m=resting_height(v), copies=copies)
 
     # ------------------------------------------------------------------ derived state
     @property
     def alive(self) -> np.ndarray:
         return self.status <= int(Status.ON_GROUND)
+
+    def _own_flowers(self, idx=None) -> tuple[np.ndarray, np.ndarray]:
+        """(local, global) flower indices, each (rows, K): idx (rows, K) of each vehicle's own copy
+        (None: all F of them) and the same flowers' indices into `flowers` and the flower arrays."""
+        N, F = self._rows, self._n_flowers
+        fi = np.broadcast_to(np.arange(F), (N, F)) if idx is None else np.asarray(idx)
+        return fi, (fi if self.copies == 1 else fi + self._fbase[:, None])
 
     @property
     def n_pollinated(self) -> int:
@@ -348,34 +442,37 @@ class TaskModel:
         not pollinated yet, v is not latched at f (it has just visited it and not left), and v either
         carries pollen of f's species from another flower (a delivery) or none of f's species while
         f has pollen left and v has room (a pickup). idx (N, K) flower indices: only those pairs, (N, K)."""
-        N = int(self.n_vehicles)
-        fi = np.broadcast_to(np.arange(self.flowers.n), (N, self.flowers.n)) if idx is None else np.asarray(idx)
-        s = self.flowers.species[fi]                                              # (N, K)
+        fi, fg = self._own_flowers(idx)
+        s = self.flowers.species[fg]                                              # (N, K)
         load = np.take_along_axis(self.load, s, 1)
         mixed = np.take_along_axis(self.load_mixed, s, 1)
         source = np.take_along_axis(self.load_source, s, 1)
         foreign = (load > 1e-12) & (mixed | (source != fi))
         room = (self.cfg.vehicle_pollen_capacity - self.load.sum(axis=1)) > 1e-12
-        pick = (load <= 1e-12) & (self.flower_pollen[fi] > 1e-12) & room[:, None]
+        pick = (load <= 1e-12) & (self.flower_pollen[fg] > 1e-12) & room[:, None]
         here = self.latched[:, None] & (self.dwell_flower[:, None] == fi)
-        return ~self.flower_pollinated[fi] & ~here & (foreign | pick)
+        return ~self.flower_pollinated[fg] & ~here & (foreign | pick)
 
     def _nearest_useful_distance(self, pos, useful) -> np.ndarray:
         """(N,) 3-D distance [m] from each position to the visit point of its nearest useful flower;
         nan where none is useful."""
-        d = np.linalg.norm(pos[:, None, :] - self.visit_points[None, :, :], axis=2)
+        vp = self.visit_points
+        d = np.linalg.norm(pos[:, None, :] - (vp[None, :, :] if self.copies == 1 else vp[self._own_flowers()[1]]), axis=2)
         out = np.where(useful, d, np.inf).min(axis=1)
         return np.where(np.isfinite(out), out, np.nan)
 
     def flowers_at(self, pos, mask=None) -> np.ndarray:
         """(N,) index of the flower each vehicle is at (nearest horizontally among those whose visit
-        zone contains it), -1 for none or where mask is False."""
+        zone contains it; its own copy's index, 0..F-1), -1 for none or where mask is False."""
         pos = np.asarray(pos, float).reshape(-1, 3)
         at = np.full(len(pos), -1, np.int64)
         cand_v = np.flatnonzero(np.ones(len(pos), bool) if mask is None else mask)
         if self.flowers.n == 0 or cand_v.size == 0:
             return at
-        dist, fi = self._tree.query(pos[cand_v, :2], k=self._k, distance_upper_bound=self._rmax + 1e-9)
+        if self._tree is None:
+            self._index_flowers()
+        q = np.c_[pos[cand_v, :2], self._vcopy[cand_v] * self.COPY_GAP]
+        dist, fi = self._tree.query(q, k=self._k, distance_upper_bound=self._rmax + 1e-9)
         dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
         ok = np.isfinite(dist)
         fi_c = np.where(ok, fi, 0)
@@ -384,6 +481,8 @@ class TaskModel:
         first = np.argmax(ok, axis=1)
         has = ok[np.arange(len(cand_v)), first]
         at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has]
+        if self.copies > 1:
+            at[cand_v[has]] -= self._fbase[cand_v[has]]
         return at
 
     # ------------------------------------------------------------------ one step
@@ -392,7 +491,7 @@ class TaskModel:
         (N,3) [m/s], case temperatures (N,2) [°C], engine event bits (N,) (fwmav_swarm.EVENT_BITS) and,
         optionally, the electrical power of both motors over the step (N,2) or (N,) [W] (e.g. the
         mean from Swarm.means()); returns this step's rewards and events."""
-        N = int(self.n_vehicles)
+        N = self._rows          # vehicle rows (n_vehicles x copies)
         pos = np.asarray(pos, float).reshape(N, 3)
         vel = np.asarray(vel, float).reshape(N, 3)
         Tc = np.asarray(T_case, float).reshape(N, -1)
@@ -405,13 +504,16 @@ class TaskModel:
         # that were useful at the start of the step, so completing a visit costs nothing; computed
         # only when its weight is non-zero
         if self.cfg.reward.approach != 0.0 and self.flowers.n:
-            if getattr(self, "_approach_pos", None) is not None:   # (absent in checkpoints of older versions)
+            ok = self._approach_ok[self._vcopy]                    # the copy has positions of its last step
+            if ok.any():
                 U = self.useful_flowers()
                 gain = self._nearest_useful_distance(self._approach_pos, U) - self._nearest_useful_distance(pos, U)
-                terms["approach"] = np.where(alive0 & np.isfinite(gain), gain, 0.0)
-            self._approach_pos = pos.copy()
+                terms["approach"] = np.where(alive0 & ok & np.isfinite(gain), gain, 0.0)
+            self._approach_pos[:] = pos
+            self._approach_ok[:] = True
         self.time += dt
         self.n_steps += 1
+        t_vehicle = self.time if self.copies == 1 else self.time[self._vcopy]
 
         # --- energy and temperatures (live vehicles: the thermal model runs while landed)
         if p_elec is not None:
@@ -420,7 +522,7 @@ class TaskModel:
             self.energy_j += e
             terms["energy"] = e
         tmax = Tc.max(axis=1)
-        self.peak_case_c = np.where(alive0, np.maximum(self.peak_case_c, tmax), self.peak_case_c)
+        self.peak_case_c[:] = np.where(alive0, np.maximum(self.peak_case_c, tmax), self.peak_case_c)
         over = np.where(alive0, np.maximum(0.0, tmax - self.cfg.reward.thermal_soft_c) * dt, 0.0)
         self.thermal_ks += over
         terms["thermal"] = over
@@ -430,7 +532,8 @@ class TaskModel:
         idx_alive = np.flatnonzero(alive0)
         new_pairs = np.zeros((0, 2), np.int64)
         if idx_alive.size > 1:
-            pairs = cKDTree(pos[idx_alive]).query_pairs(2.0 * self.collision_radius_m, output_type="ndarray")
+            pts = pos[idx_alive] if self.copies == 1 else np.c_[pos[idx_alive], self._vcopy[idx_alive] * self.COPY_GAP]
+            pairs = cKDTree(pts).query_pairs(2.0 * self.collision_radius_m, output_type="ndarray")
             pairs = idx_alive[pairs] if len(pairs) else np.zeros((0, 2), np.int64)
             keys = pairs[:, 0] * N + pairs[:, 1] if len(pairs) else np.zeros(0, np.int64)
             is_new = ~np.isin(keys, self._contacts)
@@ -441,7 +544,10 @@ class TaskModel:
         if len(new_pairs):
             hits = np.bincount(new_pairs.ravel(), minlength=N)
             self.collisions += hits
-            self.collisions_total += len(new_pairs)
+            if self.copies == 1:
+                self.collisions_total += len(new_pairs)
+            else:
+                np.add.at(self.collisions_total, self._vcopy[new_pairs[:, 0]], 1)
             terms["collision"] = hits.astype(float)
 
         # --- terminations
@@ -458,7 +564,7 @@ class TaskModel:
         self.status[crashed] = Status.CRASHED
         self.status[burnt] = Status.BURNT_OUT
         ended = diverged | crashed | burnt
-        self.ended_at[ended] = self.time
+        self.ended_at[ended] = t_vehicle if self.copies == 1 else t_vehicle[ended]
         terms["crash"] = (diverged | crashed).astype(float)
         terms["burnout"] = burnt.astype(float)
         alive = alive0 & ~ended
@@ -483,10 +589,11 @@ class TaskModel:
         same = (at >= 0) & (at == self.dwell_flower)
         changed = at != self.dwell_flower
         self.latched[changed] = False
-        self.dwell_flower = at
-        self.dwell_time = np.where((at >= 0) & slow, np.where(same, self.dwell_time, 0.0) + dt, 0.0)
+        self.dwell_flower[:] = at
+        self.dwell_time[:] = np.where((at >= 0) & slow, np.where(same, self.dwell_time, 0.0) + dt, 0.0)
         dwell_need = np.full(N, np.inf)
-        dwell_need[at >= 0] = self.flowers.dwell[at[at >= 0]]
+        at_g = at + self._fbase                                  # its index into `flowers` (at >= 0)
+        dwell_need[at >= 0] = self.flowers.dwell[at_g[at >= 0]]
         done = (at >= 0) & ~self.latched & slow & (self.dwell_time >= dwell_need - 1e-9)
         self.latched |= done
         visit_of = np.where(done, at, -1)
@@ -494,36 +601,36 @@ class TaskModel:
 
         vi = np.flatnonzero(done)
         if vi.size:
-            fj = at[vi]
-            order = np.lexsort((vi, fj))  # group by flower, then vehicle index
-            vi, fj = vi[order], fj[order]
-            s = self.flowers.species[fj]
-            np.add.at(self.flower_visits, fj, 1)
+            fj, fg = at[vi], at_g[vi]         # the flower: the copy's index, the index into the flower arrays
+            order = np.lexsort((vi, fg))  # group by flower, then vehicle index
+            vi, fj, fg = vi[order], fj[order], fg[order]
+            s = self.flowers.species[fg]
+            np.add.at(self.flower_visits, fg, 1)
             self.visits[vi] += 1
             terms["visit"][vi] = 1.0
             # delivery of foreign same-species pollen
             foreign = (self.load[vi, s] > 0) & (self.load_mixed[vi, s] | (self.load_source[vi, s] != fj))
             give = np.where(foreign, np.minimum(self.cfg.deliver_units, self.load[vi, s]), 0.0)
-            before = self.flower_received[fj] + _group_cumsum_before(fj, give)
-            useful = np.where(before < self.flowers.needed[fj], give, 0.0)   # reward only until pollinated
-            crosses = (give > 0) & (before < self.flowers.needed[fj]) & (before + give >= self.flowers.needed[fj] - 1e-12)
-            np.add.at(self.flower_received, fj, give)
+            before = self.flower_received[fg] + _group_cumsum_before(fg, give)
+            useful = np.where(before < self.flowers.needed[fg], give, 0.0)   # reward only until pollinated
+            crosses = (give > 0) & (before < self.flowers.needed[fg]) & (before + give >= self.flowers.needed[fg] - 1e-12)
+            np.add.at(self.flower_received, fg, give)
             self.load[vi, s] -= give
             self.deliveries[vi] += give
             terms["delivery"][vi] = useful
             if np.any(crosses):
-                pv, pf = vi[crosses], fj[crosses]
+                pv, pf = vi[crosses], fg[crosses]
                 self.flower_pollinated[pf] = True
-                self.flower_pollinated_at[pf] = self.time
+                self.flower_pollinated_at[pf] = self.time if self.copies == 1 else self.time[self._fcopy[pf]]
                 self.pollinations[pv] += 1
                 terms["pollination"][pv] = 1.0
                 newly_pollinated = pf
             # pickup of this flower's pollen (shared fairly in vehicle order when several finish at once)
             free = np.maximum(0.0, self.cfg.vehicle_pollen_capacity - self.load[vi].sum(axis=1))
             want = np.minimum(self.cfg.pickup_units, free)
-            prior = _group_cumsum_before(fj, want)
-            got = np.clip(self.flower_pollen[fj] - prior, 0.0, want)
-            np.subtract.at(self.flower_pollen, fj, got)
+            prior = _group_cumsum_before(fg, want)
+            got = np.clip(self.flower_pollen[fg] - prior, 0.0, want)
+            np.subtract.at(self.flower_pollen, fg, got)
             had = self.load[vi, s] > 1e-12
             picked = got > 0
             self.load_mixed[vi, s] = np.where(picked & had & (self.load_source[vi, s] != fj), True,
