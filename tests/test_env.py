@@ -115,7 +115,7 @@ def test_flower_rows_useful_first():
     st.task.flower_pollinated[:] = [True, False]       # the first flower is done: the second comes first
     o = e.obs_builder.observe(e._m, st.home, e._motors_on(), st.task.alive, 0.0)
     fl = o[0, e.layout.slices()["flowers"]].reshape(5, e.layout.flower_width)
-    vp = e.obs_builder.visit_points
+    vp = st.task.visit_points
     assert np.allclose(fl[0, :3], vp[1] - st.home[0], atol=1e-6) and fl[0, 6] == 1 and fl[0, 4] == 0
     assert np.allclose(fl[1, :3], vp[0] - st.home[0], atol=1e-6) and fl[1, 6] == 0 and fl[1, 4] == 1
     assert np.all(fl[2:] == 0)

@@ -64,10 +64,7 @@ class ObservationBuilder:
         self.hives = np.c_[task.hives_xy, np.zeros(len(task.hives_xy))]
         self.task = task
         fl = flowers
-        self.visit_points = task.visit_points                                            # (F, 3)
-        self.species_onehot = np.eye(layout.n_species)[fl.species] if fl.n else np.zeros((0, layout.n_species))
         self.flower_capacity = np.maximum(fl.capacity, 1e-9)
-        self._ftree = cKDTree(self.visit_points) if fl.n else None
         self.flower_order = scn.env.flower_order
         self._htree = cKDTree(self.hives)
 
@@ -77,11 +74,13 @@ class ObservationBuilder:
         return ObservationBuilder.observe_many([self], [m], [pos_fallback], [motors_on], [alive], [time_frac])[0]
 
     @staticmethod
-    def observe_many(builders: list, ms: list, pos_fallbacks: list, motors_on: list, alive: list, time_fracs) -> np.ndarray:
+    def observe_many(builders: list, ms: list, pos_fallbacks: list, motors_on: list, alive: list, time_fracs,
+                     task=None) -> np.ndarray:
         """(E, N, size) float32: `observe` of each builder of `builders` (copies of one scenario: the
-        vectorised env) with its own arguments; the blocks that need no copy's flowers or neighbours
-        are computed once over all E x N rows."""
+        vectorised env) with its own arguments, every block computed once over all E x N rows; task:
+        the copies' TaskModel(copies=E) (the flower rows; None: the one builder's own task)."""
         b0 = builders[0]
+        task = b0.task if task is None else task
         L, E, N = b0.layout, len(builders), len(pos_fallbacks[0])
         cat = np.concatenate if E > 1 else (lambda xs: xs[0])
         z = np.zeros((N, 3))
@@ -98,43 +97,43 @@ class ObservationBuilder:
         out[:, sl["attitude_rate"]] = rate * RATE_SCALE
         out[:, sl["case_temperature"]] = (cat([m.T_case for m in ms]) - b0.ambient) / b0.t_range
         out[:, sl["current"]] = cat([m.current for m in ms]) * CURRENT_SCALE
-        out[:, sl["pollen"]] = cat([b.task.load for b in builders]) / b0.capacity
+        out[:, sl["pollen"]] = task.load / b0.capacity
         _, hi = b0._htree.query(pos, k=1)                # the hives are the scenario's: the same in every copy
         out[:, sl["hive"]] = b0.hives[hi] - pos
         out[:, sl["motors_on"]] = cat(list(motors_on))[:, None]
         out[:, sl["time"]] = np.repeat(np.asarray(time_fracs, float), N)[:, None]
         if L.k_flowers:
-            for e, b in enumerate(builders):
-                rows = slice(e * N, (e + 1) * N)
-                out[rows, sl["flowers"]] = b._flowers(pos[rows]).reshape(N, -1)
+            out[:, sl["flowers"]] = b0._flowers(task, pos).reshape(E * N, -1)
         if L.k_vehicles:
             out[:, sl["vehicles"]] = _vehicle_blocks(L, pos.reshape(E, N, 3), vel.reshape(E, N, 3),
                                                      np.stack(alive)).reshape(E * N, -1)
         return out.astype(np.float32).reshape(E, N, L.size)
 
-    def _flowers(self, pos: np.ndarray) -> np.ndarray:
+    def _flowers(self, task, pos: np.ndarray) -> np.ndarray:
+        """The flower rows of every vehicle row of `task` (a TaskModel of one or more copies; each
+        vehicle sees its own copy's flowers) at positions pos (rows, 3)."""
         L, N = self.layout, len(pos)
         block = np.zeros((N, L.k_flowers, L.flower_width))
-        F = len(self.visit_points)
+        F = task._n_flowers
         if F == 0:
             return block
         k = min(L.k_flowers, F)
-        task = self.task
+        vp = task.visit_points
         if self.flower_order == "useful":
             # useful flowers first (nearest first), then the others (nearest first)
-            d = np.linalg.norm(self.visit_points[None, :, :] - pos[:, None, :], axis=2)
+            d = np.linalg.norm((vp[None, :, :] if task.copies == 1 else vp[task._own_flowers()[1]]) - pos[:, None, :], axis=2)
             key = d + np.where(task.useful_flowers(), 0.0, 1.0e9)
             idx = np.argpartition(key, k - 1, axis=1)[:, :k] if k < F else np.broadcast_to(np.arange(F), (N, F)).copy()
             idx = np.take_along_axis(idx, np.argsort(np.take_along_axis(key, idx, 1), axis=1, kind="stable"), 1)
         else:
-            _, idx = self._ftree.query(pos, k=k)
-            idx = idx.reshape(N, k)
-        block[:, :k, 0:3] = self.visit_points[idx] - pos[:, None, :]
+            idx = task.nearest_flowers(pos, k)
+        _, g = task._own_flowers(idx)
+        block[:, :k, 0:3] = vp[g] - pos[:, None, :]
         block[:, :k, 3] = 1.0
-        block[:, :k, 4] = task.flower_pollinated[idx]
-        block[:, :k, 5] = task.flower_pollen[idx] / self.flower_capacity[idx]
+        block[:, :k, 4] = task.flower_pollinated[g]
+        block[:, :k, 5] = task.flower_pollen[g] / np.maximum(task.flowers.capacity[g], 1e-9)
         block[:, :k, 6] = task.useful_flowers(idx)
-        block[:, :k, 7:] = self.species_onehot[idx]
+        block[:, :k, 7:] = np.eye(L.n_species)[task.flowers.species[g]]
         return block
 
     # ------------------------------------------------------------------ global state

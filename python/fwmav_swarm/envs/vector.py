@@ -213,7 +213,7 @@ class VecPollinationEnv:
         for c, m in zip(self.copies, self._measure()):
             c._close_period(m)
         args = [c._observe_args() for c in self.copies]
-        obs_all = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args))
+        obs_all = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args), task=self.task)
         for e, c in enumerate(self.copies):
             st = c.stepper
             o, r, ended, truncated = obs_all[e], res.reward[e * N:(e + 1) * N], ~st.task.alive, c.num_cycles >= c.max_cycles

@@ -357,7 +357,7 @@ class TaskModel:
         self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
         M = self._rows
         self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
-        self._tree = None                                  # rebuilt by the next flowers_at
+        self._tree = self._vtree = None                    # rebuilt when next needed
 
     _VEHICLE_STATE = ("status", "load", "load_source", "load_mixed", "visits", "deliveries", "pollinations", "collisions",
                       "energy_j", "thermal_ks", "peak_case_c", "time_on_hive_s", "dwell_flower", "dwell_time", "latched",
@@ -380,7 +380,7 @@ class TaskModel:
         v._vcopy, v._fbase, v._fcopy = np.zeros(N, np.int64), np.zeros(N, np.int64), np.zeros(F, np.int64)
         v._approach_ok = self._approach_ok[e:e + 1]
         v.time, v.n_steps, v.collisions_total = float(self.time[e]), int(self.n_steps[e]), int(self.collisions_total[e])
-        v._tree = None
+        v._tree = v._vtree = None
         return v
 
     @classmethod
@@ -401,6 +401,15 @@ class TaskModel:
     @property
     def alive(self) -> np.ndarray:
         return self.status <= int(Status.ON_GROUND)
+
+    def nearest_flowers(self, pos, k: int) -> np.ndarray:
+        """(rows, k) the copy's own indices of the k flowers whose visit points are nearest to each
+        vehicle row's position pos (rows, 3) [m], nearest first."""
+        if getattr(self, "_vtree", None) is None:
+            self._vtree = cKDTree(np.c_[self.visit_points, self._fcopy * self.COPY_GAP])
+        _, g = self._vtree.query(np.c_[pos, self._vcopy * self.COPY_GAP], k=k)
+        g = g.reshape(len(pos), k)
+        return g if self.copies == 1 else g - self._fbase[:, None]
 
     def _own_flowers(self, idx=None) -> tuple[np.ndarray, np.ndarray]:
         """(local, global) flower indices, each (rows, K): idx (rows, K) of each vehicle's own copy
