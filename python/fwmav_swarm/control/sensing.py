@@ -123,27 +123,37 @@ class Sensors:
             dp, da = np.concatenate([d[0] for d in draws]), np.concatenate([d[1] for d in draws])
         pos = pos + dp
         e = euler_zyx(_qmul(quat, _small_rotation_quat(da)))
+        one = len(sensors) == 1
+        cat = (lambda xs: xs[0]) if one else np.concatenate
+        # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is)
+        first = [s._last_yaw is None for s in sensors]
+        if not all(first):
+            last = cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
+            off = cat([s._yaw_offset for s in sensors])
+            d = e[:, 2] + off - last
+            new = cat([np.full(s.n, f) for s, f in zip(sensors, first)])
+            off = off - np.where(new, 0.0, 2 * np.pi * np.round(d / (2 * np.pi)))
+        else:
+            off = cat([s._yaw_offset for s in sensors])
+        e[:, 2] += off
+        yaw = e[:, 2].copy()
+        Tc, cur = np.array(T_case, dtype=float), np.array(current, dtype=float)
         r = 0
         for s, t, d in zip(sensors, times, draws):
             sl = slice(r, r + s.n)
             r += s.n
-            s._store(float(t), pos[sl], e[sl], omega[sl], T_case[sl], current[sl], d[2])
+            s._yaw_offset, s._last_yaw = off[sl], yaw[sl]
+            s._T_case, s._current = Tc[sl], cur[sl]
+            if s.imu.enabled:
+                s._gyro = omega[sl] + s._bias + d[2]
+            s._store(float(t), pos[sl], e[sl])
 
-    def _store(self, t: float, pos, e, omega, T_case, current, gyro_noise) -> None:
+    def _store(self, t: float, pos, e) -> None:
         c = self.mocap
-        if self._last_yaw is not None:  # unwrap yaw so that fits and differences are continuous
-            d = e[:, 2] + self._yaw_offset - self._last_yaw
-            self._yaw_offset -= 2 * np.pi * np.round(d / (2 * np.pi))
-        e[:, 2] += self._yaw_offset
-        self._last_yaw = e[:, 2].copy()
         self.frames.append((t, pos, e))
         keep = c.latency + c.fit_window + 2.0 / c.rate
         while self.frames and self.frames[0][0] < t - keep:
             self.frames.popleft()
-        if self.imu.enabled:
-            self._gyro = omega + self._bias + gyro_noise
-        self._T_case = np.array(T_case, dtype=float)
-        self._current = np.array(current, dtype=float)
 
     def read(self, t: float) -> Measurement:
         """Delivered frames (taken at least `latency` before t), fitted over `fit_window`: a straight

@@ -177,7 +177,7 @@ class VecPollinationEnv:
             raise RuntimeError("call reset() before step()")
         A = self._check_actions(actions)
         E, N = self.num_envs, self.n_agents
-        alive = np.concatenate([c.stepper.task.alive for c in self.copies])
+        alive = self.task.alive
         vpp, vb = self.mapper.commands(A.reshape(E * N, -1), self._measurement(), self.ctl, alive,
                                        self.copies[0].stepper.control_dt)
         self._everyone.set_drive(vpp=vpp, vb=vb)
@@ -195,13 +195,6 @@ class VecPollinationEnv:
         snaps = eng.step_sampled(substeps, at)
         self.engine_s += time.perf_counter() - te
         self.engine_calls += 1
-        obs = np.zeros((E, N, self.obs_size), np.float32)
-        rew = np.zeros((E, N))
-        term = np.zeros((E, N), bool)
-        trunc = np.zeros((E, N), bool)
-        status = np.zeros((E, N), np.int8)
-        reset = np.zeros(E, bool)
-        final = [None] * E
         active0 = self.active.copy()
         self._take_frames(snaps, row)
         for e, c in enumerate(self.copies):
@@ -213,22 +206,26 @@ class VecPollinationEnv:
         for c, m in zip(self.copies, self._measure()):
             c._close_period(m)
         args = [c._observe_args() for c in self.copies]
-        obs_all = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args), task=self.task)
-        for e, c in enumerate(self.copies):
-            st = c.stepper
-            o, r, ended, truncated = obs_all[e], res.reward[e * N:(e + 1) * N], ~st.task.alive, c.num_cycles >= c.max_cycles
-            act = active0[e]
-            rew[e] = np.where(act, r, 0.0)
-            term[e] = act & ended
-            trunc[e] = act & ~ended & truncated
-            status[e] = st.task.status
-            obs[e] = o
-            live = act & ~term[e] & ~trunc[e]
-            self.active[e] = live
-            c.agents = [a for a, ok in zip(self.possible_agents, live) if ok]
-            if not live.any() and act.any():
-                final[e] = o
-            if not live.any() and self.autoreset:
+        obs = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args), task=self.task)
+        # the agents that acted this step get their rewards, terminations and truncations
+        ended = ~self.task.alive.reshape(E, N)
+        truncated = np.array([c.num_cycles >= c.max_cycles for c in self.copies])[:, None]
+        rew = np.where(active0, res.reward.reshape(E, N), 0.0)
+        term = active0 & ended
+        trunc = active0 & ~ended & truncated
+        status = self.task.status.reshape(E, N).copy()
+        live = active0 & ~term & ~trunc
+        self.active[:] = live
+        reset = np.zeros(E, bool)
+        final = [None] * E
+        for e in np.flatnonzero((live != active0).any(1) | ~live.any(1)):
+            c = self.copies[e]
+            c.agents = [a for a, ok in zip(self.possible_agents, live[e]) if ok]
+            if live[e].any():
+                continue
+            if active0[e].any():
+                final[e] = obs[e].copy()
+            if self.autoreset:
                 reset[e] = True
                 obs[e] = self._reset_copy(e, None)
                 self.active[e] = True
