@@ -61,6 +61,40 @@ def test_vector_equals_separate_pettingzoo_envs():
     assert venv.engine_calls == T
 
 
+def test_copies_out_of_step_equal_separate_envs():
+    """Copy 0 ends at step 4 (its agents crashed by hand, in it and in its PettingZoo twin) and
+    starts again while copy 1 goes on: from then on the copies take their mocap frames at different
+    substeps (batched frames, fits and yaw unwrapping over copies out of step), and both still equal
+    their PettingZoo twins bitwise for 30 more steps."""
+    from fwmav_swarm.pollination.task import Status
+    E, seeds = 2, [3, 8]
+    venv = VecPollinationEnv(num_envs=E, max_cycles=60, **SMALL)
+    envs = [pollination_v0.parallel_env(max_cycles=60, calibration=venv.copies[0].calibration, **SMALL)
+            for _ in range(E)]
+    venv.reset(seed=seeds)
+    for e, env in enumerate(envs):
+        env.reset(seed=seeds[e])
+    N, d, ags = venv.n_agents, venv.action_dim, venv.possible_agents
+    rng = np.random.default_rng(2)
+    for k in range(34):
+        if k == 4:
+            venv.copies[0].stepper.task.status[:] = Status.CRASHED
+            envs[0].stepper.task.status[:] = Status.CRASHED
+        A = _actions(rng, E, N, d, k)
+        obs, rew, term, trunc, info = venv.step(A)
+        for e, env in enumerate(envs):
+            o, r, te, tr, _ = env.step({a: A[e, i] for i, a in enumerate(ags) if a in env.agents})
+            for i, a in enumerate(ags):
+                assert rew[e, i] == r.get(a, 0.0) and term[e, i] == te.get(a, False), (k, e, a)
+            if not env.agents:
+                assert info["reset"][e]
+                o, _ = env.reset()
+            assert np.array_equal(obs[e], np.stack([o[a] for a in ags])), (k, e)
+            assert np.array_equal(venv.copies[e].state(), env.state()), (k, e)
+    assert venv.copies[0].num_cycles == 29 and venv.copies[1].num_cycles == 34
+    assert venv.copies[0].stepper.k_sub != venv.copies[1].stepper.k_sub
+
+
 def test_done_copy_does_not_stall_others():
     """All agents of copy 0 crash (status set by hand) after 3 steps: copy 0 reports the terminations
     and starts a new episode in the same step; copy 1 carries on with its episode."""

@@ -131,8 +131,10 @@ class Sensors:
             last = cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
             off = cat([s._yaw_offset for s in sensors])
             d = e[:, 2] + off - last
-            new = cat([np.full(s.n, f) for s, f in zip(sensors, first)])
-            off = off - np.where(new, 0.0, 2 * np.pi * np.round(d / (2 * np.pi)))
+            turns = 2 * np.pi * np.round(d / (2 * np.pi))
+            if any(first):
+                turns[np.repeat(first, [s.n for s in sensors])] = 0.0
+            off = off - turns
         else:
             off = cat([s._yaw_offset for s in sensors])
         e[:, 2] += off
