@@ -61,6 +61,22 @@ def test_vector_equals_separate_pettingzoo_envs():
     assert venv.engine_calls == T
 
 
+def test_one_copy_equals_the_pettingzoo_env():
+    """E = 1 (the bench's first row) is the PettingZoo env: 12 steps bitwise equal."""
+    venv = VecPollinationEnv(num_envs=1, max_cycles=30, **SMALL)
+    env = pollination_v0.parallel_env(max_cycles=30, calibration=venv.copies[0].calibration, **SMALL)
+    obs, _ = venv.reset(seed=4)
+    o, _ = env.reset(seed=4)
+    ags = venv.possible_agents
+    assert np.array_equal(obs[0], np.stack([o[a] for a in ags]))
+    rng = np.random.default_rng(1)
+    for k in range(12):
+        A = _actions(rng, 1, venv.n_agents, venv.action_dim, k)
+        obs, rew, _, _, _ = venv.step(A)
+        o, r, _, _, _ = env.step({a: A[0, i] for i, a in enumerate(ags)})
+        assert np.array_equal(obs[0], np.stack([o[a] for a in ags])) and rew[0].tolist() == [r[a] for a in ags]
+
+
 def test_copies_out_of_step_equal_separate_envs():
     """Copy 0 ends at step 4 (its agents crashed by hand, in it and in its PettingZoo twin) and
     starts again while copy 1 goes on: from then on the copies take their mocap frames at different

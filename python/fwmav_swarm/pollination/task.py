@@ -354,7 +354,10 @@ class TaskModel:
         for k in self._FLOWER_STATE:
             getattr(self, k)[f] = getattr(task, k)
         self._approach_ok[e] = bool(task._approach_ok[0])
-        self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
+        if self.copies == 1:
+            self.time, self.n_steps, self.collisions_total = task.time, task.n_steps, task.collisions_total
+        else:
+            self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
         M = self._rows
         self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
         self._tree = self._vtree = None                    # rebuilt when next needed
@@ -379,7 +382,9 @@ class TaskModel:
         v.flowers, v.copies, v._rows = flowers, 1, N
         v._vcopy, v._fbase, v._fcopy = np.zeros(N, np.int64), np.zeros(N, np.int64), np.zeros(F, np.int64)
         v._approach_ok = self._approach_ok[e:e + 1]
-        v.time, v.n_steps, v.collisions_total = float(self.time[e]), int(self.n_steps[e]), int(self.collisions_total[e])
+        t, n, c = (self.time, self.n_steps, self.collisions_total) if self.copies == 1 else \
+            (self.time[e], self.n_steps[e], self.collisions_total[e])
+        v.time, v.n_steps, v.collisions_total = float(t), int(n), int(c)
         v._tree = v._vtree = None
         return v
 
