@@ -197,8 +197,8 @@ class VecPollinationEnv:
         self.engine_calls += 1
         active0 = self.active.copy()
         self._take_frames(snaps, row)
-        for e, c in enumerate(self.copies):
-            c.stepper.finish(self.slices[e].snapshots(snaps), row, frames_taken=True, judge=False)
+        for c in self.copies:   # the copies' clocks (no recorder here: no wing samples need the snapshots)
+            c.stepper.finish(None, row, frames_taken=True, judge=False)
         cdt = self.copies[0].stepper.control_dt
         res = self.task.step(eng.pos, (eng.pos - p_start) / cdt, eng.T_case, eng.events, cdt,
                              self._everyone.means()["p_elec"])
