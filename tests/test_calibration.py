@@ -116,6 +116,25 @@ def test_inversion_equals_plain_newton(calib):
         assert np.allclose(inv.vpp, x[:, :2], rtol=0, atol=1e-9) and np.allclose(inv.vb[:, 0], x[:, 2], rtol=0, atol=1e-9)
 
 
+def test_inversion_in_groups_equals_each_group_alone(calib):
+    """group_size: copies of the 3 vehicles (a vectorised env's) inverted together give, bitwise, what
+    each copy gets alone, though the copies' requests converge after different numbers of steps."""
+    rng = np.random.default_rng(5)
+    E = 4
+    big = calib.subset(np.tile(np.arange(calib.n), E))
+    W = calib.weight
+    fz = W * rng.uniform(0.6, 1.4, E * calib.n)
+    tx, ty = rng.uniform(-3e-4, 3e-4, (2, E * calib.n))
+    fz[:3] = W                                   # copy 0 asks for trim: converges first
+    got = big.invert(fz, tx, ty, group_size=calib.n)
+    for e in range(E):
+        r = slice(e * calib.n, (e + 1) * calib.n)
+        alone = calib.invert(fz[r], tx[r], ty[r])
+        assert np.array_equal(got.vpp[r], alone.vpp) and np.array_equal(got.vb[r], alone.vb), e
+    with pytest.raises(ValueError, match="group_size"):
+        big.invert(fz, tx, ty, group_size=5)
+
+
 def test_inverting_and_remeasuring_reproduces_fz_within_5_percent(calib):
     """Issue 3: invert the fit, measure again on the load cell: F_z within 5 % over the range."""
     r = cal.verify_inversion("thesis_3g2", calib, fz_fractions=(0.0, 0.33, 0.67, 1.0))

@@ -410,4 +410,8 @@ def test_copies_in_one_model_equal_separate_models():
         assert np.array_equal(v.useful_flowers(), single[e].useful_flowers())
         assert multi.collisions_total[e] == single[e].collisions_total and multi.time[e] == single[e].time
     assert visits > 20 and multi.flower_pollinated.sum() > 0 and multi.collisions_total.sum() > 0
+    with pytest.raises(ValueError, match="copies: expected a positive integer"):
+        TaskModel.from_scenario(scn, fields[0], copies=0)
+    with pytest.raises(ValueError, match="copies: 2 copies need a multiple of 2 flowers"):
+        TaskModel.from_scenario(scn, FlowerField.concat([fields[0]] * 2 + [fields[1].__class__.from_arrays([[0, 0, 0.5]], [0], fields[0].species_names)]), copies=2)
     assert multi.status[1 * N + 3] == Status.BURNT_OUT and multi.status[2 * N + 4] == Status.CRASHED

@@ -268,6 +268,8 @@ class TaskModel:
     copies: int = 1
 
     def __post_init__(self):
+        if isinstance(self.copies, bool) or not isinstance(self.copies, (int, np.integer)) or self.copies < 1:
+            raise ValueError(f"copies: expected a positive integer number of scenario copies, got {self.copies!r}")
         E = int(self.copies)
         F, N = self.flowers.n // E, int(self.n_vehicles)
         if F * E != self.flowers.n:
