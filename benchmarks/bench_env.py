@@ -176,9 +176,9 @@ in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.A
 numpy, every vehicle in one array). *Engine* = that call; *Python* = the rest. Batched over all
 E x N agents at once: actions to commands, the PID stack and the inverse calibration (one
 `Controller`), the mocap frames and the estimator's fits (`Sensors.sample_states`,
-`Sensors.read_many`; each copy's noise from its own generator), the wind, the observations except
-the flower rows. Still once per copy: the task model (its flowers are the copy's), the flower rows
-of the observations, the frame schedule and the bookkeeping of each copy's episode.
+`Sensors.read_many`; each copy's noise from its own generator), the task model
+(`TaskModel(copies=E)`) and the observations (`ObservationBuilder.observe_many`). Still once per
+copy: the wind field, the noise draws, the frame schedule and the bookkeeping of each copy's episode.
 
 {vec_table(results)}
 """
