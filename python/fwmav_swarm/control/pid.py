@@ -120,8 +120,8 @@ class Controller:
     and each copy sees its rows through a view."""
 
     HOVER, WAYPOINTS, LANDING, OFF = 0, 1, 2, 3
-    STATE = ("setpoint", "sp_vel", "phase", "wp_index", "wp_timer", "int_att", "int_z", "int_xy", "t_last",
-             "att_offset", "enabled")
+    LOOP_STATE = ("setpoint", "sp_vel", "phase", "wp_index", "wp_timer", "int_att", "int_z", "int_xy")  # update changes these
+    STATE = LOOP_STATE + ("t_last", "att_offset", "enabled")
 
     def __init__(self, calib: Calibration, gains: Gains | None = None, setpoint=None, mission: Mission | None = None,
                  mass: float | None = None, case_guard: float | None = None, enabled=True, group_size: int | None = None):
@@ -216,7 +216,7 @@ class Controller:
         trim, neutral = self.trim_vpp.copy(), np.full((n, 2), DRIVER_NEUTRAL_V)
         if keep.all():
             return trim, neutral
-        saved = {k: getattr(self, k)[keep].copy() for k in self.STATE[:8]} if keep.any() else None   # t_last: above
+        saved = {k: getattr(self, k)[keep].copy() for k in self.LOOP_STATE} if keep.any() else None   # t_last: above
         if self.case_guard is not None:
             hot = (m.T_case.max(1) >= self.case_guard) & (self.phase != self.OFF) & ~keep
             if hot.any() and self.mission is None:

@@ -127,16 +127,13 @@ class Sensors:
         cat = (lambda xs: xs[0]) if one else np.concatenate
         # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is)
         first = [s._last_yaw is None for s in sensors]
+        off = cat([s._yaw_offset for s in sensors])
         if not all(first):
             last = cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
-            off = cat([s._yaw_offset for s in sensors])
-            d = e[:, 2] + off - last
-            turns = 2 * np.pi * np.round(d / (2 * np.pi))
+            turns = 2 * np.pi * np.round((e[:, 2] + off - last) / (2 * np.pi))
             if any(first):
                 turns[np.repeat(first, [s.n for s in sensors])] = 0.0
             off = off - turns
-        else:
-            off = cat([s._yaw_offset for s in sensors])
         e[:, 2] += off
         yaw = e[:, 2].copy()
         Tc, cur = np.array(T_case, dtype=float), np.array(current, dtype=float)
