@@ -36,10 +36,12 @@ endif()
 add_library(fwmav_core STATIC cpp/src/dynamics.cpp cpp/src/engine.cpp cpp/src/thermal.cpp)
 target_include_directories(fwmav_core PUBLIC cpp/include)
 target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
-# -ffp-contract=off: no fused multiply-adds the source does not ask for, so that the one-lane and the
-# kLanes-lane instantiations of the equations of motion (cpp/include/fwmav/pack.hpp) round alike and
-# give bitwise the same trajectories (tests/test_lanes.py); its cost is measured in docs/performance.md.
-target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=off)
+# -ffp-contract=fast: a * b + c as one fused multiply-add where the CPU has FMA (-march=native).
+# The one-lane instantiation of the equations of motion is vector code too (a two-element vector,
+# cpp/include/fwmav/pack.hpp), so the compiler contracts it as it contracts the kLanes-lane one and
+# the two give bitwise the same trajectories (tests/test_lanes.py, cpp/tests/test_lanes.cpp); the
+# gain is measured in docs/performance.md.
+target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=fast)
 # GCC: unroll the equations' small fixed-size loops over packs completely (the default limits leave
 # the 6 x 6 factorization and the mass-matrix loops rolled: -4 % instructions; docs/performance.md)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

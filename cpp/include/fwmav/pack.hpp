@@ -6,8 +6,9 @@
 // operands only, so a vehicle's trajectory does not depend on its neighbours or on W. Branches on
 // per-vehicle data become masks (PMask<W>) and select(); transcendental functions are evaluated
 // lane by lane with the same libm call the one-lane instantiation makes, so that Pack<1> and
-// Pack<W> give bitwise the same numbers (the core is compiled with -ffp-contract=off, so that the
-// compiler does not fuse a*b+c differently in scalar and vector code; CMakeLists.txt).
+// Pack<W> give bitwise the same numbers. Pack<1> is a two-element vector, not a scalar: the core is
+// compiled with -ffp-contract=fast (fused multiply-adds, CMakeLists.txt), and GCC contracts
+// a * b + c alike in vector code of any width but differently in scalar code.
 //
 // GCC/Clang vector extensions: with AVX-512 a Pack<8> is one zmm register; without -march=native
 // (FWMAV_NATIVE=OFF) the compiler lowers the same code to SSE2.
@@ -44,11 +45,14 @@ template <int W> struct VecTypes;
     typedef double D __attribute__((vector_size(8 * W)));                     \
     typedef std::int64_t I __attribute__((vector_size(8 * W)));               \
   };
-// One lane: plain scalars (GCC 12 at -O3 miscompiled this code over one-element vector types:
-// the aerodynamic loop's masks came out false; plain double/int64 give the same IEEE operations).
+// One lane: a two-element vector whose second element repeats the first. The one-lane code then
+// goes through the compiler as vector code, like every other width, so that its contraction of
+// a * b + c into fused multiply-adds is decided alike (CMakeLists.txt); two-element vectors are
+// SSE registers, as cheap per operation as scalars. (GCC 12 at -O3 miscompiled one-element vector
+// types: the aerodynamic loop's masks came out false.)
 template <> struct VecTypes<1> {
-  typedef double D;
-  typedef std::int64_t I;
+  typedef double D __attribute__((vector_size(16)));
+  typedef std::int64_t I __attribute__((vector_size(16)));
 };
 FWMAV_VEC_TYPES(2)
 FWMAV_VEC_TYPES(4)
@@ -94,6 +98,7 @@ inline unsigned sign_bits(PMask<W> a) {
 #endif
 #if defined(__SSE2__)
   if constexpr (W == 2) return (unsigned)_mm_movemask_pd((__m128d)a.m);
+  if constexpr (W == 1) return (unsigned)_mm_movemask_pd((__m128d)a.m) & 1u;
 #endif
   unsigned b = 0;
   for (int l = 0; l < W; ++l) b |= (lget(a.m, l) != 0 ? 1u : 0u) << l;
@@ -115,7 +120,9 @@ struct Pack {
   struct Raw {};
   Pack(Raw, V x) : v(x) {}  // from the vector itself
   double operator[](int l) const { return lget(v, l); }
-  void set(int l, double d) { lset(v, l, d); }
+  void set(int l, double d) {
+    if constexpr (W == 1) v = V{} + d; else lset(v, l, d);
+  }
 
   friend Pack operator+(Pack a, Pack b) { return Pack(Raw{}, a.v + b.v); }
   friend Pack operator-(Pack a, Pack b) { return Pack(Raw{}, a.v - b.v); }
@@ -147,24 +154,22 @@ inline PMask<W> select(PMask<W> m, PMask<W> a, PMask<W> b) {
 template <int W>
 inline Pack<W> abs(Pack<W> a) {
   // clear the sign bit, as std::abs does (abs(-0.0) = +0.0)
-  if constexpr (W == 1) {
-    return Pack<W>(typename Pack<W>::Raw{}, __builtin_fabs(a.v));
-  } else {
-    using IV = typename VecTypes<W>::I;
-    using DV = typename VecTypes<W>::D;
-    return Pack<W>(typename Pack<W>::Raw{}, (DV)((IV)a.v & (IV{} + INT64_MAX)));  // vector casts keep the bits
-  }
+  using IV = typename VecTypes<W>::I;
+  using DV = typename VecTypes<W>::D;
+  return Pack<W>(typename Pack<W>::Raw{}, (DV)((IV)a.v & (IV{} + INT64_MAX)));  // vector casts keep the bits
 }
 template <int W>
 inline Pack<W> sqrt(Pack<W> a) {  // IEEE sqrt is correctly rounded: same bits in scalar and vector code
 #if defined(__AVX512F__)
-  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_sqrt_pd((__m512d)a.v));
+  // (the masked forms with an all-ones mask: _mm512_sqrt_pd's undefined pass-through operand trips
+  // GCC 12's -Wuninitialized; the same instruction)
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm512_mask_sqrt_pd((__m512d)a.v, 0xFF, (__m512d)a.v));
 #endif
 #if defined(__AVX__)
   if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm256_sqrt_pd((__m256d)a.v));
 #endif
 #if defined(__SSE2__)
-  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_sqrt_pd((__m128d)a.v));
+  if constexpr (W <= 2) return Pack<W>(typename Pack<W>::Raw{}, (typename Pack<W>::V)_mm_sqrt_pd((__m128d)a.v));
 #endif
   Pack<W> r;
   for (int l = 0; l < W; ++l) r.set(l, __builtin_sqrt(a[l]));
@@ -216,13 +221,13 @@ inline Pack<W> round_to(Pack<W> a) {
   constexpr int mode = (R == Rounding::TowardZero ? _MM_FROUND_TO_ZERO : _MM_FROUND_TO_NEG_INF) | _MM_FROUND_NO_EXC;
 #endif
 #if defined(__AVX512F__)
-  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm512_roundscale_pd((__m512d)a.v, mode));
+  if constexpr (W == 8) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm512_mask_roundscale_pd((__m512d)a.v, 0xFF, (__m512d)a.v, mode));  // (as sqrt)
 #endif
 #if defined(__AVX__)
   if constexpr (W == 4) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm256_round_pd((__m256d)a.v, mode));
 #endif
 #if defined(__SSE4_1__)
-  if constexpr (W == 2) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm_round_pd((__m128d)a.v, mode));
+  if constexpr (W <= 2) return Pack<W>(typename Pack<W>::Raw{}, (V)_mm_round_pd((__m128d)a.v, mode));
 #endif
   Pack<W> r;
   for (int l = 0; l < W; ++l) r.set(l, R == Rounding::TowardZero ? std::trunc(a[l]) : std::floor(a[l]));
