@@ -268,7 +268,7 @@ median is shown beside it). Substeps are taken in chunks of at most
 timed region), so that every vehicle stays active and in flight during the measurement. The C++
 engine is `Swarm(..., threads=1|2)`; the NumPy reference is `fwmav_swarm.reference.ReferenceSwarm`
 (vectorised over vehicles, wings and strips; one process). The engine is built as `pip install .`
-builds it: -O3, -march=native (CMake option `FWMAV_NATIVE`, on by default) and -ffp-contract=off. {skip_txt}
+builds it: -O3, -march=native (CMake option `FWMAV_NATIVE`, on by default) and -ffp-contract=fast (fused multiply-adds; the one-lane code is vector code too, so lanes still agree bitwise). {skip_txt}
 
 ### Machine
 
