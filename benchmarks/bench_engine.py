@@ -8,7 +8,8 @@ Set-up: the default vehicle in free flight, every vehicle starting at rest 1 m a
 drive vpp = 2.0 V, vb = 2.5 V, f = 23 Hz, the default substep (fwmav_swarm.DEFAULT_DT). The C++
 engine runs on 1 and 2 threads (Swarm(..., threads=1|2)), the reference (fwmav_swarm.reference)
 in one process. vehicle_substeps_per_s = N x substeps / wall seconds; realtime_factor = simulated
-seconds / wall seconds.
+seconds / wall seconds. At N = 1000 also lanes = 1 (one vehicle at a time) and drives at random
+phases ("phases": "random"; the others "equal"), a swarm whose stoppers do not switch in step.
 
 So that no vehicle tumbles into the ground or leaves the valid state range during a long
 measurement (an inactive vehicle costs nothing and would inflate the figure), the substeps are
@@ -52,14 +53,18 @@ def _start_positions(n: int) -> np.ndarray:
 
 
 class _Cpp:
-    def __init__(self, n: int, threads: int, dt: float, lanes: int):
+    def __init__(self, n: int, threads: int, dt: float, lanes: int, phases: str = "equal"):
         self.s = fs.Swarm(fs.Vehicle.load(), n=n, mode="free", dt=dt, threads=threads, lanes=lanes)
         self.n, self.dt = n, dt
+        # "random": each vehicle's drive at its own phase (fixed seed), so that the vehicles of a lane
+        # group reach their stoppers at different substeps, as in a swarm that is not in step
+        ph = np.random.default_rng(0).uniform(0.0, 2.0 * np.pi, n) if phases == "random" else np.zeros(n)
+        self.phase = np.stack([ph, ph], axis=1)
         self.reset()
 
     def reset(self):
         self.s.reset(positions=_start_positions(self.n))
-        self.s.set_drive(vpp=VPP, vb=VB, freq=FREQ)
+        self.s.set_drive(vpp=VPP, vb=VB, freq=FREQ, phase=self.phase)
 
     def step(self, k: int):
         self.s.step(k)
@@ -145,11 +150,13 @@ def run(quick: bool, log=print) -> list[dict]:
     results = []
     ref_per_sub = None       # wall seconds per vehicle-substep of the reference at the last N
     for n in NS:
-        for lanes in ((W, 1) if n == 1000 else (W,)):   # lanes = 1 (no SIMD across vehicles) at N = 1000
+        # at N = 1000 also lanes = 1 (no SIMD across vehicles) and drives at random phases
+        for lanes, phases in (((W, "equal"), (1, "equal"), (W, "random")) if n == 1000 else ((W, "equal"),)):
             for th in THREADS:
-                m = measure(_Cpp(n, th, dt, lanes), target, repeats)
-                results.append({"n": n, "impl": "cpp", "threads": th, "lanes": lanes, "dt": dt, **m})
-                log(f"  cpp    N={n:>5} threads={th} lanes={lanes}: {m['vehicle_substeps_per_s']:.3g} vehicle-substeps/s")
+                m = measure(_Cpp(n, th, dt, lanes, phases), target, repeats)
+                results.append({"n": n, "impl": "cpp", "threads": th, "lanes": lanes, "dt": dt, "phases": phases, **m})
+                log(f"  cpp    N={n:>5} threads={th} lanes={lanes} phases={phases}: "
+                    f"{m['vehicle_substeps_per_s']:.3g} vehicle-substeps/s")
         # predicted time of the smallest reference measurement (0.5 s, or one substep if longer),
         # from the previous N and linear scaling in N
         predicted = max(0.5, ref_per_sub * n) if ref_per_sub is not None else 0.5
@@ -187,25 +194,25 @@ def machine() -> dict:
             "loadavg": load}
 
 
-def _find(results, n, impl, threads=None, lanes=None):
+def _find(results, n, impl, threads=None, lanes=None, phases="equal"):
     for r in results:
         if r["n"] == n and r["impl"] == impl and (threads is None or r["threads"] == threads) and \
-                (impl != "cpp" or r["lanes"] == (W if lanes is None else lanes)):
+                (impl != "cpp" or (r["lanes"] == (W if lanes is None else lanes) and r.get("phases") == phases)):
             return r
     return None
 
 
 def table(results) -> str:
-    lines = ["| N | implementation | threads | lanes | dt [ms] | substeps per run | wall [s], best (median) of runs | vehicle-substeps/s | real-time factor | vehicle-substeps per CPU-s |",
-             "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| N | implementation | threads | lanes | drive phases | dt [ms] | substeps per run | wall [s], best (median) of runs | vehicle-substeps/s | real-time factor | vehicle-substeps per CPU-s |",
+             "|---:|---|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         impl = "C++ engine" if r["impl"] == "cpp" else "NumPy reference"
         if r.get("skipped"):
-            lines.append(f"| {r['n']} | {impl} | {r['threads']} | – | {r['dt'] * 1e3:g} | – | – | {r['note']} | – | – |")
+            lines.append(f"| {r['n']} | {impl} | {r['threads']} | – | – | {r['dt'] * 1e3:g} | – | – | {r['note']} | – | – |")
             continue
         note = f" ({r['inactive']} vehicles inactive!)" if r.get("inactive") else ""
         lanes = r["lanes"] if r["lanes"] is not None else "–"
-        lines.append(f"| {r['n']} | {impl} | {r['threads']} | {lanes} | {r['dt'] * 1e3:g} | {r['substeps']} | "
+        lines.append(f"| {r['n']} | {impl} | {r['threads']} | {lanes} | {r.get('phases') or '–'} | {r['dt'] * 1e3:g} | {r['substeps']} | "
                      f"{r['wall_s']:.2f} ({r['wall_s_median']:.2f}) of {r['repeats']} | "
                      f"{r['vehicle_substeps_per_s']:.3g}{note} | {r['realtime_factor']:.3g} | "
                      f"{r['vehicle_substeps_per_cpu_s']:.3g} |")
@@ -241,6 +248,13 @@ def verdicts(results) -> list[str]:
         out.append(f"- Lanes across vehicles at N = 1000: lanes = {W} is {c2['vehicle_substeps_per_s'] / l1['vehicle_substeps_per_s']:.2f}× "
                    f"lanes = 1 on 2 threads ({l1['vehicle_substeps_per_s']:.3g} vehicle-substeps/s with lanes = 1), "
                    f"{c1['vehicle_substeps_per_s'] / l1t['vehicle_substeps_per_s']:.2f}× on 1 thread.")
+    rp = _find(results, 1000, "cpp", 2, phases="random")
+    if rp is not None:
+        out.append(f"- Drives at random phases (a swarm not in step; N = 1000, 2 threads): "
+                   f"{rp['vehicle_substeps_per_s']:.3g} vehicle-substeps/s, {rp['realtime_factor']:.3g}× real time, "
+                   f"{rp['vehicle_substeps_per_s'] / c2['vehicle_substeps_per_s']:.2f}× the equal-phase figure: a lane whose "
+                   f"pitch stopper switches inside a substep makes its whole lane group integrate one more RK4 segment "
+                   f"(docs/performance.md).")
     return out
 
 
@@ -259,7 +273,8 @@ Set-up: the default vehicle (`Vehicle.load()`) in free flight, each vehicle star
 above the ground, drive V_pp = {VPP} V, V_b = {VB} V, f = {FREQ:g} Hz, default substep
 dt = {fs.DEFAULT_DT * 1e3:g} ms (RK4). `lanes`: vehicles integrated together in SIMD lanes
 (`Swarm(..., lanes=...)`; {W} is the default on this CPU, 1 = one vehicle at a time, for
-comparison). `vehicle-substeps/s` = N × substeps ÷ wall seconds;
+comparison). `drive phases`: every vehicle's drive at phase 0 (equal), or each at its own random
+phase (random, N = 1000 only). `vehicle-substeps/s` = N × substeps ÷ wall seconds;
 `real-time factor` = simulated seconds ÷ wall seconds; `per CPU-s` = N × substeps ÷ the process's CPU
 seconds (all its threads), the figure least disturbed by other jobs on a shared machine; both from the fastest of the repeated runs
 (the machine is shared, so the least disturbed run is the best estimate of the code's speed; the
@@ -304,7 +319,8 @@ def main(argv=None) -> int:
         load0 = (float("nan"),) * 3
     results = run(a.quick, log)
     if a.json:
-        keys = ("n", "impl", "threads", "lanes", "dt", "vehicle_substeps_per_s", "realtime_factor", "vehicle_substeps_per_cpu_s")
+        keys = ("n", "impl", "threads", "lanes", "dt", "phases", "vehicle_substeps_per_s", "realtime_factor",
+                "vehicle_substeps_per_cpu_s")
         print(json.dumps({"results": [{k: r.get(k) for k in keys} | ({"note": r["note"]} if r.get("skipped") else {})
                                       for r in results]}, indent=1))
         return 0
