@@ -59,15 +59,6 @@ FWMAV_VEC_TYPES(4)
 FWMAV_VEC_TYPES(8)
 #undef FWMAV_VEC_TYPES
 
-// Lane access and comparisons alike for the vector types and the one-lane scalars.
-template <class V> inline auto lget(const V& v, int l) { return v[l]; }
-inline double lget(const double& v, int) { return v; }
-inline std::int64_t lget(const std::int64_t& v, int) { return v; }
-template <class V, class S> inline void lset(V& v, int l, S d) { v[l] = d; }
-inline void lset(double& v, int, double d) { v = d; }
-inline void lset(std::int64_t& v, int, std::int64_t d) { v = d; }
-template <class IV> inline IV to_mask(IV v) { return v; }  // vector comparisons give -1 / 0
-inline std::int64_t to_mask(bool b) { return -static_cast<std::int64_t>(b); }
 
 
 template <int W>
@@ -82,7 +73,7 @@ struct PMask {
   friend PMask operator||(PMask a, PMask b) { return PMask(Raw{}, a.m | b.m); }
   friend PMask operator!(PMask a) { return PMask(Raw{}, ~a.m); }
   friend PMask operator!=(PMask a, PMask b) { return PMask(Raw{}, a.m ^ b.m); }  // exclusive or
-  bool operator[](int l) const { return lget(m, l) != 0; }
+  bool operator[](int l) const { return m[l] != 0; }
 };
 
 // The lanes' sign bits in one integer (bit l = lane l; a mask lane is all ones or all zeros): one
@@ -101,7 +92,7 @@ inline unsigned sign_bits(PMask<W> a) {
   if constexpr (W == 1) return (unsigned)_mm_movemask_pd((__m128d)a.m) & 1u;
 #endif
   unsigned b = 0;
-  for (int l = 0; l < W; ++l) b |= (lget(a.m, l) != 0 ? 1u : 0u) << l;
+  for (int l = 0; l < W; ++l) b |= (a.m[l] != 0 ? 1u : 0u) << l;
   return b;
 }
 template <int W>
@@ -119,9 +110,9 @@ struct Pack {
   Pack(double d) { v = V{} + d; }  // NOLINT: broadcast, implicit like a double
   struct Raw {};
   Pack(Raw, V x) : v(x) {}  // from the vector itself
-  double operator[](int l) const { return lget(v, l); }
+  double operator[](int l) const { return v[l]; }
   void set(int l, double d) {
-    if constexpr (W == 1) v = V{} + d; else lset(v, l, d);
+    if constexpr (W == 1) v = V{} + d; else v[l] = d;  // one lane: both elements
   }
 
   friend Pack operator+(Pack a, Pack b) { return Pack(Raw{}, a.v + b.v); }
@@ -133,12 +124,13 @@ struct Pack {
   Pack& operator-=(Pack b) { v -= b.v; return *this; }
   Pack& operator*=(Pack b) { v *= b.v; return *this; }
   Pack& operator/=(Pack b) { v /= b.v; return *this; }
-  friend Mask operator<(Pack a, Pack b) { return Mask(typename Mask::Raw{}, to_mask(a.v < b.v)); }
-  friend Mask operator<=(Pack a, Pack b) { return Mask(typename Mask::Raw{}, to_mask(a.v <= b.v)); }
-  friend Mask operator>(Pack a, Pack b) { return Mask(typename Mask::Raw{}, to_mask(a.v > b.v)); }
-  friend Mask operator>=(Pack a, Pack b) { return Mask(typename Mask::Raw{}, to_mask(a.v >= b.v)); }
-  friend Mask operator==(Pack a, Pack b) { return Mask(typename Mask::Raw{}, to_mask(a.v == b.v)); }
-  friend Mask operator!=(Pack a, Pack b) { return Mask(typename Mask::Raw{}, to_mask(a.v != b.v)); }
+  // (vector comparisons give -1 / 0 per element: the mask itself)
+  friend Mask operator<(Pack a, Pack b) { return Mask(typename Mask::Raw{}, a.v < b.v); }
+  friend Mask operator<=(Pack a, Pack b) { return Mask(typename Mask::Raw{}, a.v <= b.v); }
+  friend Mask operator>(Pack a, Pack b) { return Mask(typename Mask::Raw{}, a.v > b.v); }
+  friend Mask operator>=(Pack a, Pack b) { return Mask(typename Mask::Raw{}, a.v >= b.v); }
+  friend Mask operator==(Pack a, Pack b) { return Mask(typename Mask::Raw{}, a.v == b.v); }
+  friend Mask operator!=(Pack a, Pack b) { return Mask(typename Mask::Raw{}, a.v != b.v); }
 };
 
 // select(m, a, b): a where m, b elsewhere.
