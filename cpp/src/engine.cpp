@@ -254,7 +254,7 @@ void Engine::step_group(int first, int k, const int* at, int n_at, double* snap)
   }
   const auto mask_of = [](const bool* b) {
     M r(false);
-    for (int l = 0; l < W; ++l) r.m[l] = b[l] ? -1 : 0;
+    for (int l = 0; l < W; ++l) r.set(l, b[l]);
     return r;
   };
   M live_m = mask_of(live);

@@ -59,8 +59,6 @@ FWMAV_VEC_TYPES(4)
 FWMAV_VEC_TYPES(8)
 #undef FWMAV_VEC_TYPES
 
-
-
 template <int W>
 struct PMask {
   using V = typename VecTypes<W>::I;
@@ -74,6 +72,10 @@ struct PMask {
   friend PMask operator!(PMask a) { return PMask(Raw{}, ~a.m); }
   friend PMask operator!=(PMask a, PMask b) { return PMask(Raw{}, a.m ^ b.m); }  // exclusive or
   bool operator[](int l) const { return m[l] != 0; }
+  void set(int l, bool b) {  // as Pack::set: one lane writes both elements
+    const std::int64_t e = b ? -1 : 0;
+    if constexpr (W == 1) m = V{} + e; else m[l] = e;
+  }
 };
 
 // The lanes' sign bits in one integer (bit l = lane l; a mask lane is all ones or all zeros): one
