@@ -163,9 +163,9 @@ def test_failing_and_crashing_runs_are_retried_and_reported(ray_local, tmp_path)
 
 
 def test_interrupted_sweep_resumes_without_redoing(ray_local, tmp_path):
-    # runs of 6 s simulated (about 1 s each in a worker): with the 1.5 s runs of the other tests the
-    # SIGINT often met a run just as it finished, and Ray 2.61's force-cancel of a task whose reply is
-    # already on its way aborts the driver ("Tried to complete task that was not pending", exit 1)
+    # runs of 6 s simulated (about 1 s each in a worker), so that the SIGINT meets a run in flight. The
+    # driver does not force-cancel it (Ray 2.61 aborted the driver with exit 1, "Tried to complete task
+    # that was not pending", when that met a run whose reply was on its way): ray.shutdown() ends it
     f = write_sweep(tmp_path / "s.yaml", grid={"swarm.heatsink": [False]}, seeds=list(range(6)),
                     set={**BASE["set"], "simulation.duration_s": 6.0})
     out = tmp_path / "out"

@@ -145,7 +145,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
     run_fn(scenario, run_dir) -> summary dict replaces the default `task.run_scenario` (it must be
     picklable by Ray: tests use it to inject failures). Raises MissingDependency without Ray,
     SweepFileError when out_dir holds runs of another base scenario, KeyboardInterrupt when
-    interrupted (after cancelling the runs in flight; the finished ones stay recorded)."""
+    interrupted (after stopping the runs in flight; the finished ones stay recorded)."""
     ray = require_ray()
     say = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     out = Path(out_dir) if out_dir is not None else Path("sweeps") / sweep.name
@@ -259,11 +259,17 @@ def run_sweep(sweep: Sweep, out_dir: str | Path | None = None, address: str | No
                     if bar is not None:
                         bar.update(scale * work[p.run_id])   # finished or failed for good: done either way
     except KeyboardInterrupt:
-        for ref in list(inflight):
-            try:
-                ray.cancel(ref, force=True)
-            except Exception:
-                pass
+        # Runs in flight are not force-cancelled: Ray 2.61 aborts the driver (exit 1, "Tried to complete
+        # task that was not pending") when a force-cancel meets a run whose reply is already on its way.
+        # When this call started or joined Ray, ray.shutdown() below ends this driver's job and Ray stops
+        # its workers, the runs in flight with them. In the caller's own Ray instance they are cancelled
+        # cooperatively (KeyboardInterrupt in the task) and that instance stays up.
+        if not started:
+            for ref in list(inflight):
+                try:
+                    ray.cancel(ref)
+                except Exception:  # noqa: BLE001  (already finished or gone: nothing to stop)
+                    pass
         if bar is not None:
             bar.close()
             bar = None
