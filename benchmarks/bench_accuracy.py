@@ -27,7 +27,14 @@ from fwmav_swarm.checks.accuracy import BOUNDS, compare
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from doc_sections import write_section  # noqa: E402
 
-CANDIDATES = (2.0e-4, 3.0e-4, 4.0e-4, 5.0e-4, 8.0e-4)
+# round numbers, and beside them the substeps that make a control period (round(1 / (f dt)) substeps,
+# as the scenario and the accuracy test's hover count them) exactly one 23 Hz wing beat: with those,
+# every beat meets the same substep phases and the integration error of each beat adds up, where
+# with the round numbers the phases shift from beat to beat and partly cancel (docs/performance.md,
+# "What moves the flight figures")
+BEAT_HZ = 23.0
+CANDIDATES = (2.0e-4, 1.0 / (BEAT_HZ * 217), 3.0e-4, 1.0 / (BEAT_HZ * 145), 4.0e-4, 1.0 / (BEAT_HZ * 109), 5.0e-4,
+              8.0e-4)
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "performance.md"
 N_SPEED = 1000
@@ -49,27 +56,37 @@ def speed(dt: float, n: int = N_SPEED, threads: int = 2, repeats: int = 3) -> di
     return {"vehicle_substeps_per_s": vs, "realtime_factor": k * dt / best, "lanes": s.lanes}
 
 
+def beat_synchronous(dt: float) -> bool:
+    """Whether a control period of round(1 / (f dt)) substeps is one wing beat (to 1e-9 relative)."""
+    n = int(round(1.0 / (BEAT_HZ * dt)))
+    return abs(n * dt * BEAT_HZ - 1.0) < 1e-9
+
+
 def run(log=print) -> list[dict]:
     out = []
     for dt in CANDIDATES:
         r = compare(dt)
         r.update(speed(dt))
+        r["substeps_per_period"] = int(round(1.0 / (BEAT_HZ * dt)))
+        r["beat_synchronous"] = beat_synchronous(dt)
         out.append(r)
         e = r["errors"]
         log(f"  dt = {dt * 1e3:g} ms: lift {e['lift_rel']:.2e}, amplitude {e['amplitude_rel']:.2e}, case "
             f"{e['case_temp_K']:.2e} K, position {e['position_m'] * 1e3:.3g} mm (open loop "
             f"{e['open_loop_position_m'] * 1e3:.3g} mm) -> "
-            f"{'passes' if r['passes'] else 'fails'}; {r['realtime_factor']:.3g}x real time at N = {N_SPEED}")
+            f"{'passes' if r['passes'] else 'fails'}; hover {r['hover_offset_m'] * 1e3:.0f} mm off its set point; "
+            f"{r['realtime_factor']:.3g}x real time at N = {N_SPEED}")
     return out
 
 
 def table(rows) -> str:
     mark = lambda r, k, s: f"{s}{'' if r['within'][k] else ' ✗'}"
-    lines = ["| dt [ms] | mean lift, 10 beats | flap amplitude | case temp. after 10 s | position after 2 s, hover | "
-             "(position after 2 s, open loop) | passes | vehicle-substeps/s (N = 1000, 2 threads) | real-time factor |",
-             "|---:|---:|---:|---:|---:|---:|:---:|---:|---:|",
-             f"| bound | {BOUNDS['lift_rel'] * 100:g} % | {BOUNDS['amplitude_rel'] * 100:g} % | {BOUNDS['case_temp_K']:g} K | "
-             f"{BOUNDS['position_m'] * 1e3:g} mm | (none) | | | |"]
+    lines = ["| dt [ms] | control period | mean lift, 10 beats | flap amplitude | case temp. after 10 s | "
+             "position after 2 s, hover | (hover's distance from its set point) | (position after 2 s, open loop) | "
+             "passes | vehicle-substeps/s (N = 1000, 2 threads) | real-time factor |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|:---:|---:|---:|",
+             f"| bound | | {BOUNDS['lift_rel'] * 100:g} % | {BOUNDS['amplitude_rel'] * 100:g} % | {BOUNDS['case_temp_K']:g} K | "
+             f"{BOUNDS['position_m'] * 1e3:g} mm | (none) | (none) | | | |"]
     for r in rows:
         e = r["errors"]
         lift = f"{e['lift_rel'] * 100:.3f} %"
@@ -77,22 +94,28 @@ def table(rows) -> str:
         tc = f"{e['case_temp_K']:.4f} K"
         pos = f"{e['position_m'] * 1e3:.3g} mm"
         ol = f"{e['open_loop_position_m'] * 1e3:.3g} mm"
-        lines.append(f"| {r['dt'] * 1e3:g} | {mark(r, 'lift_rel', lift)} | {mark(r, 'amplitude_rel', amp)} | "
-                     f"{mark(r, 'case_temp_K', tc)} | {mark(r, 'position_m', pos)} | {ol} | {'yes' if r['passes'] else 'no'} | "
+        n = r["substeps_per_period"]
+        per = f"{n} substeps, " + ("one beat" if r["beat_synchronous"] else
+                                   f"{(n * r['dt'] * BEAT_HZ - 1.0) * 100:+.2f} % of a beat")
+        lines.append(f"| {r['dt'] * 1e3:.5g} | {per} | {mark(r, 'lift_rel', lift)} | {mark(r, 'amplitude_rel', amp)} | "
+                     f"{mark(r, 'case_temp_K', tc)} | {mark(r, 'position_m', pos)} | {r['hover_offset_m'] * 1e3:.0f} mm | {ol} | {'yes' if r['passes'] else 'no'} | "
                      f"{r['vehicle_substeps_per_s']:.3g} | {r['realtime_factor']:.3g} |")
     return "\n".join(lines)
 
 
 def verdict(rows) -> str:
     passing = [r["dt"] for r in rows if r["passes"]]
-    pos = {r["dt"]: r["errors"]["position_m"] for r in rows}
+    pos = {r["dt"]: r["errors"]["position_m"] for r in rows if not r["beat_synchronous"]}
     dts = sorted(pos)
     orders = ", ".join(f"{np.log(pos[b] / pos[a]) / np.log(b / a):.1f} between {a * 1e3:g} and {b * 1e3:g} ms"
                        for a, b in zip(dts, dts[1:]))
-    head = (f"**The largest passing candidate is {max(passing) * 1e3:g} ms**" if passing else
+    sync = [r["dt"] for r in rows if r["passes"] and r["beat_synchronous"]]
+    head = (f"**The largest passing candidate is {max(passing) * 1e3:.5g} ms**" if passing else
             "**No candidate passes**")
-    return (head + f" (the hover's position error converges with an observed order of {orders}; the default "
-            f"substep is {fs.DEFAULT_DT * 1e3:g} ms).")
+    head += (f"; **the largest passing one whose control period is one wing beat is {max(sync) * 1e3:.5g} ms**"
+             if sync else "; no candidate whose control period is one wing beat passes")
+    return (head + f" (the hover's position error, over the round-number candidates, converges with an observed "
+            f"order of {orders}; the default substep is {fs.DEFAULT_DT * 1e3:g} ms).")
 
 
 def write_doc(rows, load0, load1) -> None:
@@ -111,7 +134,12 @@ temperature after 10 s (body clamped: an uncontrolled vehicle does not stay alof
 the body position after 2 s of free flight under the closed-loop PID hover of chapter 6 (true state
 as the measurement, voltage drive, control updates at the same instants in both runs; why not the
 uncontrolled vehicle: "Why the position figure is flown closed loop" below); the worst vehicle is
-shown. The open-loop position error is reported in brackets, without a bound. Reference values
+shown. The open-loop position error is reported in brackets, without a bound, and so is the hover's
+distance from its set point (0, 0, 1 m) after 2 s in the run at dt / 4. The control period is
+round(1 / (23 Hz dt)) substeps, as in a scenario: for the round-number candidates it is not a whole
+wing beat, so the updates drift through the stroke and the substeps meet other stroke phases in each
+beat; the candidates 1 / (23 Hz n) make it one beat (docs/performance.md, "What moves the flight
+figures"). Reference values
 (at {ref['dt'] / 4 * 1e3:g} ms): lift {ref['lift_N'] * 1e3:.2f} mN, amplitude {ref['amplitude_rad']:.3f} rad, case
 {ref['case_temp_C']:.2f} °C; hover within {ref['hover_offset_m'] * 1e3:.0f} mm of its set point after 2 s; the
 uncontrolled vehicle rises {ref['rise_2s_m']:.2f} m in 2 s and tumbles.
