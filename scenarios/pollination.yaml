@@ -62,7 +62,7 @@ control:
     cruise_speed_mps: 0.4           # below the ~0.5 m/s the vehicle can fly
 
 simulation:
-  dt_s: 2.0e-4                      # engine default (tests/test_energy.py, tests/test_timestep.py)
+  dt_s: 3.0e-4                      # largest substep: 145 per 23 Hz control period, dt = 0.29985 ms (docs/scenarios.md)
   control_rate_hz: 23.0             # one control update per wing beat (sec. 6.3)
   duration_s: 600.0                 # 10 min: ~6 sortie-and-cool cycles per vehicle
   seed: 1

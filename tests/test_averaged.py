@@ -73,13 +73,17 @@ def test_averaged_events_and_ground():
     rest = s._rest.copy()
     s.reset(positions=[[1.0, 1.0, 3.0], [2.0, 2.0, rest[1] + 0.002]])
     s.set_drive(vpp=0.0, vb=2.5)
+    period = av.stepper.substeps
     for _ in range(40):
-        s.step(217)
+        s.step(period)
     assert s.events[0] & EVENT_BITS["crashed"] and not s.events[1] & EVENT_BITS["crashed"]
     assert s.events[1] & EVENT_BITS["landed"] and abs(s.pos[1, 2] - rest[1]) < 1e-12
-    assert np.allclose(s.quat[1], [1, 0, 0, 0])
+    # upright: no roll or pitch at all; the yaw it picked up in the 2 mm drop (the fitted map's
+    # residual yaw torque at zero drive; 8e-7 rad at the default substep) is kept, not zeroed
+    assert s.quat[1, 1] == 0.0 and s.quat[1, 2] == 0.0 and abs(s.quat[1, 3]) < 5e-6
+    assert np.array_equal(s.omega[1], [0.0, 0.0, 0.0])
     s.T_case[0] = 81.0
-    s.step(217)
+    s.step(period)
     assert s.events[0] & EVENT_BITS["case_limit"] and not s.events[1] & EVENT_BITS["case_limit"]
 
 

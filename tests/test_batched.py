@@ -105,9 +105,12 @@ def test_one_engine_call_per_control_period():
     for _ in range(23):
         st.advance(*st.ctl.update(st.measure()))
     assert st.engine_calls == 23
-    # one simulated second: frames at 0, 1/120, ..., each at the first substep at or after its time
+    # 23 control periods (one simulated second): frames at 0, 1/120, ..., each at the first substep at
+    # or after its time; one due at the end of the last period is taken at the next period's start
     dt = st.dt
-    expected = [np.ceil(k / 120.0 / dt - 1e-9) * dt for k in range(120)]
+    ks = [int(np.ceil(k / 120.0 / dt - 1e-9)) for k in range(130)]
+    expected = [kf * dt for kf in ks if kf < 23 * st.substeps]
+    assert len(expected) == 120
     assert np.allclose(times, expected, atol=1e-12)
 
 

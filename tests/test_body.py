@@ -26,8 +26,9 @@ def test_free_fall_accelerates_at_g():
     p.n_damper_plates, p.damper_center, p.damper_normal, p.damper_area = 0, [], [], []
     s.set_params(0, p)
     s.reset(positions=[[0.0, 0.0, 5.0]])
-    T = 0.5
-    s.step(int(round(T / s.dt)))
+    n_steps = int(round(0.5 / s.dt))
+    T = n_steps * s.dt    # the simulated time (whole substeps)
+    s.step(n_steps)
     assert s.pos[0, 2] == pytest.approx(5.0 - 0.5 * 9.81 * T ** 2, rel=1e-9)
     assert s.vel_world[0, 2] == pytest.approx(-9.81 * T, rel=1e-9)
 
@@ -48,8 +49,9 @@ def test_damper_drag_matches_quadratic_decay():
     d = v.p["dampers"]
     m = p.body_mass
     k = 0.5 * v.p["environment"]["air_density"] * d["drag_coefficient"] * 2 * d["plate_side"] ** 2 / m
-    T = 0.005
-    s.step(int(round(T / s.dt)))
+    n_steps = int(round(0.005 / s.dt))
+    T = n_steps * s.dt    # the simulated time (whole substeps)
+    s.step(n_steps)
     dv_sim = v0 - s.vel_world[0, 0]
     dv_exact = v0 - v0 / (1 + k * v0 * T)
     assert dv_sim == pytest.approx(dv_exact, rel=1e-2)

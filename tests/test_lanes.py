@@ -11,7 +11,7 @@ import fwmav_swarm as fs
 from fwmav_swarm.engine_params import MODES, to_engine_params
 
 W = fs.Swarm.MAX_LANES
-BEATS10 = 2170  # substeps of 10 wing beats at 23 Hz and the default substep
+BEATS10 = int(round(10 / (23.0 * fs.DEFAULT_DT)))  # substeps of 10 wing beats at 23 Hz and the default substep (1450)
 FIELDS = ("pos", "quat", "vel", "omega", "theta", "phi", "theta_dot", "phi_dot", "T_case", "T_winding")
 
 

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+import fwmav_swarm as fs
 from fwmav_swarm.pollination import scenario as S
 from fwmav_swarm.pollination.scenario import ScenarioError, load_scenario, scenario_from_dict
 
@@ -75,7 +76,17 @@ def test_defaults_fill_an_empty_file(tmp_path):
     s = load_scenario(write(tmp_path, ""))
     assert s.name == "scn"
     assert s.swarm.n_vehicles == 20 and s.simulation.control_rate_hz == 23.0
-    assert s.substeps == 217 and s.dt == 2e-4
+    assert s.substeps == 145 and s.dt == pytest.approx(1 / (23 * 145), rel=1e-15) and s.dt == fs.DEFAULT_DT
+    assert s.control_dt == pytest.approx(1 / 23, rel=1e-15)   # a control period is one wing beat
+
+
+def test_substeps_make_a_control_period_whole_substeps_no_longer_than_dt_s(tmp_path):
+    # dt_s is the largest substep: the period is ceil(1 / (rate dt_s)) substeps of exactly 1 / (rate substeps)
+    for dt_s, rate, n in [(3e-4, 23.0, 145), (2e-4, 23.0, 218), (5e-4, 100.0, 20), (1e-3, 50.0, 20)]:
+        s = load_scenario(write(tmp_path, {"simulation": {"dt_s": dt_s, "control_rate_hz": rate}}))
+        assert s.substeps == n and s.dt <= dt_s and s.substeps * s.dt == pytest.approx(1 / rate, rel=1e-14), dt_s
+    s = load_scenario(write(tmp_path, {"simulation": {"substeps": 100}}))
+    assert s.substeps == 100 and s.dt == pytest.approx(1 / 2300, rel=1e-15)
     assert s.record_every == 2                       # 10 Hz from 23 Hz control
     assert s.variation_seed == s.simulation.seed
 

@@ -16,7 +16,11 @@ from . import _engine
 from .engine_params import to_engine_params
 from .vehicle import Vehicle
 
-DEFAULT_DT = 2.0e-4  # [s]: 217 substeps per 23 Hz wing beat; chosen by tests/test_energy.py and tests/test_timestep.py
+# [s] 0.29985 ms: a 23 Hz wing beat (Table 6.1) in exactly 145 substeps, so that a control period of one beat is whole
+# substeps and the updates do not drift through the stroke. The accuracy test (checks.accuracy, benchmarks/
+# bench_accuracy.py) passes at every such substep of 140 or more per beat and fails at some below (docs/performance.md,
+# "The default substep"); also tests/test_energy.py and tests/test_timestep.py
+DEFAULT_DT = 1.0 / (23.0 * 145)
 EVENT_BITS: dict[str, int] = dict(_engine.EVENT_BITS)
 DriveMode = _engine.DriveMode  # sine (eq. 6.1), volts (raw motor volts), current_loop (sec. 6.2)
 

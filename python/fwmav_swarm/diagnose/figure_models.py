@@ -54,7 +54,7 @@ from ..motor_driver import BENCH_SUPPLY_V, DRIVER_NEUTRAL_V, vpp_for_motor_vrms
 from ..swarm import Swarm
 from ..vehicle import Vehicle
 
-DT = 2.0e-4             # [s] engine substep (default)
+DT = 2.0e-4             # [s] engine substep (the diagnosis workflow's, diagnose.simulate.DIAGNOSE_DT)
 HOVER_FREQ = 23.0       # [Hz] Table 6.1
 SETTLE = 0.6            # [s] wing start-up before averaging (as benchmarks/real_vehicle/common.py)
 BEATS = 6               # averaged wing beats (the last 2 also give the stroke)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..engine_params import to_engine_params
 from .measured import DRIVE_FIELDS, MeasuredData
-from ..swarm import DEFAULT_DT, Swarm, euler_zyx
+from ..swarm import Swarm, euler_zyx
 from ..vehicle import Vehicle
 from ..motor_driver import BENCH_SUPPLY_V, DRIVER_NEUTRAL_V
 
@@ -27,7 +27,10 @@ HOVER_START_HEIGHT = 0.5  # [m]
 # over the first 5 s its current, flap angle and case temperature stay within 0.5 % RMS of the 0.2 ms
 # step, but the instantaneous load-cell force does not (39 % RMS: stopper impacts), so thermal
 # records carry no load-cell channels (synth.CHANNELS).
-KIND_DT = {"bench": DEFAULT_DT, "proof_mass": DEFAULT_DT, "hover": DEFAULT_DT, "thermal": 1.0e-3}
+# The other kinds keep the 0.2 ms substep the diagnosis workflow's fits and tests were made with
+# (the engine's default moved to 0.29985 ms for swarm speed; fitting is not where the time goes).
+DIAGNOSE_DT = 2.0e-4
+KIND_DT = {"bench": DIAGNOSE_DT, "proof_mass": DIAGNOSE_DT, "hover": DIAGNOSE_DT, "thermal": 1.0e-3}
 PROOF_MASS_INERTIA = 1.3e-6  # [kg m^2], default proof mass (Table 3.2 rig, sec. 3.4)
 
 
@@ -40,7 +43,7 @@ class Design:
     drive: dict[str, np.ndarray]  # field -> (n, 2) [left, right]
     supply: float                 # motor driver supply [V]
     proof_mass_inertia: float = 0.0
-    dt: float = DEFAULT_DT
+    dt: float = DIAGNOSE_DT
     lag: float = 0.0              # [s] acquisition delay: the measured channels at t are the state at t - lag
 
     @classmethod

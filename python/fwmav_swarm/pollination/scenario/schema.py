@@ -6,6 +6,7 @@ file against these declarations and docs/scenarios.md is generated from them (do
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from dataclasses import dataclass, field
 from typing import Any
@@ -193,8 +194,8 @@ class Control:
 # ---- simulation
 @dataclass(frozen=True)
 class Simulation:
-    dt_s: float = _f(2.0e-4, "s", "engine substep (ignored when substeps is set)", 1.0e-5, 2.0e-3)
-    substeps: int | None = _f(None, "-", "substeps per control period; null = round(1 / (control_rate_hz dt_s)); when set, dt = 1 / (control_rate_hz substeps)", 1, 100000)
+    dt_s: float = _f(3.0e-4, "s", "largest engine substep: a control period is substeps = ceil(1 / (control_rate_hz dt_s)) substeps of dt = 1 / (control_rate_hz substeps) <= dt_s, so that it is whole substeps (ignored when substeps is set)", 1.0e-5, 2.0e-3)
+    substeps: int | None = _f(None, "-", "substeps per control period; null = ceil(1 / (control_rate_hz dt_s)); dt = 1 / (control_rate_hz substeps) either way", 1, 100000)
     control_rate_hz: float = _f(23.0, "Hz", "control updates per second (default one per 23 Hz wing beat, sec. 6.3)", 1.0, 1000.0)
     duration_s: float = _f(300.0, "s", "simulated time (the run may end earlier: task.end_when_done)", 0.0, 1.0e6, lo_open=True)
     seed: int = _f(0, "-", "master seed: flower field, placement, wind, sensor noise, variation (unless swarm.variation.seed)", 0, 2**32 - 1)
@@ -290,13 +291,16 @@ class Scenario:
     @property
     def substeps(self) -> int:
         s = self.simulation
-        return int(s.substeps) if s.substeps is not None else max(1, int(round(1.0 / (s.control_rate_hz * s.dt_s))))
+        if s.substeps is not None:
+            return int(s.substeps)
+        # the fewest whole substeps per control period that are no longer than dt_s (1e-9: a dt_s that
+        # divides the period exactly is not rounded up by floating point)
+        return max(1, int(math.ceil(1.0 / (s.control_rate_hz * s.dt_s) - 1e-9)))
 
     @property
     def dt(self) -> float:
-        """Engine substep [s]."""
-        s = self.simulation
-        return 1.0 / (s.control_rate_hz * s.substeps) if s.substeps is not None else s.dt_s
+        """Engine substep [s]: one control period (1 / control_rate_hz) in exactly `substeps` substeps."""
+        return 1.0 / (self.simulation.control_rate_hz * self.substeps)
 
     @property
     def control_dt(self) -> float:
