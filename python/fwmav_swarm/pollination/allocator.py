@@ -32,6 +32,12 @@ agent between phases:
   the flowers (a spot at least `field_clearance_m` from every flower and every other agent's spot),
   cools there and flies on from there: no transit to the hive and back per cooling cycle; with
   nothing to do it lands where it is too and waits there.
+- A flight to land waits at each waypoint for the sensed position to come within
+  `leg_tolerance_m`, but only until its set point's time along the path plus `home_margin_s`;
+  after that it goes on to the descent regardless. A vehicle held off its set point by a steady
+  offset (wind against the clamped integrators, weaker hot motors) hovered there before, heating,
+  until its motors burnt out: 2 vehicles in `scenarios/pollination.yaml`, seed 1, at the
+  0.29985 ms substep, 7-9 s after passing return_case_c.
 
 Control decisions use only the controller's `sensing.Measurement` (sensed position, case
 temperatures), the agent's own pollen load and the task's visit notification; per-event work
@@ -150,6 +156,18 @@ class BaselineAllocator:
         self.n_legs[i] = k
         self.leg[i] = 0
 
+    def _path_time(self, i: int, start: np.ndarray) -> float:
+        """[s] the set point's time along agent i's path from `start` (its legs at their speeds)."""
+        pts = np.vstack([start, self.path[i, :self.n_legs[i]]])
+        return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1) / self.speed[i, :self.n_legs[i]]))
+
+    def _return_deadline(self, i: int, pos: np.ndarray, t: float) -> None:
+        """A flight to land goes on past its waypoints after its set point's time along the path plus
+        `home_margin_s`, without waiting for the sensed position to come within `leg_tolerance_m` of
+        each: a vehicle held off its set point (a steady wind against the clamped integrators, the
+        motors weaker when hot) would otherwise hover there heating until its motors burn out."""
+        self.deadline[i] = t + self._path_time(i, pos) + self.p.home_margin_s
+
     def _choose(self, i: int, pos: np.ndarray, t: float) -> int:
         """Nearest suitable flower for agent i at sensed position pos, or -1."""
         task, fl = self.task, self.task.flowers
@@ -225,7 +243,7 @@ class BaselineAllocator:
                        [p.climb_speed_mps, p.cruise_speed_mps, p.climb_speed_mps])
         self.state[i] = self.RETURN
         self.t_state[i] = t
-        self.deadline[i] = np.inf
+        self._return_deadline(i, pos, t)
 
     def _go_home(self, i: int, pos: np.ndarray, t: float) -> None:
         p = self.p
@@ -237,7 +255,7 @@ class BaselineAllocator:
                        [p.climb_speed_mps, p.cruise_speed_mps, p.climb_speed_mps])
         self.state[i] = self.RETURN
         self.t_state[i] = t
-        self.deadline[i] = np.inf
+        self._return_deadline(i, pos, t)
 
     def time_home(self, pos: np.ndarray) -> np.ndarray:
         """(N,) [s] the flight from `pos` (N, 3) home to each agent's pad spot along _go_home's path:
@@ -355,9 +373,11 @@ class BaselineAllocator:
         at_goal = moving & (dist <= spd * dt + 1e-9)
         err = np.linalg.norm(pos - goal, axis=1)
         last = self.leg >= self.n_legs - 1
-        nxt = at_goal & ~last & (err < p.leg_tolerance_m)
+        late_home = (self.state == self.RETURN) & (t > self.deadline)   # _return_deadline
+        nxt = at_goal & ~last & ((err < p.leg_tolerance_m) | late_home)
         self.leg[nxt] += 1
-        arrived = at_goal & last & (err < np.where(self.state == self.OUT, p.arrive_tolerance_m, p.leg_tolerance_m))
+        arrived = at_goal & last & ((err < np.where(self.state == self.OUT, p.arrive_tolerance_m, p.leg_tolerance_m))
+                                    | late_home)
         # arrived at a flower: dwell (deadline: the flower's dwell time + timeout)
         a_out = np.flatnonzero(arrived & (self.state == self.OUT))
         self.state[a_out] = self.DWELL
