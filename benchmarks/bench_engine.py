@@ -229,7 +229,9 @@ def verdicts(results) -> list[str]:
     out.append(f"- **1,000 vehicles at ≥ 1× real time (default substep {fs.DEFAULT_DT * 1e3:g} ms, 2 threads): "
                f"{'met' if rt >= 1 else 'NOT met'}.** Measured {rt:.3g}× real time "
                f"({c2['vehicle_substeps_per_s']:.3g} vehicle-substeps/s; 1× needs {need:.3g}, "
-               f"i.e. {need / c2['vehicle_substeps_per_s']:.3g}× more). On 1 thread: {c1['realtime_factor']:.3g}×.")
+               + (f"a margin of {c2['vehicle_substeps_per_s'] / need:.3g}×" if rt >= 1 else
+                  f"i.e. {need / c2['vehicle_substeps_per_s']:.3g}× more")
+               + f"). On 1 thread: {c1['realtime_factor']:.3g}×.")
     if ref is None or ref.get("skipped"):
         out.append("- **C++ ≥ 20× the NumPy reference at N = 1000: not measured** (reference skipped).")
     else:
