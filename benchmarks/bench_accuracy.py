@@ -22,19 +22,17 @@ from pathlib import Path
 import numpy as np
 
 import fwmav_swarm as fs
-from fwmav_swarm.checks.accuracy import BOUNDS, compare
+from fwmav_swarm.checks.accuracy import BOUNDS, FREQ, compare
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from doc_sections import write_section  # noqa: E402
 
 # round numbers, and beside them the substeps that make a control period (round(1 / (f dt)) substeps,
-# as the scenario and the accuracy test's hover count them) exactly one 23 Hz wing beat: with those,
-# every beat meets the same substep phases and the integration error of each beat adds up, where
-# with the round numbers the phases shift from beat to beat and partly cancel (docs/performance.md,
-# "What moves the flight figures")
-BEAT_HZ = 23.0
-CANDIDATES = (2.0e-4, 1.0 / (BEAT_HZ * 217), 3.0e-4, 1.0 / (BEAT_HZ * 145), 4.0e-4, 1.0 / (BEAT_HZ * 109), 5.0e-4,
-              8.0e-4)
+# as the accuracy test's hover counts them) exactly one wing beat at checks.accuracy.FREQ (23 Hz), as
+# a scenario's substeps are (1 / (control_rate_hz substeps)): with those, every beat meets the same
+# substep phases and the integration error of each beat adds up, where with the round numbers the
+# phases shift from beat to beat and partly cancel (docs/performance.md, "What moves the flight figures")
+CANDIDATES = (2.0e-4, 1.0 / (FREQ * 217), 3.0e-4, 1.0 / (FREQ * 145), 4.0e-4, 1.0 / (FREQ * 109), 5.0e-4, 8.0e-4)
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "performance.md"
 N_SPEED = 1000
@@ -56,10 +54,14 @@ def speed(dt: float, n: int = N_SPEED, threads: int = 2, repeats: int = 3) -> di
     return {"vehicle_substeps_per_s": vs, "realtime_factor": k * dt / best, "lanes": s.lanes}
 
 
+def substeps_per_period(dt: float) -> int:
+    """Substeps of the accuracy test's control period at dt (checks.accuracy.hover_position)."""
+    return int(round(1.0 / (FREQ * dt)))
+
+
 def beat_synchronous(dt: float) -> bool:
-    """Whether a control period of round(1 / (f dt)) substeps is one wing beat (to 1e-9 relative)."""
-    n = int(round(1.0 / (BEAT_HZ * dt)))
-    return abs(n * dt * BEAT_HZ - 1.0) < 1e-9
+    """Whether that control period is one wing beat (to 1e-9 relative)."""
+    return abs(substeps_per_period(dt) * dt * FREQ - 1.0) < 1e-9
 
 
 def run(log=print) -> list[dict]:
@@ -67,7 +69,7 @@ def run(log=print) -> list[dict]:
     for dt in CANDIDATES:
         r = compare(dt)
         r.update(speed(dt))
-        r["substeps_per_period"] = int(round(1.0 / (BEAT_HZ * dt)))
+        r["substeps_per_period"] = substeps_per_period(dt)
         r["beat_synchronous"] = beat_synchronous(dt)
         out.append(r)
         e = r["errors"]
@@ -96,7 +98,7 @@ def table(rows) -> str:
         ol = f"{e['open_loop_position_m'] * 1e3:.3g} mm"
         n = r["substeps_per_period"]
         per = f"{n} substeps, " + ("one beat" if r["beat_synchronous"] else
-                                   f"{(n * r['dt'] * BEAT_HZ - 1.0) * 100:+.2f} % of a beat")
+                                   f"{(n * r['dt'] * FREQ - 1.0) * 100:+.2f} % of a beat")
         lines.append(f"| {r['dt'] * 1e3:.5g} | {per} | {mark(r, 'lift_rel', lift)} | {mark(r, 'amplitude_rel', amp)} | "
                      f"{mark(r, 'case_temp_K', tc)} | {mark(r, 'position_m', pos)} | {r['hover_offset_m'] * 1e3:.0f} mm | {ol} | {'yes' if r['passes'] else 'no'} | "
                      f"{r['vehicle_substeps_per_s']:.3g} | {r['realtime_factor']:.3g} |")
@@ -136,9 +138,9 @@ as the measurement, voltage drive, control updates at the same instants in both 
 uncontrolled vehicle: "Why the position figure is flown closed loop" below); the worst vehicle is
 shown. The open-loop position error is reported in brackets, without a bound, and so is the hover's
 distance from its set point (0, 0, 1 m) after 2 s in the run at dt / 4. The control period is
-round(1 / (23 Hz dt)) substeps, as in a scenario: for the round-number candidates it is not a whole
-wing beat, so the updates drift through the stroke and the substeps meet other stroke phases in each
-beat; the candidates 1 / (23 Hz n) make it one beat (docs/performance.md, "What moves the flight
+round(1 / (23 Hz dt)) substeps: for the round-number candidates it is not a whole wing beat, so the
+updates drift through the stroke and the substeps meet other stroke phases in each beat; the
+candidates 1 / (23 Hz n) make it one beat, as a scenario's substep does (docs/performance.md, "What moves the flight
 figures"). Reference values
 (at {ref['dt'] / 4 * 1e3:g} ms): lift {ref['lift_N'] * 1e3:.2f} mN, amplitude {ref['amplitude_rad']:.3f} rad, case
 {ref['case_temp_C']:.2f} °C; hover within {ref['hover_offset_m'] * 1e3:.0f} mm of its set point after 2 s; the

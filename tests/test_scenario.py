@@ -78,6 +78,8 @@ def test_defaults_fill_an_empty_file(tmp_path):
     assert s.swarm.n_vehicles == 20 and s.simulation.control_rate_hz == 23.0
     assert s.substeps == 145 and s.dt == pytest.approx(1 / (23 * 145), rel=1e-15) and s.dt == fs.DEFAULT_DT
     assert s.control_dt == pytest.approx(1 / 23, rel=1e-15)   # a control period is one wing beat
+    assert s.record_every == 2                       # 10 Hz from 23 Hz control
+    assert s.variation_seed == s.simulation.seed
 
 
 def test_substeps_make_a_control_period_whole_substeps_no_longer_than_dt_s(tmp_path):
@@ -87,8 +89,6 @@ def test_substeps_make_a_control_period_whole_substeps_no_longer_than_dt_s(tmp_p
         assert s.substeps == n and s.dt <= dt_s and s.substeps * s.dt == pytest.approx(1 / rate, rel=1e-14), dt_s
     s = load_scenario(write(tmp_path, {"simulation": {"substeps": 100}}))
     assert s.substeps == 100 and s.dt == pytest.approx(1 / 2300, rel=1e-15)
-    assert s.record_every == 2                       # 10 Hz from 23 Hz control
-    assert s.variation_seed == s.simulation.seed
 
 
 # ---------------------------------------------------------------------------------------------- errors
