@@ -2,7 +2,7 @@
 allocator of `fwmav-swarm run`, on seeds not used in training (docs/env.md, "A policy that learns").
 
     python benchmarks/eval_policy.py                                # the shipped policy, as trained
-    python benchmarks/eval_policy.py --json                         # {"policy", "fidelity", "scenario", "seeds", "flowers_per_min": {...}}
+    python benchmarks/eval_policy.py --json                         # {"policy", "fidelity", "scenario", "seeds", "flowers_per_min": {...}, "burnt_out": {...}, "crashed": {...}}
     python benchmarks/eval_policy.py --policy runs/vec-ppo-x/model.zip
     python benchmarks/eval_policy.py --baselines-only --scenario hover   # random and allocator only
 
@@ -35,8 +35,10 @@ def _overrides(pairs):
     return dict(parse_override(s) for s in pairs)
 
 
-def run_env(scenario, overrides, seeds, cycles: int, fidelity: str, policy=None) -> tuple[int, float]:
-    """(flowers pollinated, simulated minutes) over one episode per seed in the vectorised env."""
+def run_env(scenario, overrides, seeds, cycles: int, fidelity: str, policy=None) -> tuple[int, float, dict]:
+    """(flowers pollinated, simulated minutes, {"burnt_out", "crashed"}: vehicles that ended so) over one
+    episode per seed in the vectorised env."""
+    from fwmav_swarm.pollination.task import Status
     from fwmav_swarm.envs.vector import VecPollinationEnv
     venv = VecPollinationEnv(scenario, num_envs=len(seeds), max_cycles=cycles,
                              overrides={**overrides, "simulation.fidelity": fidelity})
@@ -44,18 +46,22 @@ def run_env(scenario, overrides, seeds, cycles: int, fidelity: str, policy=None)
     E, N, d = venv.num_envs, venv.n_agents, venv.action_dim
     rng = np.random.default_rng(12345)
     done = np.zeros(E, bool)
-    flowers = 0
+    flowers, ended = 0, {"burnt_out": 0, "crashed": 0}
     while not done.all():
         A = rng.uniform(-1, 1, (E, N, d)) if policy is None else policy(obs.reshape(E * N, -1)).reshape(E, N, d)
-        obs, _, _, _, info = venv.step(A)
+        obs, _, term, _, info = venv.step(A)
         flowers += int(np.where(done, 0, info["pollinated"]).sum())
+        now = term & ~done[:, None]
+        ended["burnt_out"] += int(np.sum(now & (info["status"] == Status.BURNT_OUT)))
+        ended["crashed"] += int(np.sum(now & ((info["status"] == Status.CRASHED) | (info["status"] == Status.DIVERGED))))
         done |= info["reset"]
     venv.close()
-    return flowers, len(seeds) * cycles * venv.scenario.control_dt / 60.0
+    return flowers, len(seeds) * cycles * venv.scenario.control_dt / 60.0, ended
 
 
-def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibration) -> tuple[int, float]:
-    """(flowers pollinated, simulated minutes) of the scripted allocator, one episode per seed."""
+def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibration) -> tuple[int, float, dict]:
+    """(flowers pollinated, simulated minutes, {"burnt_out", "crashed"}) of the scripted allocator, one
+    episode per seed."""
     import dataclasses
     from fwmav_swarm.control.pid import Controller
     from fwmav_swarm.pollination.allocator import AllocatorParams, BaselineAllocator
@@ -63,7 +69,7 @@ def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibr
     from fwmav_swarm.pollination.stepper import PeriodStepper
     from fwmav_swarm.pollination.task import generate_flowers
     base = load_scenario(scenario, {**overrides, "simulation.fidelity": fidelity, "control.policy": "baseline"})
-    flowers, minutes = 0, 0.0
+    flowers, minutes, ended = 0, 0.0, {"burnt_out": 0, "crashed": 0}
     for s in seeds:
         scn = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, seed=int(s)))
         fl = generate_flowers(scn)
@@ -81,7 +87,10 @@ def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibr
                 break
         flowers += int(st.task.n_pollinated)
         minutes += cycles * scn.control_dt / 60.0
-    return flowers, minutes
+        c = st.task.counts()
+        ended["burnt_out"] += c["burnt_out"]
+        ended["crashed"] += c["crashes"]
+    return flowers, minutes, ended
 
 
 def main(argv=None) -> int:
@@ -125,7 +134,11 @@ def main(argv=None) -> int:
     a.duration = cycles * cdt
     seeds = list(range(SEED0, SEED0 + a.seeds))
     t0 = time.perf_counter()
-    rates = {}
+    rates, burnt, crashed = {}, {}, {}
+
+    def keep(name, res):
+        f, mnt, ended = res
+        rates[name], burnt[name], crashed[name] = f / mnt, ended["burnt_out"], ended["crashed"]
     if not a.baselines_only:
         from stable_baselines3 import PPO
         try:
@@ -135,20 +148,19 @@ def main(argv=None) -> int:
         if model.observation_space.shape != probe.observation_space(probe.possible_agents[0]).shape:
             ap.error(f"--policy: {a.policy} takes observations of shape {model.observation_space.shape}, the scenario "
                      f"gives {probe.observation_space(probe.possible_agents[0]).shape}: use the scenario and --set flags it was trained with")
-        f, mnt = run_env(a.scenario, ov, seeds, cycles, a.fidelity, lambda o: model.predict(o, deterministic=True)[0])
-        rates["trained"] = f / mnt
-    f, mnt = run_env(a.scenario, ov, seeds, cycles, a.fidelity, None)
-    rates["random"] = f / mnt
-    f, mnt = run_allocator(a.scenario, ov, seeds, cycles, a.fidelity, probe.calibration)
-    rates["allocator"] = f / mnt
+        keep("trained", run_env(a.scenario, ov, seeds, cycles, a.fidelity, lambda o: model.predict(o, deterministic=True)[0]))
+    keep("random", run_env(a.scenario, ov, seeds, cycles, a.fidelity, None))
+    keep("allocator", run_allocator(a.scenario, ov, seeds, cycles, a.fidelity, probe.calibration))
     out = {"policy": None if a.baselines_only else str(a.policy), "fidelity": a.fidelity, "scenario": str(a.scenario), "seeds": seeds,
-           "flowers_per_min": rates, "duration_s": a.duration, "overrides": ov,
-           "wall_s": time.perf_counter() - t0}
+           "flowers_per_min": rates, "burnt_out": burnt, "crashed": crashed, "vehicles": len(seeds) * probe.scenario.swarm.n_vehicles,
+           "duration_s": a.duration, "overrides": ov, "wall_s": time.perf_counter() - t0}
     if a.json:
         print(json.dumps(out, indent=1))
         return 0
     print(f"{a.scenario}, {a.fidelity} fidelity, {len(seeds)} seeds x {a.duration:g} s: flowers per minute "
           + ", ".join(f"{k} {v:.3g}" for k, v in rates.items()) + f" ({out['wall_s']:.0f} s wall)")
+    print(f"vehicles burnt out / crashed of {out['vehicles']}: "
+          + ", ".join(f"{k} {burnt[k]} / {crashed[k]}" for k in rates))
     return 0
 
 

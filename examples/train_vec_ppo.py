@@ -71,6 +71,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="save a resumable checkpoint to OUT/checkpoint/ this often (default 100000; 0 = only on interrupt and at the end)")
     p.add_argument("--resume", type=Path, default=None, metavar="DIR",
                    help="continue the run in DIR (its checkpoint/ and settings) up to --timesteps agent-steps in all")
+    p.add_argument("--init-policy", type=Path, default=None, metavar="MODEL_ZIP",
+                   help="start from this policy's weights (a model.zip of train_vec_ppo.py, e.g. "
+                        "examples/policies/pollination4_velocity_ppo.zip): fine-tuning, with the PPO settings of "
+                        "this command line; its log standard deviation replaces --log-std-init. Its observation and "
+                        "action spaces must be this scenario's")
     p.add_argument("--no-plot", action="store_true", help="no learning_curve.png")
     a = p.parse_args(argv)
     if a.checkpoint_every < 0:
@@ -86,6 +91,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         timesteps = a.timesteps if "--timesteps" in (argv if argv is not None else sys.argv[1:]) else saved["timesteps"]
         a = argparse.Namespace(**{**vars(p.parse_args([])), **saved, "resume": a.resume, "out": a.resume, "timesteps": timesteps,
                                   "no_plot": a.no_plot})
+    if a.init_policy is not None and a.resume is None and not a.init_policy.is_file():
+        p.error(f"--init-policy: {a.init_policy} not found (expected a model.zip written by train_vec_ppo.py)")
     for name in ("timesteps", "num_envs", "max_cycles", "n_steps", "batch_size", "n_epochs"):
         if getattr(a, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(a, name)}")
@@ -296,6 +303,21 @@ def main(argv=None) -> int:
                     gamma=a.gamma, gae_lambda=a.gae_lambda, ent_coef=a.ent_coef,
                     policy_kwargs={"log_std_init": a.log_std_init, "net_arch": a.net_arch_list},
                     seed=a.seed, verbose=0, device="cpu")
+        if a.init_policy is not None:
+            init = PPO.load(str(a.init_policy), device="cpu")
+            for what, mine, theirs in (("observation", env.observation_space, init.observation_space),
+                                       ("action", env.action_space, init.action_space)):
+                if mine.shape != theirs.shape:
+                    print(f"--init-policy: {a.init_policy} has {what} shape {theirs.shape}, this scenario {mine.shape} "
+                          f"(train it with the overrides of its policy.json)", file=sys.stderr)
+                    return 2
+            try:
+                model.policy.load_state_dict(init.policy.state_dict())
+            except RuntimeError as e:
+                print(f"--init-policy: {a.init_policy} does not fit this network (--net-arch {a.net_arch}): {e}",
+                      file=sys.stderr)
+                return 2
+            print(f"starting from the weights of {a.init_policy} ({init.num_timesteps} agent-steps)", file=sys.stderr, flush=True)
 
     def on_term(signum, frame):   # SIGTERM: as Ctrl-C, so the checkpoint below is written
         raise KeyboardInterrupt

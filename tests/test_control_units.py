@@ -126,6 +126,31 @@ def test_mocap_latency_rate_fit_and_noise():
     assert np.std(e[:, 0]) == pytest.approx(np.radians(0.5), rel=0.1)
 
 
+@pytest.mark.parametrize("imu", [False, True])
+def test_block_drawn_noise_is_the_per_frame_draws(imu):
+    """The sensors fetch their noise NOISE_BLOCK_FRAMES frames at a time: frame after frame (across
+    block boundaries, and through a pickle as a checkpoint takes it) the numbers are those of
+    rng.normal called per frame, bit for bit."""
+    import pickle
+    n = 5
+    cfg = S.MocapConfig(pos_noise=1e-3, att_noise=2e-3)
+    icfg = S.ImuConfig(enabled=imu, gyro_noise=0.03, gyro_bias=0.01)
+    sens = S.Sensors(n, cfg, icfg, seed=[3, 4])
+    ref = np.random.default_rng([3, 4])
+    assert np.array_equal(sens._bias, ref.normal(0.0, 0.01, (n, 3)))
+    frames = 2 * S.Sensors.NOISE_BLOCK_FRAMES + 3
+    for k in range(frames):
+        if k == S.Sensors.NOISE_BLOCK_FRAMES + 1:
+            sens = pickle.loads(pickle.dumps(sens))
+        dp, da, dg = sens._draw()
+        assert np.array_equal(dp, ref.normal(0.0, 1e-3, (n, 3)))
+        assert np.array_equal(da, ref.normal(0.0, 2e-3, (n, 3)))
+        if imu:
+            assert np.array_equal(dg, ref.normal(0.0, 0.03, (n, 3)))
+        else:
+            assert dg is None
+
+
 def test_imu_gives_body_rates_with_noise_and_bias():
     n = 500
     sw = FakeSwarm(n)

@@ -37,8 +37,9 @@ def test_shipped_policy_pollinates_where_random_does_not():
     assert model.action_space.shape == probe.action_space(probe.possible_agents[0]).shape
     ep = _eval_module()
     seeds, cycles = [10000, 10001], 690                  # 30 s at averaged fidelity: seconds of wall time
-    trained, minutes = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged",
-                                  lambda o: model.predict(o, deterministic=True)[0])
-    rand, _ = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged", None)
+    trained, minutes, ended = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged",
+                                         lambda o: model.predict(o, deterministic=True)[0])
+    rand, _, _ = ep.run_env(meta["scenario"], meta["overrides"], seeds, cycles, "averaged", None)
+    assert set(ended) == {"burnt_out", "crashed"} and ended["burnt_out"] == 0   # nobody burns out in 30 s
     assert minutes == pytest.approx(2 * cycles * probe.scenario.control_dt / 60.0, rel=1e-12)   # the whole window
     assert trained >= 3 and rand == 0, (trained, rand)

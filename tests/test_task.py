@@ -296,6 +296,24 @@ def test_wind_model():
     assert np.all(calm.at(pts, 3.0) == 0.0)
 
 
+def test_wind_of_many_fields_in_one_call():
+    """WindField.at_many (the vectorised env's copies) gives each field's rows exactly as `at` gives
+    them for that field alone, and its written-out turbulence is the matrix form of the model."""
+    s = load_scenario("orchard_wind")
+    fields = [WindField(s.world.wind, seed=k, duration_s=200, field_size_m=s.world.field_size_m) for k in (4, 5, 6)]
+    rng = np.random.default_rng(1)
+    pos = [np.column_stack([rng.uniform(0, 24, (n, 2)), rng.uniform(0.5, 3, n)]) for n in (7, 1, 20)]
+    times = [17.3, 0.0, 120.05]
+    both = WindField.at_many(fields, pos, times)
+    assert np.array_equal(both, np.concatenate([f.at(p, t) for f, p, t in zip(fields, pos, times)]))
+    for f, p, t in zip(fields, pos, times):
+        ref = f.t_scale * np.cos((p - f.steady * t) @ f.k.T + f.w * t + f.phase) @ f.a
+        assert np.allclose(f.turbulence(p, t), ref, rtol=0, atol=1e-14)
+    calm = WindField(load_scenario("hover").world.wind, seed=1, duration_s=10)
+    mixed = WindField.at_many([fields[0], calm], pos[:2], times[:2])
+    assert np.array_equal(mixed[:7], fields[0].at(pos[0], times[0])) and np.all(mixed[7:] == 0.0)
+
+
 def test_a_field_without_flowers():
     f = FlowerField.from_arrays(np.zeros((0, 3)), 0, ("rose",))
     tm = model(f, n=2)
@@ -354,6 +372,38 @@ def test_approach_term_pays_progress_to_the_nearest_useful_flower():
     tm0 = model(f)
     Runner(tm0).hold(start, 0.1)
     assert tm0.step(start - 0.1, np.zeros((1, 3)), np.full((1, 2), 30.0), np.zeros(1), DT).terms["approach"][0] == 0.0
+
+
+def test_approach_term_teaches_a_hot_vehicle_to_land_and_cool():
+    """approach_land_above_c: at or above it the approach term pays height lost towards the resting
+    height (and not progress to a flower); approach_rest_above_c: a vehicle resting while that warm
+    gets no approach term for taking off."""
+    f = three_flowers()
+    tm = model(f, reward=Reward(approach=2.0, approach_land_above_c=68.0, approach_rest_above_c=45.0))
+    rest = tm.rest_height_m
+    start = above(f, 0) + [0.0, 1.0, 0.0]                             # 1 m from A's visit point
+    hot, warm, cool = (np.full((1, 2), T) for T in (70.0, 50.0, 30.0))
+    tm.step(start, np.zeros((1, 3)), cool, np.zeros(1), DT)
+    res = tm.step(start - [0.0, 0.25, 0.0], np.zeros((1, 3)), cool, np.zeros(1), DT)
+    assert res.terms["approach"][0] == pytest.approx(0.25)            # cool: towards the flower, as before
+    p = start - [0.0, 0.25, 0.0]
+    res = tm.step(p - [0.0, 0.25, 0.1], np.zeros((1, 3)), hot, np.zeros(1), DT)
+    assert res.terms["approach"][0] == pytest.approx(0.1)             # hot: only the 0.1 m of descent counts
+    p = p - [0.0, 0.25, 0.1]
+    res = tm.step(p + [0.0, 0.0, 0.2], np.zeros((1, 3)), hot, np.zeros(1), DT)
+    assert res.terms["approach"][0] == pytest.approx(-0.2)            # climbing while hot costs
+    ground = np.array([[p[0, 0], p[0, 1], rest]])
+    tm.step(ground + [0.0, 0.0, 0.05], np.zeros((1, 3)), hot, np.zeros(1), DT)
+    res = tm.step(ground - [0.0, 0.0, 0.001], np.zeros((1, 3)), hot, np.zeros(1), DT)
+    assert res.terms["approach"][0] == pytest.approx(0.05)            # down to the resting height, no further
+    for _ in range(3):                                                # landed: status on the ground
+        tm.step(ground, np.zeros((1, 3)), warm, np.zeros(1), DT)
+    res = tm.step(ground + [0.0, -0.2, 0.3], np.zeros((1, 3)), warm, np.zeros(1), DT)
+    assert res.terms["approach"][0] == 0.0                            # taking off while warm earns nothing
+    tm.step(ground, np.zeros((1, 3)), cool, np.zeros(1), DT)
+    tm.step(ground, np.zeros((1, 3)), cool, np.zeros(1), DT)
+    res = tm.step(ground + [0.0, -0.2, 0.3], np.zeros((1, 3)), cool, np.zeros(1), DT)
+    assert res.terms["approach"][0] > 0.1                             # cooled: the flower pays again
 
 
 def test_copies_in_one_model_equal_separate_models():

@@ -9,6 +9,10 @@ from fwmav_swarm.envs import pollination_v0  # noqa: E402
 from fwmav_swarm.envs.vector import VecPollinationEnv  # noqa: E402
 
 SMALL = dict(scenario="hover", overrides={"swarm.n_vehicles": 2, "simulation.threads": 1})
+# the same field in turbulence and gusts (each copy its own wind: WindField.at_many over the copies)
+WINDY = dict(scenario="hover", overrides={**SMALL["overrides"], "world.wind.steady_mps": [0.2, 0.1, 0.0],
+                                          "world.wind.turbulence.enabled": True, "world.wind.gusts.enabled": True,
+                                          "world.wind.gusts.rate_hz": 1.0, "world.wind.gusts.speed_mps": 0.3})
 
 
 def _actions(rng, E, N, d, k):
@@ -18,14 +22,16 @@ def _actions(rng, E, N, d, k):
     return a
 
 
-def test_vector_equals_separate_pettingzoo_envs():
+@pytest.mark.parametrize("field", [SMALL, WINDY], ids=["still", "windy"])
+def test_vector_equals_separate_pettingzoo_envs(field):
     """E = 3 copies over 40 steps (take-off, flight, a truncation and autoreset at step 25) against three
     ParallelEnvs stepped with the same seeds and actions: observations, rewards, terminations,
-    truncations, the true state and the engine state all bitwise equal."""
+    truncations, the true state and the engine state all bitwise equal (in still air, and in
+    turbulence and gusts, each copy with its own)."""
     E, T, max_cycles = 3, 40, 25
     seeds = [11, 5, 123]
-    venv = VecPollinationEnv(num_envs=E, max_cycles=max_cycles, **SMALL)
-    envs = [pollination_v0.parallel_env(max_cycles=max_cycles, calibration=venv.copies[0].calibration, **SMALL)
+    venv = VecPollinationEnv(num_envs=E, max_cycles=max_cycles, **field)
+    envs = [pollination_v0.parallel_env(max_cycles=max_cycles, calibration=venv.copies[0].calibration, **field)
             for _ in range(E)]
     obs, info = venv.reset(seed=seeds)
     N, d = venv.n_agents, venv.action_dim

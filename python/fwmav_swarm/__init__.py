@@ -1,6 +1,6 @@
 """fwmav-swarm: batched simulation of resonant, motor-driven flapping-wing micro air vehicles."""
 
-__version__ = "0.2.0"  # 0.2.0: the 0.29985 ms default substep and whole-substep control periods (2026-12-24); checkpoints of 0.1.0 are refused
+__version__ = "0.2.1"  # 0.2.1: turbulence written out per component (WindField.at_many), which moves runs in turbulence by rounding (2026-12-24); 0.2.0: the 0.29985 ms default substep and whole-substep control periods; checkpoints of another version are refused
 
 from .vehicle import Vehicle, VehicleFileError, beta_planform, wing_geometry  # noqa: E402
 from .swarm import DEFAULT_DT, EVENT_BITS, Swarm  # noqa: E402

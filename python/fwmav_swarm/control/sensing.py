@@ -102,12 +102,30 @@ class Sensors:
         [rad/s, body], T_case [°C], current [A]."""
         Sensors.sample_states([self], [t], pos, quat, omega, T_case, current)
 
+    NOISE_BLOCK_FRAMES = 32   # frames of standard normal draws fetched from the generator at once
+
+    def _unit_draw(self) -> np.ndarray:
+        """This frame's standard normal draws, (channels, n, 3): position, attitude (and gyro if the IMU
+        is on), in the order `rng.normal` would have drawn them one frame at a time.
+
+        They come from a block of NOISE_BLOCK_FRAMES frames drawn in one call (a generator fills an
+        array with the same numbers as consecutive calls would give, so the noise is the same to the
+        last bit; per-frame calls cost more than the rest of a frame at a vectorised env's sizes).
+        The block is part of the object, so a pickled (checkpointed) Sensors continues the same
+        sequence. The channel count is fixed per block: switching the IMU on or off mid-run takes
+        effect from the next block."""
+        ch = 3 if self.imu.enabled else 2
+        blk = getattr(self, "_noise", None)
+        if blk is None or self._noise_k >= len(blk) or blk.shape[1] != ch:
+            blk = self._noise = self.rng.standard_normal((self.NOISE_BLOCK_FRAMES, ch, self.n, 3))
+            self._noise_k = 0
+        self._noise_k += 1
+        return blk[self._noise_k - 1]
+
     def _draw(self) -> tuple:
         """This frame's noise from this sensor's own generator: position, attitude, gyro (or None)."""
-        c = self.mocap
-        dp = self.rng.normal(0.0, c.pos_noise, (self.n, 3))
-        da = self.rng.normal(0.0, c.att_noise, (self.n, 3))
-        return dp, da, (self.rng.normal(0.0, self.imu.gyro_noise, (self.n, 3)) if self.imu.enabled else None)
+        c, z = self.mocap, self._unit_draw()
+        return c.pos_noise * z[0], c.att_noise * z[1], (self.imu.gyro_noise * z[2] if len(z) > 2 else None)
 
     @staticmethod
     def sample_states(sensors: list, times, pos, quat, omega, T_case, current) -> None:

@@ -40,6 +40,7 @@ from ..control.pid import Controller
 from ..control.sensing import Measurement, Sensors
 from ..pollination.scenario import controller_config
 from ..pollination.task import FlowerField, TaskModel
+from ..pollination.wind import WindField
 from ..swarm_slice import SwarmSlice
 from .actions import ACTION_DIMS, ActionMapper
 from .observations import ObservationBuilder
@@ -244,7 +245,7 @@ class VecPollinationEnv:
         """PeriodStepper.measure of every copy: the wind of the coming period set in one call, the
         measurements read in one batch (Sensors.read_many)."""
         sts = [c.stepper for c in self.copies]
-        self._everyone.set_wind(np.concatenate([st.wind.at(st.swarm.pos, st.t) for st in sts]))
+        self._everyone.set_wind(WindField.at_many([st.wind for st in sts], [st.swarm.pos for st in sts], [st.t for st in sts]))
         return Sensors.read_many([st.sensors for st in sts], [st.t for st in sts])
 
     def _take_frames(self, snaps, row: dict) -> None:

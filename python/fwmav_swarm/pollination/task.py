@@ -524,6 +524,15 @@ class TaskModel:
             if ok.any():
                 U = self.useful_flowers()
                 gain = self._nearest_useful_distance(self._approach_pos, U) - self._nearest_useful_distance(pos, U)
+                land_c = self.cfg.reward.approach_land_above_c
+                if land_c is not None:    # hot vehicles: progress is height lost towards the ground
+                    hot = Tc.max(axis=1) >= land_c
+                    above = lambda p: np.maximum(p[:, 2] - self.rest_height_m, 0.0)   # noqa: E731
+                    gain = np.where(hot, above(self._approach_pos) - above(pos), gain)
+                rest_c = self.cfg.reward.approach_rest_above_c
+                if rest_c is not None:    # warm vehicles resting at the step's start: nothing for taking off
+                    resting = (self.status == Status.ON_GROUND) | (self.status == Status.ON_HIVE)
+                    gain = np.where(resting & (Tc.max(axis=1) >= rest_c), 0.0, gain)
                 terms["approach"] = np.where(alive0 & ok & np.isfinite(gain), gain, 0.0)
             self._approach_pos[:] = pos
             self._approach_ok[:] = True

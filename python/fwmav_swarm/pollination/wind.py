@@ -90,12 +90,56 @@ class WindField:
 
     def turbulence(self, pos: np.ndarray, t: float) -> np.ndarray:
         pos = np.asarray(pos, float).reshape(-1, 3)
-        if not self.t_on:
-            return np.zeros((len(pos), 3))
-        arg = (pos - self.steady * t) @ self.k.T + self.w * t + self.phase  # (N, M)
-        return self.t_scale * np.cos(arg) @ self.a
+        return _turbulence_many([self], [pos], [t])
 
     def at(self, pos: np.ndarray, t: float) -> np.ndarray:
         """Wind [m/s] at positions (N, 3) [m] and time t [s], (N, 3)."""
-        pos = np.asarray(pos, float).reshape(-1, 3)
-        return self.steady + self.gust(pos, t) + self.turbulence(pos, t)
+        return WindField.at_many([self], [pos], [t])
+
+    @staticmethod
+    def at_many(fields: list, positions: list, times) -> np.ndarray:
+        """`at` of each field of `fields` at its own positions (n_i, 3) [m] and time [s], the rows
+        one after another, (sum n_i, 3): the vectorised env's copies in one call. The turbulence of
+        all fields is computed at once, element by element, so each field's rows are exactly what
+        `at` gives for that field alone."""
+        pos = [np.asarray(p, float).reshape(-1, 3) for p in positions]
+        out = np.concatenate([np.broadcast_to(f.steady, p.shape) for f, p in zip(fields, pos)]) if len(fields) > 1 \
+            else np.broadcast_to(fields[0].steady, pos[0].shape)
+        if any(f.g_t0.size for f in fields):
+            out = out + np.concatenate([f.gust(p, t) for f, p, t in zip(fields, pos, times)])
+        return out + _turbulence_many(fields, pos, times)
+
+
+def _turbulence_many(fields: list, pos: list, times) -> np.ndarray:
+    """The turbulence of each field at its positions and time, rows one after another (R, 3) [m/s]:
+    u = t_scale sum_m a_m cos(k_m (p - U t) + w_m t + phi_m), written out per component and summed
+    over the modes in their order (no matrix product, whose rounding would depend on how many rows
+    it is given), so that a field's rows do not depend on the other fields in the call."""
+    counts = [len(p) for p in pos]
+    out = np.zeros((sum(counts), 3))
+    on = [f.t_on for f in fields]
+    if not any(on):
+        return out
+    if not all(on) or len({len(f.w) for f in fields}) > 1:   # mixed fields: each one alone
+        r = 0
+        for f, p, t, n in zip(fields, pos, times, counts):
+            if f.t_on:
+                out[r:r + n] = _turbulence_many([f], [p], [t])
+            r += n
+        return out
+    rep = lambda x: np.repeat(np.asarray(x), counts, axis=0)            # noqa: E731  per field -> per row
+    one = len(fields) == 1
+    t = np.full(counts[0], float(times[0])) if one else rep(np.asarray(times, float))
+    p = pos[0] if one else np.concatenate(pos)
+    U = fields[0].steady if one else rep([f.steady for f in fields])
+    k = fields[0].k[None] if one else rep([f.k for f in fields])          # (R or 1, M, 3)
+    w = fields[0].w[None] if one else rep([f.w for f in fields])          # (R or 1, M)
+    ph = fields[0].phase[None] if one else rep([f.phase for f in fields])
+    a = fields[0].a[None] if one else rep([f.a for f in fields])          # (R or 1, M, 3)
+    q = p - U * t[:, None]                                                # (R, 3)
+    arg = q[:, 0:1] * k[..., 0] + q[:, 1:2] * k[..., 1] + q[:, 2:3] * k[..., 2] + w * t[:, None] + ph
+    c = np.cos(arg)                                                       # (R, M)
+    for m in range(c.shape[1]):
+        out += c[:, m:m + 1] * a[:, m]
+    scale = np.full(counts[0], fields[0].t_scale) if one else rep([f.t_scale for f in fields])
+    return out * scale[:, None]

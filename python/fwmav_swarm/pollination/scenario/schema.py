@@ -219,6 +219,8 @@ class Reward:
     thermal_soft_c: float = _f(70.0, "°C", "case temperature above which the thermal term applies", 0.0, 200.0)
     alive: float = _f(0.0, "reward / s", "per second while the vehicle is in the game", -1e6, 1e6)
     approach: float = _f(0.0, "reward / m", "shaping for training: per metre the vehicle came closer in the step to the visit point of its nearest useful flower (one where a visit now would deliver or pick up pollen; TaskModel.useful_flowers), judged with the flowers useful at the step's start; 0 = off", -1e6, 1e6)
+    approach_land_above_c: float | None = _f(None, "°C", "shaping for training, with approach: while the hotter case of a vehicle is at or above this temperature (judged at the step's end), its approach term rewards height lost towards the ground (per metre, down to its resting height) instead of progress towards a flower, so that a hot vehicle is taught to land and cool; null = off", 30.0, 200.0)
+    approach_rest_above_c: float | None = _f(None, "°C", "shaping for training, with approach: a vehicle that starts the step resting (on the ground or a hive) with its hotter case at or above this temperature gets no approach term, so that taking off before it has cooled earns nothing; null = off", 30.0, 200.0)
 
 
 @dataclass(frozen=True)
