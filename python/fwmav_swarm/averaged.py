@@ -504,21 +504,21 @@ class AveragedSwarm:
         t0 = self.time.copy()
         self.time = self.time + np.where(live, k * self._dt, 0.0)
         raw = np.zeros((a.size, self.n, _engine.SNAP_WIDTH))
-        for j, kk in enumerate(a.tolist()):
-            x = kk / k * n_sub
-            lo = min(int(np.floor(x)), n_sub - 1)
-            f = x - lo
-            r = raw[j]
+        if a.size:   # every snapshot at once: the same arithmetic per element as one at a time
+            x = a / k * n_sub
+            lo = np.minimum(np.floor(x).astype(np.int64), n_sub - 1)
+            f = (x - lo)[:, None, None]
             for nm in names:
-                v = (1.0 - f) * hist[lo][nm] + f * hist[lo + 1][nm]
+                H = np.stack([hs[nm] for hs in hist])                   # (n_sub + 1, N, width)
+                v = (1.0 - f) * H[lo] + f * H[lo + 1]
                 if nm == "quat":
-                    v = v / np.linalg.norm(v, axis=1, keepdims=True)
+                    v = v / np.linalg.norm(v, axis=2, keepdims=True)
                 c, w = F[nm]
-                r[:, c:c + w] = v
+                raw[:, :, c:c + w] = v
             c, _ = F["time"]
-            r[:, c] = t0 + np.where(live, kk * self._dt, 0.0)
+            raw[:, :, c] = t0 + np.where(live, (a * self._dt)[:, None], 0.0)
             c, w = F["current"]
-            r[:, c:c + w] = self.current
+            raw[:, :, c:c + w] = self.current
         # events of the thermal limits and divergence, as the engine's
         ev = self.events
         ev[live & (self.T_case.max(1) > self._case_limit)] |= EVENT_BITS["case_limit"]

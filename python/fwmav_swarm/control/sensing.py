@@ -133,37 +133,54 @@ class Sensors:
         as `sample_state`; times: one time [s] per sensor). Each draws its noise from its own generator;
         the rest is computed once over all rows (the vectorised env's copies: envs.vector), with the
         numbers each sensor would compute alone."""
-        if len(sensors) == 1:
-            draws = [sensors[0]._draw()]
-            dp, da = draws[0][0], draws[0][1]
+        Sensors.sample_frames(sensors, np.asarray(times, float)[None], *(np.asarray(x)[None] for x in
+                                                                         (pos, quat, omega, T_case, current)))
+
+    @staticmethod
+    def sample_frames(sensors: list, times, pos, quat, omega, T_case, current) -> None:
+        """J consecutive mocap frames for each Sensors of `sensors`: times (J, sensors) [s], the true
+        arrays (J, rows, ...) (the snapshots of one engine call). The same as J calls of
+        `sample_states` in time order, with the noise and attitude arithmetic done once for all J
+        frames (element by element, so the numbers are the same); only the yaw unwrapping and the
+        storing go frame by frame."""
+        J = len(times)
+        counts = [s.n for s in sensors]
+        z = [np.stack([s._unit_draw() for _ in range(J)]) for s in sensors]           # each (J, ch, n, 3)
+        c0 = sensors[0].mocap
+        if all(s.mocap.pos_noise == c0.pos_noise and s.mocap.att_noise == c0.att_noise for s in sensors):
+            zz = z[0] if len(z) == 1 else np.concatenate(z, axis=2)
+            dp, da = c0.pos_noise * zz[:, 0], c0.att_noise * zz[:, 1]              # (J, rows, 3)
         else:
-            draws = [s._draw() for s in sensors]
-            dp, da = np.concatenate([d[0] for d in draws]), np.concatenate([d[1] for d in draws])
-        pos = pos + dp
-        e = euler_zyx(_qmul(quat, _small_rotation_quat(da)))
+            dp = np.concatenate([s.mocap.pos_noise * zi[:, 0] for s, zi in zip(sensors, z)], axis=1)
+            da = np.concatenate([s.mocap.att_noise * zi[:, 1] for s, zi in zip(sensors, z)], axis=1)
+        P = pos + dp
+        R = P.shape[1]
+        Eul = euler_zyx(_qmul(quat.reshape(J * R, 4), _small_rotation_quat(da.reshape(J * R, 3)))).reshape(J, R, 3)
         one = len(sensors) == 1
         cat = (lambda xs: xs[0]) if one else np.concatenate
-        # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is)
-        first = [s._last_yaw is None for s in sensors]
-        off = cat([s._yaw_offset for s in sensors])
-        if not all(first):
-            last = cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
-            turns = 2 * np.pi * np.round((e[:, 2] + off - last) / (2 * np.pi))
-            if any(first):
-                turns[np.repeat(first, [s.n for s in sensors])] = 0.0
-            off = off - turns
-        e[:, 2] += off
-        yaw = e[:, 2].copy()
-        Tc, cur = np.array(T_case, dtype=float), np.array(current, dtype=float)
-        r = 0
-        for s, t, d in zip(sensors, times, draws):
-            sl = slice(r, r + s.n)
-            r += s.n
-            s._yaw_offset, s._last_yaw = off[sl], yaw[sl]
-            s._T_case, s._current = Tc[sl], cur[sl]
-            if s.imu.enabled:
-                s._gyro = omega[sl] + s._bias + d[2]
-            s._store(float(t), pos[sl], e[sl])
+        Tc_all, cur_all = np.array(T_case, dtype=float), np.array(current, dtype=float)
+        starts = np.cumsum([0] + counts)
+        for j in range(J):
+            e = Eul[j]
+            # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is)
+            first = [s._last_yaw is None for s in sensors]
+            off = cat([s._yaw_offset for s in sensors])
+            if not all(first):
+                last = cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
+                turns = 2 * np.pi * np.round((e[:, 2] + off - last) / (2 * np.pi))
+                if any(first):
+                    turns[np.repeat(first, counts)] = 0.0
+                off = off - turns
+            e[:, 2] += off
+            yaw = e[:, 2].copy()
+            Tc, cur, pj = Tc_all[j], cur_all[j], P[j]
+            for i, (s, t) in enumerate(zip(sensors, times[j])):
+                sl = slice(starts[i], starts[i + 1])
+                s._yaw_offset, s._last_yaw = off[sl], yaw[sl]
+                s._T_case, s._current = Tc[sl], cur[sl]
+                if s.imu.enabled:
+                    s._gyro = omega[j][sl] + s._bias + s.imu.gyro_noise * z[i][j, 2]
+                s._store(float(t), pj[sl], e[sl])
 
     def _store(self, t: float, pos, e) -> None:
         c = self.mocap

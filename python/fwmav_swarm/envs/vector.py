@@ -249,15 +249,22 @@ class VecPollinationEnv:
         return Sensors.read_many([st.sensors for st in sts], [st.t for st in sts])
 
     def _take_frames(self, snaps, row: dict) -> None:
-        """Every copy's mocap frames of this period, one batched `Sensors.sample_states` per snapshot
-        (over the copies that take a frame there; copies that reset at different steps take theirs
-        at different substeps)."""
+        """Every copy's mocap frames of this period: when every copy takes a frame at every snapshot
+        (copies in step), all of them in one `Sensors.sample_frames`; otherwise one batched
+        `Sensors.sample_states` per snapshot over the copies that take a frame there (copies that
+        reset at different steps take theirs at different substeps)."""
         E, N = self.num_envs, self.n_agents
         by_snap: dict[int, list[int]] = {}
         for e, c in enumerate(self.copies):
             for j in c.stepper.frame_rows(row):
                 by_snap.setdefault(j, []).append(e)
-        for j in sorted(by_snap):
+        js = sorted(by_snap)
+        if js and all(len(by_snap[j]) == E for j in js):   # every copy takes every frame: all at once
+            J = np.array(js)
+            Sensors.sample_frames([c.stepper.sensors for c in self.copies], snaps.time[J].reshape(len(js), E, N).max(2),
+                                  snaps.pos[J], snaps.quat[J], snaps.omega[J], snaps.T_case[J], snaps.current[J])
+            return
+        for j in js:
             es = by_snap[j]
             rows = slice(None) if len(es) == E else np.concatenate([np.arange(e * N, (e + 1) * N) for e in es])
             times = snaps.time[j].reshape(E, N).max(1)[es]
