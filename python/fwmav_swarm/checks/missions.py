@@ -16,15 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _engine
-from ..control.calibration import Calibration, Procedure, run_calibration
+from ..control.calibration import FAST_PROCEDURE, Calibration, Procedure, run_calibration  # noqa: F401  (FAST_PROCEDURE: also re-exported)
 from ..control.pid import Controller, Gains, Mission, fly, hold_and_release
 from ..control.sensing import ImuConfig, MocapConfig, Sensors
 from ..swarm import EVENT_BITS, Swarm
 from ..vehicle import DEFAULT_VEHICLE, Vehicle
 
 HOVER_Z = 1.0  # [m] set point height (the thesis flew at 0.6-0.8 m above its floor; any height works here)
-# a faster calibration for the scenarios (fewer averaged strokes; same grid and discards)
-FAST_PROCEDURE = Procedure(average_strokes=19)
 
 
 @dataclass

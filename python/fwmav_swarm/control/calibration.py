@@ -132,6 +132,10 @@ class Procedure:
         return int(round(strokes / self.freq / self.dt))
 
 
+# a faster calibration for the scenarios and flight checks (fewer averaged strokes; same grid and discards)
+FAST_PROCEDURE = Procedure(average_strokes=19)
+
+
 @dataclass
 class InversionResult:
     vpp: np.ndarray          # (N, 2) [V]

@@ -53,7 +53,8 @@ class PollinationEnv(ParallelEnv):
                 "render_fps": 23}
 
     def __init__(self, scenario: str | Path | Scenario = "pollination", max_cycles: int | None = None,
-                 render_mode: str | None = None, overrides: dict | None = None, calibration=None, **more_overrides):
+                 render_mode: str | None = None, overrides: dict | None = None, calibration=None, *,
+                 _like: "PollinationEnv | None" = None, **more_overrides):
         if overrides is not None and not isinstance(overrides, dict):
             raise TypeError(f"overrides: expected a mapping of dotted scenario keys to values, got {overrides!r}")
         ov = dict(overrides or {})
@@ -75,7 +76,9 @@ class PollinationEnv(ParallelEnv):
         self.max_cycles = int(max_cycles)
         self.render_mode = render_mode
         self.metadata = dict(self.metadata, render_fps=float(scn.simulation.control_rate_hz))
-        self.vehicle = scn.load_vehicle()
+        # _like: another env of this same scenario (the vectorised env's copies) whose vehicle (read
+        # only) and flower count are taken instead of loading and generating them again
+        self.vehicle = _like.vehicle if _like is not None else scn.load_vehicle()
         if calibration is not None:
             from ..control.calibration import Calibration
             calibration = calibration if isinstance(calibration, Calibration) else Calibration.load(calibration)
@@ -90,7 +93,7 @@ class PollinationEnv(ParallelEnv):
         self.layout = Layout(len(scn.flowers.species), scn.env.k_flowers, scn.env.k_vehicles)
         self._action_space = spaces.Box(-1.0, 1.0, (ACTION_DIMS[self.mode],), np.float32)
         self._obs_space = spaces.Box(-np.inf, np.inf, (self.layout.size,), np.float32)
-        n_flowers = generate_flowers(scn).n   # the count does not depend on the seed
+        n_flowers = _like._n_flowers if _like is not None else generate_flowers(scn).n   # the count does not depend on the seed
         self._n_flowers = n_flowers
         self.state_space = spaces.Box(-np.inf, np.inf, (n * (17 + self.layout.n_species) + 2 * n_flowers + 1,), np.float32)
         self._rng = np.random.default_rng(int(scn.simulation.seed))

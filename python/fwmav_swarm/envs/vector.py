@@ -77,8 +77,8 @@ class VecPollinationEnv:
         first = PollinationEnv(scenario=scenario, max_cycles=max_cycles, overrides=overrides, calibration=calibration,
                                **more_overrides)
         scn = first.scenario
-        self.copies = [first] + [PollinationEnv(scenario=scn, max_cycles=first.max_cycles, calibration=first.calibration)
-                                 for _ in range(E - 1)]
+        self.copies = [first] + [PollinationEnv(scenario=scn, max_cycles=first.max_cycles, calibration=first.calibration,
+                                                _like=first) for _ in range(E - 1)]
         self.num_envs = E
         self.scenario = scn
         self.max_cycles = first.max_cycles

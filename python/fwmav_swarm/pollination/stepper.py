@@ -19,8 +19,7 @@ from ..vehicle import vehicle_hash  # noqa: F401  (re-exported: the envs' calibr
 def calibrate(scn: Scenario, vehicle, out_dir: Path | None, progress: bool, say) -> object:
     """Each vehicle's own calibration (batched), cached as out_dir/calibration.yaml: reused when the
     cached file is for the same vehicle, variation seed, vehicle count and procedure."""
-    from ..control.calibration import Calibration, run_calibration
-    from ..checks.missions import FAST_PROCEDURE
+    from ..control.calibration import FAST_PROCEDURE, Calibration, run_calibration
 
     proc = FAST_PROCEDURE
     n = scn.swarm.n_vehicles
