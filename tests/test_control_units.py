@@ -142,6 +142,14 @@ def test_block_drawn_noise_is_the_per_frame_draws(imu):
     for k in range(frames):
         if k == S.Sensors.NOISE_BLOCK_FRAMES + 1:
             sens = pickle.loads(pickle.dumps(sens))
+        if k % 5 == 4:                        # several frames at once (sample_frames), across block ends too
+            z = sens._unit_draws(3)
+            for j in range(3):
+                assert np.array_equal(1e-3 * z[j, 0], ref.normal(0.0, 1e-3, (n, 3)))
+                assert np.array_equal(2e-3 * z[j, 1], ref.normal(0.0, 2e-3, (n, 3)))
+                if imu:
+                    assert np.array_equal(0.03 * z[j, 2], ref.normal(0.0, 0.03, (n, 3)))
+            continue
         dp, da, dg = sens._draw()
         assert np.array_equal(dp, ref.normal(0.0, 1e-3, (n, 3)))
         assert np.array_equal(da, ref.normal(0.0, 2e-3, (n, 3)))

@@ -122,6 +122,16 @@ class Sensors:
         self._noise_k += 1
         return blk[self._noise_k - 1]
 
+    def _unit_draws(self, J: int) -> np.ndarray:
+        """The next J frames' standard normal draws, (J, channels, n, 3): `_unit_draw` J times (a view
+        into the block when it holds them all)."""
+        blk = getattr(self, "_noise", None)
+        ch = 3 if self.imu.enabled else 2
+        if blk is not None and blk.shape[1] == ch and self._noise_k + J <= len(blk):
+            self._noise_k += J
+            return blk[self._noise_k - J:self._noise_k]
+        return np.stack([self._unit_draw() for _ in range(J)])
+
     def _draw(self) -> tuple:
         """This frame's noise from this sensor's own generator: position, attitude, gyro (or None)."""
         c, z = self.mocap, self._unit_draw()
@@ -145,7 +155,7 @@ class Sensors:
         storing go frame by frame."""
         J = len(times)
         counts = [s.n for s in sensors]
-        z = [np.stack([s._unit_draw() for _ in range(J)]) for s in sensors]           # each (J, ch, n, 3)
+        z = [s._unit_draws(J) for s in sensors]                                       # each (J, ch, n, 3)
         c0 = sensors[0].mocap
         if all(s.mocap.pos_noise == c0.pos_noise and s.mocap.att_noise == c0.att_noise for s in sensors):
             zz = z[0] if len(z) == 1 else np.concatenate(z, axis=2)

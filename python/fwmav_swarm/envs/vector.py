@@ -15,8 +15,9 @@ mocap frames and fits batched over copies (`Sensors.sample_states`, `Sensors.rea
 noise from its own generator), one `TaskModel(copies=E)` (each copy's task model a view) and
 `ObservationBuilder.observe_many`. Every one of them computes for a copy exactly what it computes
 for that copy alone, so a copy equals a separate PettingZoo env with the same seed and actions
-(tests/test_vector_env.py: bitwise). Left once per copy: the wind, the noise draws, the frame
-schedule and the episode bookkeeping.
+(tests/test_vector_env.py: bitwise). The copies' wind is one `WindField.at_many` and a period's
+mocap frames one `Sensors.sample_frames`; left once per copy: the frame schedule and the episode
+bookkeeping.
 
 Arrays are (E, N, ...): rewards, terminations and truncations are those of the agents that acted this
 step (`active`, (E, N) bool, before the step); an agent that has ended gets reward 0 and its actions
