@@ -56,3 +56,29 @@ def test_checkpoint_and_resume(tmp_path):
     assert mod.main(["--resume", str(out), "--timesteps", "384"]) == 2
     with pytest.raises(SystemExit):
         mod.main(["--resume", str(tmp_path / "nothing")])
+
+
+def test_init_policy_starts_from_the_given_weights(tmp_path, capsys):
+    """--init-policy: the new run starts from that policy's weights (its first rollout acts with
+    them; zero PPO epochs leave them unchanged), and a policy of other spaces is refused."""
+    import torch
+    from stable_baselines3 import PPO
+    mod = load_example("train_vec_ppo")
+    base = ["--scenario", "hover", "--num-envs", "2", "--n-steps", "32", "--batch-size", "64", "--max-cycles", "20",
+            "--eval-seeds", "0", "--no-plot", "--set", "control.action_mode=wrench", "--set", "simulation.threads=1"]
+    assert mod.main(base + ["--timesteps", "64", "--seed", "1", "--out", str(tmp_path / "a")]) == 0
+    a = PPO.load(str(tmp_path / "a" / "model.zip"), device="cpu")
+    # learning rate ~0: one rollout and one PPO pass that cannot move the weights measurably
+    assert mod.main(base + ["--timesteps", "64", "--seed", "7", "--learning-rate", "1e-30", "--n-epochs", "1",
+                            "--init-policy", str(tmp_path / "a" / "model.zip"), "--out", str(tmp_path / "b")]) == 0
+    assert "starting from the weights of" in capsys.readouterr().err
+    b = PPO.load(str(tmp_path / "b" / "model.zip"), device="cpu")
+    for (k, x), (_, y) in zip(a.policy.state_dict().items(), b.policy.state_dict().items()):
+        assert torch.allclose(x, y, rtol=0, atol=1e-12), k
+    # a policy trained for another action mode (drive: 4 actions) does not fit
+    assert mod.main(base[:-4] + ["--set", "control.action_mode=drive", "--set", "simulation.threads=1",
+                                 "--timesteps", "64", "--init-policy", str(tmp_path / "a" / "model.zip"),
+                                 "--out", str(tmp_path / "c")]) == 2
+    assert "action shape" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        mod.main(base + ["--init-policy", str(tmp_path / "missing.zip"), "--out", str(tmp_path / "d")])
