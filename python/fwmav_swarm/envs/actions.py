@@ -15,6 +15,9 @@ all agents at once (docs/env.md, "Actions").
                     through the inverse calibration (calibration.Calibration.invert).
     drive     (4,)  V_pp left, right = the vehicle's trim + a0, a1 env.drive_vpp_span_v (clipped to [0, 10] V);
                     V_b left, right = 2.5 V + a2, a3 env.drive_vb_span_v (clipped to [0, 5] V).
+
+In waypoint and velocity modes env.thermal_guard_c (off by default) puts a scripted thermal cut-out
+under the policy: hot airborne vehicles are landed where they are and stay down until cooled.
 """
 from __future__ import annotations
 
@@ -61,6 +64,8 @@ class ActionMapper:
         a = np.clip(a, -1.0, 1.0)
         n = len(a)
         if self.mode in ("waypoint", "velocity"):
+            if self.cfg.thermal_guard_c is not None:
+                a = self._thermal_guard(a, m, ctl)
             self.target = self.waypoint_target(a) if self.mode == "waypoint" else None
             # m.valid may be per agent (a vectorised env's copies): agents without a measurement yet
             # keep their controller state, motors off
@@ -88,6 +93,29 @@ class ActionMapper:
             vb = np.clip(DRIVER_NEUTRAL_V + a[:, 2:4] * c.drive_vb_span_v, 0.0, 5.0)
         off = ~alive
         return np.where(off[:, None], 0.0, vpp), np.where(off[:, None], DRIVER_NEUTRAL_V, np.broadcast_to(vb, (n, 2)))
+
+    def _thermal_guard(self, a: np.ndarray, m, ctl: Controller) -> np.ndarray:
+        """env.thermal_guard_c: actions of hot vehicles replaced (no state beyond the controller's
+        phase). Airborne with the sensed hotter case >= thermal_guard_c: straight down where it is
+        (velocity (0, 0, -1); waypoint: its sensed x, y at the bottom of the height range), so it
+        lands; landed (motors off) with a case >= thermal_resume_c: no climb (a_z <= 0; waypoint:
+        target height 0), so it stays down until it has cooled."""
+        c = self.cfg
+        T = np.max(m.T_case, axis=1)
+        off = ctl.phase == Controller.OFF
+        hot_air = ~off & (T >= c.thermal_guard_c)
+        held = off & (T >= c.thermal_resume_c)
+        if not (hot_air.any() or held.any()):
+            return a
+        a = a.copy()
+        if self.mode == "velocity":
+            a[hot_air] = [0.0, 0.0, -1.0]
+            a[held, 2] = np.minimum(a[held, 2], 0.0)
+        else:
+            xy = 2.0 * (m.pos[:, :2] - self.lo[:2]) / (self.hi[:2] - self.lo[:2]) - 1.0
+            a[hot_air, :2] = xy[hot_air]
+            a[hot_air | held, 2] = -1.0
+        return a
 
     def _waypoint(self, a, m, ctl: Controller, alive, dt):
         tgt = self.target

@@ -154,6 +154,8 @@ def _cross_check(s: Scenario, ctx: Ctx, base_dir: Path) -> str:
     zlo, zhi = s.env.waypoint_z_m
     if zlo >= zhi:
         ctx.err("env.waypoint_z_m", f"expected [min, max] with min < max, got {list(s.env.waypoint_z_m)}")
+    if s.env.thermal_guard_c is not None and s.env.thermal_resume_c >= s.env.thermal_guard_c:
+        ctx.err("env.thermal_resume_c", f"must be below env.thermal_guard_c ({s.env.thermal_guard_c:g} °C)")
     # time
     sim = s.simulation
     if s.dt > 2.0e-3 or s.dt < 1.0e-5:

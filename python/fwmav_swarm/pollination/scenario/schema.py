@@ -269,6 +269,8 @@ class EnvCfg:
     wrench_torque_nm: float = _f(4.0e-4, "N m", "wrench mode: tau_x, tau_y = a_1, a_2 x this", 0.0, 1.0e-2, lo_open=True)
     drive_vpp_span_v: float = _f(1.0, "V", "drive mode: V_pp per wing = the vehicle's calibrated trim + a x this (clipped to [0, 10] V)", 0.0, 10.0, lo_open=True)
     drive_vb_span_v: float = _f(0.3, "V", "drive mode: V_b per wing = 2.5 V + a x this", 0.0, 2.5, lo_open=True)
+    thermal_guard_c: float | None = _f(None, "°C", "waypoint and velocity modes: a scripted thermal guard under the policy, as a motor driver's thermal cut-out: an airborne vehicle whose sensed hotter case is at or above this is landed where it is (its action replaced by straight down), and a landed one cannot take off until both sensed cases are below env.thermal_resume_c; null = off (the policy alone decides)", 30.0, 200.0)
+    thermal_resume_c: float = _f(40.0, "°C", "with env.thermal_guard_c: a vehicle landed (or resting) with a sensed case at or above this stays down", 20.0, 200.0)
 
 
 @dataclass(frozen=True)
