@@ -1,7 +1,9 @@
 """The shipped policy (examples/policies/pollination4_velocity_ppo.zip, trained by
 examples/train_vec_ppo.py; docs/env.md "A policy that learns") loads with the settings of its
 policy.json, fits the scenario's spaces, and pollinates where uniform random actions do not.
-The 10-seed full-fidelity evaluation against the allocator is benchmarks/eval_policy.py (minutes)."""
+The 10-seed full-fidelity evaluation against the allocator is benchmarks/eval_policy.py (minutes).
+The wrench-mode hover policy (examples/policies/hover_wrench_ppo.zip) hovers where the uncontrolled
+vehicle crashes (its 10-seed evaluation: benchmarks/eval_hover.py, seconds)."""
 import json
 import sys
 from pathlib import Path
@@ -43,3 +45,30 @@ def test_shipped_policy_pollinates_where_random_does_not():
     assert set(ended) == {"burnt_out", "crashed"} and ended["burnt_out"] == 0   # nobody burns out in 30 s
     assert minutes == pytest.approx(2 * cycles * probe.scenario.control_dt / 60.0, rel=1e-12)   # the whole window
     assert trained >= 3 and rand == 0, (trained, rand)
+
+
+HOVER_POLICY = REPO / "examples" / "policies" / "hover_wrench_ppo.zip"
+
+
+def test_shipped_wrench_policy_hovers_where_the_uncontrolled_vehicle_crashes():
+    """The issue-15 stretch policy (wrench mode: no attitude loop, open-loop unstable) holds the
+    hover of benchmarks/eval_hover.py's definition for 10 s at full fidelity, where the zero action
+    (F_z = weight, no torque) tips over and crashes (the 10-seed evaluation is the benchmark)."""
+    from stable_baselines3 import PPO
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    try:
+        import eval_hover
+    finally:
+        sys.path.pop(0)
+    meta = json.loads(HOVER_POLICY.with_suffix(".json").read_text())
+    ov = {k: v for k, v in meta["overrides"].items() if k not in eval_hover.TRAINING_ONLY}
+    assert ov["control.action_mode"] == "wrench" and meta["scenario"] == "hover"
+    model = PPO.load(str(HOVER_POLICY), device="cpu")
+    eval_hover.SEEDS[:] = [10000, 10001]
+    try:
+        pol = eval_hover.run(meta["scenario"], ov, "full", lambda o: model.predict(o, deterministic=True)[0])
+        zero = eval_hover.run(meta["scenario"], ov, "full", kind="zero")
+    finally:
+        eval_hover.SEEDS[:] = list(range(10_000, 10_010))
+    assert pol["n_hovered"] == 2 and all(z >= 0.5 for z in pol["min_height_m"]), pol
+    assert zero["n_hovered"] == 0 and all(s == "crashed" for s in zero["end_status"]), zero

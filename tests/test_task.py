@@ -406,6 +406,32 @@ def test_approach_term_teaches_a_hot_vehicle_to_land_and_cool():
     assert res.terms["approach"][0] > 0.1                             # cooled: the flower pays again
 
 
+def test_hover_term_pays_closeness_to_the_point_above_the_nearest_hive():
+    f = three_flowers()
+    tm = model(f, hives=((0.0, 0.0), (3.0, 0.0)), reward=Reward(hover=2.0, alive=0.0, energy=0.0, thermal=0.0),
+               hover_point_height_m=0.8, hover_point_radius_m=0.5)
+    T, ev = np.full((1, 2), 30.0), np.zeros(1)
+    res = tm.step(np.array([[3.0, 0.0, 0.8]]), np.zeros((1, 3)), T, ev, DT)     # at the point over hive 2
+    assert res.terms["hover"][0] == pytest.approx(DT) and res.reward[0] == pytest.approx(2.0 * DT)
+    res = tm.step(np.array([[0.3, 0.0, 1.2]]), np.zeros((1, 3)), T, ev, DT)     # 0.5 m from hive 1's point
+    assert res.terms["hover"][0] == pytest.approx(0.0, abs=1e-12)
+    res = tm.step(np.array([[0.0, 0.1, 0.8]]), np.zeros((1, 3)), T, ev, DT)
+    assert res.terms["hover"][0] == pytest.approx(0.8 * DT)
+    # off by default
+    assert model(f).step(np.array([[0.0, 0.0, 0.8]]), np.zeros((1, 3)), T, ev, DT).terms["hover"][0] == 0.0
+
+
+def test_geofence_ends_a_vehicle_as_crashed():
+    f = three_flowers()
+    T, ev, v0 = np.full((3, 2), 30.0), np.zeros(3), np.zeros((3, 3))
+    pos = np.array([[0.0, 0.0, 2.5], [1.6, 0.0, 1.0], [1.0, 0.0, 1.0]])   # above the ceiling, outside, inside
+    tm = model(f, n=3, reward=Reward(crash=-7.0, energy=0.0, thermal=0.0), geofence_height_m=2.0, geofence_radius_m=1.5)
+    res = tm.step(pos, v0, T, ev, DT)
+    assert res.terminated.tolist() == [True, True, False]
+    assert tm.status.tolist()[:2] == [Status.CRASHED, Status.CRASHED] and res.reward[0] == pytest.approx(-7.0)
+    assert not model(f, n=3).step(pos, v0, T, ev, DT).terminated.any()       # off by default
+
+
 def test_copies_in_one_model_equal_separate_models():
     """TaskModel(copies=E) over E flower fields equals E separate models fed the same arrays, bitwise:
     rewards and every reward term, terminations, visits, and the whole state (vehicles flying between

@@ -40,7 +40,7 @@ from .scenario import Scenario, ScenarioError, Task, hex_spots
 from ..swarm import EVENT_BITS
 
 REWARD_TERMS = ("pollination", "delivery", "pickup", "visit", "collision", "crash", "burnout", "energy", "thermal", "alive",
-                "approach")
+                "approach", "hover")
 
 
 class Status(IntEnum):
@@ -552,6 +552,13 @@ class TaskModel:
         self.thermal_ks += over
         terms["thermal"] = over
         terms["alive"] = np.where(alive0, dt, 0.0)
+        # --- hover (shaping): closeness to the point hover_point_height_m above the nearest hive's centre;
+        # computed only when its weight is non-zero
+        if self.cfg.reward.hover != 0.0 and len(self.hives_xy):
+            dh = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1]).min(axis=1)
+            dist = np.hypot(dh, pos[:, 2] - self.cfg.hover_point_height_m)
+            close = np.clip(1.0 - dist / self.cfg.hover_point_radius_m, 0.0, 1.0)
+            terms["hover"] = np.where(alive0 & np.isfinite(close), close * dt, 0.0)
 
         # --- collisions between live vehicles (bounding spheres)
         idx_alive = np.flatnonzero(alive0)
@@ -579,6 +586,13 @@ class TaskModel:
         diverged = alive0 & ((ev & EVENT_BITS["diverged"]) != 0)
         impact = (pos[:, 2] <= self.rest_height_m + 0.01) & (-vel[:, 2] > self.impact_speed_mps)
         crashed = alive0 & ~diverged & (((ev & EVENT_BITS["crashed"]) != 0) | impact)
+        fence = np.zeros(N, bool)       # the training geofence (off by default): leaving it counts as a crash
+        if self.cfg.geofence_height_m is not None:
+            fence |= ~(pos[:, 2] <= self.cfg.geofence_height_m)
+        if self.cfg.geofence_radius_m is not None and len(self.hives_xy):
+            dh = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1]).min(axis=1)
+            fence |= ~(dh <= self.cfg.geofence_radius_m)
+        crashed |= alive0 & ~diverged & fence
         if self.cfg.collision_ends_vehicle and len(new_pairs):
             crashed |= alive0 & ~diverged & (np.bincount(new_pairs.ravel(), minlength=N) > 0)
         burnt = tmax >= self.burnout_case_c

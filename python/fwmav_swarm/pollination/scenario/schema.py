@@ -221,6 +221,7 @@ class Reward:
     approach: float = _f(0.0, "reward / m", "shaping for training: per metre the vehicle came closer in the step to the visit point of its nearest useful flower (one where a visit now would deliver or pick up pollen; TaskModel.useful_flowers), judged with the flowers useful at the step's start; 0 = off", -1e6, 1e6)
     approach_land_above_c: float | None = _f(None, "°C", "shaping for training, with approach: while the hotter case of a vehicle is at or above this temperature (judged at the step's end), its approach term rewards height lost towards the ground (per metre, down to its resting height) instead of progress towards a flower, so that a hot vehicle is taught to land and cool; null = off", 30.0, 200.0)
     approach_rest_above_c: float | None = _f(None, "°C", "shaping for training, with approach: a vehicle that starts the step resting (on the ground or a hive) with its hotter case at or above this temperature gets no approach term, so that taking off before it has cooled earns nothing; null = off", 30.0, 200.0)
+    hover: float = _f(0.0, "reward / s", "shaping for training: per second while the vehicle is in the game, times max(0, 1 - d / task.hover_point_radius_m), d = its distance to the hover point task.hover_point_height_m above the centre of its nearest hive (1 at the point, 0 from task.hover_point_radius_m away); 0 = off", -1e6, 1e6)
 
 
 @dataclass(frozen=True)
@@ -236,6 +237,10 @@ class Task:
     impact_speed_mps: float | None = _f(None, "m/s", "downward speed at ground contact that counts as a crash; null = world.ground.crash_speed_mps", 0.05, 20.0)
     burnout_case_c: float | None = _f(None, "°C", "case temperature that burns a motor out and ends the vehicle; null = the vehicle file's thermal.case_limit (80 °C)", 30.0, 200.0)
     burnout_on_winding_limit: bool = _f(True, "-", "the engine's winding_limit event (105 °C) also burns the vehicle out")
+    geofence_height_m: float | None = _f(None, "m", "training geofence: a live vehicle whose CoM rises above this height ends as crashed (status crashed, task.reward.crash), so that flying away is no escape from a crash; null = no ceiling", 0.01, 1000.0)
+    geofence_radius_m: float | None = _f(None, "m", "training geofence: a live vehicle whose CoM is farther than this horizontally from the centre of every hive ends as crashed (status crashed, task.reward.crash); null = no limit", 0.01, 1.0e6)
+    hover_point_height_m: float = _f(0.75, "m", "task.reward.hover: height of the hover point above the ground (over the nearest hive's centre)", 0.0, 100.0)
+    hover_point_radius_m: float = _f(0.75, "m", "task.reward.hover: distance from the hover point at which the hover term falls to 0", 0.01, 100.0)
     landed_speed_mps: float = _f(0.05, "m/s", "a vehicle on a hive pad below this speed (or with the engine's landed event) is landed", 0.0, 5.0)
     end_when_done: bool = _f(False, "-", "`run` ends once every flower is pollinated (summary.json end_reason: all_flowers_pollinated); it always ends when no vehicle is left")
     reward: Reward = _f(factory=Reward, doc="reward terms (sign included)")
