@@ -106,6 +106,39 @@ def test_velocity_mode_takeoff_hold_move_land():
     assert {i["status"] for i in info.values()} <= {"on_hive", "on_ground"}
 
 
+def test_thermal_guard_lands_hot_vehicles_and_holds_them_until_cooled():
+    """env.thermal_guard_c: a policy that only ever commands 'climb' is landed once the sensed
+    hotter case reaches the guard (straight down, no sideways motion), held on the ground while a
+    case is at or above env.thermal_resume_c, and lets take off again once cooled below it."""
+    guard, resume = 31.0, 29.0
+    # averaged fidelity: the case takes ~80 s to cool back (it first soaks up the winding's heat)
+    e = small(max_cycles=3000, overrides={**SMALL["overrides"], "control.action_mode": "velocity",
+                                          "simulation.fidelity": "averaged",
+                                          "env.thermal_guard_c": guard, "env.thermal_resume_c": resume})
+    e.reset(seed=0)
+    st = e.stepper
+    landed = retook = 0
+    for k in range(3000):
+        T = np.max(e._m.T_case, axis=1)                    # what the guard sees: the sensed cases
+        off0 = st.ctl.phase == st.ctl.OFF
+        e.step({ag: np.float32([0.3, 0.0, 1.0]) for ag in e.agents})
+        off1 = st.ctl.phase == st.ctl.OFF
+        hot = ~off0 & (T >= guard)
+        if hot.any():                                      # overridden: straight down
+            assert np.all(st.ctl.sp_vel[hot, :2] == 0.0) and np.all(st.ctl.sp_vel[hot, 2] <= 0.0), k
+        held = off0 & (T >= resume)
+        assert np.all(off1[held]), k                      # still down while warm
+        landed += int(np.sum(~off0 & off1))
+        retook += int(np.sum(off0 & ~off1 & (T < resume) & (k > 5)))
+        if retook >= 2:
+            break
+    assert landed >= 2 and retook >= 2, (landed, retook)
+    # the scenario check: resume must lie below the guard
+    from fwmav_swarm.pollination.scenario import ScenarioError
+    with pytest.raises(ScenarioError, match="thermal_resume_c"):
+        small(overrides={**SMALL["overrides"], "env.thermal_guard_c": 50.0, "env.thermal_resume_c": 60.0})
+
+
 def test_flower_rows_useful_first():
     """env.flower_order=useful: the flowers where a visit would do some good come first, nearest first."""
     ov = {**SMALL["overrides"], "env.flower_order": "useful"}
