@@ -9,8 +9,8 @@ and large_field.
 
 Set-up: `parallel_env(scenario)`, waypoint actions that hold every vehicle 1 m above its start spot
 (so the whole swarm flies, as it does during training), `--warmup` steps (take-off) untimed, then
-`--steps` timed `env.step` calls. One environment step = one control period (a wing beat, 217
-substeps of 0.2 ms) for every vehicle. engine share = wall time inside `Swarm.step_sampled` (the one batched C++
+`--steps` timed `env.step` calls. One environment step = one control period (a wing beat, 145
+substeps of 0.29985 ms at the default substep) for every vehicle. engine share = wall time inside `Swarm.step_sampled` (the one batched C++
 call, `PeriodStepper.engine_s`) / wall time of `env.step`; Python overhead per step = the rest
 (actions -> commands, controller, sensing, task model, observations, dicts). The calibration (once
 per vehicle set, kept in build/bench-env/ between runs) is done before timing.
@@ -175,10 +175,10 @@ timed `step` calls. One step = one control period of all E copies: their E x N v
 in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.AveragedSwarm`,
 numpy, every vehicle in one array). *Engine* = that call; *Python* = the rest. Batched over all
 E x N agents at once: actions to commands, the PID stack and the inverse calibration (one
-`Controller`), the mocap frames and the estimator's fits (`Sensors.sample_states`,
-`Sensors.read_many`; each copy's noise from its own generator), the task model
-(`TaskModel(copies=E)`) and the observations (`ObservationBuilder.observe_many`). Still once per
-copy: the wind field, the noise draws, the frame schedule and the bookkeeping of each copy's episode.
+`Controller`), the wind (`WindField.at_many`), the mocap frames of a period and the estimator's
+fits (`Sensors.sample_frames`, `Sensors.read_many`; each copy's noise from its own generator), the
+task model (`TaskModel(copies=E)`) and the observations (`ObservationBuilder.observe_many`). Still
+once per copy: the frame schedule and the bookkeeping of each copy's episode.
 
 {vec_table(results)}
 """
