@@ -103,8 +103,7 @@ class WindField:
         all fields is computed at once, element by element, so each field's rows are exactly what
         `at` gives for that field alone."""
         pos = [np.asarray(p, float).reshape(-1, 3) for p in positions]
-        out = np.concatenate([np.broadcast_to(f.steady, p.shape) for f, p in zip(fields, pos)]) if len(fields) > 1 \
-            else np.broadcast_to(fields[0].steady, pos[0].shape)
+        out = np.repeat(_stacked(fields)["steady"][:, 0], [len(p) for p in pos], axis=0)
         if any(f.g_t0.size for f in fields):
             out = out + np.concatenate([f.gust(p, t) for f, p, t in zip(fields, pos, times)])
         return out + _turbulence_many(fields, pos, times)
@@ -117,6 +116,8 @@ def _turbulence_many(fields: list, pos: list, times) -> np.ndarray:
     it is given), so that a field's rows do not depend on the other fields in the call."""
     counts = [len(p) for p in pos]
     out = np.zeros((sum(counts), 3))
+    if not out.size:
+        return out
     on = [f.t_on for f in fields]
     if not any(on):
         return out
@@ -127,19 +128,40 @@ def _turbulence_many(fields: list, pos: list, times) -> np.ndarray:
                 out[r:r + n] = _turbulence_many([f], [p], [t])
             r += n
         return out
-    rep = lambda x: np.repeat(np.asarray(x), counts, axis=0)            # noqa: E731  per field -> per row
-    one = len(fields) == 1
-    t = np.full(counts[0], float(times[0])) if one else rep(np.asarray(times, float))
-    p = pos[0] if one else np.concatenate(pos)
-    U = fields[0].steady if one else rep([f.steady for f in fields])
-    k = fields[0].k[None] if one else rep([f.k for f in fields])          # (R or 1, M, 3)
-    w = fields[0].w[None] if one else rep([f.w for f in fields])          # (R or 1, M)
-    ph = fields[0].phase[None] if one else rep([f.phase for f in fields])
-    a = fields[0].a[None] if one else rep([f.a for f in fields])          # (R or 1, M, 3)
-    q = p - U * t[:, None]                                                # (R, 3)
-    arg = q[:, 0:1] * k[..., 0] + q[:, 1:2] * k[..., 1] + q[:, 2:3] * k[..., 2] + w * t[:, None] + ph
-    c = np.cos(arg)                                                       # (R, M)
-    for m in range(c.shape[1]):
-        out += c[:, m:m + 1] * a[:, m]
-    scale = np.full(counts[0], fields[0].t_scale) if one else rep([f.t_scale for f in fields])
-    return out * scale[:, None]
+    E, n = len(fields), counts[0]
+    if any(c != n for c in counts):     # unequal blocks: the per-field parameters repeated per row
+        rep = lambda x: np.repeat(np.asarray(x), counts, axis=0)[:, None]   # noqa: E731  (R, 1, ...)
+        P, t = np.concatenate(pos)[:, None], rep(np.asarray(times, float))[..., None]
+        U, k, w, ph, a = (rep([getattr(f, nm) for f in fields]) for nm in ("steady", "k", "w", "phase", "a"))
+        scale = rep([f.t_scale for f in fields])[..., None]
+    else:                               # E blocks of n rows: the parameters broadcast over the rows
+        st = _stacked(fields)
+        P = np.stack(pos)                                                   # (E, n, 3)
+        t = np.asarray(times, float)[:, None, None]                         # (E, 1, 1)
+        U, k, w, ph, a, scale = (st[nm] for nm in ("steady", "k", "w", "phase", "a", "t_scale"))
+    q = P - U * t                                                         # (blocks, rows, 3)
+    arg = q[..., 0:1] * k[..., 0] + q[..., 1:2] * k[..., 1] + q[..., 2:3] * k[..., 2] + w * t + ph
+    c = np.cos(arg)                                                       # (blocks, rows, M)
+    # each component summed over the modes along the last axis: numpy's pairwise sum of each row's
+    # M terms, the same whatever the number of rows
+    u = np.stack([np.sum(c * a[..., j], axis=-1) for j in range(3)], -1)
+    return (u * scale).reshape(-1, 3)
+
+
+_STACK: dict = {}   # the last fields' parameters, stacked (the vectorised env calls with the same fields every step)
+
+
+def _stacked(fields: list) -> dict:
+    """Per-field parameters stacked over `fields` with a row axis of 1: steady (E, 1, 3), k, a
+    (E, 1, M, 3), w, phase (E, 1, M), t_scale (E, 1, 1); computed once for the same fields in a row."""
+    key = tuple(map(id, fields))
+    hit = _STACK.get("key")
+    if hit is not None and hit == key and all(x is y for x, y in zip(_STACK["fields"], fields)):
+        return _STACK["arrays"]
+    arr = {"steady": np.stack([f.steady for f in fields])[:, None]}
+    if all(f.t_on for f in fields) and len({len(f.w) for f in fields}) == 1:
+        arr.update({nm: np.stack([getattr(f, nm) for f in fields])[:, None] for nm in ("k", "a", "w", "phase")})
+        arr["t_scale"] = np.array([f.t_scale for f in fields])[:, None, None]
+    _STACK.clear()
+    _STACK.update(key=key, fields=tuple(fields), arrays=arr)
+    return arr
