@@ -69,9 +69,20 @@ def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibr
     from fwmav_swarm.pollination.stepper import PeriodStepper
     from fwmav_swarm.pollination.task import generate_flowers
     base = load_scenario(scenario, {**overrides, "simulation.fidelity": fidelity, "control.policy": "baseline"})
+    # the vehicles of every episode are the scenario's, as in the env (PollinationEnv fixes the
+    # variation seed to the scenario's simulation.seed; only flowers, wind and noise follow the
+    # episode seed) and as `calibration` was made for: without this the variation seed would follow
+    # each episode's seed, and the allocator would fly other vehicles on this calibration
+    v = base.swarm.variation
+    if v.enabled and v.seed is None:
+        base = dataclasses.replace(base, swarm=dataclasses.replace(
+            base.swarm, variation=dataclasses.replace(v, seed=int(base.simulation.seed))))
     flowers, minutes, ended = 0, 0.0, {"burnt_out": 0, "crashed": 0}
     for s in seeds:
         scn = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, seed=int(s)))
+        if calibration.variation_seed != scn.variation_seed or calibration.n != scn.swarm.n_vehicles:
+            raise ValueError(f"calibration: made for {calibration.n} vehicles of variation seed {calibration.variation_seed}, "
+                             f"episode seed {s} flies {scn.swarm.n_vehicles} of variation seed {scn.variation_seed}")
         fl = generate_flowers(scn)
         st = PeriodStepper(scn, scn.load_vehicle(), calibration, fl, duration_s=cycles * scn.control_dt + 1.0)
         alloc = BaselineAllocator(st.ctl, st.task, st.home, AllocatorParams.from_scenario(scn, fl))

@@ -72,3 +72,19 @@ def test_shipped_wrench_policy_hovers_where_the_uncontrolled_vehicle_crashes():
         eval_hover.SEEDS[:] = list(range(10_000, 10_010))
     assert pol["n_hovered"] == 2 and all(z >= 0.5 for z in pol["min_height_m"]), pol
     assert zero["n_hovered"] == 0 and all(s == "crashed" for s in zero["end_status"]), zero
+
+
+def test_the_allocator_baseline_flies_the_vehicles_its_calibration_is_for():
+    """eval_policy's allocator flies the scenario's vehicles on every episode seed, as the env does and
+    as the calibration was made for (it once drew new vehicles per seed and flew them on another
+    vehicle set's calibration: on these seeds a vehicle crashed 1.2-1.7 s after take-off)."""
+    from fwmav_swarm.envs.pollination import PollinationEnv
+    ep = _eval_module()
+    meta = json.loads(POLICY.with_suffix(".json").read_text())
+    probe = PollinationEnv(meta["scenario"], overrides=meta["overrides"])
+    flowers, minutes, ended = ep.run_allocator(meta["scenario"], meta["overrides"], [10001, 10002, 10003], 46, "full",
+                                               probe.calibration)
+    assert ended == {"burnt_out": 0, "crashed": 0}, ended
+    other = PollinationEnv(meta["scenario"], overrides={**meta["overrides"], "simulation.seed": 5}).calibration
+    with pytest.raises(ValueError, match="variation seed"):
+        ep.run_allocator(meta["scenario"], meta["overrides"], [10001], 2, "full", other)
