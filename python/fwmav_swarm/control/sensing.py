@@ -190,11 +190,14 @@ class Sensors:
                 s._T_case, s._current = Tc[sl], cur[sl]
                 if s.imu.enabled:
                     s._gyro = omega[j][sl] + s._bias + s.imu.gyro_noise * z[i][j, 2]
-                s._store(float(t), pj[sl], e[sl])
+                s._store(float(t), pj[sl], e[sl], (pj, e, int(starts[i])))
 
-    def _store(self, t: float, pos, e) -> None:
+    def _store(self, t: float, pos, e, src=None) -> None:
+        """Keeps a frame (t, pos, euler, src): src = (pos, euler of every row of the batch the frame
+        came from, this sensor's first row in it), so that `read_many` can take consecutive sensors'
+        rows as one view instead of concatenating them again."""
         c = self.mocap
-        self.frames.append((t, pos, e))
+        self.frames.append((t, pos, e, src))
         keep = c.latency + c.fit_window + 2.0 / c.rate
         while self.frames and self.frames[0][0] < t - keep:
             self.frames.popleft()
@@ -215,6 +218,25 @@ class Sensors:
         if len(fit) < 2:
             fit = [f for f in self.frames if f[0] <= t_new][-2:]
         return fit, fr
+
+    @staticmethod
+    def _rows(members: list, sensors: list, k: int, what: int) -> np.ndarray:
+        """Frame k's position (what 1) or attitude (what 2) rows of the group's members, one after
+        another: a view of the batch they were taken in when the members are its consecutive rows
+        (sample_frames over the copies in step), else the members' rows concatenated."""
+        frames = [m[1][k] for m in members]
+        src = frames[0][3] if len(frames[0]) > 3 else None
+        if src is not None:
+            base, r = src[what - 1], src[2]
+            start = r
+            for (i, _), f in zip(members, frames):
+                fs = f[3] if len(f) > 3 else None
+                if fs is None or fs[what - 1] is not base or fs[2] != r:
+                    break
+                r += sensors[i].n
+            else:
+                return base[start:r]
+        return np.concatenate([f[what] for f in frames])
 
     @staticmethod
     def read_many(sensors: list, times) -> list:
@@ -240,8 +262,8 @@ class Sensors:
                 P = np.stack([f[1] for f in fit])  # (K, N, 3)
                 E = np.stack([f[2] for f in fit])
             else:
-                P = np.stack([np.concatenate([m[1][k][1] for m in members]) for k in range(len(key))])
-                E = np.stack([np.concatenate([m[1][k][2] for m in members]) for k in range(len(key))])
+                P = np.stack([Sensors._rows(members, sensors, k, 1) for k in range(len(key))])
+                E = np.stack([Sensors._rows(members, sensors, k, 2) for k in range(len(key))])
             tm = ts.mean()
             w = (ts - tm) / np.sum((ts - tm) ** 2)
             vp = np.einsum("k,knj->nj", w, P)
