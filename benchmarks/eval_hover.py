@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-SEEDS = list(range(10_000, 10_010))
+SEEDS = tuple(range(10_000, 10_010))
 CYCLES = 230            # 10 s at 23 Hz
 TAKEOFF_S = 2.0
 MIN_HEIGHT_M = 0.3
@@ -42,13 +42,13 @@ DEFINITION = (f"over {CYCLES} control periods (10 s) from rest on the pad: no cr
               f"spot <= {MAX_DRIFT_M:g} m at every control period")
 
 
-def run(scenario, overrides, fidelity: str, policy=None, kind: str = "policy") -> dict:
+def run(scenario, overrides, fidelity: str, policy=None, kind: str = "policy", seeds=SEEDS) -> dict:
     """One episode per seed; kind: policy (policy(obs (E, obs)) -> actions), random or zero."""
     from fwmav_swarm.envs.vector import VecPollinationEnv
     from fwmav_swarm.pollination.task import Status
-    venv = VecPollinationEnv(scenario, num_envs=len(SEEDS), max_cycles=CYCLES, autoreset=False,
+    venv = VecPollinationEnv(scenario, num_envs=len(seeds), max_cycles=CYCLES, autoreset=False,
                              overrides={**overrides, "simulation.fidelity": fidelity, "simulation.threads": 1})
-    obs, _ = venv.reset(seed=list(SEEDS))
+    obs, _ = venv.reset(seed=list(seeds))
     E, N, d = venv.num_envs, venv.n_agents, venv.action_dim
     assert N == 1, "one vehicle per copy"
     dt = venv.scenario.control_dt
@@ -73,7 +73,7 @@ def run(scenario, overrides, fidelity: str, policy=None, kind: str = "policy") -
         obs, rew, term, trunc, info = venv.step(A)
         t = (k + 1) * dt
         pos = venv.engine.pos.copy().reshape(E, N, 3)[:, 0]
-        q = venv.engine.quat.copy().reshape(E, N, 4)[:, 0] if hasattr(venv.engine, "quat") else None
+        q = venv.engine.quat.copy().reshape(E, N, 4)[:, 0]
         st = info["status"][:, 0]
         newly = alive & term[:, 0]
         ended_at[newly] = t
@@ -86,12 +86,10 @@ def run(scenario, overrides, fidelity: str, policy=None, kind: str = "policy") -
             drift |= alive & ~(dh <= MAX_DRIFT_M)
             zmin = np.where(alive, np.minimum(zmin, z), zmin)
             dmax = np.where(alive, np.maximum(dmax, dh), dmax)
-        if q is not None:
-            # tilt of the body z axis from the vertical: quaternion (w, x, y, z)
-            w, x, y, zq = q.T
-            cz = 1.0 - 2.0 * (x * x + y * y)
-            tilt = np.degrees(np.arccos(np.clip(cz, -1.0, 1.0)))
-            tilt_max = np.where(alive, np.maximum(tilt_max, tilt), tilt_max)
+        # tilt of the body z axis from the vertical: quaternion (w, x, y, z)
+        w, x, y, zq = q.T
+        tilt = np.degrees(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)))
+        tilt_max = np.where(alive, np.maximum(tilt_max, tilt), tilt_max)
         zs.append(np.where(alive, pos[:, 2], np.nan))
     venv.close()
     hovered = alive & ~low & ~drift
@@ -139,28 +137,28 @@ def main(argv=None) -> int:
         overrides.update(dict(parse_override(x) for x in a.extra))
     except ValueError as e:
         p.error(f"--set: {e}")
-    SEEDS[:] = list(range(a.seed0, a.seed0 + 10))
+    seeds = list(range(a.seed0, a.seed0 + 10))
     if overrides.get("control.action_mode") != "wrench":
         print(f"warning: the policy's action mode is {overrides.get('control.action_mode')!r}, not wrench", file=sys.stderr)
     model = PPO.load(str(a.policy), device="cpu")
     t0 = time.perf_counter()
     res = {"policy": str(a.policy), "fidelity": a.fidelity, "scenario": scenario, "overrides": overrides,
-           "dropped_overrides": dropped, "extra_overrides": a.extra, "seeds": SEEDS, "definition": DEFINITION}
-    pr = run(scenario, overrides, a.fidelity, lambda o: model.predict(o, deterministic=True)[0])
+           "dropped_overrides": dropped, "extra_overrides": a.extra, "seeds": seeds, "definition": DEFINITION}
+    pr = run(scenario, overrides, a.fidelity, lambda o: model.predict(o, deterministic=True)[0], seeds=seeds)
     res.update({"hovered": pr["hovered"], "n_hovered": pr["n_hovered"], "details": pr})
     if not a.no_baselines:
-        res["baselines"] = {k: run(scenario, overrides, a.fidelity, kind=k) for k in ("zero", "random")}
+        res["baselines"] = {k: run(scenario, overrides, a.fidelity, kind=k, seeds=seeds) for k in ("zero", "random")}
     res["wall_s"] = round(time.perf_counter() - t0, 1)
     if a.json:
         print(json.dumps(res, indent=1))
         return 0
-    print(f"policy {a.policy} ({scenario}, wrench mode), fidelity {a.fidelity}, seeds {SEEDS[0]}-{SEEDS[-1]}")
+    print(f"policy {a.policy} ({scenario}, wrench mode), fidelity {a.fidelity}, seeds {seeds[0]}-{seeds[-1]}")
     print(f"hovered = {DEFINITION}\n")
     rows = [("policy", pr)] + ([(f"{k} action", v) for k, v in res["baselines"].items()] if not a.no_baselines else [])
     for name, r in rows:
-        print(f"--- {name}: hovered {r['n_hovered']} / {len(SEEDS)}")
+        print(f"--- {name}: hovered {r['n_hovered']} / {len(seeds)}")
         print("seed   hovered  end           ended_at_s  min_z_m  max_drift_m  max_tilt_deg  mean_z_m")
-        for i, s in enumerate(SEEDS):
+        for i, s in enumerate(seeds):
             print(f"{s}  {str(r['hovered'][i]):7s}  {r['end_status'][i]:12s}  {str(r['ended_at_s'][i]):10s}  "
                   f"{str(r['min_height_m'][i]):7s}  {str(r['max_drift_m'][i]):11s}  {r['max_tilt_deg'][i]:12.1f}  "
                   f"{r['mean_height_after_takeoff_m'][i]}")

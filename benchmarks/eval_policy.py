@@ -68,15 +68,10 @@ def run_allocator(scenario, overrides, seeds, cycles: int, fidelity: str, calibr
     from fwmav_swarm.pollination.scenario import load_scenario
     from fwmav_swarm.pollination.stepper import PeriodStepper
     from fwmav_swarm.pollination.task import generate_flowers
-    base = load_scenario(scenario, {**overrides, "simulation.fidelity": fidelity, "control.policy": "baseline"})
-    # the vehicles of every episode are the scenario's, as in the env (PollinationEnv fixes the
-    # variation seed to the scenario's simulation.seed; only flowers, wind and noise follow the
-    # episode seed) and as `calibration` was made for: without this the variation seed would follow
-    # each episode's seed, and the allocator would fly other vehicles on this calibration
-    v = base.swarm.variation
-    if v.enabled and v.seed is None:
-        base = dataclasses.replace(base, swarm=dataclasses.replace(
-            base.swarm, variation=dataclasses.replace(v, seed=int(base.simulation.seed))))
+    # the vehicles of every episode are the scenario's, as in the env and as `calibration` was made
+    # for (without with_fixed_vehicles the variation seed would follow each episode's seed)
+    base = load_scenario(scenario, {**overrides, "simulation.fidelity": fidelity,
+                                    "control.policy": "baseline"}).with_fixed_vehicles()
     flowers, minutes, ended = 0, 0.0, {"burnt_out": 0, "crashed": 0}
     for s in seeds:
         scn = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, seed=int(s)))

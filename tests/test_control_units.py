@@ -150,13 +150,13 @@ def test_block_drawn_noise_is_the_per_frame_draws(imu):
                 if imu:
                     assert np.array_equal(0.03 * z[j, 2], ref.normal(0.0, 0.03, (n, 3)))
             continue
-        dp, da, dg = sens._draw()
-        assert np.array_equal(dp, ref.normal(0.0, 1e-3, (n, 3)))
-        assert np.array_equal(da, ref.normal(0.0, 2e-3, (n, 3)))
+        z = sens._unit_draws(1)[0]
+        assert np.array_equal(1e-3 * z[0], ref.normal(0.0, 1e-3, (n, 3)))
+        assert np.array_equal(2e-3 * z[1], ref.normal(0.0, 2e-3, (n, 3)))
         if imu:
-            assert np.array_equal(dg, ref.normal(0.0, 0.03, (n, 3)))
+            assert np.array_equal(0.03 * z[2], ref.normal(0.0, 0.03, (n, 3)))
         else:
-            assert dg is None
+            assert len(z) == 2
 
 
 def test_imu_gives_body_rates_with_noise_and_bias():

@@ -64,12 +64,9 @@ def test_shipped_wrench_policy_hovers_where_the_uncontrolled_vehicle_crashes():
     ov = {k: v for k, v in meta["overrides"].items() if k not in eval_hover.TRAINING_ONLY}
     assert ov["control.action_mode"] == "wrench" and meta["scenario"] == "hover"
     model = PPO.load(str(HOVER_POLICY), device="cpu")
-    eval_hover.SEEDS[:] = [10000, 10001]
-    try:
-        pol = eval_hover.run(meta["scenario"], ov, "full", lambda o: model.predict(o, deterministic=True)[0])
-        zero = eval_hover.run(meta["scenario"], ov, "full", kind="zero")
-    finally:
-        eval_hover.SEEDS[:] = list(range(10_000, 10_010))
+    seeds = [10000, 10001]
+    pol = eval_hover.run(meta["scenario"], ov, "full", lambda o: model.predict(o, deterministic=True)[0], seeds=seeds)
+    zero = eval_hover.run(meta["scenario"], ov, "full", kind="zero", seeds=seeds)
     assert pol["n_hovered"] == 2 and all(z >= 0.5 for z in pol["min_height_m"]), pol
     assert zero["n_hovered"] == 0 and all(s == "crashed" for s in zero["end_status"]), zero
 

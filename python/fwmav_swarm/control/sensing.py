@@ -104,38 +104,28 @@ class Sensors:
 
     NOISE_BLOCK_FRAMES = 32   # frames of standard normal draws fetched from the generator at once
 
-    def _unit_draw(self) -> np.ndarray:
-        """This frame's standard normal draws, (channels, n, 3): position, attitude (and gyro if the IMU
-        is on), in the order `rng.normal` would have drawn them one frame at a time.
-
-        They come from a block of NOISE_BLOCK_FRAMES frames drawn in one call (a generator fills an
-        array with the same numbers as consecutive calls would give, so the noise is the same to the
-        last bit; per-frame calls cost more than the rest of a frame at a vectorised env's sizes).
-        The block is part of the object, so a pickled (checkpointed) Sensors continues the same
-        sequence. The channel count is fixed per block: switching the IMU on or off mid-run takes
-        effect from the next block."""
-        ch = 3 if self.imu.enabled else 2
-        blk = getattr(self, "_noise", None)
-        if blk is None or self._noise_k >= len(blk) or blk.shape[1] != ch:
-            blk = self._noise = self.rng.standard_normal((self.NOISE_BLOCK_FRAMES, ch, self.n, 3))
-            self._noise_k = 0
-        self._noise_k += 1
-        return blk[self._noise_k - 1]
-
     def _unit_draws(self, J: int) -> np.ndarray:
-        """The next J frames' standard normal draws, (J, channels, n, 3): `_unit_draw` J times (a view
-        into the block when it holds them all)."""
-        blk = getattr(self, "_noise", None)
-        ch = 3 if self.imu.enabled else 2
-        if blk is not None and blk.shape[1] == ch and self._noise_k + J <= len(blk):
-            self._noise_k += J
-            return blk[self._noise_k - J:self._noise_k]
-        return np.stack([self._unit_draw() for _ in range(J)])
+        """The next J frames' standard normal draws, (J, channels, n, 3): position, attitude (and
+        gyro if the IMU is on), in the order `rng.normal` would have drawn them one frame at a time.
 
-    def _draw(self) -> tuple:
-        """This frame's noise from this sensor's own generator: position, attitude, gyro (or None)."""
-        c, z = self.mocap, self._unit_draw()
-        return c.pos_noise * z[0], c.att_noise * z[1], (self.imu.gyro_noise * z[2] if len(z) > 2 else None)
+        They come from blocks of NOISE_BLOCK_FRAMES frames drawn in one call (a generator fills an
+        array with the same numbers as consecutive calls would give, so the noise is the same to the
+        last bit; per-frame calls cost more than the rest of a frame at a vectorised env's sizes):
+        a view into the block when it holds all J. The block is part of the object, so a pickled
+        (checkpointed) Sensors continues the same sequence. The channel count is fixed per block:
+        switching the IMU on or off mid-run takes effect from the next block."""
+        ch = 3 if self.imu.enabled else 2
+        parts = []
+        while J:
+            blk = getattr(self, "_noise", None)
+            if blk is None or self._noise_k >= len(blk) or blk.shape[1] != ch:
+                blk = self._noise = self.rng.standard_normal((self.NOISE_BLOCK_FRAMES, ch, self.n, 3))
+                self._noise_k = 0
+            take = min(J, len(blk) - self._noise_k)
+            parts.append(blk[self._noise_k:self._noise_k + take])
+            self._noise_k += take
+            J -= take
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     @staticmethod
     def sample_states(sensors: list, times, pos, quat, omega, T_case, current) -> None:

@@ -69,9 +69,7 @@ class PollinationEnv(ParallelEnv):
             raise ValueError(f"max_cycles: expected a positive integer number of environment steps, got {max_cycles!r}")
         # reset(seed) re-seeds flowers, placement, wind and sensor noise; the vehicles (their motor
         # variation, hence the calibration) stay those of the scenario
-        v = scn.swarm.variation
-        if v.enabled and v.seed is None:
-            scn = dataclasses.replace(scn, swarm=dataclasses.replace(scn.swarm, variation=dataclasses.replace(v, seed=int(scn.simulation.seed))))
+        scn = scn.with_fixed_vehicles()
         self.scenario = scn
         self.max_cycles = int(max_cycles)
         self.render_mode = render_mode

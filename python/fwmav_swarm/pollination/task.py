@@ -552,11 +552,14 @@ class TaskModel:
         self.thermal_ks += over
         terms["thermal"] = over
         terms["alive"] = np.where(alive0, dt, 0.0)
+        # horizontal distance of every vehicle to every hive's centre (N, hives): the pads, the hover
+        # term and the geofence
+        d_hive = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1]) \
+            if len(self.hives_xy) else None
         # --- hover (shaping): closeness to the point hover_point_height_m above the nearest hive's centre;
         # computed only when its weight is non-zero
-        if self.cfg.reward.hover != 0.0 and len(self.hives_xy):
-            dh = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1]).min(axis=1)
-            dist = np.hypot(dh, pos[:, 2] - self.cfg.hover_point_height_m)
+        if self.cfg.reward.hover != 0.0 and d_hive is not None:
+            dist = np.hypot(d_hive.min(axis=1), pos[:, 2] - self.cfg.hover_point_height_m)
             close = np.clip(1.0 - dist / self.cfg.hover_point_radius_m, 0.0, 1.0)
             terms["hover"] = np.where(alive0 & np.isfinite(close), close * dt, 0.0)
 
@@ -589,9 +592,8 @@ class TaskModel:
         fence = np.zeros(N, bool)       # the training geofence (off by default): leaving it counts as a crash
         if self.cfg.geofence_height_m is not None:
             fence |= ~(pos[:, 2] <= self.cfg.geofence_height_m)
-        if self.cfg.geofence_radius_m is not None and len(self.hives_xy):
-            dh = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1]).min(axis=1)
-            fence |= ~(dh <= self.cfg.geofence_radius_m)
+        if self.cfg.geofence_radius_m is not None and d_hive is not None:
+            fence |= ~(d_hive.min(axis=1) <= self.cfg.geofence_radius_m)
         crashed |= alive0 & ~diverged & fence
         if self.cfg.collision_ends_vehicle and len(new_pairs):
             crashed |= alive0 & ~diverged & (np.bincount(new_pairs.ravel(), minlength=N) > 0)
@@ -611,9 +613,8 @@ class TaskModel:
         # --- resting on a hive or on the ground
         resting = ((ev & EVENT_BITS["landed"]) != 0) | (
             (pos[:, 2] <= self.rest_height_m + 0.03) & (speed < self.cfg.landed_speed_mps))
-        if len(self.hives_xy):
-            d = np.hypot(pos[:, None, 0] - self.hives_xy[None, :, 0], pos[:, None, 1] - self.hives_xy[None, :, 1])
-            on_pad = np.any(d <= self.hives_radius[None, :], axis=1)
+        if d_hive is not None:
+            on_pad = np.any(d_hive <= self.hives_radius[None, :], axis=1)
         else:
             on_pad = np.zeros(N, bool)
         st = np.where(resting, np.where(on_pad, int(Status.ON_HIVE), int(Status.ON_GROUND)), int(Status.AIRBORNE))

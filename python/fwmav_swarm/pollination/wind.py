@@ -111,39 +111,31 @@ class WindField:
 
 def _turbulence_many(fields: list, pos: list, times) -> np.ndarray:
     """The turbulence of each field at its positions and time, rows one after another (R, 3) [m/s]:
-    u = t_scale sum_m a_m cos(k_m (p - U t) + w_m t + phi_m), written out per component and summed
-    over the modes in their order (no matrix product, whose rounding would depend on how many rows
-    it is given), so that a field's rows do not depend on the other fields in the call."""
+    u = t_scale sum_m a_m cos(k_m (p - U t) + w_m t + phi_m), written out per component, each
+    component summed over the modes along the last axis (numpy's pairwise sum of each row's M
+    terms, the same whatever the number of rows; no matrix product, whose rounding would depend on
+    how many rows it is given), so that a field's rows do not depend on the other fields in the
+    call. Fields with the same mode count and the same number of rows (the vectorised env's copies)
+    are computed at once, others one by one."""
     counts = [len(p) for p in pos]
     out = np.zeros((sum(counts), 3))
-    if not out.size:
-        return out
     on = [f.t_on for f in fields]
-    if not any(on):
+    if not out.size or not any(on):
         return out
-    if not all(on) or len({len(f.w) for f in fields}) > 1:   # mixed fields: each one alone
+    if len(fields) > 1 and (not all(on) or len({len(f.w) for f in fields}) > 1 or len(set(counts)) > 1):
         r = 0
         for f, p, t, n in zip(fields, pos, times, counts):
             if f.t_on:
                 out[r:r + n] = _turbulence_many([f], [p], [t])
             r += n
         return out
-    E, n = len(fields), counts[0]
-    if any(c != n for c in counts):     # unequal blocks: the per-field parameters repeated per row
-        rep = lambda x: np.repeat(np.asarray(x), counts, axis=0)[:, None]   # noqa: E731  (R, 1, ...)
-        P, t = np.concatenate(pos)[:, None], rep(np.asarray(times, float))[..., None]
-        U, k, w, ph, a = (rep([getattr(f, nm) for f in fields]) for nm in ("steady", "k", "w", "phase", "a"))
-        scale = rep([f.t_scale for f in fields])[..., None]
-    else:                               # E blocks of n rows: the parameters broadcast over the rows
-        st = _stacked(fields)
-        P = np.stack(pos)                                                   # (E, n, 3)
-        t = np.asarray(times, float)[:, None, None]                         # (E, 1, 1)
-        U, k, w, ph, a, scale = (st[nm] for nm in ("steady", "k", "w", "phase", "a", "t_scale"))
-    q = P - U * t                                                         # (blocks, rows, 3)
+    st = _stacked(fields)
+    P = np.stack(pos)                                                     # (E, n, 3)
+    t = np.asarray(times, float)[:, None, None]                           # (E, 1, 1)
+    U, k, w, ph, a, scale = (st[nm] for nm in ("steady", "k", "w", "phase", "a", "t_scale"))
+    q = P - U * t
     arg = q[..., 0:1] * k[..., 0] + q[..., 1:2] * k[..., 1] + q[..., 2:3] * k[..., 2] + w * t + ph
-    c = np.cos(arg)                                                       # (blocks, rows, M)
-    # each component summed over the modes along the last axis: numpy's pairwise sum of each row's
-    # M terms, the same whatever the number of rows
+    c = np.cos(arg)                                                       # (E, n, M)
     u = np.stack([np.sum(c * a[..., j], axis=-1) for j in range(3)], -1)
     return (u * scale).reshape(-1, 3)
 

@@ -337,6 +337,16 @@ class Scenario:
             return None
         return int(v.seed) if v.seed is not None else int(self.simulation.seed)
 
+    def with_fixed_vehicles(self) -> "Scenario":
+        """This scenario with its vehicles' variation seed written out (when it follows
+        simulation.seed), so that changing simulation.seed afterwards re-seeds flowers, placement,
+        wind and noise but keeps the vehicles, and with them their calibration (the envs' episodes)."""
+        v = self.swarm.variation
+        if not v.enabled or v.seed is not None:
+            return self
+        return dataclasses.replace(self, swarm=dataclasses.replace(
+            self.swarm, variation=dataclasses.replace(v, seed=int(self.simulation.seed))))
+
     @property
     def crash_speed_mps(self) -> float | None:
         """The impact speed that counts as a crash [m/s] set by the scenario (`task.impact_speed_mps`,
