@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fwmav/aero.hpp"
+#include "fwmav/averaged.hpp"
 #include "fwmav/dynamics.hpp"
 #include "fwmav/engine.hpp"
 #include "fwmav/fields.hpp"
@@ -42,6 +43,28 @@ DriveMode drive_mode(int code, const char* where) {
   }
   throw py::value_error(std::string(where) + ": drive mode must be 0 (sine), 1 (volts) or 2 (current loop), got " +
                         std::to_string(code));
+}
+
+
+// One array of the averaged kernel from `arrays` (averaged_step): C-contiguous, of dtype T, n * width
+// elements. Never converted or copied: the kernel writes the caller's memory in place, so a copy would
+// silently lose its results.
+template <class T>
+T* kernel_array(const py::dict& arrays, const char* name, py::ssize_t n, py::ssize_t width, bool writable) {
+  const std::string where = std::string("averaged_step: array '") + name + "'";
+  if (!arrays.contains(name)) throw py::key_error(where + " is missing");
+  py::object o = arrays[name];
+  if (!py::isinstance<py::array>(o)) throw py::type_error(where + ": expected a numpy array");
+  py::array a = o.cast<py::array>();
+  if (!py::isinstance<py::array_t<T>>(a))   // equivalent dtype (an unpickled array's dtype is another object)
+    throw py::type_error(where + ": expected dtype " + std::string(py::str(py::dtype::of<T>())) + ", got " +
+                         std::string(py::str(a.dtype())));
+  if (!(a.flags() & py::array::c_style)) throw py::value_error(where + ": expected a C-contiguous array");
+  if (a.size() != n * width)
+    throw py::value_error(where + ": expected " + std::to_string(n) + " x " + std::to_string(width) + " elements, got " +
+                          std::to_string(a.size()));
+  if (writable && !a.writeable()) throw py::value_error(where + ": expected a writeable array");
+  return static_cast<T*>(writable ? a.mutable_data() : const_cast<void*>(a.data()));
 }
 
 }  // namespace
@@ -134,6 +157,50 @@ PYBIND11_MODULE(_engine, m) {
   sf["current"] = py::make_tuple((int)Engine::kSnapCurrent, 2);
   m.attr("SNAP_FIELDS") = sf;   // name -> (first column, width) of step_sampled's snapshots
   m.attr("SNAP_WIDTH") = (int)Engine::kSnapWidth;
+
+  // ---- simulation.fidelity averaged (averaged.hpp): a stateless kernel over the caller's arrays
+  py::dict avf;
+#define FWMAV_X(name, width, unit, doc) avf[#name] = py::make_tuple(width, unit, doc, "param");
+  FWMAV_AVERAGED_PARAMS(FWMAV_X)
+#undef FWMAV_X
+#define FWMAV_X(name, width, unit, doc) avf[#name] = py::make_tuple(width, unit, doc, "input");
+  FWMAV_AVERAGED_INPUTS(FWMAV_X)
+#undef FWMAV_X
+#define FWMAV_X(name, width, unit, doc) avf[#name] = py::make_tuple(width, unit, doc, "state");
+  FWMAV_AVERAGED_STATE(FWMAV_X)
+#undef FWMAV_X
+  m.attr("AVERAGED_FIELDS") = avf;   // name -> (width, unit, doc, kind) of averaged_step's float64 arrays
+  m.def("averaged_step", [](py::dict arrays, int k, double dt, int n_sub, py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> at,
+                            int threads) {
+    const py::ssize_t n = arrays.contains("mass") ? py::len(arrays["mass"]) : 0;
+    AveragedArrays a;
+#define FWMAV_X(name, width, unit, doc) a.name = kernel_array<double>(arrays, #name, n, width, false);
+    FWMAV_AVERAGED_PARAMS(FWMAV_X)
+    FWMAV_AVERAGED_INPUTS(FWMAV_X)
+#undef FWMAV_X
+#define FWMAV_X(name, width, unit, doc) a.name = kernel_array<double>(arrays, #name, n, width, true);
+    FWMAV_AVERAGED_STATE(FWMAV_X)
+#undef FWMAV_X
+    if (!arrays.contains("contacts")) throw py::key_error("averaged_step: array 'contacts' is missing");
+    py::array c = arrays["contacts"].cast<py::array>();
+    if (c.ndim() != 3 || c.shape(0) != n || c.shape(2) != 3 || c.shape(1) < 1)
+      throw py::value_error("averaged_step: array 'contacts': expected shape (" + std::to_string(n) + ", C >= 1, 3)");
+    a.n_contacts = static_cast<int>(c.shape(1));
+    a.contacts = kernel_array<double>(arrays, "contacts", n, 3 * a.n_contacts, false);
+    a.events = kernel_array<std::int64_t>(arrays, "events", n, 1, true);
+    a.active = kernel_array<std::int64_t>(arrays, "active", n, 1, true);
+    const py::ssize_t n_at = at.size();
+    py::array_t<double> snap({n_at, n, (py::ssize_t)Engine::kSnapWidth});
+    {
+      py::gil_scoped_release nogil;
+      averaged_step(static_cast<int>(n), a, k, dt, n_sub, at.data(), static_cast<int>(n_at), snap.mutable_data(), threads);
+    }
+    return snap;
+  }, py::arg("arrays"), py::arg("k"), py::arg("dt"), py::arg("n_sub"), py::arg("at"), py::arg("threads") = 0,
+     "One control period of N averaged-fidelity vehicles in place (cpp/include/fwmav/averaged.hpp): arrays holds "
+     "every AVERAGED_FIELDS entry as a C-contiguous float64 (N, width) array, 'contacts' (N, C, 3) float64, "
+     "'events' and 'active' (N,) int64; k substeps of dt as n_sub equal steps; returns the snapshots after "
+     "each substep count in `at`, (len(at), N, SNAP_WIDTH)");
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");

@@ -266,8 +266,10 @@ class AveragedSwarm:
     MAX_LANES = 1
     lanes = 1
 
-    def __init__(self, vehicles, params: list, calib, model: AveragedModel, dt: float, threads: int = 0):
+    def __init__(self, vehicles, params: list, calib, model: AveragedModel, dt: float, threads: int = 0,
+                 reference: bool = False):
         N = len(params)
+        self.reference = bool(reference)   # True: the NumPy twin of the C++ kernel (tests/test_averaged_kernel.py)
         if calib.n != N or model.n != N:
             raise ValueError(f"AveragedSwarm: {N} vehicles but the calibration holds {calib.n} and the model {model.n}")
         self.n = N
@@ -311,6 +313,22 @@ class AveragedSwarm:
         self._phase, self._vraw, self._wind = z2(), z2(), np.zeros((N, 3))
         self._current_loop = np.zeros(N, dtype=bool)
         self._e = SimpleNamespace(acc_time=np.zeros(N), acc_p_elec=z2(), acc_current_sq=z2())
+        c = np.ascontiguousarray
+        self._kparams = {   # the C++ kernel's parameters (_engine.AVERAGED_FIELDS, kind "param")
+            "mass": c(model.mass, float), "inertia": c(model.inertia, float),
+            "force_damping": c(model.force_damping.reshape(N, 9), float),
+            "torque_velocity": c(model.torque_velocity.reshape(N, 9), float),
+            "rate_damping": c(model.rate_damping, float), "gravity": c(self._g, float),
+            "rest_height": c(self._rest, float), "crash_speed": c(self._crash, float),
+            "wrench_coef": c(calib.coef.reshape(N, 36), float), "vpp_lo": c(calib.vpp_range[:, :, 0], float),
+            "low_exponent": c(model.low_exponent, float), "flight_lift": c(model.flight_lift, float),
+            "current_sq_coef": c(model.current_sq.reshape(N, 12), float),
+            "p_elec_coef": c(model.p_elec.reshape(N, 12), float),
+            "omega_eff_coef": c(model.omega_eff.reshape(N, 12), float),
+            "R0": self._R0, "T0": self._T0, "T_amb": self._Tamb, "alpha": c(self._alpha, float),
+            "R12_0": self._R12_0, "convection": c(self._conv, float), "R12_min": self._R12_min, "C1": self._C1,
+            "bushing_heat": c(self._bush, float), "R_case": c(self._Rcase, float), "C23": c(self._C23, float),
+            "case_limit": self._case_limit, "winding_limit": self._wind_limit, "contacts": c(self._contacts, float)}
         self.reset()
 
     # ------------------------------------------------------------------ Swarm interface
@@ -402,11 +420,13 @@ class AveragedSwarm:
         self.step_sampled(k, [])
 
     # ------------------------------------------------------------------ the model
-    def _period_inputs(self):
-        """Wrench (N, 3) and motor quantities (N, 2) for the held commands."""
+    def _check_current_loop(self) -> None:
         if np.any(self._current_loop != self.model.current_loop):
             raise ValueError("simulation.fidelity averaged: the maps were measured with current_loop="
                              f"{self.model.current_loop}; drive the vehicles the same way")
+
+    def _period_inputs(self):
+        """Wrench (N, 3) and motor quantities (N, 2) for the held commands."""
         vpp, vb = self._vpp, self._vb
         W = map_wrench(self.calib, vpp, vb, self.model.low_exponent)
         W[:, 0] *= self.model.flight_lift
@@ -481,17 +501,31 @@ class AveragedSwarm:
 
     def step_sampled(self, k: int, at) -> Snapshots:
         """Advances k substeps (k dt) with the held commands and returns snapshots after each substep
-        count in `at` (as Swarm.step_sampled; theta, phi are zero: no wings)."""
+        count in `at` (as Swarm.step_sampled; theta, phi are zero: no wings). The period runs in the C++
+        kernel (cpp/include/fwmav/averaged.hpp, GIL released), or in its NumPy twin with reference=True."""
         if not isinstance(k, (int, np.integer)) or k < 0:
             raise ValueError(f"k: expected a non-negative integer number of substeps, got {k!r}")
         a = np.asarray(at, dtype=np.int64).ravel()
         if a.size and (a.min() < 1 or a.max() > k or np.any(np.diff(a) < 0)):
             raise ValueError(f"at: expected ascending substep counts in 1..{k}, got {a.tolist()}")
-        W, isq, pel, om = self._period_inputs()
-        live = self.active.astype(bool)
+        self._check_current_loop()
         # n equal integration steps over the k substeps; the snapshots interpolated linearly between
         # the step ends (quaternions normalised)
         n_sub = max(1, int(np.ceil(k * self._dt / H_MAX - 1e-9))) if k else 0
+        if self.reference:
+            return self._step_numpy(int(k), a, n_sub)
+        e, c = self._e, np.ascontiguousarray
+        arrays = dict(self._kparams, vpp=c(self._vpp, float), vb=c(self._vb, float), wind=c(self._wind, float),
+                      pos=self.pos, vel=self.vel, omega=self.omega, quat=self.quat, T_winding=self.T_winding,
+                      T_case=self.T_case, time=self.time, current=self.current, p_elec=self.p_elec,
+                      omega_eff=self.omega_eff, acc_time=e.acc_time, acc_p_elec=e.acc_p_elec,
+                      acc_current_sq=e.acc_current_sq, events=self.events, active=self.active)
+        return Snapshots(_engine.averaged_step(arrays, int(k), self._dt, n_sub, a, self.threads))
+
+    def _step_numpy(self, k: int, a: np.ndarray, n_sub: int) -> Snapshots:
+        """The NumPy twin of the C++ kernel's period (step_sampled with reference=True)."""
+        W, isq, pel, om = self._period_inputs()
+        live = self.active.astype(bool)
         h = k * self._dt / n_sub if n_sub else 0.0
         self.current = np.sqrt(isq)
         F = _engine.SNAP_FIELDS
@@ -536,13 +570,14 @@ class AveragedSwarm:
         return Snapshots(raw)
 
 
-def averaged_swarm(scn, vehicle, calib, reps: int = 1, threads: int | None = None) -> AveragedSwarm:
+def averaged_swarm(scn, vehicle, calib, reps: int = 1, threads: int | None = None,
+                   reference: bool = False) -> AveragedSwarm:
     """The scenario's vehicles (reps times over) at averaged fidelity, at the origin (reset them to
-    their start spots)."""
+    their start spots); reference True: stepped by the NumPy twin of the C++ kernel."""
     from .control.calibration import vehicle_params
     model = cached_model(vehicle, calib, scn.simulation.threads if threads is None else threads)
     # the flight vehicles' parameters, drawn as build_swarm's Swarm(..., variation_seed) draws them
     params = vehicle_params(vehicle, scn.swarm.n_vehicles, scn.variation_seed, "free") * reps
     c = calib if reps == 1 else calib.subset(np.tile(np.arange(calib.n), reps))
     return AveragedSwarm(vehicle, params, c, model if reps == 1 else model.tile(reps), scn.dt,
-                         scn.simulation.threads if threads is None else threads)
+                         scn.simulation.threads if threads is None else threads, reference=reference)
