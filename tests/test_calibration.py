@@ -135,6 +135,37 @@ def test_inversion_in_groups_equals_each_group_alone(calib):
         big.invert(fz, tx, ty, group_size=5)
 
 
+def test_inversion_cpp_equals_numpy_twin(calib):
+    """The C++ Newton iteration (cpp/include/fwmav/inversion.hpp) against its NumPy twin
+    (invert(..., reference=True)): requests inside, beyond and below the calibrated range, in groups,
+    a vehicle whose Jacobian is singular (flat surfaces: the pseudo-inverse step) and a NaN request."""
+    rng = np.random.default_rng(6)
+    E = 5
+    big = calib.subset(np.tile(np.arange(calib.n), E))
+    n = big.n
+    W = calib.weight
+    fz = W * rng.uniform(0.3, 1.6, n)
+    tx, ty = rng.uniform(-5e-4, 5e-4, (2, n))
+    for g in (None, calib.n):
+        a = big.invert(fz, tx, ty, group_size=g)
+        b = big.invert(fz, tx, ty, group_size=g, reference=True)
+        for k in ("vpp", "vb", "achieved", "residual"):
+            np.testing.assert_allclose(getattr(a, k), getattr(b, k), rtol=1e-12, atol=1e-15, err_msg=k)
+        assert np.array_equal(a.saturated, b.saturated) and np.array_equal(a.outside, b.outside)
+        assert a.saturated.any() and not a.saturated.all()
+    flat = calib.subset(np.arange(calib.n))
+    flat.coef = flat.coef.copy()
+    flat.coef[1, :, :, 1:] = 0.0                 # vehicle 1: a wrench that does not depend on the commands
+    fzn = np.full(calib.n, W)
+    a, b = flat.invert(fzn, 0.0, 0.0), flat.invert(fzn, 0.0, 0.0, reference=True)
+    np.testing.assert_allclose(a.vpp, b.vpp, rtol=1e-12)
+    np.testing.assert_allclose(a.vb, b.vb, rtol=1e-12)
+    assert np.array_equal(a.vpp[1], flat.v_trim[1]) and a.residual[1, 0] > 0.01   # zero step: stays at trim
+    fzn[2] = np.nan
+    with pytest.raises(ValueError, match="agent 2 is not finite"):
+        flat.invert(fzn, 0.0, 0.0)
+
+
 def test_inverting_and_remeasuring_reproduces_fz_within_5_percent(calib):
     """Issue 3: invert the fit, measure again on the load cell: F_z within 5 % over the range."""
     r = cal.verify_inversion("thesis_3g2", calib, fz_fractions=(0.0, 0.33, 0.67, 1.0))

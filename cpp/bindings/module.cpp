@@ -12,6 +12,7 @@
 #include "fwmav/dynamics.hpp"
 #include "fwmav/engine.hpp"
 #include "fwmav/fields.hpp"
+#include "fwmav/inversion.hpp"
 #include "fwmav/thermal.hpp"
 
 namespace py = pybind11;
@@ -201,6 +202,33 @@ PYBIND11_MODULE(_engine, m) {
      "every AVERAGED_FIELDS entry as a C-contiguous float64 (N, width) array, 'contacts' (N, C, 3) float64, "
      "'events' and 'active' (N,) int64; k substeps of dt as n_sub equal steps; returns the snapshots after "
      "each substep count in `at`, (len(at), N, SNAP_WIDTH)");
+
+  using carray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  m.def("invert_wrench", [](carray coef, carray target, carray lo, carray hi, carray x0, int iterations, int group_size) {
+    const py::ssize_t n = target.ndim() == 2 ? target.shape(0) : -1;
+    auto need = [&](const carray& a, const char* name, py::ssize_t size, const char* shape) {
+      if (a.size() != size || n < 0)
+        throw py::value_error(std::string("invert_wrench: ") + name + ": expected shape " + shape + " with N = " +
+                              std::to_string(n < 0 ? 0 : n) + " agents, got " + std::to_string(a.size()) + " elements");
+    };
+    need(target, "target", 3 * n, "(N, 3)");
+    need(coef, "coef", 36 * n, "(N, 2, 3, 6)");
+    need(lo, "lo", 3 * n, "(N, 3)");
+    need(hi, "hi", 3 * n, "(N, 3)");
+    need(x0, "x0", 3 * n, "(N, 3)");
+    if (iterations < 0) throw py::value_error("invert_wrench: iterations must be >= 0");
+    py::array_t<double> x({n, (py::ssize_t)3});
+    std::copy(x0.data(), x0.data() + 3 * n, x.mutable_data());
+    {
+      py::gil_scoped_release nogil;
+      invert_wrench((int)n, coef.data(), target.data(), lo.data(), hi.data(), x.mutable_data(), iterations, group_size);
+    }
+    return x;
+  }, py::arg("coef"), py::arg("target"), py::arg("lo"), py::arg("hi"), py::arg("x0"), py::arg("iterations"),
+     py::arg("group_size") = 0,
+     "Commands (N, 3) = (V_pp,L, V_pp,R, V_b) [V] giving the target wrench (N, 3) [N, N m, N m] on the calibrated "
+     "surfaces coef (N, 2, 3, 6), by projected Newton steps from x0 inside the box lo..hi (cpp/include/fwmav/inversion.hpp); "
+     "group_size: agents per group with its own early exit (0: one group)");
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");

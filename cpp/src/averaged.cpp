@@ -221,8 +221,8 @@ void averaged_step(int n, const AveragedArrays& a, int k, double dt, int n_sub, 
   const int nt = 1;
   (void)n_threads;
 #endif
-  // a vehicle's period is ~1 us: only large swarms are worth waking the thread team for
-  const bool parallel = nt > 1 && static_cast<long>(n) * (n_sub + 1) >= 8000;
+  // a vehicle's period is ~1 us (3 steps, 5 snapshots): below ~500 vehicles waking the thread team costs more
+  const bool parallel = nt > 1 && static_cast<long>(n) * (n_sub + 1) >= 2000;
 #pragma omp parallel num_threads(nt) if (parallel)
   {
     std::vector<double> hist;

@@ -209,7 +209,8 @@ class Calibration:
     def trim_wrench(self) -> np.ndarray:
         return self.wrench(self.v_trim, np.full_like(self.v_trim, DRIVER_NEUTRAL_V))
 
-    def invert(self, F_z, tau_x, tau_y, iterations: int = 12, group_size: int | None = None) -> InversionResult:
+    def invert(self, F_z, tau_x, tau_y, iterations: int = 12, group_size: int | None = None,
+               reference: bool = False) -> InversionResult:
         """Commands (V_pp per wing, common V_b) that produce the requested wrench per agent.
 
         Newton's method on the fitted surfaces, vectorised over agents, projected onto the command
@@ -221,7 +222,9 @@ class Calibration:
         The iteration stops once no agent's step exceeds 1e-13 V. group_size G: the agents are
         consecutive groups of G (the copies of a vectorised env, envs.vector), and that early exit
         applies per group: a group's commands stop changing after the step at which its own agents
-        converged, so each group gets exactly what inverting it alone would give."""
+        converged, so each group gets exactly what inverting it alone would give.
+
+        The iteration runs in C++ (cpp/include/fwmav/inversion.hpp); reference True runs its NumPy twin."""
         N = self.n
         target = np.stack(np.broadcast_arrays(*(np.asarray(a, float) * np.ones(N) for a in (F_z, tau_x, tau_y))), -1)
         vr, br = self.vpp_range, self.vb_range
@@ -230,11 +233,37 @@ class Calibration:
         hi = np.concatenate([vr[:, :, 1] + self.extrapolate_vpp,
                              (br[:, :, 1].min(1) + self.extrapolate_vb)[:, None]], 1)
         x = np.concatenate([self.v_trim, np.full((N, 1), DRIVER_NEUTRAL_V)], 1)  # [vpp_L, vpp_R, vb]
+        if group_size is not None and (group_size < 1 or N % group_size):
+            raise ValueError(f"group_size: expected a divisor of the {N} agents, got {group_size!r}")
+        bad = ~np.isfinite(target).all(1)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"invert: the requested wrench (F_z, tau_x, tau_y) of agent {i} is not finite: "
+                             f"{target[i].tolist()} ({int(bad.sum())} agent(s)); a NaN upstream (a diverged "
+                             "vehicle's measurement?) must be caught before the controller")
+        if reference:
+            x = self._newton_numpy(x, target, lo, hi, iterations, group_size)
+        else:
+            from .. import _engine
+            x = _engine.invert_wrench(self.coef, target, lo, hi, x, int(iterations), int(group_size or 0))
+        vpp, vb = x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1)
+        ach = self.wrench(vpp, vb)
+        tol = 1e-9
+        sat = np.any((x <= lo + tol) | (x >= hi - tol), 1)
+        outside = sat | np.any(vpp < vr[:, :, 0] - 1e-9, 1) | np.any(vpp > vr[:, :, 1] + 1e-9, 1) \
+            | (vb[:, 0] < br[:, :, 0].max(1) - 1e-9) | (vb[:, 0] > br[:, :, 1].min(1) + 1e-9)
+        res = target - ach
+        # saturation only matters when the request is then not met
+        scale = np.array([1e-4, 1e-7, 1e-7])
+        sat = sat & np.any(np.abs(res) > scale, 1)
+        return InversionResult(vpp, vb, ach, outside, sat, res)
+
+    def _newton_numpy(self, x, target, lo, hi, iterations: int, group_size: int | None) -> np.ndarray:
+        """invert's Newton iteration in NumPy (the twin of the C++ one)."""
+        N = self.n
         # the surfaces' coefficients per basis term, each (N, 2 wings, 3 quantities): the residual and
         # the Jacobian written out (einsum and a batched LAPACK solve on 3 x 3 systems cost ~10x more)
         c0, c1, c2, c3, c4, c5 = (self.coef[..., k] for k in range(6))
-        if group_size is not None and (group_size < 1 or N % group_size):
-            raise ValueError(f"group_size: expected a divisor of the {N} agents, got {group_size!r}")
         live = None                                              # per group: still iterating
         for _ in range(iterations):
             a = x[:, :2, None]                                   # (N, 2, 1) V_pp per wing
@@ -261,17 +290,7 @@ class Calibration:
             live &= moved > 1e-13
             if not live.any():
                 break
-        vpp, vb = x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1)
-        ach = self.wrench(vpp, vb)
-        tol = 1e-9
-        sat = np.any((x <= lo + tol) | (x >= hi - tol), 1)
-        outside = sat | np.any(vpp < vr[:, :, 0] - 1e-9, 1) | np.any(vpp > vr[:, :, 1] + 1e-9, 1) \
-            | (vb[:, 0] < br[:, :, 0].max(1) - 1e-9) | (vb[:, 0] > br[:, :, 1].min(1) + 1e-9)
-        res = target - ach
-        # saturation only matters when the request is then not met
-        scale = np.array([1e-4, 1e-7, 1e-7])
-        sat = sat & np.any(np.abs(res) > scale, 1)
-        return InversionResult(vpp, vb, ach, outside, sat, res)
+        return x
 
     # ------------------------------------------------------------------ file
     def to_dict(self) -> dict:
