@@ -204,7 +204,8 @@ PYBIND11_MODULE(_engine, m) {
      "each substep count in `at`, (len(at), N, SNAP_WIDTH)");
 
   using carray = py::array_t<double, py::array::c_style | py::array::forcecast>;
-  m.def("invert_wrench", [](carray coef, carray target, carray lo, carray hi, carray x0, int iterations, int group_size) {
+  m.def("invert_wrench", [](carray coef, carray target, carray vpp_range, carray vb_range, double ext_vpp, double ext_vb,
+                            carray v_trim, int iterations, int group_size) {
     const py::ssize_t n = target.ndim() == 2 ? target.shape(0) : -1;
     auto need = [&](const carray& a, const char* name, py::ssize_t size, const char* shape) {
       if (a.size() != size || n < 0)
@@ -213,22 +214,26 @@ PYBIND11_MODULE(_engine, m) {
     };
     need(target, "target", 3 * n, "(N, 3)");
     need(coef, "coef", 36 * n, "(N, 2, 3, 6)");
-    need(lo, "lo", 3 * n, "(N, 3)");
-    need(hi, "hi", 3 * n, "(N, 3)");
-    need(x0, "x0", 3 * n, "(N, 3)");
+    need(vpp_range, "vpp_range", 4 * n, "(N, 2, 2)");
+    need(vb_range, "vb_range", 4 * n, "(N, 2, 2)");
+    need(v_trim, "v_trim", 2 * n, "(N, 2)");
     if (iterations < 0) throw py::value_error("invert_wrench: iterations must be >= 0");
-    py::array_t<double> x({n, (py::ssize_t)3});
-    std::copy(x0.data(), x0.data() + 3 * n, x.mutable_data());
+    py::array_t<double> x({n, (py::ssize_t)3}), ach({n, (py::ssize_t)3});
+    py::array_t<bool> outside(n), saturated(n);
+    InversionOut out{x.mutable_data(), ach.mutable_data(), reinterpret_cast<unsigned char*>(outside.mutable_data()),
+                     reinterpret_cast<unsigned char*>(saturated.mutable_data())};
     {
       py::gil_scoped_release nogil;
-      invert_wrench((int)n, coef.data(), target.data(), lo.data(), hi.data(), x.mutable_data(), iterations, group_size);
+      invert_wrench((int)n, coef.data(), target.data(), vpp_range.data(), vb_range.data(), ext_vpp, ext_vb, v_trim.data(),
+                    iterations, group_size, out);
     }
-    return x;
-  }, py::arg("coef"), py::arg("target"), py::arg("lo"), py::arg("hi"), py::arg("x0"), py::arg("iterations"),
-     py::arg("group_size") = 0,
-     "Commands (N, 3) = (V_pp,L, V_pp,R, V_b) [V] giving the target wrench (N, 3) [N, N m, N m] on the calibrated "
-     "surfaces coef (N, 2, 3, 6), by projected Newton steps from x0 inside the box lo..hi (cpp/include/fwmav/inversion.hpp); "
-     "group_size: agents per group with its own early exit (0: one group)");
+    return py::make_tuple(x, ach, outside, saturated);
+  }, py::arg("coef"), py::arg("target"), py::arg("vpp_range"), py::arg("vb_range"), py::arg("extrapolate_vpp"),
+     py::arg("extrapolate_vb"), py::arg("v_trim"), py::arg("iterations"), py::arg("group_size") = 0,
+     "Calibration.invert's commands: (x (N, 3) = (V_pp,L, V_pp,R, V_b) [V], achieved wrench (N, 3), outside (N,), "
+     "saturated (N,)) for the target wrench (N, 3) [N, N m, N m] on the calibrated surfaces coef (N, 2, 3, 6), by "
+     "projected Newton steps from the trim (cpp/include/fwmav/inversion.hpp); group_size: agents per group with "
+     "its own early exit (0: one group)");
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");

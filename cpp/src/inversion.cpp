@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace fwmav {
 namespace {
@@ -72,10 +73,29 @@ void solve3(const double* j0, const double* j1, const double* j2, const double* 
   return nan ? NAN : moved;
 }
 
+// the command box of agent i: the calibrated range widened (V_pp >= 0; V_b within both wings' ranges)
+void box(const double* vr, const double* br, double ext_vpp, double ext_vb, double* lo, double* hi) {
+  lo[0] = std::max(vr[0] - ext_vpp, 0.0);
+  lo[1] = std::max(vr[2] - ext_vpp, 0.0);
+  lo[2] = std::max(br[0], br[2]) - ext_vb;
+  hi[0] = vr[1] + ext_vpp;
+  hi[1] = vr[3] + ext_vpp;
+  hi[2] = std::min(br[1], br[3]) + ext_vb;
+}
+
 }  // namespace
 
-void invert_wrench(int n, const double* coef, const double* target, const double* lo, const double* hi, double* x,
-                   int iterations, int group_size) {
+void invert_wrench(int n, const double* coef, const double* target, const double* vpp_range, const double* vb_range,
+                   double ext_vpp, double ext_vb, const double* v_trim, int iterations, int group_size,
+                   const InversionOut& out) {
+  std::vector<double> lo(3 * static_cast<std::size_t>(n)), hi(3 * static_cast<std::size_t>(n));
+  double* x = out.x;
+  for (int i = 0; i < n; ++i) {
+    box(vpp_range + 4 * i, vb_range + 4 * i, ext_vpp, ext_vb, &lo[3 * i], &hi[3 * i]);
+    x[3 * i] = v_trim[2 * i];
+    x[3 * i + 1] = v_trim[2 * i + 1];
+    x[3 * i + 2] = kNeutral;
+  }
   const int G = (group_size <= 0 || group_size >= n) ? n : group_size;
   for (int g0 = 0; g0 < n; g0 += G) {
     const int g1 = std::min(n, g0 + G);
@@ -84,13 +104,38 @@ void invert_wrench(int n, const double* coef, const double* target, const double
       bool nan = false;
       for (int i = g0; i < g1; ++i) {
         double xn[3];
-        const double m = newton_step(coef + 36 * i, target + 3 * i, lo + 3 * i, hi + 3 * i, x + 3 * i, xn);
+        const double m = newton_step(coef + 36 * i, target + 3 * i, &lo[3 * i], &hi[3 * i], x + 3 * i, xn);
         nan = nan || std::isnan(m);
         moved = std::max(moved, m);
         for (int k = 0; k < 3; ++k) x[3 * i + k] = xn[k];
       }
       if (!nan && moved <= 1e-13) break;
     }
+  }
+  // the wrench there, and whether the request is met inside the calibrated box
+  const double tol = 1e-9, scale[3] = {1e-4, 1e-7, 1e-7};
+  for (int i = 0; i < n; ++i) {
+    const double* xi = x + 3 * i;
+    const double* vr = vpp_range + 4 * i;
+    const double* br = vb_range + 4 * i;
+    double* ach = out.achieved + 3 * i;
+    for (int q = 0; q < 3; ++q) {
+      const double b = xi[2] - kNeutral;
+      double s = 0.0;
+      for (int w = 0; w < 2; ++w) {
+        const double* c = coef + 36 * i + 18 * w + 6 * q;
+        const double a = xi[w];
+        s += c[0] + c[1] * a + c[2] * b + c[3] * (a * a) + c[4] * (a * b) + c[5] * (b * b);
+      }
+      ach[q] = s;
+    }
+    bool pinned = false, missed = false;
+    for (int k = 0; k < 3; ++k) pinned = pinned || xi[k] <= lo[3 * i + k] + tol || xi[k] >= hi[3 * i + k] - tol;
+    for (int q = 0; q < 3; ++q) missed = missed || std::abs(target[3 * i + q] - ach[q]) > scale[q];
+    const bool beyond = xi[0] < vr[0] - tol || xi[0] > vr[1] + tol || xi[1] < vr[2] - tol || xi[1] > vr[3] + tol ||
+                        xi[2] < std::max(br[0], br[2]) - tol || xi[2] > std::min(br[1], br[3]) + tol;
+    out.outside[i] = pinned || beyond;
+    out.saturated[i] = pinned && missed;
   }
 }
 

@@ -224,15 +224,9 @@ class Calibration:
         applies per group: a group's commands stop changing after the step at which its own agents
         converged, so each group gets exactly what inverting it alone would give.
 
-        The iteration runs in C++ (cpp/include/fwmav/inversion.hpp); reference True runs its NumPy twin."""
+        It runs in C++ (cpp/include/fwmav/inversion.hpp); reference True runs its NumPy twin."""
         N = self.n
         target = np.stack(np.broadcast_arrays(*(np.asarray(a, float) * np.ones(N) for a in (F_z, tau_x, tau_y))), -1)
-        vr, br = self.vpp_range, self.vb_range
-        lo = np.concatenate([np.maximum(vr[:, :, 0] - self.extrapolate_vpp, 0.0),
-                             (br[:, :, 0].max(1) - self.extrapolate_vb)[:, None]], 1)  # (N, 3)
-        hi = np.concatenate([vr[:, :, 1] + self.extrapolate_vpp,
-                             (br[:, :, 1].min(1) + self.extrapolate_vb)[:, None]], 1)
-        x = np.concatenate([self.v_trim, np.full((N, 1), DRIVER_NEUTRAL_V)], 1)  # [vpp_L, vpp_R, vb]
         if group_size is not None and (group_size < 1 or N % group_size):
             raise ValueError(f"group_size: expected a divisor of the {N} agents, got {group_size!r}")
         bad = ~np.isfinite(target).all(1)
@@ -241,11 +235,19 @@ class Calibration:
             raise ValueError(f"invert: the requested wrench (F_z, tau_x, tau_y) of agent {i} is not finite: "
                              f"{target[i].tolist()} ({int(bad.sum())} agent(s)); a NaN upstream (a diverged "
                              "vehicle's measurement?) must be caught before the controller")
-        if reference:
-            x = self._newton_numpy(x, target, lo, hi, iterations, group_size)
-        else:
+        if not reference:
             from .. import _engine
-            x = _engine.invert_wrench(self.coef, target, lo, hi, x, int(iterations), int(group_size or 0))
+            x, ach, outside, sat = _engine.invert_wrench(self.coef, target, self.vpp_range, self.vb_range,
+                                                         float(self.extrapolate_vpp), float(self.extrapolate_vb),
+                                                         self.v_trim, int(iterations), int(group_size or 0))
+            return InversionResult(x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1), ach, outside, sat, target - ach)
+        vr, br = self.vpp_range, self.vb_range
+        lo = np.concatenate([np.maximum(vr[:, :, 0] - self.extrapolate_vpp, 0.0),
+                             (br[:, :, 0].max(1) - self.extrapolate_vb)[:, None]], 1)  # (N, 3)
+        hi = np.concatenate([vr[:, :, 1] + self.extrapolate_vpp,
+                             (br[:, :, 1].min(1) + self.extrapolate_vb)[:, None]], 1)
+        x = np.concatenate([self.v_trim, np.full((N, 1), DRIVER_NEUTRAL_V)], 1)  # [vpp_L, vpp_R, vb]
+        x = self._newton_numpy(x, target, lo, hi, iterations, group_size)
         vpp, vb = x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1)
         ach = self.wrench(vpp, vb)
         tol = 1e-9
