@@ -204,7 +204,7 @@ PYBIND11_MODULE(_engine, m) {
      "each substep count in `at`, (len(at), N, SNAP_WIDTH)");
 
   using carray = py::array_t<double, py::array::c_style | py::array::forcecast>;
-  m.def("invert_wrench", [](carray coef, carray target, carray vpp_range, carray vb_range, double ext_vpp, double ext_vb,
+  m.def("invert_wrench", [](carray coef, carray target, carray points_vpp, carray points_vb, double ext_vpp, double ext_vb,
                             carray v_trim, int iterations, int group_size) {
     const py::ssize_t n = target.ndim() == 2 ? target.shape(0) : -1;
     auto need = [&](const carray& a, const char* name, py::ssize_t size, const char* shape) {
@@ -214,8 +214,10 @@ PYBIND11_MODULE(_engine, m) {
     };
     need(target, "target", 3 * n, "(N, 3)");
     need(coef, "coef", 36 * n, "(N, 2, 3, 6)");
-    need(vpp_range, "vpp_range", 4 * n, "(N, 2, 2)");
-    need(vb_range, "vb_range", 4 * n, "(N, 2, 2)");
+    const py::ssize_t P = points_vpp.ndim() == 3 ? points_vpp.shape(2) : 0;
+    if (P < 1) throw py::value_error("invert_wrench: points_vpp: expected shape (N, 2, P) with P >= 1 grid points");
+    need(points_vpp, "points_vpp", 2 * n * P, "(N, 2, P)");
+    need(points_vb, "points_vb", 2 * n * P, "(N, 2, P)");
     need(v_trim, "v_trim", 2 * n, "(N, 2)");
     if (iterations < 0) throw py::value_error("invert_wrench: iterations must be >= 0");
     py::array_t<double> x({n, (py::ssize_t)3}), ach({n, (py::ssize_t)3});
@@ -224,14 +226,15 @@ PYBIND11_MODULE(_engine, m) {
                      reinterpret_cast<unsigned char*>(saturated.mutable_data())};
     {
       py::gil_scoped_release nogil;
-      invert_wrench((int)n, coef.data(), target.data(), vpp_range.data(), vb_range.data(), ext_vpp, ext_vb, v_trim.data(),
+      invert_wrench((int)n, coef.data(), target.data(), points_vpp.data(), points_vb.data(), (int)P, ext_vpp, ext_vb, v_trim.data(),
                     iterations, group_size, out);
     }
     return py::make_tuple(x, ach, outside, saturated);
-  }, py::arg("coef"), py::arg("target"), py::arg("vpp_range"), py::arg("vb_range"), py::arg("extrapolate_vpp"),
+  }, py::arg("coef"), py::arg("target"), py::arg("points_vpp"), py::arg("points_vb"), py::arg("extrapolate_vpp"),
      py::arg("extrapolate_vb"), py::arg("v_trim"), py::arg("iterations"), py::arg("group_size") = 0,
      "Calibration.invert's commands: (x (N, 3) = (V_pp,L, V_pp,R, V_b) [V], achieved wrench (N, 3), outside (N,), "
-     "saturated (N,)) for the target wrench (N, 3) [N, N m, N m] on the calibrated surfaces coef (N, 2, 3, 6), by "
+     "saturated (N,)) for the target wrench (N, 3) [N, N m, N m] on the calibrated surfaces coef (N, 2, 3, 6) "
+     "inside the box of the calibration grid points_vpp, points_vb (N, 2, P) widened by the extrapolation [V], by "
      "projected Newton steps from the trim (cpp/include/fwmav/inversion.hpp); group_size: agents per group with "
      "its own early exit (0: one group)");
 

@@ -85,13 +85,26 @@ void box(const double* vr, const double* br, double ext_vpp, double ext_vb, doub
 
 }  // namespace
 
-void invert_wrench(int n, const double* coef, const double* target, const double* vpp_range, const double* vb_range,
-                   double ext_vpp, double ext_vb, const double* v_trim, int iterations, int group_size,
+void invert_wrench(int n, const double* coef, const double* target, const double* points_vpp, const double* points_vb,
+                   int n_points, double ext_vpp, double ext_vb, const double* v_trim, int iterations, int group_size,
                    const InversionOut& out) {
-  std::vector<double> lo(3 * static_cast<std::size_t>(n)), hi(3 * static_cast<std::size_t>(n));
+  const std::size_t n3 = 3 * static_cast<std::size_t>(n), n4 = 4 * static_cast<std::size_t>(n);
+  std::vector<double> lo(n3), hi(n3), vpp_range(n4), vb_range(n4);   // (n, 2 wings, [min, max]) of the grid
   double* x = out.x;
   for (int i = 0; i < n; ++i) {
-    box(vpp_range + 4 * i, vb_range + 4 * i, ext_vpp, ext_vb, &lo[3 * i], &hi[3 * i]);
+    for (int w = 0; w < 2; ++w) {
+      const double* pv = points_vpp + (2 * static_cast<std::size_t>(i) + w) * n_points;
+      const double* pb = points_vb + (2 * static_cast<std::size_t>(i) + w) * n_points;
+      double* r = &vpp_range[4 * i + 2 * w];
+      double* rb = &vb_range[4 * i + 2 * w];
+      r[0] = r[1] = pv[0];
+      rb[0] = rb[1] = pb[0];
+      for (int k = 1; k < n_points; ++k) {
+        r[0] = std::min(r[0], pv[k]); r[1] = std::max(r[1], pv[k]);
+        rb[0] = std::min(rb[0], pb[k]); rb[1] = std::max(rb[1], pb[k]);
+      }
+    }
+    box(&vpp_range[4 * i], &vb_range[4 * i], ext_vpp, ext_vb, &lo[3 * i], &hi[3 * i]);
     x[3 * i] = v_trim[2 * i];
     x[3 * i + 1] = v_trim[2 * i + 1];
     x[3 * i + 2] = kNeutral;
@@ -116,8 +129,8 @@ void invert_wrench(int n, const double* coef, const double* target, const double
   const double tol = 1e-9, scale[3] = {1e-4, 1e-7, 1e-7};
   for (int i = 0; i < n; ++i) {
     const double* xi = x + 3 * i;
-    const double* vr = vpp_range + 4 * i;
-    const double* br = vb_range + 4 * i;
+    const double* vr = &vpp_range[4 * i];
+    const double* br = &vb_range[4 * i];
     double* ach = out.achieved + 3 * i;
     for (int q = 0; q < 3; ++q) {
       const double b = xi[2] - kNeutral;

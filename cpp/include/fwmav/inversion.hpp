@@ -10,8 +10,9 @@ namespace fwmav {
 // n agents in consecutive groups of group_size (the copies of a vectorised env; group_size <= 0 or
 // >= n: one group), all arrays row-major:
 //   coef (n, 2 wings, 3 quantities, 6 basis terms [1, a, b, a^2, a b, b^2], a = V_pp, b = V_b - 2.5),
-//   target (n, 3) [N, N m, N m], vpp_range and vb_range (n, 2 wings, [min, max]) [V] the calibrated
-//   box, widened by ext_vpp and ext_vb [V] (V_pp >= 0), v_trim (n, 2) [V] the start (with V_b = 2.5).
+//   target (n, 3) [N, N m, N m], points_vpp and points_vb (n, 2 wings, n_points) [V] the calibration
+//   grid, whose range per wing is the calibrated box, widened by ext_vpp and ext_vb [V] (V_pp >= 0),
+//   v_trim (n, 2) [V] the start (with V_b = 2.5).
 // Returns x (n, 3) = (V_pp,L, V_pp,R, V_b), the surfaces' wrench there `achieved` (n, 3), and per agent
 // `outside` (beyond the calibrated box) and `saturated` (pinned at the widened box while the request
 // is missed by more than 1e-4 N or 1e-7 N m), as Calibration.invert documents them.
@@ -25,8 +26,8 @@ struct InversionOut {
   unsigned char* outside;
   unsigned char* saturated;
 };
-void invert_wrench(int n, const double* coef, const double* target, const double* vpp_range, const double* vb_range,
-                   double ext_vpp, double ext_vb, const double* v_trim, int iterations, int group_size,
+void invert_wrench(int n, const double* coef, const double* target, const double* points_vpp, const double* points_vb,
+                   int n_points, double ext_vpp, double ext_vb, const double* v_trim, int iterations, int group_size,
                    const InversionOut& out);
 
 }  // namespace fwmav

@@ -226,18 +226,20 @@ class Calibration:
 
         It runs in C++ (cpp/include/fwmav/inversion.hpp); reference True runs its NumPy twin."""
         N = self.n
-        target = np.stack(np.broadcast_arrays(*(np.asarray(a, float) * np.ones(N) for a in (F_z, tau_x, tau_y))), -1)
+        target = np.empty((N, 3))
+        for j, a in enumerate((F_z, tau_x, tau_y)):
+            target[:, j] = a
         if group_size is not None and (group_size < 1 or N % group_size):
             raise ValueError(f"group_size: expected a divisor of the {N} agents, got {group_size!r}")
-        bad = ~np.isfinite(target).all(1)
-        if bad.any():
+        if not np.isfinite(target).all():
+            bad = ~np.isfinite(target).all(1)
             i = int(np.flatnonzero(bad)[0])
             raise ValueError(f"invert: the requested wrench (F_z, tau_x, tau_y) of agent {i} is not finite: "
                              f"{target[i].tolist()} ({int(bad.sum())} agent(s)); a NaN upstream (a diverged "
                              "vehicle's measurement?) must be caught before the controller")
         if not reference:
             from .. import _engine
-            x, ach, outside, sat = _engine.invert_wrench(self.coef, target, self.vpp_range, self.vb_range,
+            x, ach, outside, sat = _engine.invert_wrench(self.coef, target, self.points_vpp, self.points_vb,
                                                          float(self.extrapolate_vpp), float(self.extrapolate_vb),
                                                          self.v_trim, int(iterations), int(group_size or 0))
             return InversionResult(x[:, :2].copy(), np.repeat(x[:, 2:], 2, 1), ach, outside, sat, target - ach)
