@@ -237,3 +237,43 @@ def test_neighbour_blocks_batched_equal_kdtree(N, k):
     got = _vehicle_blocks(L, pos, vel, alive)
     for e in range(E):
         assert np.array_equal(got[e], _vehicle_block_kdtree(L, pos[e], vel[e], alive[e])), e
+
+
+def test_nearest_in_groups_equals_sorted_reference():
+    """The C++ K-nearest selection behind the flower and vehicle rows (cpp/include/fwmav/neighbours.hpp)
+    against a NumPy lexsort of every candidate by (preferred first, squared distance, index): groups of
+    points on a grid (many exact ties) and at random, self excluded, dead points skipped, per-row limits."""
+    from fwmav_swarm import _engine
+    rng = np.random.default_rng(11)
+    E, C, K = 5, 12, 4
+    grid = np.stack(np.meshgrid(np.arange(4.0), np.arange(3.0), [0.0], indexing="ij"), -1).reshape(-1, 3)
+    pts = np.concatenate([grid, grid + 0.5, rng.uniform(0, 3, (C, 3)), grid, rng.uniform(0, 3, (C, 3))])
+    R = E * C
+    query = pts.copy()
+    start = np.repeat(np.arange(E) * C, C)
+    self_ = np.tile(np.arange(C), E)
+    ok = rng.random(E * C) > 0.25
+    prefer = rng.random((R, C)) > 0.5
+    limit = rng.integers(0, K + 2, R)
+    for use_self, use_ok, use_pref, use_lim in [(0, 0, 0, 0), (1, 1, 0, 1), (0, 0, 1, 0), (1, 1, 1, 1)]:
+        got = _engine.nearest_in_groups(query, pts, start, C, self=self_ if use_self else None,
+                                        point_ok=ok.astype(np.uint8) if use_ok else None,
+                                        prefer=prefer.astype(np.uint8) if use_pref else None,
+                                        limit=limit if use_lim else None, k=K)
+        for r in range(R):
+            j = np.arange(C)
+            keep = np.ones(C, bool)
+            if use_self:
+                keep &= j != self_[r]
+            if use_ok:
+                keep &= ok[start[r] + j]
+            j = j[keep]
+            d2 = ((pts[start[r] + j] - query[r]) ** 2).sum(1)
+            rank = (~prefer[r, j]).astype(int) if use_pref else np.zeros(len(j), int)
+            order = j[np.lexsort((j, d2, rank))]
+            n = min(K, len(order), limit[r] if use_lim else K)
+            want = np.full(K, -1)
+            want[:n] = order[:n]
+            assert np.array_equal(got[r], want), (use_self, use_ok, use_pref, use_lim, r, got[r], want)
+    with pytest.raises(ValueError, match="start"):
+        _engine.nearest_in_groups(query, pts, start + 1, C, k=K)

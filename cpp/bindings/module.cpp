@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "fwmav/engine.hpp"
 #include "fwmav/fields.hpp"
 #include "fwmav/inversion.hpp"
+#include "fwmav/neighbours.hpp"
 #include "fwmav/thermal.hpp"
 
 namespace py = pybind11;
@@ -237,6 +239,38 @@ PYBIND11_MODULE(_engine, m) {
      "inside the box of the calibration grid points_vpp, points_vb (N, 2, P) widened by the extrapolation [V], by "
      "projected Newton steps from the trim (cpp/include/fwmav/inversion.hpp); group_size: agents per group with "
      "its own early exit (0: one group)");
+
+  using iarray = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+  using barray = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
+  m.def("nearest_in_groups", [](carray query, carray points, iarray start, int count, std::optional<iarray> self,
+                                std::optional<barray> point_ok, std::optional<barray> prefer, std::optional<iarray> limit,
+                                int k) {
+    const py::ssize_t R = query.size() / 3, P = points.size() / 3;
+    auto fail = [](const std::string& what) { throw py::value_error("nearest_in_groups: " + what); };
+    if (query.size() != 3 * R || points.size() != 3 * P) fail("query and points: expected (rows, 3) arrays");
+    if (start.size() != R) fail("start: expected one group start per query row");
+    if (count < 0 || k < 0) fail("count and k must be >= 0");
+    const std::int64_t* st = start.data();
+    for (py::ssize_t r = 0; r < R; ++r)
+      if (st[r] < 0 || st[r] + count > P) fail("start[" + std::to_string(r) + "] + count exceeds the points");
+    if (self && self->size() != R) fail("self: expected one entry per query row");
+    if (point_ok && point_ok->size() != P) fail("point_ok: expected one flag per point");
+    if (prefer && prefer->size() != R * count) fail("prefer: expected (rows, count) flags");
+    if (limit && limit->size() != R) fail("limit: expected one entry per query row");
+    py::array_t<std::int64_t> idx({R, (py::ssize_t)k});
+    {
+      py::gil_scoped_release nogil;
+      nearest_in_groups((int)R, query.data(), points.data(), st, count, self ? self->data() : nullptr,
+                        point_ok ? point_ok->data() : nullptr, prefer ? prefer->data() : nullptr,
+                        limit ? limit->data() : nullptr, k, idx.mutable_data());
+    }
+    return idx;
+  }, py::arg("query"), py::arg("points"), py::arg("start"), py::arg("count"), py::arg("self") = py::none(),
+     py::arg("point_ok") = py::none(), py::arg("prefer") = py::none(), py::arg("limit") = py::none(), py::arg("k"),
+     "(rows, k) int64: per query row (rows, 3) [m], the k nearest of the points start[r] .. start[r] + count - 1 "
+     "(indices 0..count-1 within the group, -1 padding), without self[r] and points whose point_ok is 0, "
+     "preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] "
+     "(cpp/include/fwmav/neighbours.hpp)");
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");

@@ -119,14 +119,8 @@ class ObservationBuilder:
             return block
         k = min(L.k_flowers, F)
         vp = task.visit_points
-        if self.flower_order == "useful":
-            # useful flowers first (nearest first), then the others (nearest first)
-            d = np.linalg.norm((vp[None, :, :] if task.copies == 1 else vp[task._own_flowers()[1]]) - pos[:, None, :], axis=2)
-            key = d + np.where(task.useful_flowers(), 0.0, 1.0e9)
-            idx = np.argpartition(key, k - 1, axis=1)[:, :k] if k < F else np.broadcast_to(np.arange(F), (N, F)).copy()
-            idx = np.take_along_axis(idx, np.argsort(np.take_along_axis(key, idx, 1), axis=1, kind="stable"), 1)
-        else:
-            idx = task.nearest_flowers(pos, k)
+        # useful order: useful flowers first (nearest first), then the others (nearest first)
+        idx = task.nearest_flowers(pos, k, prefer=task.useful_flowers() if self.flower_order == "useful" else None)
         _, g = task._own_flowers(idx)
         block[:, :k, 0:3] = vp[g] - pos[:, None, :]
         block[:, :k, 3] = 1.0
@@ -153,7 +147,7 @@ class ObservationBuilder:
         return np.nan_to_num(np.concatenate([veh.ravel(), fl, [time_frac]]), nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
 
 
-BRUTE_FORCE_MAX_AGENTS = 64   # agents per copy up to which the neighbour rows come from all pairs at once
+BRUTE_FORCE_MAX_AGENTS = 512   # agents per copy up to which the neighbour rows come from all pairs (C++)
 
 
 def _vehicle_block_kdtree(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarray) -> np.ndarray:
@@ -181,33 +175,27 @@ def _vehicle_blocks(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarr
     """(E, N, k_vehicles, vehicle_width): for every agent of each of E copies its k_vehicles nearest
     live other agents of the same copy (nearest first), relative position [m]
     and velocity [m/s] and a present flag (0 rows where there are fewer). A dead agent sees live
-    others only: k_e - 1 of them, k_e = min(k_vehicles + 1, live agents of its copy). Among agents at
-    equal distances the choice and order are numpy's (argpartition, then a stable sort) up to
-    BRUTE_FORCE_MAX_AGENTS agents per copy, the k-d tree's above: made per row or per copy, so that a
-    copy's rows are the same whatever the other copies hold."""
+    others only: k_e - 1 of them, k_e = min(k_vehicles + 1, live agents of its copy). Up to
+    BRUTE_FORCE_MAX_AGENTS agents per copy from all pairs of each copy in C++
+    (cpp/include/fwmav/neighbours.hpp; equal distances: lower agent index first), above by a k-d tree
+    per copy (its order among equal distances): made per row or per copy, so that a copy's rows are
+    the same whatever the other copies hold."""
     E, N = alive.shape
     if N > BRUTE_FORCE_MAX_AGENTS:    # per copy, by a k-d tree (all pairs would cost N^2)
         return np.stack([_vehicle_block_kdtree(L, pos[e], vel[e], alive[e]) for e in range(E)])
-    block = np.zeros((E, N, L.k_vehicles, L.vehicle_width))
-    kmax = min(L.k_vehicles + 1, N)
-    if kmax < 2:
-        return block
+    block = np.zeros((E * N, L.k_vehicles, L.vehicle_width))
+    kk = min(L.k_vehicles, N - 1)
+    if kk < 1:
+        return block.reshape(E, N, L.k_vehicles, L.vehicle_width)
+    from .. import _engine
     k_e = np.minimum(L.k_vehicles + 1, alive.sum(1))                    # (E,)
-    d2 = ((pos[:, :, None, :] - pos[:, None, :, :]) ** 2).sum(-1)      # (E, N, N)
-    d2 = np.where(alive[:, None, :], d2, np.inf)
-    if kmax < N:    # the kmax nearest (a deterministic choice among equal distances), then in order
-        j = np.argpartition(d2, kmax - 1, axis=2)[:, :, :kmax]
-        j = np.take_along_axis(j, np.argsort(np.take_along_axis(d2, j, 2), axis=2, kind="stable"), 2)
-    else:
-        j = np.argsort(d2, axis=2, kind="stable")                       # (E, N, kmax) nearest live first
-    present = np.arange(kmax) < k_e[:, None, None]
-    not_self = present & (j != np.arange(N)[None, :, None])
-    keep = np.argsort(~not_self, axis=2, kind="stable")[:, :, :kmax - 1]
-    j = np.take_along_axis(j, keep, 2)
-    ok = np.take_along_axis(not_self, keep, 2) & (np.arange(kmax - 1) < (k_e - 1)[:, None, None])
-    rows = np.arange(E)[:, None, None]
-    kk = kmax - 1
-    block[:, :, :kk, 0:3] = np.where(ok[..., None], pos[rows, j] - pos[:, :, None, :], 0.0)
-    block[:, :, :kk, 3:6] = np.where(ok[..., None], vel[rows, j] - vel[:, :, None, :], 0.0)
-    block[:, :, :kk, 6] = ok
-    return block
+    P, V = pos.reshape(E * N, 3), vel.reshape(E * N, 3)
+    start = np.repeat(np.arange(E, dtype=np.int64) * N, N)
+    j = _engine.nearest_in_groups(P, P, start, N, self=np.tile(np.arange(N, dtype=np.int64), E),
+                                  point_ok=alive.reshape(-1).astype(np.uint8), limit=np.repeat(k_e - 1, N), k=kk)
+    ok = j >= 0
+    g = start[:, None] + np.where(ok, j, 0)                               # (E N, kk) rows of P
+    block[:, :kk, 0:3] = np.where(ok[..., None], P[g] - P[:, None, :], 0.0)
+    block[:, :kk, 3:6] = np.where(ok[..., None], V[g] - V[:, None, :], 0.0)
+    block[:, :kk, 6] = ok
+    return block.reshape(E, N, L.k_vehicles, L.vehicle_width)

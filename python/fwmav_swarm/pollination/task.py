@@ -362,7 +362,7 @@ class TaskModel:
             self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
         M = self._rows
         self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
-        self._tree = self._vtree = None                    # rebuilt when next needed
+        self._tree = None                    # rebuilt when next needed
 
     _VEHICLE_STATE = ("status", "load", "load_source", "load_mixed", "visits", "deliveries", "pollinations", "collisions",
                       "energy_j", "thermal_ks", "peak_case_c", "time_on_hive_s", "dwell_flower", "dwell_time", "latched",
@@ -387,7 +387,7 @@ class TaskModel:
         t, n, c = (self.time, self.n_steps, self.collisions_total) if self.copies == 1 else \
             (self.time[e], self.n_steps[e], self.collisions_total[e])
         v.time, v.n_steps, v.collisions_total = float(t), int(n), int(c)
-        v._tree = v._vtree = None
+        v._tree = None
         return v
 
     @classmethod
@@ -409,14 +409,14 @@ class TaskModel:
     def alive(self) -> np.ndarray:
         return self.status <= int(Status.ON_GROUND)
 
-    def nearest_flowers(self, pos, k: int) -> np.ndarray:
+    def nearest_flowers(self, pos, k: int, prefer=None) -> np.ndarray:
         """(rows, k) the copy's own indices of the k flowers whose visit points are nearest to each
-        vehicle row's position pos (rows, 3) [m], nearest first."""
-        if getattr(self, "_vtree", None) is None:
-            self._vtree = cKDTree(np.c_[self.visit_points, self._fcopy * self.COPY_GAP])
-        _, g = self._vtree.query(np.c_[pos, self._vcopy * self.COPY_GAP], k=k)
-        g = g.reshape(len(pos), k)
-        return g if self.copies == 1 else g - self._fbase[:, None]
+        vehicle row's position pos (rows, 3) [m], nearest first (equal distances: lower index first);
+        prefer (rows, F) bool: those flowers first (each part nearest first). All pairs of a copy in
+        C++ (cpp/include/fwmav/neighbours.hpp); k <= the flowers of a copy."""
+        from .. import _engine
+        return _engine.nearest_in_groups(np.ascontiguousarray(pos, float), self.visit_points, self._fbase,
+                                         self._n_flowers, prefer=None if prefer is None else prefer.astype(np.uint8), k=k)
 
     def _own_flowers(self, idx=None) -> tuple[np.ndarray, np.ndarray]:
         """(local, global) flower indices, each (rows, K): idx (rows, K) of each vehicle's own copy

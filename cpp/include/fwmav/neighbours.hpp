@@ -1,0 +1,24 @@
+// The K nearest points of a group for many queries at once: the pollination environment's
+// observations (python/fwmav_swarm/envs/observations.py), whose flower rows hold each vehicle's
+// nearest flowers of its own copy and whose vehicle rows hold its nearest live other vehicles.
+// All pairs of a group are compared (a group is one copy: tens to a few hundred points), which for
+// these sizes beats a k-d tree's per-query overhead; the order is fixed, ties included.
+#pragma once
+
+#include <cstdint>
+
+namespace fwmav {
+
+// For each query row r of n_rows: the candidates start[r] + j, j in 0..count-1, of points (3 per row,
+// row-major), without j == self[r] (self may be null) and without points whose point_ok is 0
+// (point_ok: one flag per point row, may be null), ordered by
+//   1. prefer[r * count + j] != 0 first (prefer may be null: no preference),
+//   2. squared distance to query[r] (3 per row), nearest first,
+//   3. j,
+// and the first min(k, limit[r]) of them (limit may be null: k) written to idx[r * k + ...] as j
+// (-1 after the last). Independent per row, so a row's result does not depend on the others.
+void nearest_in_groups(int n_rows, const double* query, const double* points, const std::int64_t* start, int count,
+                       const std::int64_t* self, const std::uint8_t* point_ok, const std::uint8_t* prefer,
+                       const std::int64_t* limit, int k, std::int64_t* idx);
+
+}  // namespace fwmav
