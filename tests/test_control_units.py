@@ -170,3 +170,20 @@ def test_imu_gives_body_rates_with_noise_and_bias():
     m = sens.read(2 / 120)
     assert np.allclose(m.euler_rate.mean(0), [0.1, -0.2, 0.3], atol=3e-3)
     assert np.std(m.euler_rate[:, 0]) == pytest.approx(0.01, rel=0.15)
+
+
+def test_noisy_euler_cpp_equals_numpy_twin():
+    """The mocap frames' attitude in C++ (cpp/include/fwmav/mocap.hpp) against its NumPy twin: random
+    attitudes (and near gimbal lock, where pitch is clipped) under noise rotations of all sizes,
+    including zero."""
+    from fwmav_swarm import _engine
+    from fwmav_swarm.control.sensing import _noisy_euler_numpy
+    rng = np.random.default_rng(8)
+    q = rng.normal(size=(500, 4))
+    q[:50] = [np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0]       # pitch +90 deg
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    rot = rng.normal(size=(500, 3)) * np.logspace(-15, 0, 500)[:, None]
+    rot[::7] = 0.0
+    got, want = _engine.noisy_euler(q, rot), _noisy_euler_numpy(q, rot)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert np.all(np.abs(got[:, 1]) <= np.pi / 2)

@@ -14,6 +14,7 @@
 #include "fwmav/engine.hpp"
 #include "fwmav/fields.hpp"
 #include "fwmav/inversion.hpp"
+#include "fwmav/mocap.hpp"
 #include "fwmav/neighbours.hpp"
 #include "fwmav/thermal.hpp"
 
@@ -271,6 +272,20 @@ PYBIND11_MODULE(_engine, m) {
      "(indices 0..count-1 within the group, -1 padding), without self[r] and points whose point_ok is 0, "
      "preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] "
      "(cpp/include/fwmav/neighbours.hpp)");
+
+  m.def("noisy_euler", [](carray quat, carray rot) {
+    const py::ssize_t n = quat.size() / 4;
+    if (quat.size() != 4 * n || rot.size() != 3 * n)
+      throw py::value_error("noisy_euler: expected quat (n, 4) and rot (n, 3) for the same n rows");
+    py::array_t<double> e({n, (py::ssize_t)3});
+    {
+      py::gil_scoped_release nogil;
+      noisy_euler((int)n, quat.data(), rot.data(), e.mutable_data());
+    }
+    return e;
+  }, py::arg("quat"), py::arg("rot"),
+     "(n, 3) roll, pitch, yaw [rad] (Z-Y-X) of the attitudes quat (n, 4) rotated by the body-frame rotation "
+     "vectors rot (n, 3) [rad] (cpp/include/fwmav/mocap.hpp)");
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _engine
 from ..swarm import euler_zyx
 
 
@@ -63,6 +64,12 @@ def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     w2, x2, y2, z2 = b.T
     return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], -1)
+
+
+def _noisy_euler_numpy(quat: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """The NumPy twin of _engine.noisy_euler (cpp/include/fwmav/mocap.hpp): Z-Y-X Euler angles (N, 3)
+    of the attitudes quat (N, 4) rotated by the body-frame rotation vectors rot (N, 3) [rad]."""
+    return euler_zyx(_qmul(quat, _small_rotation_quat(rot)))
 
 
 class Sensors:
@@ -155,7 +162,7 @@ class Sensors:
             da = np.concatenate([s.mocap.att_noise * zi[:, 1] for s, zi in zip(sensors, z)], axis=1)
         P = pos + dp
         R = P.shape[1]
-        Eul = euler_zyx(_qmul(quat.reshape(J * R, 4), _small_rotation_quat(da.reshape(J * R, 3)))).reshape(J, R, 3)
+        Eul = _engine.noisy_euler(quat.reshape(J * R, 4), da.reshape(J * R, 3)).reshape(J, R, 3)
         one = len(sensors) == 1
         cat = (lambda xs: xs[0]) if one else np.concatenate
         Tc_all, cur_all = np.array(T_case, dtype=float), np.array(current, dtype=float)
