@@ -172,12 +172,13 @@ Measured by `benchmarks/bench_env.py` (command: `{command}`), {date}; load avera
 Set-up: `fwmav_swarm.envs.vector.VecPollinationEnv(scenario, num_envs=E)` in waypoint mode, every
 vehicle of every copy told to hold 1 m above its start spot, untimed take-off steps first, then
 timed `step` calls. One step = one control period of all E copies: their E x N vehicles advanced
-in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.AveragedSwarm`,
-numpy, every vehicle in one array). *Engine* = that call; *Python* = the rest. Batched over all
+in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.AveragedSwarm`'s
+C++ kernel, `_engine.averaged_step`). *Engine* = that call; *Python* = the rest. Batched over all
 E x N agents at once: actions to commands, the PID stack and the inverse calibration (one
-`Controller`), the wind (`WindField.at_many`), the mocap frames of a period and the estimator's
-fits (`Sensors.sample_frames`, `Sensors.read_many`; each copy's noise from its own generator), the
-task model (`TaskModel(copies=E)`) and the observations (`ObservationBuilder.observe_many`). Still
+`Controller`; the Newton iteration in C++), the wind (`WindField.at_many`), the mocap frames of a
+period and the estimator's fits (`Sensors.sample_frames`, `Sensors.read_many`; each copy's noise
+from its own generator; the frames' attitude in C++), the task model (`TaskModel(copies=E)`) and
+the observations (`ObservationBuilder.observe_many`; nearest flowers and neighbours in C++). Still
 once per copy: the frame schedule and the bookkeeping of each copy's episode.
 
 {vec_table(results)}
