@@ -243,9 +243,8 @@ PYBIND11_MODULE(_engine, m) {
 
   using iarray = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
   using barray = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
-  m.def("nearest_in_groups", [](carray query, carray points, iarray start, int count, std::optional<iarray> self,
-                                std::optional<barray> point_ok, std::optional<barray> prefer, std::optional<iarray> limit,
-                                int k) {
+  m.def("nearest_in_groups", [](carray query, carray points, iarray start, int count, int k, std::optional<iarray> self,
+                                std::optional<barray> point_ok, std::optional<barray> prefer, std::optional<iarray> limit) {
     const py::ssize_t R = query.size() / 3, P = points.size() / 3;
     auto fail = [](const std::string& what) { throw py::value_error("nearest_in_groups: " + what); };
     if (query.size() != 3 * R || points.size() != 3 * P) fail("query and points: expected (rows, 3) arrays");
@@ -266,8 +265,8 @@ PYBIND11_MODULE(_engine, m) {
                         limit ? limit->data() : nullptr, k, idx.mutable_data());
     }
     return idx;
-  }, py::arg("query"), py::arg("points"), py::arg("start"), py::arg("count"), py::arg("self") = py::none(),
-     py::arg("point_ok") = py::none(), py::arg("prefer") = py::none(), py::arg("limit") = py::none(), py::arg("k"),
+  }, py::arg("query"), py::arg("points"), py::arg("start"), py::arg("count"), py::arg("k"), py::arg("self") = py::none(),
+     py::arg("point_ok") = py::none(), py::arg("prefer") = py::none(), py::arg("limit") = py::none(),
      "(rows, k) int64: per query row (rows, 3) [m], the k nearest of the points start[r] .. start[r] + count - 1 "
      "(indices 0..count-1 within the group, -1 padding), without self[r] and points whose point_ok is 0, "
      "preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] "

@@ -13,6 +13,7 @@
 
 #include "fwmav/engine.hpp"
 #include "fwmav/params.hpp"
+#include "fwmav/quaternion.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -94,11 +95,9 @@ void integrate(const AveragedArrays& a, int i, double h, const PeriodInputs& in)
   }
   // attitude: q <- q (cos |h wn / 2|, sin |h wn / 2| wn / |wn|), normalised
   const double half[3] = {0.5 * h * wn[0], 0.5 * h * wn[1], 0.5 * h * wn[2]};
-  const double ang = std::sqrt(half[0] * half[0] + half[1] * half[1] + half[2] * half[2]);
-  const double s = ang > 1e-12 ? std::sin(ang) / ang : 1.0;
-  const double d0 = std::cos(ang), d1 = half[0] * s, d2 = half[1] * s, d3 = half[2] * s;
-  double qn[4] = {q[0] * d0 - q[1] * d1 - q[2] * d2 - q[3] * d3, q[0] * d1 + q[1] * d0 + q[2] * d3 - q[3] * d2,
-                  q[0] * d2 - q[1] * d3 + q[2] * d0 + q[3] * d1, q[0] * d3 + q[1] * d2 - q[2] * d1 + q[3] * d0};
+  double dq[4], qn[4];
+  rotation_quat(half, 1.0, 1.0, dq);
+  quat_mul(q, dq, qn);
   const double qnorm = std::sqrt(qn[0] * qn[0] + qn[1] * qn[1] + qn[2] * qn[2] + qn[3] * qn[3]);
   for (int j = 0; j < 3; ++j) p[j] += h * (R[j][0] * vn[0] + R[j][1] * vn[1] + R[j][2] * vn[2]);
   for (int j = 0; j < 4; ++j) q[j] = qn[j] / qnorm;

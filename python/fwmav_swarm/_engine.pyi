@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'derivative', 'drag_coefficient', 'lift_coefficient', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp']
+__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'nearest_in_groups', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp']
 class Mode:
     """
     Operating mode of one vehicle (VehicleParams.mode)
@@ -924,14 +924,6 @@ class Engine:
     def dt(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def lanes(self) -> int:
-        """
-        vehicles integrated together in SIMD lanes: 1 or Engine.max_lanes (a speed setting; the trajectories do not depend on it)
-        """
-    @lanes.setter
-    def lanes(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
     def events(self) -> numpy.ndarray:
         """
         event bits per vehicle (EVENT_BITS)
@@ -946,6 +938,14 @@ class Engine:
         """
         vertical wing heave rate L, R [m/s]
         """
+    @property
+    def lanes(self) -> int:
+        """
+        vehicles integrated together in SIMD lanes: 1 or Engine.max_lanes (a speed setting; the trajectories do not depend on it)
+        """
+    @lanes.setter
+    def lanes(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
     @property
     def lc_force(self) -> numpy.ndarray:
         """
@@ -1039,6 +1039,10 @@ class Engine:
         """
         aerodynamic force per wing, body frame (L xyz, R xyz) [N]
         """
+def averaged_step(arrays: dict, k: typing.SupportsInt | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, n_sub: typing.SupportsInt | typing.SupportsIndex, at: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], threads: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    One control period of N averaged-fidelity vehicles in place (cpp/include/fwmav/averaged.hpp): arrays holds every AVERAGED_FIELDS entry as a C-contiguous float64 (N, width) array, 'contacts' (N, C, 3) float64, 'events' and 'active' (N,) int64; k substeps of dt as n_sub equal steps; returns the snapshots after each substep count in `at`, (len(at), N, SNAP_WIDTH)
+    """
 def derivative(params: VehicleParams, drive: dict, t: typing.SupportsFloat | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], wake_t_rev: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], dict]:
     """
     Single state derivative (for tests against the NumPy reference): returns (dx, outputs dict). drive: dict with optional raw (DriveMode or its int), vpp, vb, freq, phase, v_raw (2 each), wind (3).
@@ -1047,9 +1051,21 @@ def drag_coefficient(alpha_rad: typing.SupportsFloat | typing.SupportsIndex) -> 
     """
     C_D of Dickinson et al. 1999 (eq. 2.8)
     """
+def invert_wrench(coef: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], target: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points_vpp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points_vb: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], extrapolate_vpp: typing.SupportsFloat | typing.SupportsIndex, extrapolate_vb: typing.SupportsFloat | typing.SupportsIndex, v_trim: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], iterations: typing.SupportsInt | typing.SupportsIndex, group_size: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.bool], numpy.typing.NDArray[numpy.bool]]:
+    """
+    Calibration.invert's commands: (x (N, 3) = (V_pp,L, V_pp,R, V_b) [V], achieved wrench (N, 3), outside (N,), saturated (N,)) for the target wrench (N, 3) [N, N m, N m] on the calibrated surfaces coef (N, 2, 3, 6) inside the box of the calibration grid points_vpp, points_vb (N, 2, P) widened by the extrapolation [V], by projected Newton steps from the trim (cpp/include/fwmav/inversion.hpp); group_size: agents per group with its own early exit (0: one group)
+    """
 def lift_coefficient(alpha_rad: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """
     C_L of Dickinson et al. 1999 (eq. 2.8)
+    """
+def nearest_in_groups(query: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], start: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], count: typing.SupportsInt | typing.SupportsIndex, k: typing.SupportsInt | typing.SupportsIndex, self: typing.Annotated[numpy.typing.ArrayLike, numpy.int64] | None = None, point_ok: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None, prefer: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None, limit: typing.Annotated[numpy.typing.ArrayLike, numpy.int64] | None = None) -> numpy.typing.NDArray[numpy.int64]:
+    """
+    (rows, k) int64: per query row (rows, 3) [m], the k nearest of the points start[r] .. start[r] + count - 1 (indices 0..count-1 within the group, -1 padding), without self[r] and points whose point_ok is 0, preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] (cpp/include/fwmav/neighbours.hpp)
+    """
+def noisy_euler(quat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], rot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (n, 3) roll, pitch, yaw [rad] (Z-Y-X) of the attitudes quat (n, 4) rotated by the body-frame rotation vectors rot (n, 3) [rad] (cpp/include/fwmav/mocap.hpp)
     """
 def rotational_coefficient(x0_hat: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """
@@ -1063,6 +1079,7 @@ def thermal_time_to_case_temp(params: VehicleParams, current_rms: typing.Support
     """
     Time [s] for the case to reach T_stop at a constant RMS current [A] and speed [rpm], or -1
     """
+AVERAGED_FIELDS: dict = {'mass': (1, 'kg', 'flight mass', 'param'), 'inertia': (3, 'kg m^2', 'principal inertia, body plus stroke-averaged wings', 'param'), 'force_damping': (9, 'N/(m/s)', 'd F_body / d v_air,body, row-major 3 x 3', 'param'), 'torque_velocity': (9, 'N m/(m/s)', 'd tau_body / d v_air,body, row-major 3 x 3', 'param'), 'rate_damping': (3, 'N m/(rad/s)', 'd tau / d omega per body axis (negative)', 'param'), 'gravity': (1, 'm/s^2', 'g (0 with gravity off)', 'param'), 'rest_height': (1, 'm', 'CoM height resting upright on the ground', 'param'), 'crash_speed': (1, 'm/s', 'sink speed at first contact above which it is a crash', 'param'), 'wrench_coef': (36, 'N, N m', 'calibration map per wing: (F_z, tau_x, tau_y) x 6 quadratic coefficients', 'param'), 'vpp_lo': (2, 'V', 'bottom of the calibrated V_pp range per wing', 'param'), 'low_exponent': (1, '-', 'below the range the wrench falls off as (V_pp / V_pp,lo)^k', 'param'), 'flight_lift': (1, '-', 'free-flight / bench lift at the trim drive (scales F_z)', 'param'), 'current_sq_coef': (12, 'A^2', 'stroke-mean I^2 per wing, 6 quadratic coefficients', 'param'), 'p_elec_coef': (12, 'W', 'stroke-mean electrical power per motor, 6 quadratic coefficients', 'param'), 'omega_eff_coef': (12, 'rpm', 'effective motor speed per motor, 6 quadratic coefficients', 'param'), 'R0': (1, 'ohm', 'winding resistance at T0', 'param'), 'T0': (1, 'degC', 'reference temperature of R0', 'param'), 'T_amb': (1, 'degC', 'ambient temperature', 'param'), 'alpha': (1, '1/K', 'winding resistance temperature coefficient (0 with the effect off)', 'param'), 'R12_0': (1, 'K/W', 'winding-to-case thermal resistance at rest', 'param'), 'convection': (1, 'K/W/rpm', 'its fall with the effective speed (0 with the effect off)', 'param'), 'R12_min': (1, 'K/W', 'its floor', 'param'), 'C1': (1, 'J/K', 'winding heat capacity', 'param'), 'bushing_heat': (1, 'W/rpm', 'bushing friction heat into the case (0 with the effect off)', 'param'), 'R_case': (1, 'K/W', "case-to-ambient thermal resistance (with the heat sink's fins if fitted)", 'param'), 'C23': (1, 'J/K', 'case heat capacity (with the heat sink if fitted)', 'param'), 'case_limit': (1, 'degC', 'case temperature of the case_limit event', 'param'), 'winding_limit': (1, 'degC', 'winding temperature of the winding_limit event', 'param'), 'vpp': (2, 'V', 'commanded peak-to-peak drive amplitude per wing', 'input'), 'vb': (2, 'V', 'commanded driver bias per wing (2.5 = neutral)', 'input'), 'wind': (3, 'm/s', 'air velocity at the vehicle, world frame', 'input'), 'pos': (3, 'm', 'CoM position, world frame', 'state'), 'vel': (3, 'm/s', 'CoM velocity, body frame', 'state'), 'omega': (3, 'rad/s', 'body rates', 'state'), 'quat': (4, '-', 'attitude w, x, y, z (body to world)', 'state'), 'T_winding': (2, 'degC', 'winding temperature per motor', 'state'), 'T_case': (2, 'degC', 'case temperature per motor', 'state'), 'time': (1, 's', 'simulated time', 'state'), 'current': (2, 'A', 'stroke-rms motor current of the held commands', 'state'), 'p_elec': (2, 'W', 'stroke-mean electrical power of the held commands', 'state'), 'omega_eff': (2, 'rpm', 'effective motor speed of the held commands', 'state'), 'acc_time': (1, 's', 'accumulated integration time (means)', 'state'), 'acc_p_elec': (2, 'J', 'accumulated electrical energy per motor', 'state'), 'acc_current_sq': (2, 'A^2 s', 'accumulated I^2 dt per motor', 'state')}
 ENGINE_BUFFERS: dict = {'pos': (3, 'm', 'world position of the body-frame origin'), 'quat': (4, '-', 'attitude quaternion w, x, y, z (body -> world)'), 'vel': (3, 'm/s', 'velocity of the origin in body coordinates'), 'omega': (3, 'rad/s', 'angular velocity in body coordinates'), 'theta': (2, 'rad', 'flap angle L, R'), 'phi': (2, 'rad', 'pitch angle L, R'), 'theta_dot': (2, 'rad/s', 'flap rate L, R'), 'phi_dot': (2, 'rad/s', 'pitch rate L, R'), 'T_w': (2, 'degC', 'winding temperature L, R'), 'T_c': (2, 'degC', 'case temperature L, R'), 'omega_eff': (2, 'rpm', 'filtered |thetadot| (effective speed) L, R'), 'drive_phase': (2, 'rad', 'drive oscillator phase L, R'), 'heave': (2, 'm', 'vertical wing heave (stroke_plane_compliance) L, R'), 'heave_dot': (2, 'm/s', 'vertical wing heave rate L, R'), 'time': (1, 's', 'simulated time'), 'wake_t_rev': (2, 's', 'time of the last stroke reversal per wing'), 'cl_integral': (2, 'A*s', 'current loop: integral of the current error'), 'cl_voltage': (2, 'V', 'current loop: voltage held over the last substep'), 'cl_i_ref': (2, 'A', 'current loop: last set point V_cmd/R0'), 'cl_i_meas': (2, 'A', 'current loop: last sensed current'), 'voltage': (2, 'V', 'motor terminal voltage'), 'current': (2, 'A', 'motor current'), 'p_elec': (2, 'W', 'electrical power V*I'), 'motor_torque': (2, 'N*m', 'actuator torque at the output'), 'p_aero': (1, 'W', 'aerodynamic power of both wings'), 'lc_force': (3, 'N', 'bench: force on the load cell, tared'), 'lc_torque': (3, 'N*m', 'bench: torque about the body origin, tared'), 'wing_force': (6, 'N', 'aerodynamic force per wing, body frame (L xyz, R xyz)'), 'acc_time': (1, 's', 'integrated time'), 'acc_lc_force': (3, 'N*s', 'integral of lc_force'), 'acc_lc_torque': (3, 'N*m*s', 'integral of lc_torque'), 'acc_wing_force': (6, 'N*s', 'integral of wing_force'), 'acc_p_elec': (2, 'J', 'integral of p_elec'), 'acc_current_sq': (2, 'A^2*s', 'integral of current^2'), 'acc_abs_theta_dot': (2, 'rad', 'integral of |theta_dot|'), 'acc_p_aero': (1, 'J', 'integral of p_aero'), 'events': (1, 'bits', 'event bits per vehicle (EVENT_BITS)'), 'active': (1, '-', '1 while integrated, 0 once diverged')}
 EVENT_BITS: dict = {'diverged': 1, 'case_limit': 2, 'winding_limit': 4, 'ground_contact': 8, 'landed': 16, 'crashed': 32, 'stopper_hit': 64}
 MAX_STRIPS: int = 32
