@@ -33,7 +33,7 @@ if(FWMAV_NATIVE)
   endif()
 endif()
 
-add_library(fwmav_core STATIC cpp/src/averaged.cpp cpp/src/dynamics.cpp cpp/src/inversion.cpp cpp/src/mocap.cpp cpp/src/neighbours.cpp cpp/src/engine.cpp cpp/src/thermal.cpp)
+add_library(fwmav_core STATIC cpp/src/averaged.cpp cpp/src/dynamics.cpp cpp/src/inversion.cpp cpp/src/mocap.cpp cpp/src/neighbours.cpp cpp/src/engine.cpp cpp/src/thermal.cpp cpp/src/turbulence.cpp)
 target_include_directories(fwmav_core PUBLIC cpp/include)
 target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
 # -ffp-contract=fast: a * b + c as one fused multiply-add where the CPU has FMA (-march=native).

@@ -309,6 +309,14 @@ def test_wind_of_many_fields_in_one_call():
     for f, p, t in zip(fields, pos, times):
         ref = f.t_scale * np.cos((p - f.steady * t) @ f.k.T + f.w * t + f.phase) @ f.a
         assert np.allclose(f.turbulence(p, t), ref, rtol=0, atol=1e-14)
+    # fields of equal row counts go through the batched C++ call: each field's rows as alone, and as
+    # the NumPy twin computes them (up to rounding)
+    from fwmav_swarm.pollination.wind import _turbulence_many, _turbulence_numpy
+    same = [np.column_stack([rng.uniform(0, 24, (9, 2)), rng.uniform(0.5, 3, 9)]) for _ in fields]
+    tm = [17.3, 0.0, 580.05]
+    batched = _turbulence_many(fields, same, tm)
+    assert np.array_equal(batched, np.concatenate([f.turbulence(p, t) for f, p, t in zip(fields, same, tm)]))
+    np.testing.assert_allclose(batched, _turbulence_numpy(fields, same, tm), rtol=0, atol=1e-14)
     calm = WindField(load_scenario("hover").world.wind, seed=1, duration_s=10)
     mixed = WindField.at_many([fields[0], calm], pos[:2], times[:2])
     assert np.array_equal(mixed[:7], fields[0].at(pos[0], times[0])) and np.all(mixed[7:] == 0.0)

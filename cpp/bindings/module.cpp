@@ -17,6 +17,7 @@
 #include "fwmav/mocap.hpp"
 #include "fwmav/neighbours.hpp"
 #include "fwmav/thermal.hpp"
+#include "fwmav/turbulence.hpp"
 
 namespace py = pybind11;
 using namespace fwmav;
@@ -285,6 +286,31 @@ PYBIND11_MODULE(_engine, m) {
   }, py::arg("quat"), py::arg("rot"),
      "(n, 3) roll, pitch, yaw [rad] (Z-Y-X) of the attitudes quat (n, 4) rotated by the body-frame rotation "
      "vectors rot (n, 3) [rad] (cpp/include/fwmav/mocap.hpp)");
+
+  m.def("turbulence", [](iarray rows, carray pos, carray t, carray steady, carray k, carray a, carray w, carray phase,
+                         carray t_scale) {
+    const py::ssize_t E = rows.size(), M = E ? w.size() / E : 0;
+    auto fail = [](const std::string& what) { throw py::value_error("turbulence: " + what); };
+    py::ssize_t R = 0;
+    for (py::ssize_t e = 0; e < E; ++e) {
+      if (rows.data()[e] < 0) fail("rows must be >= 0");
+      R += rows.data()[e];
+    }
+    if (pos.size() != 3 * R) fail("pos: expected (sum(rows), 3)");
+    if (t.size() != E || t_scale.size() != E || steady.size() != 3 * E) fail("t, t_scale, steady: one per field");
+    if (w.size() != E * M || phase.size() != E * M || k.size() != 3 * E * M || a.size() != 3 * E * M)
+      fail("k, a (E, M, 3), w, phase (E, M): the same M modes per field");
+    py::array_t<double> out({R, (py::ssize_t)3});
+    {
+      py::gil_scoped_release nogil;
+      turbulence((int)E, rows.data(), (int)M, pos.data(), t.data(), steady.data(), k.data(), a.data(), w.data(),
+                 phase.data(), t_scale.data(), out.mutable_data());
+    }
+    return out;
+  }, py::arg("rows"), py::arg("pos"), py::arg("t"), py::arg("steady"), py::arg("k"), py::arg("a"), py::arg("w"),
+     py::arg("phase"), py::arg("t_scale"),
+     "(sum(rows), 3) [m/s] turbulence of E fields of M modes at their rows of pos [m] and times t (E,) [s] "
+     "(cpp/include/fwmav/turbulence.hpp)");
 
   m.def("lift_coefficient", &lift_coefficient, py::arg("alpha_rad"), "C_L of Dickinson et al. 1999 (eq. 2.8)");
   m.def("drag_coefficient", &drag_coefficient, py::arg("alpha_rad"), "C_D of Dickinson et al. 1999 (eq. 2.8)");

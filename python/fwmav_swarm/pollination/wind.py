@@ -111,12 +111,10 @@ class WindField:
 
 def _turbulence_many(fields: list, pos: list, times) -> np.ndarray:
     """The turbulence of each field at its positions and time, rows one after another (R, 3) [m/s]:
-    u = t_scale sum_m a_m cos(k_m (p - U t) + w_m t + phi_m), written out per component, each
-    component summed over the modes along the last axis (numpy's pairwise sum of each row's M
-    terms, the same whatever the number of rows; no matrix product, whose rounding would depend on
-    how many rows it is given), so that a field's rows do not depend on the other fields in the
-    call. Fields with the same mode count and the same number of rows (the vectorised env's copies)
-    are computed at once, others one by one."""
+    u = t_scale sum_m a_m cos(k_m (p - U t) + w_m t + phi_m), in C++ (cpp/include/fwmav/turbulence.hpp:
+    each row summed over its modes in a fixed order, so that a field's rows do not depend on the
+    other fields in the call). Fields with the same mode count and the same number of rows (the
+    vectorised env's copies) are computed in one call, others one by one."""
     counts = [len(p) for p in pos]
     out = np.zeros((sum(counts), 3))
     on = [f.t_on for f in fields]
@@ -129,6 +127,16 @@ def _turbulence_many(fields: list, pos: list, times) -> np.ndarray:
                 out[r:r + n] = _turbulence_many([f], [p], [t])
             r += n
         return out
+    st = _stacked(fields)
+    from .. import _engine
+    return _engine.turbulence(np.asarray(counts, np.int64), np.concatenate(pos) if len(pos) > 1 else pos[0],
+                              np.asarray(times, float), st["steady"], st["k"], st["a"], st["w"], st["phase"],
+                              st["t_scale"])
+
+
+def _turbulence_numpy(fields: list, pos: list, times) -> np.ndarray:
+    """The NumPy twin of the C++ turbulence (_turbulence_many's batched case: fields with the same
+    mode count and number of rows)."""
     st = _stacked(fields)
     P = np.stack(pos)                                                     # (E, n, 3)
     t = np.asarray(times, float)[:, None, None]                           # (E, 1, 1)
