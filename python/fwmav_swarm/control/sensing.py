@@ -149,7 +149,7 @@ class Sensors:
         arrays (J, rows, ...) (the snapshots of one engine call). The same as J calls of
         `sample_states` in time order, with the noise and attitude arithmetic done once for all J
         frames (element by element, so the numbers are the same); only the yaw unwrapping and the
-        storing go frame by frame."""
+        storing go frame by frame, and each sensor's state is set once, after its last frame."""
         J = len(times)
         counts = [s.n for s in sensors]
         z = [s._unit_draws(J) for s in sensors]                                       # each (J, ch, n, 3)
@@ -167,27 +167,32 @@ class Sensors:
         cat = (lambda xs: xs[0]) if one else np.concatenate
         Tc_all, cur_all = np.array(T_case, dtype=float), np.array(current, dtype=float)
         starts = np.cumsum([0] + counts)
+        rows = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
+        # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is);
+        # from the second frame on, the offsets and last yaws are the previous frame's own arrays
+        first = [s._last_yaw is None for s in sensors]
+        off = cat([s._yaw_offset for s in sensors])
+        last = None if all(first) else cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
         for j in range(J):
             e = Eul[j]
-            # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is)
-            first = [s._last_yaw is None for s in sensors]
-            off = cat([s._yaw_offset for s in sensors])
-            if not all(first):
-                last = cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
+            if last is not None:
                 turns = 2 * np.pi * np.round((e[:, 2] + off - last) / (2 * np.pi))
                 if any(first):
                     turns[np.repeat(first, counts)] = 0.0
                 off = off - turns
             e[:, 2] += off
-            yaw = e[:, 2].copy()
-            Tc, cur, pj = Tc_all[j], cur_all[j], P[j]
-            for i, (s, t) in enumerate(zip(sensors, times[j])):
-                sl = slice(starts[i], starts[i + 1])
+            last = yaw = e[:, 2].copy()
+            first = [False] * len(sensors)
+            pj = P[j]
+            for s, t, sl in zip(sensors, times[j], rows):
+                s._store(float(t), pj[sl], e[sl], (pj, e, sl.start))
+        if J:   # the sensors' state after their last frame (the electronics and the gyro: its readings)
+            Tc, cur = Tc_all[J - 1], cur_all[J - 1]
+            for i, (s, sl) in enumerate(zip(sensors, rows)):
                 s._yaw_offset, s._last_yaw = off[sl], yaw[sl]
                 s._T_case, s._current = Tc[sl], cur[sl]
                 if s.imu.enabled:
-                    s._gyro = omega[j][sl] + s._bias + s.imu.gyro_noise * z[i][j, 2]
-                s._store(float(t), pj[sl], e[sl], (pj, e, int(starts[i])))
+                    s._gyro = omega[J - 1][sl] + s._bias + s.imu.gyro_noise * z[i][J - 1, 2]
 
     def _store(self, t: float, pos, e, src=None) -> None:
         """Keeps a frame (t, pos, euler, src): src = (pos, euler of every row of the batch the frame
