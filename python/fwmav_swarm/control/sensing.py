@@ -222,23 +222,23 @@ class Sensors:
         return fit, fr
 
     @staticmethod
-    def _rows(members: list, sensors: list, k: int, what: int) -> np.ndarray:
-        """Frame k's position (what 1) or attitude (what 2) rows of the group's members, one after
-        another: a view of the batch they were taken in when the members are its consecutive rows
-        (sample_frames over the copies in step), else the members' rows concatenated."""
+    def _rows(members: list, sensors: list, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Frame k's position and attitude rows of the group's members, one after another: views of
+        the batch they were taken in when the members are its consecutive rows (sample_frames over
+        the copies in step), else the members' rows concatenated."""
         frames = [m[1][k] for m in members]
         src = frames[0][3] if len(frames[0]) > 3 else None
         if src is not None:
-            base, r = src[what - 1], src[2]
+            bp, be, r = src
             start = r
             for (i, _), f in zip(members, frames):
                 fs = f[3] if len(f) > 3 else None
-                if fs is None or fs[what - 1] is not base or fs[2] != r:
+                if fs is None or fs[0] is not bp or fs[1] is not be or fs[2] != r:
                     break
                 r += sensors[i].n
             else:
-                return base[start:r]
-        return np.concatenate([f[what] for f in frames])
+                return bp[start:r], be[start:r]
+        return np.concatenate([f[1] for f in frames]), np.concatenate([f[2] for f in frames])
 
     @staticmethod
     def read_many(sensors: list, times) -> list:
@@ -264,8 +264,9 @@ class Sensors:
                 P = np.stack([f[1] for f in fit])  # (K, N, 3)
                 E = np.stack([f[2] for f in fit])
             else:
-                P = np.stack([Sensors._rows(members, sensors, k, 1) for k in range(len(key))])
-                E = np.stack([Sensors._rows(members, sensors, k, 2) for k in range(len(key))])
+                rows = [Sensors._rows(members, sensors, k) for k in range(len(key))]
+                P = np.stack([p for p, _ in rows])
+                E = np.stack([e for _, e in rows])
             tm = ts.mean()
             w = (ts - tm) / np.sum((ts - tm) ** 2)
             vp = np.einsum("k,knj->nj", w, P)
