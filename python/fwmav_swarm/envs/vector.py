@@ -38,7 +38,8 @@ import time
 import numpy as np
 
 from ..control.pid import Controller
-from ..control.sensing import Measurement, Sensors
+from ..control.sensing import Measurement
+from ..control.sensor_bank import SensorBank
 from ..pollination.scenario import controller_config
 from ..pollination.task import FlowerField, TaskModel
 from ..pollination.wind import WindField
@@ -99,7 +100,14 @@ class VecPollinationEnv:
         # its rows: PollinationEnv reads it, this env updates it); the calibration is the copies' N
         # vehicles E times, inverted with a per-copy early exit (Calibration.invert's group_size)
         self.calib_all = first.calibration.subset(np.tile(np.arange(N), E))
-        self.ctl = Controller(self.calib_all, controller_config(scn)[0], group_size=N)
+        gains, mocap, imu = controller_config(scn)
+        self.ctl = Controller(self.calib_all, gains, group_size=N)
+        # every copy's motion capture in one bank (each copy's Sensors moves in at its reset) and the
+        # copies' frame clocks as arrays: PeriodStepper.begin's schedule, computed for all at once
+        self.sensors = SensorBank(E, N, mocap, imu)
+        self.k_sub = np.zeros(E, np.int64)        # substeps each copy has done this episode
+        self.next_frame = np.zeros(E)             # [s] each copy's next mocap frame time
+        self._m_all = None                        # the copies' latest measurements, stacked over E x N rows
         self.mapper = None      # built at the first reset (it needs the task model's resting height)
         # one task model over all copies (TaskModel(copies=E)); each copy's is a view of its rows
         self.task = None        # built at the first reset
@@ -132,6 +140,7 @@ class VecPollinationEnv:
         obs = np.zeros((self.num_envs, self.n_agents, self.obs_size), np.float32)
         for e, c in enumerate(self.copies):
             obs[e] = self._reset_copy(e, seeds[e])
+        self._m_all = self._stack([c._m for c in self.copies])
         self.active[:] = True
         self._started = True
         return obs, {"seed": np.array([c.episode_seed for c in self.copies], np.int64)}
@@ -151,11 +160,20 @@ class VecPollinationEnv:
                                                 c.vehicle, copies=self.num_envs)
         self.task.load_copy(e, st.task)
         st.task = c.obs_builder.task = self.task.view(e, st.flowers)
+        # its sensing and frame clock move into the bank and the clock arrays (the stepper keeps the
+        # clock's values, written back after every step; its Sensors is retired)
+        self.sensors.load_copy(e, st.sensors)
+        st.sensors = None
+        self.k_sub[e], self.next_frame[e] = st.k_sub, st.next_frame
+        if self._m_all is not None:     # a copy reset mid-run: its first measurement into the stacked rows
+            m, rows = c._m, slice(e * N, (e + 1) * N)
+            for k in ("pos", "vel", "euler", "euler_rate", "T_case", "current"):
+                getattr(self._m_all, k)[rows] = getattr(m, k)
+            self._m_all.t[rows], self._m_all.frame_time[rows], self._m_all.valid[rows] = m.t, m.frame_time, m.valid
         return np.stack([o[a] for a in self.possible_agents])
 
-    def _measurement(self) -> Measurement:
-        """The copies' latest measurements stacked over all E x N agents (t and valid per agent)."""
-        ms = [c._m for c in self.copies]
+    def _stack(self, ms: list) -> Measurement:
+        """Measurements of the copies stacked over all E x N agents (t, frame_time and valid per agent)."""
         N = self.n_agents
         cat = lambda k: np.concatenate([getattr(m, k) for m in ms])   # noqa: E731
         return Measurement(t=np.repeat([m.t for m in ms], N), frame_time=np.repeat([m.frame_time for m in ms], N),
@@ -186,32 +204,32 @@ class VecPollinationEnv:
         A = self._check_actions(actions)
         E, N = self.num_envs, self.n_agents
         alive = self.task.alive
-        vpp, vb = self.mapper.commands(A.reshape(E * N, -1), self._measurement(), self.ctl, alive,
-                                       self.copies[0].stepper.control_dt)
+        st0 = self.copies[0].stepper
+        vpp, vb = self.mapper.commands(A.reshape(E * N, -1), self._m_all, self.ctl, alive, st0.control_dt)
         self._everyone.set_drive(vpp=vpp, vb=vb)
-        at_all: set[int] = set()
-        for c in self.copies:
-            at_all.update(c.stepper.begin(None, None))
-        at = sorted(at_all)
-        row = {k: j for j, k in enumerate(at)}
         eng = self.engine
         eng._push_drive()
         eng.reset_accumulators()
-        substeps = self.copies[0].stepper.substeps
+        substeps = st0.substeps
         p_start = eng.pos.copy()
+        offsets = self._frame_schedule(substeps, st0.dt, st0.frame_dt)
+        at = np.unique(offsets[offsets > 0])
         te = time.perf_counter()
         snaps = eng.step_sampled(substeps, at)
         self.engine_s += time.perf_counter() - te
         self.engine_calls += 1
         active0 = self.active.copy()
-        self._take_frames(snaps, row)
-        for c in self.copies:   # the copies' clocks (no recorder here: no wing samples need the snapshots)
-            c.stepper.finish(None, row, frames_taken=True, judge=False)
-        cdt = self.copies[0].stepper.control_dt
+        self._take_frames(snaps, at, offsets)
+        self.k_sub += substeps
+        for c, k_sub, nf in zip(self.copies, self.k_sub.tolist(), self.next_frame.tolist()):
+            st = c.stepper     # the copies' clocks, as PeriodStepper.finish leaves them
+            st.k_sub, st.next_frame, st.k = k_sub, nf, st.k + 1
+        cdt = st0.control_dt
         res = self.task.step(eng.pos, (eng.pos - p_start) / cdt, eng.T_case, eng.events, cdt,
                              self._everyone.means()["p_elec"])
         npol = np.bincount(self.task._fcopy[res.pollinated], minlength=E)
-        for c, m in zip(self.copies, self._measure()):
+        self._m_all, per_copy = self._measure()
+        for c, m in zip(self.copies, per_copy):
             c._close_period(m)
         args = [c._observe_args() for c in self.copies]
         obs = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args), task=self.task)
@@ -242,36 +260,49 @@ class VecPollinationEnv:
         self.last_infos = infos
         return obs, rew, term, trunc, infos
 
-    def _measure(self) -> list:
+    def _measure(self) -> tuple:
         """PeriodStepper.measure of every copy: the wind of the coming period set in one call, the
-        measurements read in one batch (Sensors.read_many)."""
+        measurements read from the bank in one batch. Returns them stacked over all E x N agents and
+        one Measurement per copy (views of the stacked rows)."""
         sts = [c.stepper for c in self.copies]
         self._everyone.set_wind(WindField.at_many([st.wind for st in sts], [st.swarm.pos for st in sts], [st.t for st in sts]))
-        return Sensors.read_many([st.sensors for st in sts], [st.t for st in sts])
+        return self.sensors.read(self.k_sub * sts[0].dt)
 
-    def _take_frames(self, snaps, row: dict) -> None:
-        """Every copy's mocap frames of this period: when every copy takes a frame at every snapshot
-        (copies in step), all of them in one `Sensors.sample_frames`; otherwise one batched
-        `Sensors.sample_states` per snapshot over the copies that take a frame there (copies that
-        reset at different steps take theirs at different substeps)."""
-        E, N = self.num_envs, self.n_agents
-        by_snap: dict[int, list[int]] = {}
-        for e, c in enumerate(self.copies):
-            for j in c.stepper.frame_rows(row):
-                by_snap.setdefault(j, []).append(e)
-        js = sorted(by_snap)
-        if js and all(len(by_snap[j]) == E for j in js):   # every copy takes every frame: all at once
-            J = np.array(js)
-            Sensors.sample_frames([c.stepper.sensors for c in self.copies], snaps.time[J].reshape(len(js), E, N).max(2),
-                                  snaps.pos[J], snaps.quat[J], snaps.omega[J], snaps.T_case[J], snaps.current[J])
+    def _frame_schedule(self, substeps: int, dt: float, frame_dt: float) -> np.ndarray:
+        """PeriodStepper.begin's mocap schedule for every copy at once: takes the frames due now (the
+        state before the engine call) and returns (E, F) substep offsets (1..substeps-1) of the frames
+        inside the period, each copy's in time order, 0 where a copy has fewer than F."""
+        eng, E, N = self.engine, self.num_envs, self.n_agents
+        k0 = self.k_sub
+        end = k0 + substeps
+        due = k0 * dt >= self.next_frame - 1e-12        # due now: the state before the call
+        if due.any():
+            self.sensors.sample_frames(eng.time.reshape(E, N).max(1)[None], due[None], eng.pos[None], eng.quat[None],
+                                       eng.omega[None], eng.T_case[None], eng.current[None])
+            self.next_frame[due] += frame_dt
+        cols = []
+        going = np.ones(E, bool)
+        while True:
+            kf = np.maximum(k0 + 1, np.ceil(self.next_frame / dt - 1e-9).astype(np.int64))
+            going &= kf < end                           # due at the period's end: taken at the next start
+            if not going.any():
+                break
+            cols.append(np.where(going, kf - k0, 0))
+            self.next_frame[going] += frame_dt
+        return np.stack(cols, 1) if cols else np.zeros((E, 0), np.int64)
+
+    def _take_frames(self, snaps, at: np.ndarray, offsets: np.ndarray) -> None:
+        """Every copy's mocap frames of this period from the engine call's snapshots (at: their substep
+        offsets; offsets: each copy's frames, as `_frame_schedule` returns them), in one
+        `SensorBank.sample_frames` whether or not the copies are in step."""
+        if not len(at):
             return
-        for j in js:
-            es = by_snap[j]
-            rows = slice(None) if len(es) == E else np.concatenate([np.arange(e * N, (e + 1) * N) for e in es])
-            times = snaps.time[j].reshape(E, N).max(1)[es]
-            Sensors.sample_states([self.copies[e].stepper.sensors for e in es], times, snaps.pos[j][rows],
-                                  snaps.quat[j][rows], snaps.omega[j][rows], snaps.T_case[j][rows],
-                                  snaps.current[j][rows])
+        E, N = self.num_envs, self.n_agents
+        take = np.zeros((len(at), E), bool)
+        e_idx, f_idx = np.nonzero(offsets)
+        take[np.searchsorted(at, offsets[e_idx, f_idx]), e_idx] = True
+        self.sensors.sample_frames(snaps.time.reshape(len(at), E, N).max(2), take, snaps.pos, snaps.quat,
+                                   snaps.omega, snaps.T_case, snaps.current)
 
     def state(self) -> np.ndarray:
         """(E, state_size) true global states (PollinationEnv.state of each copy)."""
