@@ -22,6 +22,8 @@ asserts equal observations.
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from .. import _engine
@@ -94,7 +96,7 @@ class SensorBank:
         self.yaw_offset[rows] = s._yaw_offset
         self.last_yaw[rows] = s._last_yaw if s._last_yaw is not None else 0.0
         self.T_case[rows], self.current[rows], self.gyro[rows], self.bias[rows] = s._T_case, s._current, s._gyro, s._bias
-        self.rngs[e] = s.rng
+        self.rngs[e] = copy.deepcopy(s.rng)     # its own from here on (s may go on drawing from s.rng)
         blk = getattr(s, "_noise", None)
         self.noise_k[e] = 0
         if blk is not None and blk.shape[1] == self.ch and s._noise_k < len(blk):
@@ -126,7 +128,7 @@ class SensorBank:
         self.pos, self.eul = np.zeros((2 * K,) + P.shape[1:]), np.zeros((2 * K,) + A.shape[1:])
         self.pos[:K], self.eul[:K] = P, A
         self.K = 2 * K
-        self.count = np.minimum(self.count, K)
+        self.count[:] = K       # slots 0..K-1 hold the old ring oldest first (-inf times: no frame)
 
     # ------------------------------------------------------------------ frames
     def _draws(self, n: np.ndarray) -> None:
@@ -209,7 +211,7 @@ class SensorBank:
         serial, slot = self._ring()
         S, P, A = self._chronological(serial, slot)
         P, A = P.reshape(K, self.R, 3), A.reshape(K, self.R, 3)
-        stored = serial >= 0
+        stored = S > -np.inf
         kept = stored & (S >= (S[:, -1] - self.keep)[:, None])
         D = kept & (S <= (t - c.latency + 1e-9)[:, None])        # delivered: one run of slots, in time order
         nD = D.sum(1)
@@ -225,7 +227,7 @@ class SensorBank:
         nF = F.sum(1)
         # the time weights, each copy's as Sensors.read_many's NumPy reductions order them (numpy sums
         # fewer than 8 terms in order from 0.; from 8 on pairwise: those copies alone)
-        ts = np.where(F, S - t_new[:, None], 0.0)
+        ts = np.where(F, S - np.where(valid, t_new, 0.0)[:, None], 0.0)
         nz = np.maximum(nF, 1)
         tm = self._seq_sum(ts) / nz
         den = self._seq_sum(np.where(F, (ts - tm[:, None]) ** 2, 0.0))
