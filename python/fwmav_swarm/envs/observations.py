@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..control.sensing import Measurement
 from ..swarm import euler_zyx
 
 RATE_SCALE = 0.1          # [1 / (rad/s)] euler rates are multiplied by this
@@ -66,7 +67,13 @@ class ObservationBuilder:
         fl = flowers
         self.flower_capacity = np.maximum(fl.capacity, 1e-9)
         self.flower_order = scn.env.flower_order
-        self._htree = cKDTree(self.hives)
+
+    def nearest_hive(self, pos: np.ndarray) -> np.ndarray:
+        """(rows, 3) [m] the hive (on the ground) nearest to each position pos (rows, 3) [m]; equal
+        distances: the first hive of the scenario."""
+        if len(self.hives) == 1:
+            return np.broadcast_to(self.hives[0], pos.shape)
+        return self.hives[np.argmin(((pos[:, None, :] - self.hives[None]) ** 2).sum(2), axis=1)]
 
     def observe(self, m, pos_fallback: np.ndarray, motors_on: np.ndarray, alive: np.ndarray, time_frac: float) -> np.ndarray:
         """(N, size) float32 observations from measurement m (before the first valid measurement the
@@ -74,20 +81,34 @@ class ObservationBuilder:
         return ObservationBuilder.observe_many([self], [m], [pos_fallback], [motors_on], [alive], [time_frac])[0]
 
     @staticmethod
-    def observe_many(builders: list, ms: list, pos_fallbacks: list, motors_on: list, alive: list, time_fracs,
-                     task=None) -> np.ndarray:
+    def observe_many(builders: list, ms, pos_fallbacks, motors_on, alive, time_fracs, task=None) -> np.ndarray:
         """(E, N, size) float32: `observe` of each builder of `builders` (copies of one scenario: the
         vectorised env) with its own arguments, every block computed once over all E x N rows; task:
-        the copies' TaskModel(copies=E) (the flower rows; None: the one builder's own task)."""
+        the copies' TaskModel(copies=E) (the flower rows; None: the one builder's own task). ms,
+        pos_fallbacks, motors_on, alive: a list with each copy's, or (the vectorised env) one
+        Measurement stacked over the E x N rows (valid per row) and (E N, ...) arrays."""
         b0 = builders[0]
         task = b0.task if task is None else task
-        L, E, N = b0.layout, len(builders), len(pos_fallbacks[0])
-        cat = np.concatenate if E > 1 else (lambda xs: xs[0])
-        z = np.zeros((N, 3))
-        pos = cat([m.pos if m.valid else fb for m, fb in zip(ms, pos_fallbacks)])
-        vel = cat([m.vel if m.valid else z for m in ms])
-        eul = np.array(cat([m.euler if m.valid else z for m in ms]))
-        rate = cat([m.euler_rate if m.valid else z for m in ms])
+        L, E = b0.layout, len(builders)
+        if isinstance(ms, Measurement):
+            N = len(ms.pos) // E
+            ok = np.broadcast_to(np.asarray(ms.valid, bool).reshape(-1, 1), (E * N, 1))
+            pos = np.where(ok, ms.pos, np.asarray(pos_fallbacks, float).reshape(E * N, 3))
+            vel, eul, rate = (np.where(ok, x, 0.0) for x in (ms.vel, ms.euler, ms.euler_rate))
+            T_case, current = ms.T_case, ms.current
+            motors = np.asarray(motors_on, float).reshape(E * N)
+            alive_all = np.asarray(alive, bool).reshape(E, N)
+        else:
+            N = len(pos_fallbacks[0])
+            cat = np.concatenate if E > 1 else (lambda xs: xs[0])
+            z = np.zeros((N, 3))
+            pos = cat([m.pos if m.valid else fb for m, fb in zip(ms, pos_fallbacks)])
+            vel = cat([m.vel if m.valid else z for m in ms])
+            eul = np.array(cat([m.euler if m.valid else z for m in ms]))
+            rate = cat([m.euler_rate if m.valid else z for m in ms])
+            T_case, current = cat([m.T_case for m in ms]), cat([m.current for m in ms])
+            motors = cat(list(motors_on))
+            alive_all = np.stack(alive)
         eul[:, 2] = np.angle(np.exp(1j * eul[:, 2]))      # yaw wrapped to [-pi, pi] (0 stays 0)
         out = np.zeros((E * N, L.size))
         sl = L.slices()
@@ -95,18 +116,17 @@ class ObservationBuilder:
         out[:, sl["velocity"]] = vel
         out[:, sl["attitude"]] = eul
         out[:, sl["attitude_rate"]] = rate * RATE_SCALE
-        out[:, sl["case_temperature"]] = (cat([m.T_case for m in ms]) - b0.ambient) / b0.t_range
-        out[:, sl["current"]] = cat([m.current for m in ms]) * CURRENT_SCALE
+        out[:, sl["case_temperature"]] = (T_case - b0.ambient) / b0.t_range
+        out[:, sl["current"]] = current * CURRENT_SCALE
         out[:, sl["pollen"]] = task.load / b0.capacity
-        _, hi = b0._htree.query(pos, k=1)                # the hives are the scenario's: the same in every copy
-        out[:, sl["hive"]] = b0.hives[hi] - pos
-        out[:, sl["motors_on"]] = cat(list(motors_on))[:, None]
+        out[:, sl["hive"]] = b0.nearest_hive(pos) - pos  # the hives are the scenario's: the same in every copy
+        out[:, sl["motors_on"]] = motors[:, None]
         out[:, sl["time"]] = np.repeat(np.asarray(time_fracs, float), N)[:, None]
         if L.k_flowers:
             out[:, sl["flowers"]] = b0._flowers(task, pos).reshape(E * N, -1)
         if L.k_vehicles:
             out[:, sl["vehicles"]] = _vehicle_blocks(L, pos.reshape(E, N, 3), vel.reshape(E, N, 3),
-                                                     np.stack(alive)).reshape(E * N, -1)
+                                                     alive_all).reshape(E * N, -1)
         return out.astype(np.float32).reshape(E, N, L.size)
 
     def _flowers(self, task, pos: np.ndarray) -> np.ndarray:

@@ -108,6 +108,7 @@ class VecPollinationEnv:
         self.k_sub = np.zeros(E, np.int64)        # substeps each copy has done this episode
         self.next_frame = np.zeros(E)             # [s] each copy's next mocap frame time
         self._m_all = None                        # the copies' latest measurements, stacked over E x N rows
+        self._homes = np.zeros((E * N, 3))        # [m] each agent's start spot (the observations' stand-in position)
         self.mapper = None      # built at the first reset (it needs the task model's resting height)
         # one task model over all copies (TaskModel(copies=E)); each copy's is a view of its rows
         self.task = None        # built at the first reset
@@ -165,6 +166,7 @@ class VecPollinationEnv:
         self.sensors.load_copy(e, st.sensors)
         st.sensors = None
         self.k_sub[e], self.next_frame[e] = st.k_sub, st.next_frame
+        self._homes[e * N:(e + 1) * N] = st.home
         if self._m_all is not None:     # a copy reset mid-run: its first measurement into the stacked rows
             m, rows = c._m, slice(e * N, (e + 1) * N)
             for k in ("pos", "vel", "euler", "euler_rate", "T_case", "current"):
@@ -231,8 +233,7 @@ class VecPollinationEnv:
         self._m_all, per_copy = self._measure()
         for c, m in zip(self.copies, per_copy):
             c._close_period(m)
-        args = [c._observe_args() for c in self.copies]
-        obs = ObservationBuilder.observe_many([c.obs_builder for c in self.copies], *zip(*args), task=self.task)
+        obs = self._observe()
         # the agents that acted this step get their rewards, terminations and truncations
         ended = ~self.task.alive.reshape(E, N)
         truncated = np.array([c.num_cycles >= c.max_cycles for c in self.copies])[:, None]
@@ -259,6 +260,17 @@ class VecPollinationEnv:
                  "final_observation": final, "episode_seed": np.array([c.episode_seed for c in self.copies], np.int64)}
         self.last_infos = infos
         return obs, rew, term, trunc, infos
+
+    def _observe(self) -> np.ndarray:
+        """(E, N, obs_size) the copies' observations now, in one `ObservationBuilder.observe_many` over
+        the stacked measurement (as each copy's `_observe_args` would give them)."""
+        if self.mode in ("waypoint", "velocity"):   # PollinationEnv._motors_on of every copy
+            motors = (self.ctl.phase != self.ctl.OFF).astype(float)
+        else:
+            motors = self.task.alive.astype(float)
+        fracs = np.array([c.num_cycles / c.max_cycles for c in self.copies])
+        return ObservationBuilder.observe_many([c.obs_builder for c in self.copies], self._m_all, self._homes, motors,
+                                               self.task.alive, fracs, task=self.task)
 
     def _measure(self) -> tuple:
         """PeriodStepper.measure of every copy: the wind of the coming period set in one call, the
