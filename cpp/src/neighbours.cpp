@@ -5,38 +5,63 @@
 
 namespace fwmav {
 
+namespace {
+
+struct Cand {
+  double d2;    // [m^2]
+  int j;
+};
+
+// Adds candidate (d2, j) to the list top[0..n) of at most `want` entries ordered by (d2, j); the
+// candidates arrive in ascending j, so a later one goes after the equal distances already there.
+inline void offer(Cand* top, int& n, int want, double d2, int j) {
+  if (n == want) {
+    if (!(d2 < top[n - 1].d2)) return;   // the common case once the list is full: one comparison
+    --n;
+  }
+  int m = n++;
+  while (m > 0 && d2 < top[m - 1].d2) {
+    top[m] = top[m - 1];
+    --m;
+  }
+  top[m] = Cand{d2, j};
+}
+
+}  // namespace
+
 void nearest_in_groups(int n_rows, const double* query, const double* points, const std::int64_t* start, int count,
                        const std::int64_t* self, const std::uint8_t* point_ok, const std::uint8_t* prefer,
                        const std::int64_t* limit, int k, std::int64_t* idx) {
-  struct Cand {
-    int rank;     // 0 preferred, 1 not
-    double d2;    // [m^2]
-    int j;
-  };
-  const auto before = [](const Cand& a, const Cand& b) {
-    if (a.rank != b.rank) return a.rank < b.rank;
-    if (a.d2 != b.d2) return a.d2 < b.d2;
-    return a.j < b.j;
-  };
-  std::vector<Cand> top(static_cast<std::size_t>(k) + 1);   // the best so far, in order (insertion: k is small)
+  std::vector<Cand> top(static_cast<std::size_t>(std::max(k, 1)));
+  std::vector<double> d2(static_cast<std::size_t>(std::max(count, 1)));
+  std::vector<std::uint8_t> use(static_cast<std::size_t>(std::max(count, 1)));
   for (int r = 0; r < n_rows; ++r) {
     const double* q = query + 3 * static_cast<std::size_t>(r);
     const std::int64_t s = start[r];
     const int want = std::max(0, std::min(k, limit ? static_cast<int>(limit[r]) : k));
     int n = 0;
-    for (int j = 0; want && j < count; ++j) {
-      if (self && j == self[r]) continue;
-      if (point_ok && !point_ok[s + j]) continue;
-      const double* p = points + 3 * static_cast<std::size_t>(s + j);
-      const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
-      const Cand c{prefer && !prefer[static_cast<std::size_t>(r) * count + j] ? 1 : 0, dx * dx + dy * dy + dz * dz, j};
-      if (n == want && !before(c, top[n - 1])) continue;
-      int m = n < want ? n++ : n - 1;          // the slot it enters from; shift the worse ones down
-      while (m > 0 && before(c, top[m - 1])) {
-        top[m] = top[m - 1];
-        --m;
+    if (want) {
+      // the squared distances of the whole group first (a loop the compiler vectorises), then the
+      // selection, which after the first few candidates is one comparison per point
+      const double* p = points + 3 * static_cast<std::size_t>(s);
+      for (int j = 0; j < count; ++j) {
+        const double dx = p[3 * j] - q[0], dy = p[3 * j + 1] - q[1], dz = p[3 * j + 2] - q[2];
+        d2[j] = dx * dx + dy * dy + dz * dz;
       }
-      top[m] = c;
+      for (int j = 0; j < count; ++j) use[j] = point_ok ? point_ok[s + j] != 0 : 1;
+      if (self && self[r] >= 0 && self[r] < count) use[self[r]] = 0;
+      const std::uint8_t* pref = prefer ? prefer + static_cast<std::size_t>(r) * count : nullptr;
+      // the preferred candidates (every candidate without a preference) by (d2, j), then the others
+      // by (d2, j) in the places left: the order (preferred first, d2, j)
+      for (int j = 0; j < count; ++j)
+        if (use[j] && (!pref || pref[j])) offer(top.data(), n, want, d2[j], j);
+      if (pref && n < want) {
+        int m = 0;
+        Cand* rest = top.data() + n;
+        for (int j = 0; j < count; ++j)
+          if (use[j] && !pref[j]) offer(rest, m, want - n, d2[j], j);
+        n += m;
+      }
     }
     std::int64_t* out = idx + static_cast<std::size_t>(r) * k;
     for (int m = 0; m < k; ++m) out[m] = m < n ? top[static_cast<std::size_t>(m)].j : -1;
