@@ -213,9 +213,10 @@ def test_reward_terms_weighted_and_summed():
     assert np.isclose(tm.energy_j[0], 0.1) and np.isclose(tm.reward_total[0], res.reward[0])
 
 
-def test_flowers_at_matches_brute_force_and_is_vectorised():
+@pytest.mark.parametrize("F", [400, 4000])   # all pairs in C++ (up to BRUTE_FORCE_MAX_FLOWERS), the k-d tree
+def test_flowers_at_matches_brute_force_and_is_vectorised(F):
     rng = np.random.default_rng(5)
-    F, N = 4000, 3000
+    N = 3000
     pos_f = np.column_stack([rng.uniform(0, 30, (F, 2)), rng.uniform(0.2, 0.8, F)])
     f = FlowerField.from_arrays(pos_f, rng.integers(0, 3, F), ("a", "b", "c"), radius=rng.uniform(0.05, 0.3, F))
     tm = model(f, n=N)

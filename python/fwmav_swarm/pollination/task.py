@@ -319,12 +319,14 @@ class TaskModel:
     # vehicles) with the copy as an extra coordinate COPY_GAP apart, so that a query never finds
     # another copy's points and the distances within a copy are those of the plain coordinates
     COPY_GAP = 1.0e7    # [m]
+    BRUTE_FORCE_MAX_FLOWERS = 512   # flowers per copy up to which flowers_at compares all pairs (C++)
 
     def _index_flowers(self) -> None:
         fl = self.flowers
         F = self._n_flowers
         self._tree = cKDTree(np.c_[fl.pos[:, :2], self._fcopy * self.COPY_GAP]) if F else None
         self._rmax = float(fl.radius.max()) if F else 0.0
+        self._flowers_xy0 = np.c_[fl.pos[:, :2], np.zeros(fl.n)]   # [m] on the ground: horizontal distances
         # enough neighbours to be exact: every flower whose zone holds a vehicle lies within 2 rmax
         # of any other such flower, so no ball of radius rmax holds more than this many flowers
         self._k = int(min(F, self._tree.query_ball_point(self._tree.data, 2 * self._rmax + 1e-9,
@@ -485,20 +487,31 @@ class TaskModel:
         cand_v = np.flatnonzero(np.ones(len(pos), bool) if mask is None else mask)
         if self.flowers.n == 0 or cand_v.size == 0:
             return at
-        if self._tree is None:
+        from .. import _engine
+        if self._tree is None or not hasattr(self, "_flowers_xy0"):
             self._index_flowers()
-        q = np.c_[pos[cand_v, :2], self._vcopy[cand_v] * self.COPY_GAP]
-        dist, fi = self._tree.query(q, k=self._k, distance_upper_bound=self._rmax + 1e-9)
-        dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
-        ok = np.isfinite(dist)
-        fi_c = np.where(ok, fi, 0)
+        # the k nearest flowers of the vehicle's own copy, horizontally, then the first whose zone holds
+        # the vehicle: up to BRUTE_FORCE_MAX_FLOWERS per copy from all pairs in C++
+        # (cpp/include/fwmav/neighbours.hpp; equal distances: lower index first), above by the k-d tree
+        if self._n_flowers <= self.BRUTE_FORCE_MAX_FLOWERS:
+            q = np.zeros((len(cand_v), 3))
+            q[:, :2] = pos[cand_v, :2]
+            base = self._fbase[cand_v]
+            j = _engine.nearest_in_groups(q, self._flowers_xy0, base, self._n_flowers, self._k)
+            ok = j >= 0
+            fi_c = np.where(ok, j, 0) + base[:, None]            # into `flowers`
+            dist = np.sqrt(((self._flowers_xy0[fi_c] - q[:, None, :]) ** 2).sum(axis=2))
+        else:
+            q = np.c_[pos[cand_v, :2], self._vcopy[cand_v] * self.COPY_GAP]
+            dist, fi = self._tree.query(q, k=self._k, distance_upper_bound=self._rmax + 1e-9)
+            dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
+            ok = np.isfinite(dist)
+            fi_c = np.where(ok, fi, 0)
         ok &= dist <= self.flowers.radius[fi_c]
         ok &= np.abs(pos[cand_v, 2:3] - (self.flowers.pos[fi_c, 2] + self.cfg.hover_height_m)) <= self.cfg.vertical_tolerance_m
         first = np.argmax(ok, axis=1)
         has = ok[np.arange(len(cand_v)), first]
-        at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has]
-        if self.copies > 1:
-            at[cand_v[has]] -= self._fbase[cand_v[has]]
+        at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has] - self._fbase[cand_v[has]]
         return at
 
     # ------------------------------------------------------------------ one step
