@@ -137,7 +137,7 @@ class SensorBank:
         for e in np.flatnonzero(self.noise_k + n > self.noise_n):
             k, m = self.noise_k[e], self.noise_n[e]
             self.noise[e, :m - k] = self.noise[e, k:m]
-            self.noise[e, m - k:m - k + B] = self.rngs[e].standard_normal((B, self.ch, self.N, 3))
+            self.rngs[e].standard_normal(out=self.noise[e, m - k:m - k + B])   # the same numbers as a new array
             self.noise_k[e], self.noise_n[e] = 0, m - k + B
 
     def sample_frames(self, times, take, pos, quat, omega, T_case, current) -> None:
