@@ -107,7 +107,7 @@ class Sensors:
     def sample_state(self, t: float, pos, quat, omega, T_case, current) -> None:
         """One mocap frame at time t [s] from true (N, ...) arrays: pos [m], quat (w, x, y, z), omega
         [rad/s, body], T_case [°C], current [A]."""
-        Sensors.sample_states([self], [t], pos, quat, omega, T_case, current)
+        self.sample_frames([t], *(np.asarray(x)[None] for x in (pos, quat, omega, T_case, current)))
 
     NOISE_BLOCK_FRAMES = 32   # frames of standard normal draws fetched from the generator at once
 
@@ -134,80 +134,64 @@ class Sensors:
             J -= take
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
-    @staticmethod
-    def sample_states(sensors: list, times, pos, quat, omega, T_case, current) -> None:
-        """One mocap frame for each Sensors of `sensors` (consecutive blocks of rows of the true arrays,
-        as `sample_state`; times: one time [s] per sensor). Each draws its noise from its own generator;
-        the rest is computed once over all rows (the vectorised env's copies: envs.vector), with the
-        numbers each sensor would compute alone."""
-        Sensors.sample_frames(sensors, np.asarray(times, float)[None], *(np.asarray(x)[None] for x in
-                                                                         (pos, quat, omega, T_case, current)))
-
-    @staticmethod
-    def sample_frames(sensors: list, times, pos, quat, omega, T_case, current) -> None:
-        """J consecutive mocap frames for each Sensors of `sensors`: times (J, sensors) [s], the true
-        arrays (J, rows, ...) (the snapshots of one engine call). The same as J calls of
-        `sample_states` in time order, with the noise and attitude arithmetic done once for all J
-        frames (element by element, so the numbers are the same); only the yaw unwrapping and the
-        storing go frame by frame, and each sensor's state is set once, after its last frame."""
-        J = len(times)
-        counts = [s.n for s in sensors]
-        z = [s._unit_draws(J) for s in sensors]                                       # each (J, ch, n, 3)
-        c0 = sensors[0].mocap
-        if all(s.mocap.pos_noise == c0.pos_noise and s.mocap.att_noise == c0.att_noise for s in sensors):
-            zz = z[0] if len(z) == 1 else np.concatenate(z, axis=2)
-            dp, da = c0.pos_noise * zz[:, 0], c0.att_noise * zz[:, 1]              # (J, rows, 3)
-        else:
-            dp = np.concatenate([s.mocap.pos_noise * zi[:, 0] for s, zi in zip(sensors, z)], axis=1)
-            da = np.concatenate([s.mocap.att_noise * zi[:, 1] for s, zi in zip(sensors, z)], axis=1)
-        P = pos + dp
-        R = P.shape[1]
-        Eul = _engine.noisy_euler(quat.reshape(J * R, 4), da.reshape(J * R, 3)).reshape(J, R, 3)
-        one = len(sensors) == 1
-        cat = (lambda xs: xs[0]) if one else np.concatenate
-        Tc_all, cur_all = np.array(T_case, dtype=float), np.array(current, dtype=float)
-        starts = np.cumsum([0] + counts)
-        rows = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
-        # unwrap yaw so that fits and differences are continuous (sensors without a frame yet: as is);
-        # from the second frame on, the offsets and last yaws are the previous frame's own arrays
-        first = [s._last_yaw is None for s in sensors]
-        off = cat([s._yaw_offset for s in sensors])
-        last = None if all(first) else cat([np.zeros(s.n) if f else s._last_yaw for s, f in zip(sensors, first)])
+    def sample_frames(self, times, pos, quat, omega, T_case, current) -> None:
+        """J consecutive mocap frames: times (J,) [s], the true arrays (J, N, ...) (snapshots of one
+        engine call). The same as J calls of `sample_state` in time order, with the noise and attitude
+        arithmetic done once for all J frames (element by element, so the numbers are the same); the
+        yaw unwrapping and the storing go frame by frame, and the electronics and the gyro are read
+        at the last frame."""
+        times = np.asarray(times, float)
+        J, n, c = len(times), self.n, self.mocap
+        if not J:
+            return
+        z = self._unit_draws(J)                                                       # (J, ch, n, 3)
+        P = pos + c.pos_noise * z[:, 0]
+        Eul = _engine.noisy_euler(np.asarray(quat).reshape(J * n, 4),
+                                  (c.att_noise * z[:, 1]).reshape(J * n, 3)).reshape(J, n, 3)
+        # unwrap yaw so that fits and differences are continuous (the first frame as is)
+        off, last = self._yaw_offset, self._last_yaw
         for j in range(J):
             e = Eul[j]
             if last is not None:
-                turns = 2 * np.pi * np.round((e[:, 2] + off - last) / (2 * np.pi))
-                if any(first):
-                    turns[np.repeat(first, counts)] = 0.0
-                off = off - turns
+                off = off - 2 * np.pi * np.round((e[:, 2] + off - last) / (2 * np.pi))
             e[:, 2] += off
-            last = yaw = e[:, 2].copy()
-            first = [False] * len(sensors)
-            pj = P[j]
-            for s, t, sl in zip(sensors, times[j], rows):
-                s._store(float(t), pj[sl], e[sl], (pj, e, sl.start))
-        if J:   # the sensors' state after their last frame (the electronics and the gyro: its readings)
-            Tc, cur = Tc_all[J - 1], cur_all[J - 1]
-            for i, (s, sl) in enumerate(zip(sensors, rows)):
-                s._yaw_offset, s._last_yaw = off[sl], yaw[sl]
-                s._T_case, s._current = Tc[sl], cur[sl]
-                if s.imu.enabled:
-                    s._gyro = omega[J - 1][sl] + s._bias + s.imu.gyro_noise * z[i][J - 1, 2]
+            last = e[:, 2].copy()
+            self._store(float(times[j]), P[j], e)
+        self._yaw_offset, self._last_yaw = off, last
+        self._T_case, self._current = np.array(T_case[J - 1], float), np.array(current[J - 1], float)
+        if self.imu.enabled:
+            self._gyro = omega[J - 1] + self._bias + self.imu.gyro_noise * z[J - 1, 2]
 
-    def _store(self, t: float, pos, e, src=None) -> None:
-        """Keeps a frame (t, pos, euler, src): src = (pos, euler of every row of the batch the frame
-        came from, this sensor's first row in it), so that `read_many` can take consecutive sensors'
-        rows as one view instead of concatenating them again."""
+    def _store(self, t: float, pos, e) -> None:
+        """Keeps a frame (t, pos, euler), dropping those too old for any later fit."""
         c = self.mocap
-        self.frames.append((t, pos, e, src))
+        self.frames.append((t, pos, e))
         keep = c.latency + c.fit_window + 2.0 / c.rate
         while self.frames and self.frames[0][0] < t - keep:
             self.frames.popleft()
 
     def read(self, t: float) -> Measurement:
         """Delivered frames (taken at least `latency` before t), fitted over `fit_window`: a straight
-        line per coordinate by least squares, evaluated at the newest frame."""
-        return Sensors.read_many([self], [t])[0]
+        line per coordinate by least squares, evaluated at the newest frame. (control.sensor_bank's
+        SensorBank is the same over many copies, bit for bit.)"""
+        fit, fr = self._fit_frames(t)
+        if fit is None:
+            z = np.zeros((self.n, 3))
+            last = fr[-1] if fr else None
+            return Measurement(t, last[0] if last else -np.inf, last[1] if last else z, z,
+                               last[2] if last else z, z, self._T_case, self._current, valid=False)
+        t_new = fit[-1][0]
+        ts = np.array([f[0] for f in fit]) - t_new
+        P = np.stack([f[1] for f in fit])  # (K, N, 3)
+        E = np.stack([f[2] for f in fit])
+        tm = ts.mean()
+        w = (ts - tm) / np.sum((ts - tm) ** 2)
+        vp = np.einsum("k,knj->nj", w, P)
+        ve = np.einsum("k,knj->nj", w, E)
+        p0 = P.mean(0) - vp * tm
+        e0 = E.mean(0) - ve * tm
+        rate = self._gyro.copy() if self.imu.enabled else ve
+        return Measurement(t, t_new, p0, vp, e0, rate, self._T_case, self._current, valid=True)
 
     def _fit_frames(self, t: float):
         """The frames `read(t)` fits, or None with the delivered ones if fewer than two are delivered."""
@@ -220,64 +204,3 @@ class Sensors:
         if len(fit) < 2:
             fit = [f for f in self.frames if f[0] <= t_new][-2:]
         return fit, fr
-
-    @staticmethod
-    def _rows(members: list, sensors: list, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Frame k's position and attitude rows of the group's members, one after another: views of
-        the batch they were taken in when the members are its consecutive rows (sample_frames over
-        the copies in step), else the members' rows concatenated."""
-        frames = [m[1][k] for m in members]
-        src = frames[0][3] if len(frames[0]) > 3 else None
-        if src is not None:
-            bp, be, r = src
-            start = r
-            for (i, _), f in zip(members, frames):
-                fs = f[3] if len(f) > 3 else None
-                if fs is None or fs[0] is not bp or fs[1] is not be or fs[2] != r:
-                    break
-                r += sensors[i].n
-            else:
-                return bp[start:r], be[start:r]
-        return np.concatenate([f[1] for f in frames]), np.concatenate([f[2] for f in frames])
-
-    @staticmethod
-    def read_many(sensors: list, times) -> list:
-        """`read` of each Sensors of `sensors` at its time [s]; the fits of sensors whose frames were
-        taken at the same times (the vectorised env's copies in step) are computed in one batch, with
-        the numbers each would compute alone."""
-        out = [None] * len(sensors)
-        groups: dict = {}
-        for i, (s, t) in enumerate(zip(sensors, times)):
-            fit, fr = s._fit_frames(t)
-            if fit is None:
-                z = np.zeros((s.n, 3))
-                last = fr[-1] if fr else None
-                out[i] = Measurement(t, last[0] if last else -np.inf, last[1] if last else z, z,
-                                     last[2] if last else z, z, s._T_case, s._current, valid=False)
-            else:
-                groups.setdefault(tuple(f[0] for f in fit), []).append((i, fit))
-        for key, members in groups.items():
-            t_new = key[-1]
-            ts = np.array(key) - t_new
-            if len(members) == 1:
-                fit = members[0][1]
-                P = np.stack([f[1] for f in fit])  # (K, N, 3)
-                E = np.stack([f[2] for f in fit])
-            else:
-                rows = [Sensors._rows(members, sensors, k) for k in range(len(key))]
-                P = np.stack([p for p, _ in rows])
-                E = np.stack([e for _, e in rows])
-            tm = ts.mean()
-            w = (ts - tm) / np.sum((ts - tm) ** 2)
-            vp = np.einsum("k,knj->nj", w, P)
-            ve = np.einsum("k,knj->nj", w, E)
-            p0 = P.mean(0) - vp * tm
-            e0 = E.mean(0) - ve * tm
-            r = 0
-            for i, _ in members:
-                s = sensors[i]
-                sl = slice(r, r + s.n)
-                r += s.n
-                rate = s._gyro.copy() if s.imu.enabled else ve[sl]
-                out[i] = Measurement(times[i], t_new, p0[sl], vp[sl], e0[sl], rate, s._T_case, s._current, valid=True)
-        return out

@@ -225,7 +225,7 @@ class SensorBank:
             F[short] = D[short] & (k >= (lastd[short] - 1)[:, None])
         F &= valid[:, None]
         nF = F.sum(1)
-        # the time weights, each copy's as Sensors.read_many's NumPy reductions order them (numpy sums
+        # the time weights, each copy's as Sensors.read's NumPy reductions order them (numpy sums
         # fewer than 8 terms in order from 0.; from 8 on pairwise: those copies alone)
         ts = np.where(F, S - np.where(valid, t_new, 0.0)[:, None], 0.0)
         nz = np.maximum(nF, 1)
