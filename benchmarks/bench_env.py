@@ -176,10 +176,11 @@ in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.A
 C++ kernel, `_engine.averaged_step`). *Engine* = that call; *Python* = the rest. Batched over all
 E x N agents at once: actions to commands, the PID stack and the inverse calibration (one
 `Controller`; the Newton iteration in C++), the wind (`WindField.at_many`), the mocap frames of a
-period and the estimator's fits (`Sensors.sample_frames`, `Sensors.read_many`; each copy's noise
-from its own generator; the frames' attitude in C++), the task model (`TaskModel(copies=E)`) and
-the observations (`ObservationBuilder.observe_many`; nearest flowers and neighbours in C++). Still
-once per copy: the frame schedule and the bookkeeping of each copy's episode.
+period, their schedules and the estimator's fits (one `SensorBank`: every copy's motion capture as
+arrays over copies, each copy's noise from its own generator; the frames' attitude in C++), the
+task model (`TaskModel(copies=E)`; the flower each vehicle is at in C++) and the observations
+(`ObservationBuilder.observe_many`; nearest flowers and neighbours in C++). Still once per copy:
+the bookkeeping of each copy's episode.
 
 {vec_table(results)}
 """

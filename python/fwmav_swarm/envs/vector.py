@@ -8,16 +8,15 @@
 E independent copies of the scenario (each with its own seed: flowers, placement, wind, sensor noise
 and task state) whose E x N vehicles are advanced in ONE engine call per step (`Swarm.step_sampled`
 over all of them; the snapshots every copy needs for its motion-capture frames are the union of
-theirs). Each copy is a `PollinationEnv` (the PettingZoo env) whose `PeriodStepper` works on its
-rows of the shared engine (`SwarmSlice`); around the engine call the Python runs once over all
-E x N agents: one `Controller` and `ActionMapper` (each copy's controller a view of its rows), the
-mocap frames and fits batched over copies (`Sensors.sample_states`, `Sensors.read_many`; each copy's
-noise from its own generator), one `TaskModel(copies=E)` (each copy's task model a view) and
-`ObservationBuilder.observe_many`. Every one of them computes for a copy exactly what it computes
-for that copy alone, so a copy equals a separate PettingZoo env with the same seed and actions
-(tests/test_vector_env.py: bitwise). The copies' wind is one `WindField.at_many` and a period's
-mocap frames one `Sensors.sample_frames`; left once per copy: the frame schedule and the episode
-bookkeeping.
+theirs). Each copy is a `PollinationEnv` whose `PeriodStepper` works on its rows of the shared engine
+(`SwarmSlice`); around the engine call the Python runs once over all E x N agents: one `Controller`
+and `ActionMapper` (each copy's controller a view of its rows), one `SensorBank` holding every copy's
+motion capture as arrays over copies (its frames, noise generator and fit; the frame schedules are
+arrays too), one `TaskModel(copies=E)` (each copy's task model a view) and
+`ObservationBuilder.observe_many` over the stacked measurement. Every one of them computes for a copy
+exactly what it computes for that copy alone, so a copy equals a separate PettingZoo env with the
+same seed and actions (tests/test_vector_env.py: bitwise). The copies' wind is one
+`WindField.at_many`; left once per copy: the episode bookkeeping.
 
 Arrays are (E, N, ...): rewards, terminations and truncations are those of the agents that acted this
 step (`active`, (E, N) bool, before the step); an agent that has ended gets reward 0 and its actions
