@@ -187,3 +187,7 @@ def test_noisy_euler_cpp_equals_numpy_twin():
     got, want = _engine.noisy_euler(q, rot), _noisy_euler_numpy(q, rot)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
     assert np.all(np.abs(got[:, 1]) <= np.pi / 2)
+    # a large call runs on threads (from 2000 rows): the same numbers as small one-thread calls
+    qb, rb = np.tile(q, (10, 1)), np.tile(rot, (10, 1))
+    assert np.array_equal(_engine.noisy_euler(qb, rb), np.concatenate([_engine.noisy_euler(qb[a:a + 500], rb[a:a + 500])
+                                                                      for a in range(0, 5000, 500)]))

@@ -275,5 +275,15 @@ def test_nearest_in_groups_equals_sorted_reference():
             want = np.full(K, -1)
             want[:n] = order[:n]
             assert np.array_equal(got[r], want), (use_self, use_ok, use_pref, use_lim, r, got[r], want)
+    # large calls run on threads (from 40 000 pairs): the same rows as small one-thread calls
+    G, C2 = 40, 64
+    big_pts = rng.integers(0, 6, (G * C2, 3)).astype(float)             # many exact ties
+    big_q = rng.integers(0, 6, (G * 50, 3)).astype(float)
+    big_start = np.repeat(np.arange(G) * C2, 50)
+    big_pref = (rng.random((G * 50, C2)) > 0.5).astype(np.uint8)
+    whole = _engine.nearest_in_groups(big_q, big_pts, big_start, C2, K, prefer=big_pref)
+    parts = np.concatenate([_engine.nearest_in_groups(big_q[a:a + 50], big_pts, big_start[a:a + 50], C2, K,
+                                                      prefer=big_pref[a:a + 50]) for a in range(0, G * 50, 50)])
+    assert np.array_equal(whole, parts)
     with pytest.raises(ValueError, match="start"):
         _engine.nearest_in_groups(query, pts, start + 1, C, k=K)

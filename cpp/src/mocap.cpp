@@ -5,9 +5,21 @@
 #include <algorithm>
 #include <cmath>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace fwmav {
 
 void noisy_euler(int n, const double* quat, const double* rot, double* euler) {
+#ifdef _OPENMP
+  const int nt = omp_get_num_procs();
+#else
+  const int nt = 1;
+#endif
+  // rows are independent: the same numbers on any thread count; threads from ~2000 rows (a period's
+  // frames of a vectorised env's copies), below that waking the team costs more than it saves
+#pragma omp parallel for num_threads(nt) schedule(static) if (nt > 1 && n >= 2000)
   for (int i = 0; i < n; ++i) {
     const double* q = quat + 4 * i;
     const double* r = rot + 3 * i;
@@ -20,6 +32,7 @@ void noisy_euler(int n, const double* quat, const double* rot, double* euler) {
     e[1] = std::asin(std::min(std::max(2 * (w * y - z * x), -1.0), 1.0));
     e[2] = std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
   }
+  (void)nt;
 }
 
 }  // namespace fwmav
