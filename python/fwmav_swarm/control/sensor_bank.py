@@ -152,23 +152,18 @@ class SensorBank:
         n = take.sum(0)
         self._draws(n)
         last_j = np.where(n > 0, J - 1 - np.argmax(take[::-1], axis=0), -1)
-        if take.all():   # every copy takes every frame: the noise and attitudes of all J frames at once
-            z = self.noise[self._copies[None], self.noise_k[None] + np.arange(J)[:, None]]   # (J, E, ch, N, 3)
-            P_all = pos + c.pos_noise * z[:, :, 0].reshape(J, R, 3)
-            E_all = _engine.noisy_euler(np.ascontiguousarray(quat).reshape(J * R, 4),
-                                        (c.att_noise * z[:, :, 1]).reshape(J * R, 3)).reshape(J, R, 3)
+        if take.all():   # every copy takes every frame: all J frames at once
+            self._sample_all(times, n, pos, quat, omega, T_case, current)
+            return
         seen = np.zeros(E, np.int64)
         for j in range(J):
             es = np.flatnonzero(take[j])
             if not len(es):
                 continue
             rows = self._rows(es)
-            if take.all():
-                zj, P, e = z[j], P_all[j], E_all[j]
-            else:
-                zj = self.noise[es, self.noise_k[es] + seen[es]]                                # (len(es), ch, N, 3)
-                P = pos[j][rows] + c.pos_noise * zj[:, 0].reshape(-1, 3)
-                e = _engine.noisy_euler(np.ascontiguousarray(quat[j][rows]), c.att_noise * zj[:, 1].reshape(-1, 3))
+            zj = self.noise[es, self.noise_k[es] + seen[es]]                                    # (len(es), ch, N, 3)
+            P = pos[j][rows] + c.pos_noise * zj[:, 0].reshape(-1, 3)
+            e = _engine.noisy_euler(np.ascontiguousarray(quat[j][rows]), c.att_noise * zj[:, 1].reshape(-1, 3))
             seen[es] += 1
             # unwrap yaw (a copy's first frame as is), as Sensors.sample_frames
             off = self.yaw_offset[rows]
@@ -199,6 +194,44 @@ class SensorBank:
                 self.current[drows] = current[j][drows]
                 if self.imu.enabled:
                     self.gyro[drows] = omega[j][drows] + self.bias[drows] + self.imu.gyro_noise * zj[done, 2].reshape(-1, 3)
+        self.noise_k += n
+
+    def _sample_all(self, times, n, pos, quat, omega, T_case, current) -> None:
+        """sample_frames when every copy takes all J frames (the copies in step): the same numbers, with
+        the noise, the attitudes and the storing done once for all frames; only the yaw unwrapping
+        goes frame by frame."""
+        c, E, N, R, J = self.mocap, self.E, self.N, self.R, len(times)
+        z = self.noise[self._copies[None], self.noise_k[None] + np.arange(J)[:, None]]   # (J, E, ch, N, 3)
+        P = pos + c.pos_noise * z[:, :, 0].reshape(J, R, 3)
+        Eul = _engine.noisy_euler(np.ascontiguousarray(quat).reshape(J * R, 4),
+                                  (c.att_noise * z[:, :, 1]).reshape(J * R, 3)).reshape(J, R, 3)
+        off, last = self.yaw_offset, self.last_yaw
+        first = np.repeat(~self.started, N) if not self.started.all() else None
+        for j in range(J):
+            yaw = Eul[j, :, 2]
+            turns = 2 * np.pi * np.round((yaw + off - last) / (2 * np.pi))
+            if first is not None:
+                turns[first] = 0.0
+                first = None
+            off = off - turns
+            yaw += off
+            last = yaw
+        self.yaw_offset, self.last_yaw = off, last.copy()
+        self.started[:] = True
+        # store all J frames (the slots overwritten must be out of the kept window of the newest frame)
+        slots = (self.count[:, None] + np.arange(J)) % self.K                             # (E, J)
+        while J > self.K or np.any(self.times[self._copies[:, None], slots] >= (times[-1] - self.keep)[:, None]):
+            self._grow()
+            slots = (self.count[:, None] + np.arange(J)) % self.K
+        self.times[self._copies[:, None], slots] = times.T
+        kr = (slots.T * E + self._copies).ravel()
+        self.pos.reshape(self.K * E, N * 3)[kr] = P.reshape(J * E, N * 3)
+        self.eul.reshape(self.K * E, N * 3)[kr] = Eul.reshape(J * E, N * 3)
+        self.count += J
+        self.T_case[:] = T_case[J - 1]
+        self.current[:] = current[J - 1]
+        if self.imu.enabled:
+            self.gyro[:] = omega[J - 1] + self.bias + self.imu.gyro_noise * z[J - 1, :, 2].reshape(R, 3)
         self.noise_k += n
 
     # ------------------------------------------------------------------ the estimator
