@@ -287,6 +287,37 @@ PYBIND11_MODULE(_engine, m) {
      "(n, 3) roll, pitch, yaw [rad] (Z-Y-X) of the attitudes quat (n, 4) rotated by the body-frame rotation "
      "vectors rot (n, 3) [rad] (cpp/include/fwmav/mocap.hpp)");
 
+  m.def("mocap_fit", [](carray times, iarray count, carray pos, carray eul, carray t, double latency,
+                        double fit_window, double keep) {
+    auto fail = [](const std::string& what) { throw py::value_error("mocap_fit: " + what); };
+    const py::ssize_t E = count.size();
+    if (E < 1 || times.ndim() != 2 || times.shape(0) != E) fail("times: expected (E, K), one row per entry of count");
+    const py::ssize_t K = times.shape(1);
+    if (K < 1 || pos.ndim() != 4 || pos.shape(0) != K || pos.shape(1) != E || pos.shape(3) != 3)
+      fail("pos: expected (K, E, N, 3) for times (E, K)");
+    const py::ssize_t N = pos.shape(2);
+    if (eul.ndim() != 4 || eul.shape(0) != K || eul.shape(1) != E || eul.shape(2) != N || eul.shape(3) != 3)
+      fail("eul: expected the shape of pos");
+    if (t.size() != E) fail("t: expected one time per copy");
+    for (py::ssize_t e = 0; e < E; ++e)
+      if (count.data()[e] < 0) fail("count must be >= 0");
+    py::array_t<double> p0({E * N, (py::ssize_t)3}), vp({E * N, (py::ssize_t)3}), e0({E * N, (py::ssize_t)3}),
+        ve({E * N, (py::ssize_t)3}), t_new(E);
+    py::array_t<bool> valid(E);
+    static_assert(sizeof(bool) == 1, "bool flags written as bytes");
+    {
+      py::gil_scoped_release nogil;
+      mocap_fit((int)E, (int)N, (int)K, times.data(), count.data(), pos.data(), eul.data(), t.data(), latency,
+                fit_window, keep, p0.mutable_data(), vp.mutable_data(), e0.mutable_data(), ve.mutable_data(),
+                t_new.mutable_data(), reinterpret_cast<std::uint8_t*>(valid.mutable_data()));
+    }
+    return py::make_tuple(p0, vp, e0, ve, t_new, valid);
+  }, py::arg("times"), py::arg("count"), py::arg("pos"), py::arg("eul"), py::arg("t"), py::arg("latency"),
+     py::arg("fit_window"), py::arg("keep"),
+     "(p0, vp, e0, ve (E N, 3), t_new (E,), valid (E,) bool): the mocap estimator's fit of E copies' frame rings "
+     "(times (E, K) [s] by slot, count (E,) frames stored, pos and eul (K, E, N, 3) by slot) at times t (E,) [s], "
+     "bit for bit as sensing.Sensors.read (cpp/include/fwmav/mocap.hpp)");
+
   m.def("turbulence", [](iarray rows, carray pos, carray t, carray steady, carray k, carray a, carray w, carray phase,
                          carray t_scale) {
     const py::ssize_t E = rows.size(), M = E ? w.size() / E : 0;

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'nearest_in_groups', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence']
+__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence']
 class Mode:
     """
     Operating mode of one vehicle (VehicleParams.mode)
@@ -1058,6 +1058,10 @@ def invert_wrench(coef: typing.Annotated[numpy.typing.ArrayLike, numpy.float64],
 def lift_coefficient(alpha_rad: typing.SupportsFloat | typing.SupportsIndex) -> float:
     """
     C_L of Dickinson et al. 1999 (eq. 2.8)
+    """
+def mocap_fit(times: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], count: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], eul: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], t: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], latency: typing.SupportsFloat | typing.SupportsIndex, fit_window: typing.SupportsFloat | typing.SupportsIndex, keep: typing.SupportsFloat | typing.SupportsIndex) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.bool]]:
+    """
+    (p0, vp, e0, ve (E N, 3), t_new (E,), valid (E,) bool): the mocap estimator's fit of E copies' frame rings (times (E, K) [s] by slot, count (E,) frames stored, pos and eul (K, E, N, 3) by slot) at times t (E,) [s], bit for bit as sensing.Sensors.read (cpp/include/fwmav/mocap.hpp)
     """
 def nearest_in_groups(query: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], start: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], count: typing.SupportsInt | typing.SupportsIndex, k: typing.SupportsInt | typing.SupportsIndex, self: typing.Annotated[numpy.typing.ArrayLike, numpy.int64] | None = None, point_ok: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None, prefer: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None, limit: typing.Annotated[numpy.typing.ArrayLike, numpy.int64] | None = None) -> numpy.typing.NDArray[numpy.int64]:
     """

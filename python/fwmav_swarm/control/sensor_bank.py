@@ -67,7 +67,6 @@ class SensorBank:
         self.noise_k = np.zeros(self.E, np.int64)                # next frame in `noise`
         self.noise_n = np.zeros(self.E, np.int64)                # frames in `noise`
         self._copies = np.arange(self.E)
-        self._all_rows = np.arange(R)
 
     # ------------------------------------------------------------------ copies
     def _rows(self, es: np.ndarray):
@@ -236,82 +235,23 @@ class SensorBank:
 
     # ------------------------------------------------------------------ the estimator
     def read(self, t) -> tuple[Measurement, list]:
-        """What every copy's controller knows at its time t (E,) [s]: as `Sensors.read` of each copy.
-        Returns the measurements stacked over all R rows (t, frame_time and valid per row) and one
-        Measurement per copy (views of the stacked rows)."""
-        c, E, N, K = self.mocap, self.E, self.N, self.K
+        """What every copy's controller knows at its time t (E,) [s]: as `Sensors.read` of each copy
+        (the fit in C++, _engine.mocap_fit, with NumPy's order of operations). Returns the
+        measurements stacked over all R rows (t, frame_time and valid per row) and one Measurement per
+        copy (views of the stacked rows)."""
+        c, E, N = self.mocap, self.E, self.N
         t = np.asarray(t, float).reshape(E)
-        serial, slot = self._ring()
-        S, P, A = self._chronological(serial, slot)
-        P, A = P.reshape(K, self.R, 3), A.reshape(K, self.R, 3)
-        stored = S > -np.inf
-        kept = stored & (S >= (S[:, -1] - self.keep)[:, None])
-        D = kept & (S <= (t - c.latency + 1e-9)[:, None])        # delivered: one run of slots, in time order
-        nD = D.sum(1)
-        valid = nD >= 2
-        k = np.arange(K)
-        lastd = np.where(nD > 0, K - 1 - np.argmax(D[:, ::-1], axis=1), 0)
-        t_new = np.where(nD > 0, S[np.arange(E), lastd], -np.inf)
-        F = D & (S >= (t_new - c.fit_window - 1e-9)[:, None])
-        short = valid & (F.sum(1) < 2)                           # fewer than two in the window: the last two
-        if short.any():
-            F[short] = D[short] & (k >= (lastd[short] - 1)[:, None])
-        F &= valid[:, None]
-        nF = F.sum(1)
-        # the time weights, each copy's as Sensors.read's NumPy reductions order them (numpy sums
-        # fewer than 8 terms in order from 0.; from 8 on pairwise: those copies alone)
-        ts = np.where(F, S - np.where(valid, t_new, 0.0)[:, None], 0.0)
-        nz = np.maximum(nF, 1)
-        tm = self._seq_sum(ts) / nz
-        den = self._seq_sum(np.where(F, (ts - tm[:, None]) ** 2, 0.0))
-        for e in np.flatnonzero(nF >= 8):
-            tse = ts[e, F[e]]
-            tm[e] = tse.mean()
-            den[e] = np.sum((tse - tm[e]) ** 2)
-        W = np.where(F, (ts - tm[:, None]) / np.where(valid, den, 1.0)[:, None], 0.0)
-        ks = np.flatnonzero(F.any(0))                            # the slots (oldest first) some copy fits
-        Fr = np.repeat(F[:, ks].T, N, axis=1)[..., None]
-        Pf, Af = np.where(Fr, P[ks], 0.0), np.where(Fr, A[ks], 0.0)   # (exact zeros: no stale NaN leaks in)
-        Wr = np.repeat(W[:, ks].T, N, axis=1)[..., None]
-        vp, ve, sp, se = (np.zeros((self.R, 3)) for _ in range(4))
-        for kk in range(len(ks)):  # einsum("k,knj->nj") and mean(0) over each copy's fit frames, in time order
-            vp += Wr[kk] * Pf[kk]
-            ve += Wr[kk] * Af[kk]
-            sp += Pf[kk]
-            se += Af[kk]
-        nFr = np.repeat(nz, N).astype(float)[:, None]
-        tmr = np.repeat(tm, N)[:, None]
-        p0 = sp / nFr - vp * tmr
-        e0 = se / nFr - ve * tmr
-        rate = self.gyro.copy() if self.imu.enabled else ve
-        # copies with fewer than two delivered frames: the newest delivered frame as is (zeros if none)
+        p0, vp, e0, ve, t_new, valid = _engine.mocap_fit(self.times, self.count, self.pos, self.eul, t, c.latency,
+                                                         c.fit_window, self.keep)
         vr = np.repeat(valid, N)
-        if not vr.all():
-            inv = ~vr
-            has = np.repeat(nD > 0, N) & inv
-            lrow = np.repeat(lastd, N)
-            z = np.zeros((int(inv.sum()), 3))
-            p0[inv], e0[inv] = z, z
-            p0[has] = P[lrow[has], self._all_rows[has]]
-            e0[has] = A[lrow[has], self._all_rows[has]]
-            vp[inv] = 0.0
-            if rate is ve:
-                rate = ve.copy()
-            rate[inv] = 0.0
+        rate = ve
+        if self.imu.enabled:
+            rate = np.where(vr[:, None], self.gyro, 0.0)
         Tc, cur = self.T_case.copy(), self.current.copy()
         m = Measurement(t=np.repeat(t, N), frame_time=np.repeat(t_new, N), pos=p0, vel=vp, euler=e0,
                         euler_rate=rate, T_case=Tc, current=cur, valid=vr)
         per = []
-        for e in range(E):
+        for e, (te, tn, ok) in enumerate(zip(t.tolist(), t_new.tolist(), valid.tolist())):
             sl = slice(e * N, (e + 1) * N)
-            per.append(Measurement(float(t[e]), float(t_new[e]), p0[sl], vp[sl], e0[sl], rate[sl], Tc[sl], cur[sl],
-                                   valid=bool(valid[e])))
+            per.append(Measurement(te, tn, p0[sl], vp[sl], e0[sl], rate[sl], Tc[sl], cur[sl], valid=ok))
         return m, per
-
-    @staticmethod
-    def _seq_sum(x: np.ndarray) -> np.ndarray:
-        """Row sums of (E, K) x in column order (0. + x0 + x1 + ..., as numpy sums fewer than 8 terms)."""
-        s = np.zeros(x.shape[0])
-        for k in range(x.shape[1]):
-            s += x[:, k]
-        return s
