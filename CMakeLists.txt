@@ -33,7 +33,7 @@ if(FWMAV_NATIVE)
   endif()
 endif()
 
-add_library(fwmav_core STATIC cpp/src/averaged.cpp cpp/src/dynamics.cpp cpp/src/inversion.cpp cpp/src/mocap.cpp cpp/src/mocap_fit.cpp cpp/src/neighbours.cpp cpp/src/engine.cpp cpp/src/thermal.cpp cpp/src/turbulence.cpp)
+add_library(fwmav_core STATIC cpp/src/averaged.cpp cpp/src/dynamics.cpp cpp/src/inversion.cpp cpp/src/mocap.cpp cpp/src/mocap_fit.cpp cpp/src/neighbours.cpp cpp/src/neighbours_pairs.cpp cpp/src/engine.cpp cpp/src/thermal.cpp cpp/src/turbulence.cpp)
 target_include_directories(fwmav_core PUBLIC cpp/include)
 target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
 # -ffp-contract=fast: a * b + c as one fused multiply-add where the CPU has FMA (-march=native).
@@ -42,9 +42,10 @@ target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
 # the two give bitwise the same trajectories (tests/test_lanes.py, cpp/tests/test_lanes.cpp); the
 # gain is measured in docs/performance.md.
 target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=fast)
-# ... except the motion-capture fit, which must round every product and sum on its own as NumPy does
-# (its twin, sensing.Sensors.read, is compared with it bit for bit: tests/test_sensor_bank.py)
-set_source_files_properties(cpp/src/mocap_fit.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# ... except two kernels that must round every product and sum on its own as their twins do: the
+# motion-capture fit (sensing.Sensors.read, NumPy; compared bit for bit in tests/test_sensor_bank.py)
+# and the contact pairs (scipy's cKDTree.query_pairs; tests/test_task.py)
+set_source_files_properties(cpp/src/mocap_fit.cpp cpp/src/neighbours_pairs.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # GCC: unroll the equations' small fixed-size loops over packs completely (the default limits leave
 # the 6 x 6 factorization and the mass-matrix loops rolled: -4 % instructions; docs/performance.md)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -500,3 +500,24 @@ def test_copies_in_one_model_equal_separate_models():
     with pytest.raises(ValueError, match="copies: 2 copies need a multiple of 2 flowers"):
         TaskModel.from_scenario(scn, FlowerField.concat([fields[0]] * 2 + [fields[1].__class__.from_arrays([[0, 0, 0.5]], [0], fields[0].species_names)]), copies=2)
     assert multi.status[1 * N + 3] == Status.BURNT_OUT and multi.status[2 * N + 4] == Status.CRASHED
+
+
+def test_contact_pairs_kernel_equals_the_kd_tree():
+    """The task model's vehicle contacts (every pair of a copy's live vehicles within 2 collision
+    radii, C++ `_engine.close_pairs`) are the pairs scipy's cKDTree.query_pairs finds, copy by copy:
+    random swarms and a grid whose neighbours sit exactly at the contact distance (included)."""
+    from scipy.spatial import cKDTree
+
+    from fwmav_swarm import _engine
+    rng = np.random.default_rng(4)
+    d = 0.09
+    grid = np.stack(np.meshgrid(np.arange(5) * d, np.arange(4) * d, [1.0], indexing="ij"), -1).reshape(-1, 3)
+    for pts_copy in ([rng.uniform(0, 0.5, (30, 3)) for _ in range(6)], [grid + 0.3, grid * 1.0000001, grid]):
+        pts = np.concatenate(pts_copy)
+        group = np.repeat(np.arange(len(pts_copy)), [len(p) for p in pts_copy])
+        got = {tuple(p) for p in _engine.close_pairs(pts, group, d * d).tolist()}
+        want, start = set(), 0
+        for p in pts_copy:
+            want |= {(start + a, start + b) for a, b in cKDTree(p).query_pairs(d, output_type="ndarray").tolist()}
+            start += len(p)
+        assert got == want and len(want) > 10

@@ -273,6 +273,23 @@ PYBIND11_MODULE(_engine, m) {
      "preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] "
      "(cpp/include/fwmav/neighbours.hpp)");
 
+  m.def("close_pairs", [](carray points, iarray group, double r2) {
+    const py::ssize_t n = group.size();
+    if (points.size() != 3 * n) throw py::value_error("close_pairs: expected points (n, 3) and group (n,)");
+    for (py::ssize_t i = 1; i < n; ++i)
+      if (group.data()[i] < group.data()[i - 1]) throw py::value_error("close_pairs: group must be ascending");
+    std::vector<std::int64_t> flat;
+    {
+      py::gil_scoped_release nogil;
+      flat = close_pairs((int)n, points.data(), group.data(), r2);
+    }
+    py::array_t<std::int64_t> out({(py::ssize_t)(flat.size() / 2), (py::ssize_t)2});
+    std::copy(flat.begin(), flat.end(), out.mutable_data());
+    return out;
+  }, py::arg("points"), py::arg("group"), py::arg("r2"),
+     "(pairs, 2) int64: rows a < b of points (n, 3) [m] in the same group (group (n,) ascending) at squared "
+     "distance <= r2 [m^2], in row order (cpp/include/fwmav/neighbours.hpp)");
+
   m.def("noisy_euler", [](carray quat, carray rot) {
     const py::ssize_t n = quat.size() / 4;
     if (quat.size() != 4 * n || rot.size() != 3 * n)

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence']
+__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'close_pairs', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence']
 class Mode:
     """
     Operating mode of one vehicle (VehicleParams.mode)
@@ -1042,6 +1042,10 @@ class Engine:
 def averaged_step(arrays: dict, k: typing.SupportsInt | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, n_sub: typing.SupportsInt | typing.SupportsIndex, at: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], threads: typing.SupportsInt | typing.SupportsIndex = 0) -> numpy.typing.NDArray[numpy.float64]:
     """
     One control period of N averaged-fidelity vehicles in place (cpp/include/fwmav/averaged.hpp): arrays holds every AVERAGED_FIELDS entry as a C-contiguous float64 (N, width) array, 'contacts' (N, C, 3) float64, 'events' and 'active' (N,) int64; k substeps of dt as n_sub equal steps; returns the snapshots after each substep count in `at`, (len(at), N, SNAP_WIDTH)
+    """
+def close_pairs(points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], group: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], r2: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.int64]:
+    """
+    (pairs, 2) int64: rows a < b of points (n, 3) [m] in the same group (group (n,) ascending) at squared distance <= r2 [m^2], in row order (cpp/include/fwmav/neighbours.hpp)
     """
 def derivative(params: VehicleParams, drive: dict, t: typing.SupportsFloat | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], wake_t_rev: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], dict]:
     """

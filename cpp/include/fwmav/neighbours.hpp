@@ -22,3 +22,17 @@ void nearest_in_groups(int n_rows, const double* query, const double* points, co
                        const std::int64_t* limit, int k, std::int64_t* idx);
 
 }  // namespace fwmav
+
+#include <vector>
+
+namespace fwmav {
+
+// The pairs of points closer than a contact distance within each group (the task model's vehicle
+// contacts, python/fwmav_swarm/pollination/task.py): rows a < b of points (n rows, 3 per row) with
+// group[a] == group[b] (rows sorted by group: one copy of the vectorised env after another) whose
+// squared distance, summed x, y, z in that order, is at most r2 [m^2], as scipy's
+// cKDTree.query_pairs compares them (neighbours_pairs.cpp is compiled without fused
+// multiply-adds). Returned flat (a0, b0, a1, b1, ...) in row order.
+std::vector<std::int64_t> close_pairs(int n, const double* points, const std::int64_t* group, double r2);
+
+}  // namespace fwmav

@@ -580,8 +580,9 @@ class TaskModel:
         idx_alive = np.flatnonzero(alive0)
         new_pairs = np.zeros((0, 2), np.int64)
         if idx_alive.size > 1:
-            pts = pos[idx_alive] if self.copies == 1 else np.c_[pos[idx_alive], self._vcopy[idx_alive] * self.COPY_GAP]
-            pairs = cKDTree(pts).query_pairs(2.0 * self.collision_radius_m, output_type="ndarray")
+            from .. import _engine
+            d = 2.0 * self.collision_radius_m      # every pair of its live vehicles within one copy (C++)
+            pairs = _engine.close_pairs(pos[idx_alive], self._vcopy[idx_alive], d * d)
             pairs = idx_alive[pairs] if len(pairs) else np.zeros((0, 2), np.int64)
             keys = pairs[:, 0] * N + pairs[:, 1] if len(pairs) else np.zeros(0, np.int64)
             is_new = ~np.isin(keys, self._contacts)
