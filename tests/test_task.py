@@ -521,3 +521,31 @@ def test_contact_pairs_kernel_equals_the_kd_tree():
             want |= {(start + a, start + b) for a, b in cKDTree(p).query_pairs(d, output_type="ndarray").tolist()}
             start += len(p)
         assert got == want and len(want) > 10
+
+
+def test_useful_flowers_cpp_equals_numpy_twin():
+    """TaskModel.useful_flowers in C++ against its NumPy twin, over E copies with random loads (empty,
+    below and above the 1e-12 threshold, full), mixed and single-source pollen, latched vehicles,
+    pollinated and emptied flowers: all flowers (None) and chosen ones (idx)."""
+    scn = load_scenario("pollination", {"swarm.n_vehicles": 7})
+    E, N = 3, 7
+    fields = [generate_flowers(load_scenario("pollination", {"simulation.seed": 20 + e})) for e in range(E)]
+    F = fields[0].n
+    tm = TaskModel.from_scenario(scn, FlowerField.concat(fields), copies=E)
+    rng = np.random.default_rng(9)
+    S = tm.load.shape[1]
+    cap = scn.task.vehicle_pollen_capacity
+    for trial in range(20):
+        tm.load[:] = rng.choice([0.0, 1e-13, 1e-11, 0.5, cap / S], size=(E * N, S))
+        tm.load_mixed[:] = rng.random((E * N, S)) < 0.3
+        tm.load_source[:] = rng.integers(-1, F, (E * N, S))
+        tm.latched[:] = rng.random(E * N) < 0.3
+        tm.dwell_flower[:] = np.where(rng.random(E * N) < 0.5, tm.load_source[:, 0], rng.integers(-1, F, E * N))
+        tm.flower_pollinated[:] = rng.random(E * F) < 0.3
+        tm.flower_pollen[:] = rng.choice([0.0, 1e-13, 1.0], size=E * F)
+        idx = rng.integers(0, F, (E * N, 5))
+        assert np.array_equal(tm.useful_flowers(), tm._useful_flowers_numpy())
+        assert np.array_equal(tm.useful_flowers(idx), tm._useful_flowers_numpy(idx))
+    assert tm.useful_flowers().any() and not tm.useful_flowers().all()
+    with pytest.raises(ValueError, match="outside the row's copy"):
+        tm.useful_flowers(np.full((E * N, 2), F))

@@ -273,6 +273,44 @@ PYBIND11_MODULE(_engine, m) {
      "preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] "
      "(cpp/include/fwmav/neighbours.hpp)");
 
+  m.def("useful_flowers", [](std::optional<iarray> idx, iarray fbase, int n_flowers, carray load, barray load_mixed,
+                             iarray load_source, barray latched, iarray dwell_flower, barray room, iarray species,
+                             barray pollinated, carray pollen) {
+    auto fail = [](const std::string& what) { throw py::value_error("useful_flowers: " + what); };
+    const py::ssize_t R = fbase.size(), F = species.size();
+    const py::ssize_t S = R ? load.size() / R : 0;
+    const py::ssize_t K = idx ? (R ? idx->size() / R : 0) : n_flowers;
+    if (idx && idx->size() != R * K) fail("idx: expected (rows, K)");
+    if (load.size() != R * S || load_mixed.size() != R * S || load_source.size() != R * S)
+      fail("load, load_mixed, load_source: expected (rows, species)");
+    if (latched.size() != R || dwell_flower.size() != R || room.size() != R) fail("latched, dwell_flower, room: one per row");
+    if (pollinated.size() != F || pollen.size() != F) fail("species, pollinated, pollen: one per flower");
+    const std::int64_t* ix = idx ? idx->data() : nullptr;
+    for (py::ssize_t r = 0; r < R; ++r) {
+      for (py::ssize_t c = 0; c < K; ++c) {
+        const std::int64_t fi = ix ? ix[r * K + c] : c;
+        const std::int64_t fg = fbase.data()[r] + fi;
+        if (fi < 0 || fi >= n_flowers || fg < 0 || fg >= F) fail("a flower index outside the row's copy");
+      }
+    }
+    for (py::ssize_t f = 0; f < F; ++f)
+      if (species.data()[f] < 0 || species.data()[f] >= S) fail("species outside 0..S-1");
+    static_assert(sizeof(bool) == 1, "bool flags read as bytes");
+    py::array_t<bool> out({R, K});
+    {
+      py::gil_scoped_release nogil;
+      auto u8 = [](const barray& a) { return a.data(); };
+      useful_flowers((int)R, (int)K, (int)S, ix, fbase.data(), load.data(), u8(load_mixed), load_source.data(),
+                     u8(latched), dwell_flower.data(), u8(room), species.data(), u8(pollinated), pollen.data(),
+                     reinterpret_cast<std::uint8_t*>(out.mutable_data()));
+    }
+    return out;
+  }, py::arg("idx"), py::arg("fbase"), py::arg("n_flowers"), py::arg("load"), py::arg("load_mixed"),
+     py::arg("load_source"), py::arg("latched"), py::arg("dwell_flower"), py::arg("room"), py::arg("species"),
+     py::arg("pollinated"), py::arg("pollen"),
+     "(rows, K) bool: TaskModel.useful_flowers for the flowers idx (rows, K) of each row's copy (None: all "
+     "n_flowers of them) (cpp/include/fwmav/neighbours.hpp)");
+
   m.def("close_pairs", [](carray points, iarray group, double r2) {
     const py::ssize_t n = group.size();
     if (points.size() != 3 * n) throw py::value_error("close_pairs: expected points (n, 3) and group (n,)");

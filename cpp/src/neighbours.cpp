@@ -86,3 +86,29 @@ void nearest_in_groups(int n_rows, const double* query, const double* points, co
 }
 
 }  // namespace fwmav
+
+namespace fwmav {
+
+void useful_flowers(int n_rows, int K, int S, const std::int64_t* idx, const std::int64_t* fbase, const double* load,
+                    const std::uint8_t* load_mixed, const std::int64_t* load_source, const std::uint8_t* latched,
+                    const std::int64_t* dwell_flower, const std::uint8_t* room, const std::int64_t* species,
+                    const std::uint8_t* pollinated, const double* pollen, std::uint8_t* out) {
+  for (int r = 0; r < n_rows; ++r) {
+    const double* L = load + static_cast<std::size_t>(r) * S;
+    const std::uint8_t* Mx = load_mixed + static_cast<std::size_t>(r) * S;
+    const std::int64_t* Src = load_source + static_cast<std::size_t>(r) * S;
+    std::uint8_t* o = out + static_cast<std::size_t>(r) * K;
+    for (int c = 0; c < K; ++c) {
+      const std::int64_t fi = idx ? idx[static_cast<std::size_t>(r) * K + c] : c;
+      const std::int64_t fg = fbase[r] + fi;
+      const std::int64_t s = species[fg];
+      const bool carried = L[s] > 1e-12;
+      const bool foreign = carried && (Mx[s] || Src[s] != fi);
+      const bool pick = L[s] <= 1e-12 && pollen[fg] > 1e-12 && room[r];
+      const bool here = latched[r] && dwell_flower[r] == fi;
+      o[c] = !pollinated[fg] && !here && (foreign || pick);
+    }
+  }
+}
+
+}  // namespace fwmav

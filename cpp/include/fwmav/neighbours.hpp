@@ -36,3 +36,19 @@ namespace fwmav {
 std::vector<std::int64_t> close_pairs(int n, const double* points, const std::int64_t* group, double r2);
 
 }  // namespace fwmav
+
+namespace fwmav {
+
+// TaskModel.useful_flowers (python/fwmav_swarm/pollination/task.py) for the pairs (vehicle row r,
+// flower idx[r * K + c] of its own copy, local index; idx null: every flower 0..K-1): a visit now
+// would do some good. The flower is not pollinated, the vehicle is not latched at it, and the
+// vehicle either carries pollen of the flower's species from another flower (a delivery) or none of
+// that species while the flower has pollen left and the vehicle has room (a pickup). Per vehicle row:
+// load, load_mixed, load_source (rows, S) of each species, latched, dwell_flower, room, fbase (the
+// copy's first flower); per flower (all copies): species, pollinated, pollen. out (rows, K) 0/1.
+void useful_flowers(int n_rows, int K, int S, const std::int64_t* idx, const std::int64_t* fbase, const double* load,
+                    const std::uint8_t* load_mixed, const std::int64_t* load_source, const std::uint8_t* latched,
+                    const std::int64_t* dwell_flower, const std::uint8_t* room, const std::int64_t* species,
+                    const std::uint8_t* pollinated, const double* pollen, std::uint8_t* out);
+
+}  // namespace fwmav

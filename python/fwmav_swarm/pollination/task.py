@@ -459,7 +459,20 @@ class TaskModel:
         """(N, F) True where a visit completed now by vehicle v at flower f would do some good: f is
         not pollinated yet, v is not latched at f (it has just visited it and not left), and v either
         carries pollen of f's species from another flower (a delivery) or none of f's species while
-        f has pollen left and v has room (a pickup). idx (N, K) flower indices: only those pairs, (N, K)."""
+        f has pollen left and v has room (a pickup). idx (N, K) flower indices: only those pairs, (N, K).
+        In C++ (cpp/include/fwmav/neighbours.hpp); `_useful_flowers_numpy` is its twin."""
+        from .. import _engine
+        room = (self.cfg.vehicle_pollen_capacity - self.load.sum(axis=1)) > 1e-12
+        return _engine.useful_flowers(None if idx is None else np.asarray(idx, np.int64), self._fbase, self._n_flowers,
+                                      self.load, self.load_mixed, self.load_source, self.latched, self.dwell_flower,
+                                      room, self.flowers.species, self.flower_pollinated, self.flower_pollen)
+
+    def _useful_flowers_numpy(self, idx: np.ndarray | None = None) -> np.ndarray:
+        """(N, F) True where a visit completed now by vehicle v at flower f would do some good: f is
+        not pollinated yet, v is not latched at f (it has just visited it and not left), and v either
+        carries pollen of f's species from another flower (a delivery) or none of f's species while
+        f has pollen left and v has room (a pickup). idx (N, K) flower indices: only those pairs, (N, K).
+        The NumPy twin of `useful_flowers` (tests/test_task.py)."""
         fi, fg = self._own_flowers(idx)
         s = self.flowers.species[fg]                                              # (N, K)
         load = np.take_along_axis(self.load, s, 1)
