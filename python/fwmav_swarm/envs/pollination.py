@@ -46,6 +46,14 @@ def _load(scenario, overrides: dict) -> Scenario:
     return load_scenario(scenario, overrides)
 
 
+def motors_on(mode: str, ctl, task) -> np.ndarray:
+    """The observations' motors-on flag per agent (float): in waypoint and velocity mode the
+    controller's phase (off on the pad until a take-off command), else alive."""
+    if mode in ("waypoint", "velocity"):
+        return (ctl.phase != ctl.OFF).astype(float)
+    return task.alive.astype(float)
+
+
 class PollinationEnv(ParallelEnv):
     """Parallel pollination environment; see docs/env.md for spaces, scaling and rewards."""
 
@@ -149,10 +157,7 @@ class PollinationEnv(ParallelEnv):
         return obs, infos
 
     def _motors_on(self) -> np.ndarray:
-        st = self.stepper
-        if self.mode in ("waypoint", "velocity"):
-            return (st.ctl.phase != st.ctl.OFF).astype(float)
-        return st.task.alive.astype(float)
+        return motors_on(self.mode, self.stepper.ctl, self.stepper.task)
 
     def _observe(self) -> dict:
         o = self._observe_rows()

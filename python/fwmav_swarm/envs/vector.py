@@ -45,7 +45,7 @@ from ..pollination.wind import WindField
 from ..swarm_slice import SwarmSlice
 from .actions import ACTION_DIMS, ActionMapper
 from .observations import ObservationBuilder
-from .pollination import PollinationEnv
+from .pollination import PollinationEnv, motors_on
 
 
 def _seed_list(seed, E: int, name: str = "seed") -> list:
@@ -263,10 +263,7 @@ class VecPollinationEnv:
     def _observe(self) -> np.ndarray:
         """(E, N, obs_size) the copies' observations now, in one `ObservationBuilder.observe_many` over
         the stacked measurement (as each copy's `_observe_args` would give them)."""
-        if self.mode in ("waypoint", "velocity"):   # PollinationEnv._motors_on of every copy
-            motors = (self.ctl.phase != self.ctl.OFF).astype(float)
-        else:
-            motors = self.task.alive.astype(float)
+        motors = motors_on(self.mode, self.ctl, self.task)    # every copy's at once
         fracs = np.array([c.num_cycles / c.max_cycles for c in self.copies])
         return ObservationBuilder.observe_many([c.obs_builder for c in self.copies], self._m_all, self._homes, motors,
                                                self.task.alive, fracs, task=self.task)
