@@ -44,7 +44,7 @@ target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
 target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=fast)
 # ... except two kernels that must round every product and sum on its own as their twins do: the
 # motion-capture fit (sensing.Sensors.read, NumPy; compared bit for bit in tests/test_sensor_bank.py)
-# and the contact pairs (scipy's cKDTree.query_pairs; tests/test_task.py)
+# and the contact pairs and nearest useful distances (scipy's cKDTree.query_pairs, NumPy; tests/test_task.py)
 set_source_files_properties(cpp/src/mocap_fit.cpp cpp/src/neighbours_pairs.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # GCC: unroll the equations' small fixed-size loops over packs completely (the default limits leave
 # the 6 x 6 factorization and the mass-matrix loops rolled: -4 % instructions; docs/performance.md)

@@ -524,7 +524,8 @@ def test_contact_pairs_kernel_equals_the_kd_tree():
 
 
 def test_useful_flowers_cpp_equals_numpy_twin():
-    """TaskModel.useful_flowers in C++ against its NumPy twin, over E copies with random loads (empty,
+    """TaskModel.useful_flowers and the approach reward's nearest useful distance in C++ against their
+    NumPy twins, over E copies with random loads (empty,
     below and above the 1e-12 threshold, full), mixed and single-source pollen, latched vehicles,
     pollinated and emptied flowers: all flowers (None) and chosen ones (idx)."""
     scn = load_scenario("pollination", {"swarm.n_vehicles": 7})
@@ -546,6 +547,13 @@ def test_useful_flowers_cpp_equals_numpy_twin():
         idx = rng.integers(0, F, (E * N, 5))
         assert np.array_equal(tm.useful_flowers(), tm._useful_flowers_numpy())
         assert np.array_equal(tm.useful_flowers(idx), tm._useful_flowers_numpy(idx))
+        # the approach reward's distance to the nearest useful flower (NaN rows: none useful, NaN position)
+        pos = rng.uniform(0, 12, (E * N, 3))
+        pos[0] = np.nan
+        U = tm.useful_flowers()
+        U[1] = False
+        got, want = tm._nearest_useful_distance(pos, U), tm._nearest_useful_distance_numpy(pos, U)
+        assert np.array_equal(got, want, equal_nan=True) and np.isnan(got[:2]).all() and np.isfinite(got[2:]).any()
     assert tm.useful_flowers().any() and not tm.useful_flowers().all()
     with pytest.raises(ValueError, match="outside the row's copy"):
         tm.useful_flowers(np.full((E * N, 2), F))

@@ -311,6 +311,23 @@ PYBIND11_MODULE(_engine, m) {
      "(rows, K) bool: TaskModel.useful_flowers for the flowers idx (rows, K) of each row's copy (None: all "
      "n_flowers of them) (cpp/include/fwmav/neighbours.hpp)");
 
+  m.def("nearest_useful_distance", [](carray pos, carray points, iarray fbase, int count, barray useful) {
+    auto fail = [](const std::string& what) { throw py::value_error("nearest_useful_distance: " + what); };
+    const py::ssize_t R = fbase.size(), P = points.size() / 3;
+    if (pos.size() != 3 * R || points.size() != 3 * P) fail("expected pos (rows, 3), points (P, 3), fbase (rows,)");
+    if (count < 0 || useful.size() != R * count) fail("useful: expected (rows, count) flags");
+    for (py::ssize_t r = 0; r < R; ++r)
+      if (fbase.data()[r] < 0 || fbase.data()[r] + count > P) fail("fbase[" + std::to_string(r) + "] + count exceeds the points");
+    py::array_t<double> out(R);
+    {
+      py::gil_scoped_release nogil;
+      nearest_useful_distance((int)R, pos.data(), points.data(), fbase.data(), count, useful.data(), out.mutable_data());
+    }
+    return out;
+  }, py::arg("pos"), py::arg("points"), py::arg("fbase"), py::arg("count"), py::arg("useful"),
+     "(rows,) [m]: distance from each row of pos (rows, 3) to the nearest point fbase[r] + j with useful[r, j] "
+     "(useful (rows, count)), NaN where none (cpp/include/fwmav/neighbours.hpp)");
+
   m.def("close_pairs", [](carray points, iarray group, double r2) {
     const py::ssize_t n = group.size();
     if (points.size() != 3 * n) throw py::value_error("close_pairs: expected points (n, 3) and group (n,)");

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'close_pairs', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence', 'useful_flowers']
+__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'close_pairs', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'nearest_useful_distance', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence', 'useful_flowers']
 class Mode:
     """
     Operating mode of one vehicle (VehicleParams.mode)
@@ -1070,6 +1070,10 @@ def mocap_fit(times: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], co
 def nearest_in_groups(query: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], start: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], count: typing.SupportsInt | typing.SupportsIndex, k: typing.SupportsInt | typing.SupportsIndex, self: typing.Annotated[numpy.typing.ArrayLike, numpy.int64] | None = None, point_ok: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None, prefer: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None, limit: typing.Annotated[numpy.typing.ArrayLike, numpy.int64] | None = None) -> numpy.typing.NDArray[numpy.int64]:
     """
     (rows, k) int64: per query row (rows, 3) [m], the k nearest of the points start[r] .. start[r] + count - 1 (indices 0..count-1 within the group, -1 padding), without self[r] and points whose point_ok is 0, preferred (prefer (rows, count)) first, then by distance, then by index; at most limit[r] (cpp/include/fwmav/neighbours.hpp)
+    """
+def nearest_useful_distance(pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], fbase: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], count: typing.SupportsInt | typing.SupportsIndex, useful: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (rows,) [m]: distance from each row of pos (rows, 3) to the nearest point fbase[r] + j with useful[r, j] (useful (rows, count)), NaN where none (cpp/include/fwmav/neighbours.hpp)
     """
 def noisy_euler(quat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], rot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """

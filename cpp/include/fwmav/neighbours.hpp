@@ -52,3 +52,15 @@ void useful_flowers(int n_rows, int K, int S, const std::int64_t* idx, const std
                     const std::uint8_t* pollinated, const double* pollen, std::uint8_t* out);
 
 }  // namespace fwmav
+
+namespace fwmav {
+
+// TaskModel._nearest_useful_distance (the approach reward): for each row r of pos (3 per row), the
+// distance [m] to the nearest of the points fbase[r] + j (j in 0..count-1, 3 per point) with
+// useful[r * count + j] != 0, NaN where none is useful or a distance is NaN; the squared distances
+// summed x, y, z in order, without fused multiply-adds (neighbours_pairs.cpp), so the result is
+// NumPy's np.linalg.norm(...).min() bit for bit (the square root is monotone).
+void nearest_useful_distance(int n_rows, const double* pos, const double* points, const std::int64_t* fbase,
+                             int count, const std::uint8_t* useful, double* out);
+
+}  // namespace fwmav

@@ -486,7 +486,14 @@ class TaskModel:
 
     def _nearest_useful_distance(self, pos, useful) -> np.ndarray:
         """(N,) 3-D distance [m] from each position to the visit point of its nearest useful flower;
-        nan where none is useful."""
+        nan where none is useful. In C++ (cpp/include/fwmav/neighbours.hpp), bit for bit as its NumPy
+        twin `_nearest_useful_distance_numpy`."""
+        from .. import _engine
+        return _engine.nearest_useful_distance(np.asarray(pos, float), self.visit_points, self._fbase, self._n_flowers,
+                                               np.asarray(useful, bool))
+
+    def _nearest_useful_distance_numpy(self, pos, useful) -> np.ndarray:
+        """The NumPy twin of `_nearest_useful_distance` (tests/test_task.py)."""
         vp = self.visit_points
         d = np.linalg.norm(pos[:, None, :] - (vp[None, :, :] if self.copies == 1 else vp[self._own_flowers()[1]]), axis=2)
         out = np.where(useful, d, np.inf).min(axis=1)
