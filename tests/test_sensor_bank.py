@@ -69,6 +69,29 @@ def test_bank_equals_a_sensors_per_copy(name):
         assert bank.K > K0            # frames closer than the ring assumed: it grew, and stayed equal
 
 
+def test_bank_takes_more_frames_in_one_call_than_a_noise_block_holds():
+    """A call of 2.5 noise blocks of frames (a long period at a high frame rate) draws the blocks one
+    after another, as the copy's Sensors does."""
+    mocap = MocapConfig(rate=1000.0, latency=0.0)
+    E, N, J = 2, 3, int(2.5 * Sensors.NOISE_BLOCK_FRAMES)
+    rng = np.random.default_rng(5)
+    ref = [Sensors(N, mocap, seed=e) for e in range(E)]
+    bank = SensorBank(E, N, mocap)
+    for e in range(E):
+        bank.load_copy(e, ref[e])
+    times = np.repeat((np.arange(J) / mocap.rate)[:, None], E, 1)
+    truth = [_truth(rng, E * N) for _ in range(J)]
+    bank.sample_frames(times, np.ones((J, E), bool), *(np.stack([x[i] for x in truth]) for i in range(5)))
+    for e in range(E):
+        rows = slice(e * N, (e + 1) * N)
+        ref[e].sample_frames(times[:, e], *(np.stack([x[i][rows] for x in truth]) for i in range(5)))
+    m, per = bank.read(np.full(E, times[-1, 0]))
+    for e in range(E):
+        want = ref[e].read(float(times[-1, 0]))
+        for f in FIELDS:
+            assert np.array_equal(getattr(per[e], f), getattr(want, f)), (e, f)
+
+
 def test_bank_reads_invalid_until_two_frames_are_delivered():
     """Before two frames have been delivered a copy's measurement is invalid, holding its newest
     delivered frame (zeros before any), as Sensors.read."""

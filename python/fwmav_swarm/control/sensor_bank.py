@@ -134,10 +134,17 @@ class SensorBank:
         """Makes the next n[e] frames of draws of every copy available in `noise` from noise_k on."""
         B = Sensors.NOISE_BLOCK_FRAMES
         for e in np.flatnonzero(self.noise_k + n > self.noise_n):
-            k, m = self.noise_k[e], self.noise_n[e]
+            k, m = int(self.noise_k[e]), int(self.noise_n[e])
+            blocks = -(-(int(n[e]) - (m - k)) // B)          # new blocks needed (more than one: J > B frames)
+            total = m - k + blocks * B
+            if total > self.noise.shape[1]:
+                grown = np.zeros((self.E, total) + self.noise.shape[2:])
+                grown[:, :self.noise.shape[1]] = self.noise
+                self.noise = grown
             self.noise[e, :m - k] = self.noise[e, k:m]
-            self.rngs[e].standard_normal(out=self.noise[e, m - k:m - k + B])   # the same numbers as a new array
-            self.noise_k[e], self.noise_n[e] = 0, m - k + B
+            for b in range(blocks):   # straight into the bank: the same numbers as new arrays
+                self.rngs[e].standard_normal(out=self.noise[e, m - k + b * B:m - k + (b + 1) * B])
+            self.noise_k[e], self.noise_n[e] = 0, total
 
     def sample_frames(self, times, take, pos, quat, omega, T_case, current) -> None:
         """J mocap frames: times (J, E) [s] (each copy's frame time), take (J, E) bool (the copies that
