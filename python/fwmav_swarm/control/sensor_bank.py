@@ -10,8 +10,8 @@ their frames at different substeps) need no grouping.
 
 Each copy computes what its own `Sensors` computes, with the same operations on the same numbers in
 the same order (bit for bit): its noise comes from its own generator in the same blocks, its yaw is
-unwrapped over its own frames, and its fit sums its own fit frames in time order, padded with
-exact zeros for the ring's other slots. `Sensors` is the sequential twin: tests/test_vector_env.py
+unwrapped over its own frames, and its fit (C++, _engine.mocap_fit) sums its own frames in time
+order with NumPy's roundings. `Sensors` is the sequential twin: tests/test_vector_env.py
 runs copies here against separate PettingZoo envs (which use `Sensors`) through whole episodes and
 asserts equal observations.
 
@@ -149,7 +149,9 @@ class SensorBank:
     def sample_frames(self, times, take, pos, quat, omega, T_case, current) -> None:
         """J mocap frames: times (J, E) [s] (each copy's frame time), take (J, E) bool (the copies that
         take frame j), and the true state of every row at each frame, (J, R, ...): pos [m], quat
-        (w, x, y, z), omega [rad/s, body], T_case [°C], current [A] (a step_sampled call's snapshots)."""
+        (w, x, y, z), omega [rad/s, body], T_case [°C], current [A] (a step_sampled call's snapshots).
+        Copies in step (every copy takes every frame): the noise, the attitudes and the storing once
+        for all J frames; only the yaw unwrapping goes frame by frame."""
         times, take = np.asarray(times, float), np.asarray(take, bool)
         J = len(times)
         if not J:
@@ -157,88 +159,71 @@ class SensorBank:
         c, E, N, R = self.mocap, self.E, self.N, self.R
         n = take.sum(0)
         self._draws(n)
-        last_j = np.where(n > 0, J - 1 - np.argmax(take[::-1], axis=0), -1)
-        if take.all():   # every copy takes every frame: all J frames at once
-            self._sample_all(times, n, pos, quat, omega, T_case, current)
-            return
-        seen = np.zeros(E, np.int64)
-        for j in range(J):
-            es = np.flatnonzero(take[j])
-            if not len(es):
-                continue
-            rows = self._rows(es)
-            zj = self.noise[es, self.noise_k[es] + seen[es]]                                    # (len(es), ch, N, 3)
-            P = pos[j][rows] + c.pos_noise * zj[:, 0].reshape(-1, 3)
-            e = _engine.noisy_euler(np.ascontiguousarray(quat[j][rows]), c.att_noise * zj[:, 1].reshape(-1, 3))
-            seen[es] += 1
-            # unwrap yaw (a copy's first frame as is), as Sensors.sample_frames
-            off = self.yaw_offset[rows]
-            turns = 2 * np.pi * np.round((e[:, 2] + off - self.last_yaw[rows]) / (2 * np.pi))
-            first = ~self.started[es]
-            if first.any():
-                turns[np.repeat(first, N)] = 0.0
-            off = off - turns
-            e[:, 2] += off
-            self.yaw_offset[rows] = off
-            self.last_yaw[rows] = e[:, 2]
-            self.started[es] = True
-            # store, dropping what Sensors._store drops (the slot overwritten must be out of the kept window)
-            t = times[j, es]
-            slot = self.count[es] % self.K
-            if np.any(self.times[es, slot] >= t - self.keep):
-                self._grow()
-                slot = self.count[es] % self.K
-            self.times[es, slot] = t
-            kr = slot * E + es
-            self.pos.reshape(self.K * E, N * 3)[kr] = P.reshape(len(es), N * 3)
-            self.eul.reshape(self.K * E, N * 3)[kr] = e.reshape(len(es), N * 3)
-            self.count[es] += 1
-            done = last_j[es] == j       # the copies' last frame of the call: their electronics and gyro
-            if done.any():
-                drows = self._rows(es[done])
-                self.T_case[drows] = T_case[j][drows]
-                self.current[drows] = current[j][drows]
-                if self.imu.enabled:
-                    self.gyro[drows] = omega[j][drows] + self.bias[drows] + self.imu.gyro_noise * zj[done, 2].reshape(-1, 3)
+        if take.all():
+            z = self.noise[self._copies[None], self.noise_k[None] + np.arange(J)[:, None]]   # (J, E, ch, N, 3)
+            P = pos + c.pos_noise * z[:, :, 0].reshape(J, R, 3)
+            Eul = _engine.noisy_euler(np.ascontiguousarray(quat).reshape(J * R, 4),
+                                      (c.att_noise * z[:, :, 1]).reshape(J * R, 3)).reshape(J, R, 3)
+            for j in range(J):
+                self._unwrap(Eul[j, :, 2], slice(None), self._copies)
+            self._store(self._copies, times, P, Eul)
+            self._electronics(slice(None), T_case[J - 1], current[J - 1], omega[J - 1], z[J - 1, :, 2:])
+        else:
+            last_j = np.where(n > 0, J - 1 - np.argmax(take[::-1], axis=0), -1)
+            seen = np.zeros(E, np.int64)
+            for j in range(J):
+                es = np.flatnonzero(take[j])
+                if not len(es):
+                    continue
+                rows = self._rows(es)
+                zj = self.noise[es, self.noise_k[es] + seen[es]]                                # (len(es), ch, N, 3)
+                seen[es] += 1
+                P = pos[j][rows] + c.pos_noise * zj[:, 0].reshape(-1, 3)
+                e = _engine.noisy_euler(np.ascontiguousarray(quat[j][rows]), c.att_noise * zj[:, 1].reshape(-1, 3))
+                self._unwrap(e[:, 2], rows, es)
+                self._store(es, times[j:j + 1, es], P[None], e[None])
+                done = last_j[es] == j       # the copies' last frame of the call: their electronics and gyro
+                if done.any():
+                    drows = self._rows(es[done])
+                    self._electronics(drows, T_case[j][drows], current[j][drows], omega[j][drows], zj[done, 2:])
         self.noise_k += n
 
-    def _sample_all(self, times, n, pos, quat, omega, T_case, current) -> None:
-        """sample_frames when every copy takes all J frames (the copies in step): the same numbers, with
-        the noise, the attitudes and the storing done once for all frames; only the yaw unwrapping
-        goes frame by frame."""
-        c, E, N, R, J = self.mocap, self.E, self.N, self.R, len(times)
-        z = self.noise[self._copies[None], self.noise_k[None] + np.arange(J)[:, None]]   # (J, E, ch, N, 3)
-        P = pos + c.pos_noise * z[:, :, 0].reshape(J, R, 3)
-        Eul = _engine.noisy_euler(np.ascontiguousarray(quat).reshape(J * R, 4),
-                                  (c.att_noise * z[:, :, 1]).reshape(J * R, 3)).reshape(J, R, 3)
-        off, last = self.yaw_offset, self.last_yaw
-        first = np.repeat(~self.started, N) if not self.started.all() else None
-        for j in range(J):
-            yaw = Eul[j, :, 2]
-            turns = 2 * np.pi * np.round((yaw + off - last) / (2 * np.pi))
-            if first is not None:
-                turns[first] = 0.0
-                first = None
-            off = off - turns
-            yaw += off
-            last = yaw
-        self.yaw_offset, self.last_yaw = off, last.copy()
-        self.started[:] = True
-        # store all J frames (the slots overwritten must be out of the kept window of the newest frame)
-        slots = (self.count[:, None] + np.arange(J)) % self.K                             # (E, J)
-        while J > self.K or np.any(self.times[self._copies[:, None], slots] >= (times[-1] - self.keep)[:, None]):
+    def _unwrap(self, yaw: np.ndarray, rows, es: np.ndarray) -> None:
+        """Unwraps one frame's yaw (rows of copies es) in place, as Sensors.sample_frames: a copy's
+        first frame as is, then the whole turns that keep it continuous with the last frame."""
+        off = self.yaw_offset[rows]
+        turns = 2 * np.pi * np.round((yaw + off - self.last_yaw[rows]) / (2 * np.pi))
+        first = ~self.started[es]
+        if first.any():
+            turns[np.repeat(first, self.N)] = 0.0
+        off = off - turns
+        yaw += off
+        self.yaw_offset[rows] = off
+        self.last_yaw[rows] = yaw
+        self.started[es] = True
+
+    def _store(self, es: np.ndarray, t: np.ndarray, P: np.ndarray, Eul: np.ndarray) -> None:
+        """Stores F frames of copies es: t (F, len(es)) [s], P and Eul (F, len(es) N, 3), dropping what
+        Sensors._store drops (a slot is overwritten only when its frame is out of the newest frame's
+        kept window; else the ring grows)."""
+        E, N, F = self.E, self.N, len(t)
+        slots = (self.count[es, None] + np.arange(F)) % self.K                          # (len(es), F)
+        while F > self.K or np.any(self.times[es[:, None], slots] >= (t[-1] - self.keep)[:, None]):
             self._grow()
-            slots = (self.count[:, None] + np.arange(J)) % self.K
-        self.times[self._copies[:, None], slots] = times.T
-        kr = (slots.T * E + self._copies).ravel()
-        self.pos.reshape(self.K * E, N * 3)[kr] = P.reshape(J * E, N * 3)
-        self.eul.reshape(self.K * E, N * 3)[kr] = Eul.reshape(J * E, N * 3)
-        self.count += J
-        self.T_case[:] = T_case[J - 1]
-        self.current[:] = current[J - 1]
+            slots = (self.count[es, None] + np.arange(F)) % self.K
+        self.times[es[:, None], slots] = t.T
+        kr = (slots.T * E + es).ravel()
+        self.pos.reshape(self.K * E, N * 3)[kr] = P.reshape(F * len(es), N * 3)
+        self.eul.reshape(self.K * E, N * 3)[kr] = Eul.reshape(F * len(es), N * 3)
+        self.count[es] += F
+
+    def _electronics(self, rows, T_case, current, omega, z_gyro) -> None:
+        """The electronics' and the gyro's readings at a copy's last frame (z_gyro: that frame's gyro
+        draws, (copies, 1, N, 3); unused without the IMU)."""
+        self.T_case[rows] = T_case
+        self.current[rows] = current
         if self.imu.enabled:
-            self.gyro[:] = omega[J - 1] + self.bias + self.imu.gyro_noise * z[J - 1, :, 2].reshape(R, 3)
-        self.noise_k += n
+            self.gyro[rows] = omega + self.bias[rows] + self.imu.gyro_noise * z_gyro.reshape(-1, 3)
 
     # ------------------------------------------------------------------ the estimator
     def read(self, t) -> tuple[Measurement, list]:

@@ -10,7 +10,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..control.sensing import Measurement
 from ..swarm import euler_zyx
 
 RATE_SCALE = 0.1          # [1 / (rad/s)] euler rates are multiplied by this
@@ -78,37 +77,24 @@ class ObservationBuilder:
     def observe(self, m, pos_fallback: np.ndarray, motors_on: np.ndarray, alive: np.ndarray, time_frac: float) -> np.ndarray:
         """(N, size) float32 observations from measurement m (before the first valid measurement the
         known start spots `pos_fallback` stand in for the position, zeros for the rest)."""
-        return ObservationBuilder.observe_many([self], [m], [pos_fallback], [motors_on], [alive], [time_frac])[0]
+        return ObservationBuilder.observe_many([self], m, pos_fallback, motors_on, alive, [time_frac])[0]
 
     @staticmethod
-    def observe_many(builders: list, ms, pos_fallbacks, motors_on, alive, time_fracs, task=None) -> np.ndarray:
+    def observe_many(builders: list, m, pos_fallbacks, motors_on, alive, time_fracs, task=None) -> np.ndarray:
         """(E, N, size) float32: `observe` of each builder of `builders` (copies of one scenario: the
-        vectorised env) with its own arguments, every block computed once over all E x N rows; task:
-        the copies' TaskModel(copies=E) (the flower rows; None: the one builder's own task). ms,
-        pos_fallbacks, motors_on, alive: a list with each copy's, or (the vectorised env) one
-        Measurement stacked over the E x N rows (valid per row) and (E N, ...) arrays."""
+        vectorised env) with its own arguments, every block computed once over all E x N rows: m the
+        copies' Measurement stacked over the E x N rows (valid per row, or one flag), pos_fallbacks,
+        motors_on, alive (E N, ...) arrays, time_fracs one per copy; task: the copies'
+        TaskModel(copies=E) (the flower rows; None: the one builder's own task)."""
         b0 = builders[0]
         task = b0.task if task is None else task
         L, E = b0.layout, len(builders)
-        if isinstance(ms, Measurement):
-            N = len(ms.pos) // E
-            ok = np.broadcast_to(np.asarray(ms.valid, bool).reshape(-1, 1), (E * N, 1))
-            pos = np.where(ok, ms.pos, np.asarray(pos_fallbacks, float).reshape(E * N, 3))
-            vel, eul, rate = (np.where(ok, x, 0.0) for x in (ms.vel, ms.euler, ms.euler_rate))
-            T_case, current = ms.T_case, ms.current
-            motors = np.asarray(motors_on, float).reshape(E * N)
-            alive_all = np.asarray(alive, bool).reshape(E, N)
-        else:
-            N = len(pos_fallbacks[0])
-            cat = np.concatenate if E > 1 else (lambda xs: xs[0])
-            z = np.zeros((N, 3))
-            pos = cat([m.pos if m.valid else fb for m, fb in zip(ms, pos_fallbacks)])
-            vel = cat([m.vel if m.valid else z for m in ms])
-            eul = np.array(cat([m.euler if m.valid else z for m in ms]))
-            rate = cat([m.euler_rate if m.valid else z for m in ms])
-            T_case, current = cat([m.T_case for m in ms]), cat([m.current for m in ms])
-            motors = cat(list(motors_on))
-            alive_all = np.stack(alive)
+        N = len(m.pos) // E
+        ok = np.broadcast_to(np.asarray(m.valid, bool).reshape(-1, 1), (E * N, 1))
+        pos = np.where(ok, m.pos, np.asarray(pos_fallbacks, float).reshape(E * N, 3))
+        vel, eul, rate = (np.where(ok, x, 0.0) for x in (m.vel, m.euler, m.euler_rate))
+        motors = np.asarray(motors_on, float).reshape(E * N)
+        alive_all = np.asarray(alive, bool).reshape(E, N)
         eul[:, 2] = np.angle(np.exp(1j * eul[:, 2]))      # yaw wrapped to [-pi, pi] (0 stays 0)
         out = np.zeros((E * N, L.size))
         sl = L.slices()
@@ -116,8 +102,8 @@ class ObservationBuilder:
         out[:, sl["velocity"]] = vel
         out[:, sl["attitude"]] = eul
         out[:, sl["attitude_rate"]] = rate * RATE_SCALE
-        out[:, sl["case_temperature"]] = (T_case - b0.ambient) / b0.t_range
-        out[:, sl["current"]] = current * CURRENT_SCALE
+        out[:, sl["case_temperature"]] = (m.T_case - b0.ambient) / b0.t_range
+        out[:, sl["current"]] = m.current * CURRENT_SCALE
         out[:, sl["pollen"]] = task.load / b0.capacity
         out[:, sl["hive"]] = b0.nearest_hive(pos) - pos  # the hives are the scenario's: the same in every copy
         out[:, sl["motors_on"]] = motors[:, None]

@@ -106,7 +106,10 @@ class VecPollinationEnv:
         self.sensors = SensorBank(E, N, mocap, imu)
         self.k_sub = np.zeros(E, np.int64)        # substeps each copy has done this episode
         self.next_frame = np.zeros(E)             # [s] each copy's next mocap frame time
-        self._m_all = None                        # the copies' latest measurements, stacked over E x N rows
+        R = E * N                                 # the copies' latest measurements, stacked over E x N rows
+        self._m_all = Measurement(t=np.zeros(R), frame_time=np.zeros(R), pos=np.zeros((R, 3)), vel=np.zeros((R, 3)),
+                                  euler=np.zeros((R, 3)), euler_rate=np.zeros((R, 3)), T_case=np.zeros((R, 2)),
+                                  current=np.zeros((R, 2)), valid=np.zeros(R, bool))
         self._homes = np.zeros((E * N, 3))        # [m] each agent's start spot (the observations' stand-in position)
         self.mapper = None      # built at the first reset (it needs the task model's resting height)
         # one task model over all copies (TaskModel(copies=E)); each copy's is a view of its rows
@@ -140,7 +143,6 @@ class VecPollinationEnv:
         obs = np.zeros((self.num_envs, self.n_agents, self.obs_size), np.float32)
         for e, c in enumerate(self.copies):
             obs[e] = self._reset_copy(e, seeds[e])
-        self._m_all = self._stack([c._m for c in self.copies])
         self.active[:] = True
         self._started = True
         return obs, {"seed": np.array([c.episode_seed for c in self.copies], np.int64)}
@@ -166,20 +168,11 @@ class VecPollinationEnv:
         st.sensors = None
         self.k_sub[e], self.next_frame[e] = st.k_sub, st.next_frame
         self._homes[e * N:(e + 1) * N] = st.home
-        if self._m_all is not None:     # a copy reset mid-run: its first measurement into the stacked rows
-            m, rows = c._m, slice(e * N, (e + 1) * N)
-            for k in ("pos", "vel", "euler", "euler_rate", "T_case", "current"):
-                getattr(self._m_all, k)[rows] = getattr(m, k)
-            self._m_all.t[rows], self._m_all.frame_time[rows], self._m_all.valid[rows] = m.t, m.frame_time, m.valid
+        m, rows = c._m, slice(e * N, (e + 1) * N)     # its first measurement into the stacked rows
+        for k in ("pos", "vel", "euler", "euler_rate", "T_case", "current"):
+            getattr(self._m_all, k)[rows] = getattr(m, k)
+        self._m_all.t[rows], self._m_all.frame_time[rows], self._m_all.valid[rows] = m.t, m.frame_time, m.valid
         return np.stack([o[a] for a in self.possible_agents])
-
-    def _stack(self, ms: list) -> Measurement:
-        """Measurements of the copies stacked over all E x N agents (t, frame_time and valid per agent)."""
-        N = self.n_agents
-        cat = lambda k: np.concatenate([getattr(m, k) for m in ms])   # noqa: E731
-        return Measurement(t=np.repeat([m.t for m in ms], N), frame_time=np.repeat([m.frame_time for m in ms], N),
-                           pos=cat("pos"), vel=cat("vel"), euler=cat("euler"), euler_rate=cat("euler_rate"),
-                           T_case=cat("T_case"), current=cat("current"), valid=np.repeat([m.valid for m in ms], N))
 
     def _check_actions(self, actions) -> np.ndarray:
         E, N, d = self.num_envs, self.n_agents, self.action_dim
