@@ -227,6 +227,12 @@ def test_flowers_at_matches_brute_force_and_is_vectorised(F):
     ok = (dh <= f.radius[None]) & (np.abs(pv[:, None, 2] - pos_f[None, :, 2] - HOVER) <= 0.15)
     brute = np.where(ok.any(1), np.argmin(np.where(ok, dh, np.inf), 1), -1)
     assert np.array_equal(at, brute) and (at >= 0).sum() > N // 3
+    bad = pv.copy()
+    bad[:5] = np.nan                                                # non-finite rows and masked rows: at no flower
+    mask = np.ones(N, bool)
+    mask[5:10] = False
+    at2 = tm.flowers_at(bad, mask)
+    assert (at2[:10] == -1).all() and np.array_equal(at2[10:], brute[10:])
     t0 = time.perf_counter()
     for _ in range(5):
         tm.step(pv, np.zeros((N, 3)), np.full((N, 2), 30.0), np.zeros(N), DT)

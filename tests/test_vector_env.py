@@ -287,3 +287,40 @@ def test_nearest_in_groups_equals_sorted_reference():
     assert np.array_equal(whole, parts)
     with pytest.raises(ValueError, match="start"):
         _engine.nearest_in_groups(query, pts, start + 1, C, k=K)
+
+
+@pytest.mark.parametrize("order", ["nearest", "useful"])
+def test_flower_rows_equal_numpy_twin(order):
+    """The observations' flower rows filled in C++ (`ObservationBuilder._flowers`) against their NumPy
+    twin, bitwise: E = 4 copies of the pollination field with flowers part pollinated, part emptied,
+    some vehicles carrying pollen (so that the useful flags and the useful-first order vary), in both
+    flower orders; more flower slots than flowers in a second, small field."""
+    venv = VecPollinationEnv("pollination", num_envs=4, max_cycles=20,
+                             overrides={"env.flower_order": order, "simulation.fidelity": "averaged"})
+    venv.reset(seed=3)
+    task, b = venv.task, venv.copies[0].obs_builder
+    rng = np.random.default_rng(0)
+    F = task.flowers.n
+    task.flower_pollinated[rng.random(F) < 0.3] = True
+    task.flower_pollen[rng.random(F) < 0.3] = 0.0
+    task.load[rng.random(len(task.load)) < 0.4, 0] = 1.0
+    pos = rng.uniform([0, 0, 0.2], [6, 6, 1.5], (len(task.load), 3))
+    got = b._flowers(task, pos)
+    assert got.shape == (len(pos), b.layout.k_flowers, b.layout.flower_width)
+    assert np.array_equal(got, b._flowers_numpy(task, pos))
+    u = got[:, :, 6]
+    if order == "useful":
+        assert (np.diff(u, axis=1) <= 0).all()                       # the useful ones first
+    else:
+        assert u.any() and not u.all()                               # useful flags of both kinds
+
+
+def test_flower_rows_with_fewer_flowers_than_slots():
+    venv = VecPollinationEnv("hover", num_envs=2, max_cycles=20, overrides={"swarm.n_vehicles": 2})
+    venv.reset(seed=1)
+    task, b = venv.task, venv.copies[0].obs_builder
+    pos = np.random.default_rng(1).uniform(0, 2, (len(task.load), 3))
+    got = b._flowers(task, pos)
+    assert np.array_equal(got, b._flowers_numpy(task, pos))
+    if task._n_flowers < b.layout.k_flowers:
+        assert not got[:, task._n_flowers:].any()                    # the empty slots stay zero

@@ -328,6 +328,78 @@ PYBIND11_MODULE(_engine, m) {
      "(rows,) [m]: distance from each row of pos (rows, 3) to the nearest point fbase[r] + j with useful[r, j] "
      "(useful (rows, count)), NaN where none (cpp/include/fwmav/neighbours.hpp)");
 
+  m.def("flowers_at", [](carray pos, std::optional<barray> mask, carray flower_pos, carray radius, iarray fbase, int count,
+                         int k, double hover, double vertical_tolerance) {
+    auto fail = [](const std::string& what) { throw py::value_error("flowers_at: " + what); };
+    const py::ssize_t R = fbase.size(), F = radius.size();
+    if (pos.size() != 3 * R) fail("expected pos (rows, 3) and fbase (rows,)");
+    if (flower_pos.size() != 3 * F) fail("expected flower_pos (flowers, 3) and radius (flowers,)");
+    if (mask && mask->size() != R) fail("mask: expected one flag per row");
+    if (count < 0 || k < 0) fail("count and k must be >= 0");
+    for (py::ssize_t r = 0; r < R; ++r)
+      if (fbase.data()[r] < 0 || fbase.data()[r] + count > F) fail("fbase[" + std::to_string(r) + "] + count exceeds the flowers");
+    py::array_t<std::int64_t> at(R);
+    {
+      py::gil_scoped_release nogil;
+      flowers_at((int)R, pos.data(), mask ? mask->data() : nullptr, flower_pos.data(), radius.data(), fbase.data(), count, k,
+                 hover, vertical_tolerance, at.mutable_data());
+    }
+    return at;
+  }, py::arg("pos"), py::arg("mask"), py::arg("flower_pos"), py::arg("radius"), py::arg("fbase"), py::arg("count"),
+     py::arg("k"), py::arg("hover"), py::arg("vertical_tolerance"),
+     "(rows,) int64: per vehicle row (pos (rows, 3) [m]; mask (rows,) or None), the first of the k flowers of its copy "
+     "(fbase[r] .. fbase[r] + count - 1 of flower_pos (F, 3) [m], radius (F,) [m]) nearest horizontally whose visit "
+     "zone holds it (index within the copy), -1 for none (cpp/include/fwmav/neighbours.hpp)");
+
+  m.def("flower_rows", [](iarray idx, iarray fbase, carray visit_points, carray pos, barray pollinated, carray pollen,
+                          carray capacity, barray useful, iarray species, int n_species, int slots) {
+    auto fail = [](const std::string& what) { throw py::value_error("flower_rows: " + what); };
+    const py::ssize_t R = fbase.size(), F = species.size();
+    const py::ssize_t k = R ? idx.size() / R : 0;
+    if (idx.size() != R * k || useful.size() != R * k) fail("expected idx and useful (rows, k), fbase (rows,)");
+    if (pos.size() != 3 * R || visit_points.size() != 3 * F) fail("expected pos (rows, 3) and visit_points (flowers, 3)");
+    if (pollinated.size() != F || pollen.size() != F || capacity.size() != F) fail("pollinated, pollen, capacity: one per flower");
+    if (slots < k || n_species < 0) fail("slots must be >= k and n_species >= 0");
+    for (py::ssize_t i = 0; i < R * k; ++i) {
+      const std::int64_t g = fbase.data()[i / k] + idx.data()[i];
+      if (idx.data()[i] < 0 || g < 0 || g >= F) fail("a flower index outside the flowers");
+    }
+    for (py::ssize_t f = 0; f < F; ++f)
+      if (species.data()[f] < 0 || species.data()[f] >= n_species) fail("species outside 0..n_species-1");
+    py::array_t<double> out({R, (py::ssize_t)slots, (py::ssize_t)(7 + n_species)});
+    std::fill(out.mutable_data(), out.mutable_data() + out.size(), 0.0);
+    {
+      py::gil_scoped_release nogil;
+      flower_rows((int)R, (int)k, slots, n_species, idx.data(), fbase.data(), visit_points.data(), pos.data(),
+                  pollinated.data(), pollen.data(), capacity.data(), useful.data(), species.data(), out.mutable_data());
+    }
+    return out;
+  }, py::arg("idx"), py::arg("fbase"), py::arg("visit_points"), py::arg("pos"), py::arg("pollinated"), py::arg("pollen"),
+     py::arg("capacity"), py::arg("useful"), py::arg("species"), py::arg("n_species"), py::arg("slots"),
+     "(rows, slots, 7 + n_species): the observations' flower rows of the flowers idx (rows, k) of each row's copy "
+     "(cpp/include/fwmav/neighbours.hpp)");
+
+  m.def("neighbour_rows", [](iarray nb, iarray start, carray pos, carray vel, int slots) {
+    auto fail = [](const std::string& what) { throw py::value_error("neighbour_rows: " + what); };
+    const py::ssize_t R = start.size();
+    const py::ssize_t k = R ? nb.size() / R : 0;
+    if (nb.size() != R * k || pos.size() != 3 * R || vel.size() != 3 * R) fail("expected nb (rows, k), start (rows,), pos and vel (rows, 3)");
+    if (slots < k) fail("slots must be >= k");
+    for (py::ssize_t i = 0; i < R * k; ++i) {
+      const std::int64_t j = nb.data()[i], g = start.data()[i / k] + j;
+      if (j >= 0 && (g < 0 || g >= R)) fail("a neighbour outside the rows");
+    }
+    py::array_t<double> out({R, (py::ssize_t)slots, (py::ssize_t)7});
+    std::fill(out.mutable_data(), out.mutable_data() + out.size(), 0.0);
+    {
+      py::gil_scoped_release nogil;
+      neighbour_rows((int)R, (int)k, slots, nb.data(), start.data(), pos.data(), vel.data(), out.mutable_data());
+    }
+    return out;
+  }, py::arg("nb"), py::arg("start"), py::arg("pos"), py::arg("vel"), py::arg("slots"),
+     "(rows, slots, 7): the observations' vehicle rows of the neighbours nb (rows, k; -1 none) of each row, "
+     "start[r] + nb the rows of pos (rows, 3) [m] and vel (rows, 3) [m/s] (cpp/include/fwmav/neighbours.hpp)");
+
   m.def("close_pairs", [](carray points, iarray group, double r2) {
     const py::ssize_t n = group.size();
     if (points.size() != 3 * n) throw py::value_error("close_pairs: expected points (n, 3) and group (n,)");

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'close_pairs', 'derivative', 'drag_coefficient', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'nearest_useful_distance', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence', 'useful_flowers']
+__all__: list[str] = ['AVERAGED_FIELDS', 'DriveMode', 'ENGINE_BUFFERS', 'EVENT_BITS', 'Effect', 'Engine', 'MAX_STRIPS', 'Mode', 'N_EFFECTS', 'N_STATE', 'PARAM_FIELDS', 'SNAP_FIELDS', 'SNAP_WIDTH', 'STATE_LAYOUT', 'STATE_UNITS', 'VehicleParams', 'WingModel', 'averaged_step', 'close_pairs', 'derivative', 'drag_coefficient', 'flower_rows', 'flowers_at', 'invert_wrench', 'lift_coefficient', 'mocap_fit', 'nearest_in_groups', 'nearest_useful_distance', 'neighbour_rows', 'noisy_euler', 'rotational_coefficient', 'thermal_rates', 'thermal_time_to_case_temp', 'turbulence', 'useful_flowers']
 class Mode:
     """
     Operating mode of one vehicle (VehicleParams.mode)
@@ -1055,6 +1055,14 @@ def drag_coefficient(alpha_rad: typing.SupportsFloat | typing.SupportsIndex) -> 
     """
     C_D of Dickinson et al. 1999 (eq. 2.8)
     """
+def flower_rows(idx: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], fbase: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], visit_points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], pollinated: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], pollen: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], capacity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], useful: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], species: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], n_species: typing.SupportsInt | typing.SupportsIndex, slots: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (rows, slots, 7 + n_species): the observations' flower rows of the flowers idx (rows, k) of each row's copy (cpp/include/fwmav/neighbours.hpp)
+    """
+def flowers_at(pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], mask: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None, flower_pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], radius: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], fbase: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], count: typing.SupportsInt | typing.SupportsIndex, k: typing.SupportsInt | typing.SupportsIndex, hover: typing.SupportsFloat | typing.SupportsIndex, vertical_tolerance: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.int64]:
+    """
+    (rows,) int64: per vehicle row (pos (rows, 3) [m]; mask (rows,) or None), the first of the k flowers of its copy (fbase[r] .. fbase[r] + count - 1 of flower_pos (F, 3) [m], radius (F,) [m]) nearest horizontally whose visit zone holds it (index within the copy), -1 for none (cpp/include/fwmav/neighbours.hpp)
+    """
 def invert_wrench(coef: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], target: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points_vpp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points_vb: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], extrapolate_vpp: typing.SupportsFloat | typing.SupportsIndex, extrapolate_vb: typing.SupportsFloat | typing.SupportsIndex, v_trim: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], iterations: typing.SupportsInt | typing.SupportsIndex, group_size: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.bool], numpy.typing.NDArray[numpy.bool]]:
     """
     Calibration.invert's commands: (x (N, 3) = (V_pp,L, V_pp,R, V_b) [V], achieved wrench (N, 3), outside (N,), saturated (N,)) for the target wrench (N, 3) [N, N m, N m] on the calibrated surfaces coef (N, 2, 3, 6) inside the box of the calibration grid points_vpp, points_vb (N, 2, P) widened by the extrapolation [V], by projected Newton steps from the trim (cpp/include/fwmav/inversion.hpp); group_size: agents per group with its own early exit (0: one group)
@@ -1074,6 +1082,10 @@ def nearest_in_groups(query: typing.Annotated[numpy.typing.ArrayLike, numpy.floa
 def nearest_useful_distance(pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], fbase: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], count: typing.SupportsInt | typing.SupportsIndex, useful: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8]) -> numpy.typing.NDArray[numpy.float64]:
     """
     (rows,) [m]: distance from each row of pos (rows, 3) to the nearest point fbase[r] + j with useful[r, j] (useful (rows, count)), NaN where none (cpp/include/fwmav/neighbours.hpp)
+    """
+def neighbour_rows(nb: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], start: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], pos: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], vel: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], slots: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (rows, slots, 7): the observations' vehicle rows of the neighbours nb (rows, k; -1 none) of each row, start[r] + nb the rows of pos (rows, 3) [m] and vel (rows, 3) [m/s] (cpp/include/fwmav/neighbours.hpp)
     """
 def noisy_euler(quat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], rot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """

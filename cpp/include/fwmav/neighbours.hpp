@@ -64,3 +64,35 @@ void nearest_useful_distance(int n_rows, const double* pos, const double* points
                              int count, const std::uint8_t* useful, double* out);
 
 }  // namespace fwmav
+
+namespace fwmav {
+
+// TaskModel.flowers_at (python/fwmav_swarm/pollination/task.py) for up to a few hundred flowers per
+// copy: for each vehicle row r with mask[r] (mask may be null: all rows), of the k flowers of its own
+// copy (fbase[r] + j, j in 0..count-1) nearest to it horizontally (ordered by squared horizontal
+// distance, then j), the first whose visit zone holds the vehicle: horizontal distance <= radius[f] and
+// |z - (z_top[f] + hover)| <= vertical_tolerance. at[r] = its j, -1 for none (also for rows masked out
+// or at non-finite positions). Distances summed x then y without fused multiply-adds and the square root
+// taken as NumPy takes it (neighbours_pairs.cpp), so the zone test is NumPy's bit for bit.
+// flower_pos: (flowers, 3) [m], each flower's top.
+void flowers_at(int n_rows, const double* pos, const std::uint8_t* mask, const double* flower_pos, const double* radius,
+                const std::int64_t* fbase, int count, int k, double hover, double vertical_tolerance,
+                std::int64_t* at);
+
+// The flower rows of the observations (python/fwmav_swarm/envs/observations.py, ObservationBuilder._flowers):
+// for each vehicle row r and slot c < k, flower f = fbase[r] + idx[r * k + c] (idx from nearest_in_groups):
+// visit point minus position (3) [m], present 1, pollinated 0/1, pollen[f] / max(capacity[f], 1e-9),
+// useful[r * k + c] 0/1, then the one-hot species (S). out: (rows, slots, 7 + S), slots >= k; the slots
+// from k on are left as they are (zeros from the caller).
+void flower_rows(int n_rows, int k, int slots, int S, const std::int64_t* idx, const std::int64_t* fbase,
+                 const double* visit_points, const double* pos, const std::uint8_t* pollinated, const double* pollen,
+                 const double* capacity, const std::uint8_t* useful, const std::int64_t* species, double* out);
+
+// The vehicle rows of the observations (observations.py, _vehicle_blocks): for each row r of E x N agents and
+// slot c < k with j = nb[r * k + c] >= 0 (nearest_in_groups' result; -1: none), the other agent
+// g = start[r] + j: pos[g] - pos[r] (3) [m], vel[g] - vel[r] (3) [m/s], present 1. out: (rows, slots, 7),
+// slots >= k; the entries of absent neighbours and of the slots from k on are left as they are (zeros).
+void neighbour_rows(int n_rows, int k, int slots, const std::int64_t* nb, const std::int64_t* start, const double* pos,
+                    const double* vel, double* out);
+
+}  // namespace fwmav

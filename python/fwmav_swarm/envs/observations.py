@@ -117,18 +117,34 @@ class ObservationBuilder:
 
     def _flowers(self, task, pos: np.ndarray) -> np.ndarray:
         """The flower rows of every vehicle row of `task` (a TaskModel of one or more copies; each
-        vehicle sees its own copy's flowers) at positions pos (rows, 3)."""
-        L, N = self.layout, len(pos)
-        block = np.zeros((N, L.k_flowers, L.flower_width))
+        vehicle sees its own copy's flowers) at positions pos (rows, 3): (rows, k_flowers, flower_width),
+        filled in C++ (cpp/include/fwmav/neighbours.hpp; `_flowers_numpy` is its twin)."""
+        L = self.layout
         F = task._n_flowers
         if F == 0:
+            return np.zeros((len(pos), L.k_flowers, L.flower_width))
+        from .. import _engine
+        idx = self._nearest_flowers(task, pos)
+        return _engine.flower_rows(idx, task._fbase, task.visit_points, pos, task.flower_pollinated, task.flower_pollen,
+                                   task.flowers.capacity, task.useful_flowers(idx), task.flowers.species,
+                                   L.n_species, L.k_flowers)
+
+    def _nearest_flowers(self, task, pos: np.ndarray) -> np.ndarray:
+        """(rows, k) each row's nearest flowers of its copy, k = min(k_flowers, F); in the useful order
+        the useful flowers first (nearest first), then the others (nearest first)."""
+        k = min(self.layout.k_flowers, task._n_flowers)
+        return task.nearest_flowers(pos, k, prefer=task.useful_flowers() if self.flower_order == "useful" else None)
+
+    def _flowers_numpy(self, task, pos: np.ndarray) -> np.ndarray:
+        """The NumPy twin of `_flowers` (tests/test_vector_env.py)."""
+        L, N = self.layout, len(pos)
+        block = np.zeros((N, L.k_flowers, L.flower_width))
+        if task._n_flowers == 0:
             return block
-        k = min(L.k_flowers, F)
-        vp = task.visit_points
-        # useful order: useful flowers first (nearest first), then the others (nearest first)
-        idx = task.nearest_flowers(pos, k, prefer=task.useful_flowers() if self.flower_order == "useful" else None)
+        idx = self._nearest_flowers(task, pos)
+        k = idx.shape[1]
         _, g = task._own_flowers(idx)
-        block[:, :k, 0:3] = vp[g] - pos[:, None, :]
+        block[:, :k, 0:3] = task.visit_points[g] - pos[:, None, :]
         block[:, :k, 3] = 1.0
         block[:, :k, 4] = task.flower_pollinated[g]
         block[:, :k, 5] = task.flower_pollen[g] / np.maximum(task.flowers.capacity[g], 1e-9)
@@ -189,19 +205,14 @@ def _vehicle_blocks(L: Layout, pos: np.ndarray, vel: np.ndarray, alive: np.ndarr
     E, N = alive.shape
     if N > BRUTE_FORCE_MAX_AGENTS:    # per copy, by a k-d tree (all pairs would cost N^2)
         return np.stack([_vehicle_block_kdtree(L, pos[e], vel[e], alive[e]) for e in range(E)])
-    block = np.zeros((E * N, L.k_vehicles, L.vehicle_width))
     kk = min(L.k_vehicles, N - 1)
     if kk < 1:
-        return block.reshape(E, N, L.k_vehicles, L.vehicle_width)
+        return np.zeros((E, N, L.k_vehicles, L.vehicle_width))
     from .. import _engine
     k_e = np.minimum(L.k_vehicles + 1, alive.sum(1))                    # (E,)
     P, V = pos.reshape(E * N, 3), vel.reshape(E * N, 3)
     start = np.repeat(np.arange(E, dtype=np.int64) * N, N)
     j = _engine.nearest_in_groups(P, P, start, N, self=np.tile(np.arange(N, dtype=np.int64), E),
                                   point_ok=alive.reshape(-1).astype(np.uint8), limit=np.repeat(k_e - 1, N), k=kk)
-    ok = j >= 0
-    g = start[:, None] + np.where(ok, j, 0)                               # (E N, kk) rows of P
-    block[:, :kk, 0:3] = np.where(ok[..., None], P[g] - P[:, None, :], 0.0)
-    block[:, :kk, 3:6] = np.where(ok[..., None], V[g] - V[:, None, :], 0.0)
-    block[:, :kk, 6] = ok
+    block = _engine.neighbour_rows(j, start, P, V, L.k_vehicles)
     return block.reshape(E, N, L.k_vehicles, L.vehicle_width)

@@ -282,7 +282,7 @@ class TaskModel:
         self._vcopy = np.repeat(np.arange(E), N)          # copy of each vehicle row
         self._fbase = self._vcopy * F                       # its flowers' offset in `flowers`
         self._fcopy = np.repeat(np.arange(E), F)
-        self._index_flowers()
+        self._tree, self._vp = None, None    # built when first needed
         F, N = self.flowers.n, M        # the state below: every copy's flowers and vehicles
         # flowers
         self.flower_visits = np.zeros(F, np.int64)
@@ -322,11 +322,12 @@ class TaskModel:
     BRUTE_FORCE_MAX_FLOWERS = 512   # flowers per copy up to which flowers_at compares all pairs (C++)
 
     def _index_flowers(self) -> None:
+        """The k-d tree over every copy's flowers, for flowers_at above BRUTE_FORCE_MAX_FLOWERS flowers
+        per copy (built when first needed, rebuilt after a copy's flowers change)."""
         fl = self.flowers
         F = self._n_flowers
         self._tree = cKDTree(np.c_[fl.pos[:, :2], self._fcopy * self.COPY_GAP]) if F else None
         self._rmax = float(fl.radius.max()) if F else 0.0
-        self._flowers_xy0 = np.c_[fl.pos[:, :2], np.zeros(fl.n)]   # [m] on the ground: horizontal distances
         # enough neighbours to be exact: every flower whose zone holds a vehicle lies within 2 rmax
         # of any other such flower, so no ball of radius rmax holds more than this many flowers
         self._k = int(min(F, self._tree.query_ball_point(self._tree.data, 2 * self._rmax + 1e-9,
@@ -344,7 +345,7 @@ class TaskModel:
             ap = d.get("_approach_pos")
             self._approach_ok = np.array([ap is not None])
             self._approach_pos = np.zeros((N, 3)) if ap is None else ap
-            self._index_flowers()
+            self._tree = None
 
     def load_copy(self, e: int, task: "TaskModel") -> None:
         """Puts `task` (a fresh one-copy TaskModel of the same scenario: its flowers and state) into
@@ -364,7 +365,7 @@ class TaskModel:
             self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
         M = self._rows
         self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
-        self._tree = None                    # rebuilt when next needed
+        self._tree, self._vp = None, None    # rebuilt when next needed
 
     _VEHICLE_STATE = ("status", "load", "load_source", "load_mixed", "visits", "deliveries", "pollinations", "collisions",
                       "energy_j", "thermal_ks", "peak_case_c", "time_on_hive_s", "dwell_flower", "dwell_time", "latched",
@@ -389,7 +390,7 @@ class TaskModel:
         t, n, c = (self.time, self.n_steps, self.collisions_total) if self.copies == 1 else \
             (self.time[e], self.n_steps[e], self.collisions_total[e])
         v.time, v.n_steps, v.collisions_total = float(t), int(n), int(c)
-        v._tree = None
+        v._tree, v._vp = None, None
         return v
 
     @classmethod
@@ -452,8 +453,12 @@ class TaskModel:
 
     @property
     def visit_points(self) -> np.ndarray:
-        """(F, 3) [m] where a visit is made: each flower's top raised by hover_height_m."""
-        return self.flowers.pos + np.array([0.0, 0.0, self.cfg.hover_height_m])
+        """(F, 3) [m] where a visit is made: each flower's top raised by hover_height_m (kept until a
+        copy's flowers change; read only)."""
+        if getattr(self, "_vp", None) is None:
+            self._vp = self.flowers.pos + np.array([0.0, 0.0, self.cfg.hover_height_m])
+            self._vp.flags.writeable = False
+        return self._vp
 
     def useful_flowers(self, idx: np.ndarray | None = None) -> np.ndarray:
         """(N, F) True where a visit completed now by vehicle v at flower f would do some good: f is
@@ -501,32 +506,31 @@ class TaskModel:
 
     def flowers_at(self, pos, mask=None) -> np.ndarray:
         """(N,) index of the flower each vehicle is at (nearest horizontally among those whose visit
-        zone contains it; its own copy's index, 0..F-1), -1 for none or where mask is False."""
+        zone contains it; its own copy's index, 0..F-1), -1 for none, where mask is False and at
+        non-finite positions."""
         pos = np.asarray(pos, float).reshape(-1, 3)
         at = np.full(len(pos), -1, np.int64)
-        cand_v = np.flatnonzero(np.ones(len(pos), bool) if mask is None else mask)
+        ok = np.isfinite(pos).all(axis=1)
+        cand_v = np.flatnonzero(ok if mask is None else ok & mask)
         if self.flowers.n == 0 or cand_v.size == 0:
             return at
         from .. import _engine
-        if self._tree is None or not hasattr(self, "_flowers_xy0"):
-            self._index_flowers()
-        # the k nearest flowers of the vehicle's own copy, horizontally, then the first whose zone holds
-        # the vehicle: up to BRUTE_FORCE_MAX_FLOWERS per copy from all pairs in C++
-        # (cpp/include/fwmav/neighbours.hpp; equal distances: lower index first), above by the k-d tree
         if self._n_flowers <= self.BRUTE_FORCE_MAX_FLOWERS:
-            q = np.zeros((len(cand_v), 3))
-            q[:, :2] = pos[cand_v, :2]
-            base = self._fbase[cand_v]
-            j = _engine.nearest_in_groups(q, self._flowers_xy0, base, self._n_flowers, self._k)
-            ok = j >= 0
-            fi_c = np.where(ok, j, 0) + base[:, None]            # into `flowers`
-            dist = np.sqrt(((self._flowers_xy0[fi_c] - q[:, None, :]) ** 2).sum(axis=2))
-        else:
-            q = np.c_[pos[cand_v, :2], self._vcopy[cand_v] * self.COPY_GAP]
-            dist, fi = self._tree.query(q, k=self._k, distance_upper_bound=self._rmax + 1e-9)
-            dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
-            ok = np.isfinite(dist)
-            fi_c = np.where(ok, fi, 0)
+            # all pairs of each copy in C++ (cpp/include/fwmav/neighbours.hpp): the nearest flower
+            # horizontally (equal distances: lower index first) whose zone holds the vehicle
+            at[cand_v] = _engine.flowers_at(pos[cand_v], None, self.flowers.pos, self.flowers.radius, self._fbase[cand_v],
+                                            self._n_flowers, self._n_flowers, self.cfg.hover_height_m,
+                                            self.cfg.vertical_tolerance_m)
+            return at
+        # above: the k nearest flowers of the vehicle's own copy from the k-d tree, horizontally, then
+        # the first whose zone holds the vehicle
+        if self._tree is None:
+            self._index_flowers()
+        q = np.c_[pos[cand_v, :2], self._vcopy[cand_v] * self.COPY_GAP]
+        dist, fi = self._tree.query(q, k=self._k, distance_upper_bound=self._rmax + 1e-9)
+        dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
+        ok = np.isfinite(dist)
+        fi_c = np.where(ok, fi, 0)
         ok &= dist <= self.flowers.radius[fi_c]
         ok &= np.abs(pos[cand_v, 2:3] - (self.flowers.pos[fi_c, 2] + self.cfg.hover_height_m)) <= self.cfg.vertical_tolerance_m
         first = np.argmax(ok, axis=1)
