@@ -110,41 +110,48 @@ def measure(name: str, steps: int, warmup: int, profile: bool, log) -> dict:
     return r
 
 
-def measure_vec(name: str, fidelity: str, E: int, steps: int, warmup: int, log) -> dict:
-    """The vectorised env (fwmav_swarm.envs.vector): E copies, every vehicle holding 1 m above its start."""
+def measure_vec(name: str, fidelity: str, E: int, steps: int, warmup: int, log, workers: int = 1) -> dict:
+    """The vectorised env (fwmav_swarm.envs.vector): E copies, every vehicle holding 1 m above its start;
+    workers > 1: the copies spread over that many processes (fwmav_swarm.envs.sharded)."""
+    from fwmav_swarm.envs.sharded import ShardedVecPollinationEnv
     from fwmav_swarm.envs.vector import VecPollinationEnv
 
     t0 = time.perf_counter()
     calib = calibration(name, log)
-    venv = VecPollinationEnv(name, num_envs=E, max_cycles=warmup + steps + 1, calibration=calib,
-                             overrides={"control.action_mode": "waypoint", "simulation.fidelity": fidelity})
-    venv.reset(seed=0)
-    acts = np.stack([np.stack(list(hold_actions(c).values())) for c in venv.copies])
-    N = venv.n_agents
-    log(f"{name} {fidelity} E={E}: {E} x {N} vehicles, set-up {time.perf_counter() - t0:.1f} s; warm-up {warmup} steps ...")
-    for _ in range(warmup):
-        venv.step(acts)
-    e0 = venv.engine_s
-    agent_steps, t_step = 0, 0.0
-    for _ in range(steps):
-        live = int(venv.active.sum())
-        ts = time.perf_counter()
-        venv.step(acts)
-        t_step += time.perf_counter() - ts
-        agent_steps += live
-    engine = venv.engine_s - e0
-    venv.close()
-    return {"scenario": name, "env": "vector", "fidelity": fidelity, "num_envs": E, "n_agents": N, "steps": steps,
-            "wall_s": t_step, "env_steps_per_s": steps / t_step, "agent_steps_per_s": agent_steps / t_step,
+    kw = dict(num_envs=E, max_cycles=warmup + steps + 1, calibration=calib,
+              overrides={"control.action_mode": "waypoint", "simulation.fidelity": fidelity})
+    venv = VecPollinationEnv(name, **kw) if workers == 1 else ShardedVecPollinationEnv(name, workers=workers, **kw)
+    try:
+        venv.reset(seed=0)
+        acts = venv.waypoint_actions(venv.homes + np.array([0.0, 0.0, 1.0]))
+        N = venv.n_agents
+        log(f"{name} {fidelity} E={E} workers={workers}: {E} x {N} vehicles, set-up {time.perf_counter() - t0:.1f} s; "
+            f"warm-up {warmup} steps ...")
+        for _ in range(warmup):
+            venv.step(acts)
+        e0 = venv.engine_s
+        agent_steps, t_step = 0, 0.0
+        for _ in range(steps):
+            live = int(venv.active.sum())
+            ts = time.perf_counter()
+            venv.step(acts)
+            t_step += time.perf_counter() - ts
+            agent_steps += live
+        engine = venv.engine_s - e0
+        threads = venv.scenario.simulation.threads if workers == 1 else 1
+    finally:
+        venv.close()
+    return {"scenario": name, "env": "vector", "fidelity": fidelity, "num_envs": E, "n_agents": N, "workers": workers,
+            "steps": steps, "wall_s": t_step, "env_steps_per_s": steps / t_step, "agent_steps_per_s": agent_steps / t_step,
             "engine_s": engine, "engine_share": engine / t_step, "python_ms_per_step": 1e3 * (t_step - engine) / steps,
-            "engine_ms_per_step": 1e3 * engine / steps, "threads": venv.scenario.simulation.threads}
+            "engine_ms_per_step": 1e3 * engine / steps, "threads": threads}
 
 
 def vec_table(results) -> str:
-    rows = ["| scenario | fidelity | copies E | agents (E x N) | agent-steps/s | env steps/s (all copies) | engine ms/step | Python ms/step | engine share |",
-            "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    rows = ["| scenario | fidelity | copies E | agents (E x N) | worker processes | agent-steps/s | env steps/s (all copies) | engine ms/step | Python ms/step | engine share |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
-        rows.append(f"| {r['scenario']} | {r['fidelity']} | {r['num_envs']} | {r['num_envs'] * r['n_agents']} | "
+        rows.append(f"| {r['scenario']} | {r['fidelity']} | {r['num_envs']} | {r['num_envs'] * r['n_agents']} | {r['workers']} | "
                     f"{r['agent_steps_per_s']:.4g} | {r['env_steps_per_s']:.3g} | {r['engine_ms_per_step']:.3g} | "
                     f"{r['python_ms_per_step']:.3g} | {100 * r['engine_share']:.0f} % |")
     return "\n".join(rows)
@@ -179,8 +186,14 @@ E x N agents at once: actions to commands, the PID stack and the inverse calibra
 period, their schedules and the estimator's fits (one `SensorBank`: every copy's motion capture as
 arrays over copies, each copy's noise from its own generator; the frames' attitude in C++), the
 task model (`TaskModel(copies=E)`; the flower each vehicle is at in C++) and the observations
-(`ObservationBuilder.observe_many`; nearest flowers and neighbours in C++). Still once per copy:
-the bookkeeping of each copy's episode.
+(`ObservationBuilder.observe_many`; nearest flowers and neighbours, and the flower and vehicle
+rows, in C++). Still once per copy: the bookkeeping of each copy's episode.
+
+*Worker processes* W > 1: `fwmav_swarm.envs.sharded.ShardedVecPollinationEnv(scenario, num_envs=E,
+workers=W)`, the copies split into W shards of about E / W, each a `VecPollinationEnv` in its own
+process with one engine thread (`simulation.threads` = 1, `OMP_NUM_THREADS=1`), the arrays passed
+through shared memory; the same numbers as one process, bit for bit. *Engine* there = the largest
+of the workers' engine time.
 
 {vec_table(results)}
 """
@@ -227,8 +240,11 @@ def main(argv=None) -> int:
                     help="fidelity levels of the vectorised rows (default both)")
     ap.add_argument("--vec-scenario", default="pollination", help="scenario of the vectorised rows (default pollination)")
     ap.add_argument("--vec-steps", type=int, default=None,
-                    help="timed steps per vectorised row (default: max(3, 400 / E) full, max(10, 2000 / E) averaged)")
+                    help="timed steps per vectorised row (default: max(3, 400 / E) full, max(30, 6000 / E) averaged)")
     ap.add_argument("--vec-warmup", type=int, default=12, help="untimed steps per vectorised row (default 12)")
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2],
+                    help="worker processes of the vectorised rows: 1 = VecPollinationEnv in this process, W > 1 = "
+                         "ShardedVecPollinationEnv over W processes (rows with E >= W; default 1 2)")
     ap.add_argument("--no-parallel", action="store_true", help="skip the PettingZoo rows (only the vectorised ones)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON only (docs/performance.md untouched)")
     ap.add_argument("--profile", action="store_true", help="print the cProfile top functions of the timed steps")
@@ -238,14 +254,18 @@ def main(argv=None) -> int:
     log = (lambda *x: print(*x, file=sys.stderr, flush=True))
     if any(e < 1 for e in a.num_envs) or (a.vec_steps is not None and a.vec_steps < 1) or a.vec_warmup < 0:
         ap.error("--num-envs values and --vec-steps must be >= 1, --vec-warmup >= 0")
+    if any(w < 1 for w in a.workers):
+        ap.error("--workers values must be >= 1")
     load0 = os.getloadavg()
     results = [] if a.no_parallel else [measure(s, a.steps, a.warmup, a.profile, log) for s in a.scenarios]
     load1 = os.getloadavg()
     vec = []
     for fid in a.fidelity:
         for E in a.num_envs:
-            st = a.vec_steps or (max(3, 400 // E) if fid == "full" else max(10, 2000 // E))
-            vec.append(measure_vec(a.vec_scenario, fid, E, st, a.vec_warmup, log))
+            st = a.vec_steps or (max(3, 400 // E) if fid == "full" else max(30, 6000 // E))
+            for w in a.workers:
+                if w <= E:
+                    vec.append(measure_vec(a.vec_scenario, fid, E, st, a.vec_warmup, log, workers=w))
     load2 = os.getloadavg()
     if a.json:
         print(json.dumps({"results": [{k: v for k, v in r.items() if k != "profile"} for r in results + vec]}, indent=1))

@@ -48,6 +48,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--scenario", default="hover", help="shipped scenario name or scenario YAML path (default hover)")
     p.add_argument("--timesteps", type=int, default=50000, help="agent-steps to train for (default 50000)")
     p.add_argument("--num-envs", type=int, default=8, help="copies E of the scenario in the one engine (default 8)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="processes the copies are spread over (fwmav_swarm.envs.sharded; the same numbers as 1; "
+                        "default 1: all in this process)")
     p.add_argument("--fidelity", default="averaged", choices=["full", "averaged"], help="training fidelity (default averaged)")
     p.add_argument("--eval-fidelity", default="full", choices=["full", "averaged"], help="evaluation fidelity (default full)")
     p.add_argument("--eval-seeds", type=int, default=3, help="evaluation episodes (seeds 10000, 10001, ...; 0 = none; default 3)")
@@ -89,11 +92,13 @@ def parse_args(argv=None) -> argparse.Namespace:
         except (ValueError, KeyError) as e:
             p.error(f"--resume: {state} is not a train_vec_ppo checkpoint state ({e})")
         timesteps = a.timesteps if "--timesteps" in (argv if argv is not None else sys.argv[1:]) else saved["timesteps"]
+        given = argv if argv is not None else sys.argv[1:]
+        workers = a.workers if "--workers" in given else saved.get("workers", 1)    # a speed setting: may change
         a = argparse.Namespace(**{**vars(p.parse_args([])), **saved, "resume": a.resume, "out": a.resume, "timesteps": timesteps,
-                                  "no_plot": a.no_plot})
+                                  "no_plot": a.no_plot, "workers": workers})
     if a.init_policy is not None and a.resume is None and not a.init_policy.is_file():
         p.error(f"--init-policy: {a.init_policy} not found (expected a model.zip written by train_vec_ppo.py)")
-    for name in ("timesteps", "num_envs", "max_cycles", "n_steps", "batch_size", "n_epochs"):
+    for name in ("timesteps", "num_envs", "workers", "max_cycles", "n_steps", "batch_size", "n_epochs"):
         if getattr(a, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(a, name)}")
     if a.eval_seeds < 0:
@@ -214,7 +219,15 @@ def main(argv=None) -> int:
         a_seed = a.seed + done_before
     else:
         a_seed = a.seed
-    venv = VecPollinationEnv(a.scenario, num_envs=a.num_envs, max_cycles=a.max_cycles, overrides=ov)
+    if a.workers > a.num_envs:
+        print(f"--workers {a.workers}: at most --num-envs ({a.num_envs}) processes", file=sys.stderr)
+        return 2
+    if a.workers == 1:
+        venv = VecPollinationEnv(a.scenario, num_envs=a.num_envs, max_cycles=a.max_cycles, overrides=ov)
+    else:
+        from fwmav_swarm.envs.sharded import ShardedVecPollinationEnv
+        venv = ShardedVecPollinationEnv(a.scenario, num_envs=a.num_envs, workers=a.workers, max_cycles=a.max_cycles,
+                                        overrides=ov)
     env = AgentVecEnv(venv, seed=a_seed)
     saved_args = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()
                   if k not in ("override_dict", "net_arch_list", "resume")}
@@ -331,14 +344,16 @@ def main(argv=None) -> int:
         save_checkpoint(model, wall_before + time.perf_counter() - t0)
         print(f"interrupted at {model.num_timesteps} agent-steps: checkpoint in {ckpt}; continue with "
               f"python examples/train_vec_ppo.py --resume {out}", file=sys.stderr, flush=True)
+        venv.close()
         return 130
     finally:
         signal.signal(signal.SIGTERM, old_term)
     wall = wall_before + time.perf_counter() - t0
+    venv.close()
     save_checkpoint(model, wall)
     save_policy(model, out)
     info = {"scenario": str(a.scenario), "overrides": a.override_dict, "fidelity": a.fidelity, "num_envs": a.num_envs,
-            "n_agents": venv.n_agents, "timesteps": int(model.num_timesteps), "wall_s": wall,
+            "workers": a.workers, "n_agents": venv.n_agents, "timesteps": int(model.num_timesteps), "wall_s": wall,
             "agent_steps_per_s": model.num_timesteps / wall, "resumed": resumed, "max_cycles": a.max_cycles, "seed": a.seed,
             "curve": curve}
     if a.eval_seeds:
@@ -346,10 +361,10 @@ def main(argv=None) -> int:
 
         def pol(o):
             return model.predict(o, deterministic=True)[0]
-        ev = {"trained": evaluate(pol, a.scenario, a.override_dict, venv.copies[0].calibration, seeds, a.max_cycles, a.eval_fidelity),
-              "random": evaluate(None, a.scenario, a.override_dict, venv.copies[0].calibration, seeds, a.max_cycles, a.eval_fidelity)}
+        ev = {"trained": evaluate(pol, a.scenario, a.override_dict, venv.calibration, seeds, a.max_cycles, a.eval_fidelity),
+              "random": evaluate(None, a.scenario, a.override_dict, venv.calibration, seeds, a.max_cycles, a.eval_fidelity)}
         if a.eval_fidelity != a.fidelity:   # the fidelity gap: the same policy at the training fidelity
-            ev["trained_at_training_fidelity"] = evaluate(pol, a.scenario, a.override_dict, venv.copies[0].calibration,
+            ev["trained_at_training_fidelity"] = evaluate(pol, a.scenario, a.override_dict, venv.calibration,
                                                           seeds, a.max_cycles, a.fidelity)
         info["evaluation"] = ev
     with atomic_path(out / "training.json") as tmp:

@@ -82,3 +82,20 @@ def test_init_policy_starts_from_the_given_weights(tmp_path, capsys):
     assert "action shape" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         mod.main(base + ["--init-policy", str(tmp_path / "missing.zip"), "--out", str(tmp_path / "d")])
+
+
+def test_workers_give_the_same_learning_curve(tmp_path):
+    """--workers 2 (the copies in two processes, fwmav_swarm.envs.sharded) trains on the same numbers as
+    one process: the same learning curve, row for row, but for the wall time."""
+    mod = load_example("train_vec_ppo")
+    curves = []
+    for w in (1, 2):
+        out = tmp_path / f"w{w}"
+        assert mod.main(["--scenario", "hover", "--num-envs", "3", "--workers", str(w), "--timesteps", "384",
+                         "--n-steps", "64", "--batch-size", "64", "--max-cycles", "30", "--seed", "1", "--eval-seeds", "0",
+                         "--no-plot", "--set", "simulation.threads=1", "--out", str(out)]) == 0
+        info = json.loads((out / "training.json").read_text())
+        assert info["workers"] == w
+        curves.append([{k: v for k, v in c.items() if k not in ("wall_s", "agent_steps_per_s")} for c in info["curve"]])
+    assert len(curves[0]) == 2 and curves[0] == curves[1]
+    assert mod.main(["--scenario", "hover", "--num-envs", "2", "--workers", "3", "--out", str(tmp_path / "x")]) == 2

@@ -13,7 +13,7 @@ namespace fwmav {
 
 void noisy_euler(int n, const double* quat, const double* rot, double* euler) {
 #ifdef _OPENMP
-  const int nt = omp_get_num_procs();
+  const int nt = omp_get_max_threads();   // all the CPUs, or OMP_NUM_THREADS (1 in the sharded env's workers)
 #else
   const int nt = 1;
 #endif

@@ -37,7 +37,7 @@ void nearest_in_groups(int n_rows, const double* query, const double* points, co
                        const std::int64_t* self, const std::uint8_t* point_ok, const std::uint8_t* prefer,
                        const std::int64_t* limit, int k, std::int64_t* idx) {
 #ifdef _OPENMP
-  const int nt = omp_get_num_procs();
+  const int nt = omp_get_max_threads();   // all the CPUs, or OMP_NUM_THREADS (1 in the sharded env's workers)
 #else
   const int nt = 1;
 #endif

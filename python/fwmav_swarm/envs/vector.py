@@ -59,6 +59,25 @@ def _seed_list(seed, E: int, name: str = "seed") -> list:
     return seeds
 
 
+def check_actions(actions, active: np.ndarray, possible_agents: list, d: int, mode: str) -> np.ndarray:
+    """actions (E, N, d) as floats, validated: the shape, and finite numbers for every active agent (active
+    (E, N) bool); the inactive agents' rows zeroed. Errors name the copy and the agent."""
+    E, N = active.shape
+    try:
+        A = np.asarray(actions, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"actions: expected a numeric array of shape ({E}, {N}, {d}), got {type(actions).__name__}") from None
+    if A.shape != (E, N, d):
+        raise ValueError(f"actions: expected shape ({E}, {N}, {d}) (copies, agents, {mode} action), got {A.shape}")
+    bad = active & ~np.all(np.isfinite(A), axis=2)
+    if bad.any():
+        e, i = map(int, np.argwhere(bad)[0])
+        raise ValueError(f"actions[{e}, {i}] (copy {e}, agent {possible_agents[i]!r}): expected {d} finite "
+                         f"numbers in [-1, 1] ({mode} mode), got {A[e, i].tolist()}"
+                         + (f" ({int(bad.sum())} such rows)" if bad.sum() > 1 else ""))
+    return np.where(active[..., None], A, 0.0)
+
+
 class VecPollinationEnv:
     """E copies of the pollination environment in one engine (module docstring).
 
@@ -174,28 +193,12 @@ class VecPollinationEnv:
         self._m_all.t[rows], self._m_all.frame_time[rows], self._m_all.valid[rows] = m.t, m.frame_time, m.valid
         return np.stack([o[a] for a in self.possible_agents])
 
-    def _check_actions(self, actions) -> np.ndarray:
-        E, N, d = self.num_envs, self.n_agents, self.action_dim
-        try:
-            A = np.asarray(actions, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"actions: expected a numeric array of shape ({E}, {N}, {d}), got {type(actions).__name__}") from None
-        if A.shape != (E, N, d):
-            raise ValueError(f"actions: expected shape ({E}, {N}, {d}) (copies, agents, {self.mode} action), got {A.shape}")
-        bad = self.active & ~np.all(np.isfinite(A), axis=2)
-        if bad.any():
-            e, i = map(int, np.argwhere(bad)[0])
-            raise ValueError(f"actions[{e}, {i}] (copy {e}, agent {self.possible_agents[i]!r}): expected {d} finite "
-                             f"numbers in [-1, 1] ({self.mode} mode), got {A[e, i].tolist()}"
-                             + (f" ({int(bad.sum())} such rows)" if bad.sum() > 1 else ""))
-        return np.where(self.active[..., None], A, 0.0)
-
     def step(self, actions):
         """One control period of every copy; actions (E, N, d). Returns obs (E, N, obs_size) float32,
         rewards (E, N), terminations (E, N), truncations (E, N), infos (dict of (E, ...) arrays)."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        A = self._check_actions(actions)
+        A = check_actions(actions, self.active, self.possible_agents, self.action_dim, self.mode)
         E, N = self.num_envs, self.n_agents
         alive = self.task.alive
         st0 = self.copies[0].stepper
@@ -252,6 +255,34 @@ class VecPollinationEnv:
                  "final_observation": final, "episode_seed": np.array([c.episode_seed for c in self.copies], np.int64)}
         self.last_infos = infos
         return obs, rew, term, trunc, infos
+
+    @property
+    def calibration(self):
+        """The copies' calibration (pollination.stepper; one for all copies: the same vehicles)."""
+        return self.copies[0].calibration
+
+    @property
+    def homes(self) -> np.ndarray:
+        """(E, N, 3) [m] each agent's start spot this episode."""
+        return self._homes.reshape(self.num_envs, self.n_agents, 3).copy()
+
+    @property
+    def num_cycles(self) -> np.ndarray:
+        """(E,) control periods each copy has run in its episode."""
+        return np.array([c.num_cycles for c in self.copies], np.int64)
+
+    def waypoint_actions(self, targets_m) -> np.ndarray:
+        """(E, N, 3) the waypoint-mode actions whose targets are targets_m (E, N, 3) [m] (world frame;
+        clipped to the waypoint box, scenario env.waypoint_z_m and the field). After reset()."""
+        if self.mode != "waypoint":
+            raise ValueError(f"waypoint_actions: the env is in {self.mode} mode (control.action_mode), not waypoint")
+        if self.mapper is None:
+            raise RuntimeError("call reset() before waypoint_actions()")
+        t = np.asarray(targets_m, float)
+        if t.shape != (self.num_envs, self.n_agents, 3):
+            raise ValueError(f"targets_m: expected shape ({self.num_envs}, {self.n_agents}, 3) [m], got {t.shape}")
+        m = self.mapper
+        return np.clip(2.0 * (t - m.lo) / (m.hi - m.lo) - 1.0, -1.0, 1.0)
 
     def _observe(self) -> np.ndarray:
         """(E, N, obs_size) the copies' observations now, in one `ObservationBuilder.observe_many` over
