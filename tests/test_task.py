@@ -213,7 +213,7 @@ def test_reward_terms_weighted_and_summed():
     assert np.isclose(tm.energy_j[0], 0.1) and np.isclose(tm.reward_total[0], res.reward[0])
 
 
-@pytest.mark.parametrize("F", [400, 4000])   # all pairs in C++ (up to BRUTE_FORCE_MAX_FLOWERS), the k-d tree
+@pytest.mark.parametrize("F", [400, 4000])   # a small field and a dense one (about 80 flowers in each x band)
 def test_flowers_at_matches_brute_force_and_is_vectorised(F):
     rng = np.random.default_rng(5)
     N = 3000

@@ -329,27 +329,31 @@ PYBIND11_MODULE(_engine, m) {
      "(useful (rows, count)), NaN where none (cpp/include/fwmav/neighbours.hpp)");
 
   m.def("flowers_at", [](carray pos, std::optional<barray> mask, carray flower_pos, carray radius, iarray fbase, int count,
-                         int k, double hover, double vertical_tolerance) {
+                         iarray x_order, carray x_sorted, double cut, double hover, double vertical_tolerance) {
     auto fail = [](const std::string& what) { throw py::value_error("flowers_at: " + what); };
     const py::ssize_t R = fbase.size(), F = radius.size();
     if (pos.size() != 3 * R) fail("expected pos (rows, 3) and fbase (rows,)");
-    if (flower_pos.size() != 3 * F) fail("expected flower_pos (flowers, 3) and radius (flowers,)");
+    if (flower_pos.size() != 3 * F || x_order.size() != F || x_sorted.size() != F)
+      fail("expected flower_pos (flowers, 3), radius, x_order and x_sorted (flowers,)");
     if (mask && mask->size() != R) fail("mask: expected one flag per row");
-    if (count < 0 || k < 0) fail("count and k must be >= 0");
+    if (count < 0 || !(cut >= 0)) fail("count and cut must be >= 0");
     for (py::ssize_t r = 0; r < R; ++r)
       if (fbase.data()[r] < 0 || fbase.data()[r] + count > F) fail("fbase[" + std::to_string(r) + "] + count exceeds the flowers");
+    for (py::ssize_t i = 0; i < F; ++i)
+      if (x_order.data()[i] < 0 || x_order.data()[i] >= count) fail("x_order: expected indices 0..count-1 within each copy");
     py::array_t<std::int64_t> at(R);
     {
       py::gil_scoped_release nogil;
-      flowers_at((int)R, pos.data(), mask ? mask->data() : nullptr, flower_pos.data(), radius.data(), fbase.data(), count, k,
-                 hover, vertical_tolerance, at.mutable_data());
+      flowers_at((int)R, pos.data(), mask ? mask->data() : nullptr, flower_pos.data(), radius.data(), fbase.data(), count,
+                 x_order.data(), x_sorted.data(), cut, hover, vertical_tolerance, at.mutable_data());
     }
     return at;
   }, py::arg("pos"), py::arg("mask"), py::arg("flower_pos"), py::arg("radius"), py::arg("fbase"), py::arg("count"),
-     py::arg("k"), py::arg("hover"), py::arg("vertical_tolerance"),
-     "(rows,) int64: per vehicle row (pos (rows, 3) [m]; mask (rows,) or None), the first of the k flowers of its copy "
-     "(fbase[r] .. fbase[r] + count - 1 of flower_pos (F, 3) [m], radius (F,) [m]) nearest horizontally whose visit "
-     "zone holds it (index within the copy), -1 for none (cpp/include/fwmav/neighbours.hpp)");
+     py::arg("x_order"), py::arg("x_sorted"), py::arg("cut"), py::arg("hover"), py::arg("vertical_tolerance"),
+     "(rows,) int64: per vehicle row (pos (rows, 3) [m]; mask (rows,) or None), the flower of its copy (fbase[r] .. "
+     "fbase[r] + count - 1 of flower_pos (F, 3) [m], radius (F,) [m]) nearest horizontally whose visit zone holds "
+     "it (index within the copy), -1 for none; x_order, x_sorted: each copy's flowers sorted by x, cut >= every radius "
+     "[m] (cpp/include/fwmav/neighbours.hpp)");
 
   m.def("flower_rows", [](iarray idx, iarray fbase, carray visit_points, carray pos, barray pollinated, carray pollen,
                           carray capacity, barray useful, iarray species, int n_species, int slots) {

@@ -56,39 +56,32 @@ void nearest_useful_distance(int n_rows, const double* pos, const double* points
 namespace fwmav {
 
 void flowers_at(int n_rows, const double* pos, const std::uint8_t* mask, const double* flower_pos, const double* radius,
-                const std::int64_t* fbase, int count, int k, double hover, double vertical_tolerance,
-                std::int64_t* at) {
+                const std::int64_t* fbase, int count, const std::int64_t* x_order, const double* x_sorted, double cut,
+                double hover, double vertical_tolerance, std::int64_t* at) {
   for (int r = 0; r < n_rows; ++r) {
     at[r] = -1;
     const double* q = pos + 3 * static_cast<std::size_t>(r);
-    if ((mask && !mask[r]) || k <= 0 || !std::isfinite(q[0]) || !std::isfinite(q[1])) continue;
+    if ((mask && !mask[r]) || !std::isfinite(q[0]) || !std::isfinite(q[1])) continue;
     const std::int64_t s = fbase[r];
     const double* f = flower_pos + 3 * static_cast<std::size_t>(s);
-    // the nearest flower (by d2, then j) whose zone holds the vehicle ...
+    const double* xs = x_sorted + s;
+    const std::int64_t* order = x_order + s;
     int best = -1;
     double best_d2 = INFINITY;
-    for (int j = 0; j < count; ++j) {
+    // a flower whose zone holds the vehicle is within its radius <= cut horizontally, so within cut in x
+    for (int i = static_cast<int>(std::lower_bound(xs, xs + count, q[0] - cut) - xs); i < count && xs[i] <= q[0] + cut; ++i) {
+      const int j = static_cast<int>(order[i]);
       const double dx = f[3 * j] - q[0], dy = f[3 * j + 1] - q[1];
       double d2 = dx * dx;
       d2 += dy * dy;
       d2 += 0.0;                                   // the z term of the (x, y, 0) rows NumPy sums
-      if (!(d2 < best_d2)) continue;               // ties: the lower j, found first
+      if (!(d2 < best_d2 || (d2 == best_d2 && j < best))) continue;
       if (!(std::sqrt(d2) <= radius[s + j])) continue;
       if (!(std::abs(q[2] - (f[3 * j + 2] + hover)) <= vertical_tolerance)) continue;
       best = j;
       best_d2 = d2;
     }
-    if (best < 0) continue;
-    // ... if it is among the k nearest: fewer than k flowers come before it in (d2, j) order
-    int before = 0;
-    for (int j = 0; j < count && before < k; ++j) {
-      const double dx = f[3 * j] - q[0], dy = f[3 * j + 1] - q[1];
-      double d2 = dx * dx;
-      d2 += dy * dy;
-      d2 += 0.0;
-      before += (d2 < best_d2) || (d2 == best_d2 && j < best);
-    }
-    if (before < k) at[r] = best;
+    at[r] = best;
   }
 }
 

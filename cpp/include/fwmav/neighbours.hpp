@@ -67,17 +67,17 @@ void nearest_useful_distance(int n_rows, const double* pos, const double* points
 
 namespace fwmav {
 
-// TaskModel.flowers_at (python/fwmav_swarm/pollination/task.py) for up to a few hundred flowers per
-// copy: for each vehicle row r with mask[r] (mask may be null: all rows), of the k flowers of its own
-// copy (fbase[r] + j, j in 0..count-1) nearest to it horizontally (ordered by squared horizontal
-// distance, then j), the first whose visit zone holds the vehicle: horizontal distance <= radius[f] and
-// |z - (z_top[f] + hover)| <= vertical_tolerance. at[r] = its j, -1 for none (also for rows masked out
-// or at non-finite positions). Distances summed x then y without fused multiply-adds and the square root
-// taken as NumPy takes it (neighbours_pairs.cpp), so the zone test is NumPy's bit for bit.
-// flower_pos: (flowers, 3) [m], each flower's top.
+// TaskModel.flowers_at (python/fwmav_swarm/pollination/task.py): for each vehicle row r with mask[r] (mask
+// may be null: all rows), of the flowers of its own copy (fbase[r] + j, j in 0..count-1) whose visit zone
+// holds the vehicle (horizontal distance <= radius[f] and |z - (z_top[f] + hover)| <= vertical_tolerance)
+// the nearest horizontally (ties: the lower j); at[r] = its j, -1 for none (also for rows masked out or at
+// non-finite positions). Only the flowers within cut [m] in x are looked at (cut >= every radius): each
+// copy's flowers sorted by x, x_order[fbase[r] + i] the j of its i-th and x_sorted its x. Distances
+// summed x then y without fused multiply-adds and the square root taken as NumPy takes it
+// (neighbours_pairs.cpp), so the zone test is NumPy's bit for bit. flower_pos: (flowers, 3) [m] tops.
 void flowers_at(int n_rows, const double* pos, const std::uint8_t* mask, const double* flower_pos, const double* radius,
-                const std::int64_t* fbase, int count, int k, double hover, double vertical_tolerance,
-                std::int64_t* at);
+                const std::int64_t* fbase, int count, const std::int64_t* x_order, const double* x_sorted, double cut,
+                double hover, double vertical_tolerance, std::int64_t* at);
 
 // The flower rows of the observations (python/fwmav_swarm/envs/observations.py, ObservationBuilder._flowers):
 // for each vehicle row r and slot c < k, flower f = fbase[r] + idx[r * k + c] (idx from nearest_in_groups):

@@ -34,7 +34,6 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .scenario import Scenario, ScenarioError, Task, hex_spots
 from ..swarm import EVENT_BITS
@@ -282,7 +281,7 @@ class TaskModel:
         self._vcopy = np.repeat(np.arange(E), N)          # copy of each vehicle row
         self._fbase = self._vcopy * F                       # its flowers' offset in `flowers`
         self._fcopy = np.repeat(np.arange(E), F)
-        self._tree, self._vp = None, None    # built when first needed
+        self._vp, self._xi = None, None      # built when first needed
         F, N = self.flowers.n, M        # the state below: every copy's flowers and vehicles
         # flowers
         self.flower_visits = np.zeros(F, np.int64)
@@ -315,26 +314,10 @@ class TaskModel:
         self.collisions_total = 0 if E == 1 else np.zeros(E, np.int64)
         self._contacts = np.zeros(0, np.int64)         # pair keys i * N + j of current contacts
 
-    # copy-aware search structures: one k-d tree over every copy's flowers (and, per step, live
-    # vehicles) with the copy as an extra coordinate COPY_GAP apart, so that a query never finds
-    # another copy's points and the distances within a copy are those of the plain coordinates
-    COPY_GAP = 1.0e7    # [m]
-    BRUTE_FORCE_MAX_FLOWERS = 512   # flowers per copy up to which flowers_at compares all pairs (C++)
-
-    def _index_flowers(self) -> None:
-        """The k-d tree over every copy's flowers, for flowers_at above BRUTE_FORCE_MAX_FLOWERS flowers
-        per copy (built when first needed, rebuilt after a copy's flowers change)."""
-        fl = self.flowers
-        F = self._n_flowers
-        self._tree = cKDTree(np.c_[fl.pos[:, :2], self._fcopy * self.COPY_GAP]) if F else None
-        self._rmax = float(fl.radius.max()) if F else 0.0
-        # enough neighbours to be exact: every flower whose zone holds a vehicle lies within 2 rmax
-        # of any other such flower, so no ball of radius rmax holds more than this many flowers
-        self._k = int(min(F, self._tree.query_ball_point(self._tree.data, 2 * self._rmax + 1e-9,
-                                                          return_length=True).max())) if F else 0
-
     def __setstate__(self, d):   # checkpoints of older versions (one copy, no copy-aware fields)
         self.__dict__.update(d)
+        self.__dict__.pop("_tree", None)                  # the k-d tree of older versions (not used now)
+        self._vp, self._xi = None, None
         if "copies" not in d:
             self.copies = 1
             N = int(self.n_vehicles)
@@ -345,7 +328,6 @@ class TaskModel:
             ap = d.get("_approach_pos")
             self._approach_ok = np.array([ap is not None])
             self._approach_pos = np.zeros((N, 3)) if ap is None else ap
-            self._tree = None
 
     def load_copy(self, e: int, task: "TaskModel") -> None:
         """Puts `task` (a fresh one-copy TaskModel of the same scenario: its flowers and state) into
@@ -365,7 +347,7 @@ class TaskModel:
             self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
         M = self._rows
         self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
-        self._tree, self._vp = None, None    # rebuilt when next needed
+        self._vp, self._xi = None, None      # rebuilt when next needed
 
     _VEHICLE_STATE = ("status", "load", "load_source", "load_mixed", "visits", "deliveries", "pollinations", "collisions",
                       "energy_j", "thermal_ks", "peak_case_c", "time_on_hive_s", "dwell_flower", "dwell_time", "latched",
@@ -390,7 +372,7 @@ class TaskModel:
         t, n, c = (self.time, self.n_steps, self.collisions_total) if self.copies == 1 else \
             (self.time[e], self.n_steps[e], self.collisions_total[e])
         v.time, v.n_steps, v.collisions_total = float(t), int(n), int(c)
-        v._tree, v._vp = None, None
+        v._vp, v._xi = None, None
         return v
 
     @classmethod
@@ -450,6 +432,18 @@ class TaskModel:
             "reward_total": float(self.reward_total.sum()),
             "vehicles_alive": int(self.alive.sum()),
         }
+
+    def _x_index(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Each copy's flowers sorted by x (flowers_at looks only at those within the largest zone
+        radius in x): (local indices (E F,), their x (E F,) [m], the cut [m]), kept until a copy's
+        flowers change."""
+        if getattr(self, "_xi", None) is None:
+            x = self.flowers.pos[:, 0]
+            g = np.lexsort((x, self._fcopy))                       # by copy, then x
+            local = g - self._fcopy[g] * self._n_flowers
+            rmax = float(self.flowers.radius.max()) if self.flowers.n else 0.0
+            self._xi = (local.astype(np.int64), np.ascontiguousarray(x[g]), rmax * (1.0 + 1e-9) + 1e-12)
+        return self._xi
 
     @property
     def visit_points(self) -> np.ndarray:
@@ -515,27 +509,13 @@ class TaskModel:
         if self.flowers.n == 0 or cand_v.size == 0:
             return at
         from .. import _engine
-        if self._n_flowers <= self.BRUTE_FORCE_MAX_FLOWERS:
-            # all pairs of each copy in C++ (cpp/include/fwmav/neighbours.hpp): the nearest flower
-            # horizontally (equal distances: lower index first) whose zone holds the vehicle
-            at[cand_v] = _engine.flowers_at(pos[cand_v], None, self.flowers.pos, self.flowers.radius, self._fbase[cand_v],
-                                            self._n_flowers, self._n_flowers, self.cfg.hover_height_m,
-                                            self.cfg.vertical_tolerance_m)
-            return at
-        # above: the k nearest flowers of the vehicle's own copy from the k-d tree, horizontally, then
-        # the first whose zone holds the vehicle
-        if self._tree is None:
-            self._index_flowers()
-        q = np.c_[pos[cand_v, :2], self._vcopy[cand_v] * self.COPY_GAP]
-        dist, fi = self._tree.query(q, k=self._k, distance_upper_bound=self._rmax + 1e-9)
-        dist, fi = dist.reshape(len(cand_v), -1), fi.reshape(len(cand_v), -1)
-        ok = np.isfinite(dist)
-        fi_c = np.where(ok, fi, 0)
-        ok &= dist <= self.flowers.radius[fi_c]
-        ok &= np.abs(pos[cand_v, 2:3] - (self.flowers.pos[fi_c, 2] + self.cfg.hover_height_m)) <= self.cfg.vertical_tolerance_m
-        first = np.argmax(ok, axis=1)
-        has = ok[np.arange(len(cand_v)), first]
-        at[cand_v[has]] = fi_c[np.arange(len(cand_v)), first][has] - self._fbase[cand_v[has]]
+        # in C++ (cpp/include/fwmav/neighbours.hpp): of each copy's flowers sorted by x, those within
+        # the largest zone radius in x; the nearest horizontally (equal distances: lower index first)
+        # whose zone holds the vehicle
+        order, xs, cut = self._x_index()
+        at[cand_v] = _engine.flowers_at(pos[cand_v], None, self.flowers.pos, self.flowers.radius, self._fbase[cand_v],
+                                        self._n_flowers, order, xs, cut, self.cfg.hover_height_m,
+                                        self.cfg.vertical_tolerance_m)
         return at
 
     # ------------------------------------------------------------------ one step
