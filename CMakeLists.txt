@@ -33,7 +33,7 @@ if(FWMAV_NATIVE)
   endif()
 endif()
 
-add_library(fwmav_core STATIC cpp/src/averaged.cpp cpp/src/dynamics.cpp cpp/src/inversion.cpp cpp/src/mocap.cpp cpp/src/mocap_fit.cpp cpp/src/neighbours.cpp cpp/src/neighbours_pairs.cpp cpp/src/engine.cpp cpp/src/thermal.cpp cpp/src/turbulence.cpp)
+add_library(fwmav_core STATIC cpp/src/averaged.cpp cpp/src/dynamics.cpp cpp/src/inversion.cpp cpp/src/mocap.cpp cpp/src/mocap_fit.cpp cpp/src/neighbours.cpp cpp/src/neighbours_pairs.cpp cpp/src/pid.cpp cpp/src/engine.cpp cpp/src/thermal.cpp cpp/src/turbulence.cpp)
 target_include_directories(fwmav_core PUBLIC cpp/include)
 target_link_libraries(fwmav_core PUBLIC Eigen3::Eigen)
 # -ffp-contract=fast: a * b + c as one fused multiply-add where the CPU has FMA (-march=native).
@@ -45,7 +45,7 @@ target_compile_options(fwmav_core PRIVATE -O3 -Wall -Wextra -ffp-contract=fast)
 # ... except two kernels that must round every product and sum on its own as their twins do: the
 # motion-capture fit (sensing.Sensors.read, NumPy; compared bit for bit in tests/test_sensor_bank.py)
 # and the contact pairs and nearest useful distances (scipy's cKDTree.query_pairs, NumPy; tests/test_task.py)
-set_source_files_properties(cpp/src/mocap_fit.cpp cpp/src/neighbours_pairs.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(cpp/src/mocap_fit.cpp cpp/src/neighbours_pairs.cpp cpp/src/pid.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # GCC: unroll the equations' small fixed-size loops over packs completely (the default limits leave
 # the 6 x 6 factorization and the mass-matrix loops rolled: -4 % instructions; docs/performance.md)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -191,3 +191,39 @@ def test_noisy_euler_cpp_equals_numpy_twin():
     qb, rb = np.tile(q, (10, 1)), np.tile(rot, (10, 1))
     assert np.array_equal(_engine.noisy_euler(qb, rb), np.concatenate([_engine.noisy_euler(qb[a:a + 500], rb[a:a + 500])
                                                                       for a in range(0, 5000, 500)]))
+
+
+def test_pid_loops_cpp_equal_numpy_twin():
+    """The controller's PID loops in C++ (Controller._loops, cpp/include/fwmav/pid.hpp) against their NumPy
+    twin over 200 agents with per-agent gains, random errors, rates and integrators (many of them at
+    their limits, so every clip acts), some at dt = 0 and some rows NaN: thrust, torques and the three
+    integrators, bitwise where the C library's sin and cos are NumPy's (to 1e-12 elsewhere)."""
+    import math
+    rng = np.random.default_rng(7)
+    n = 200
+    gains = C.Gains(**{f: rng.uniform(0.5, 2.0, n) * getattr(C.Gains(), f) for f in C.Gains.__dataclass_fields__})
+    a, b = (C.Controller(synthetic_calibration(n), gains=gains) for _ in range(2))
+    for ctl in (a, b):
+        r = np.random.default_rng(8)
+        ctl.setpoint[:] = r.uniform(-3, 3, (n, 3))
+        ctl.sp_vel[:] = r.normal(0, 1, (n, 3))
+        ctl.att_offset[:] = r.normal(0, 0.02, (n, 2))
+        ctl.int_xy[:] = r.normal(0, 8, (n, 2))
+        ctl.int_att[:] = r.normal(0, 3e-4, (n, 2))
+        ctl.int_z[:] = r.normal(0, 6e-3, n)
+    m = meas(n, pos=rng.uniform(-3, 3, (n, 3)), vel=rng.normal(0, 1, (n, 3)),
+             euler=rng.uniform(-0.8, 0.8, (n, 3)) * [1, 1, 4], rate=rng.normal(0, 2, (n, 3)))
+    m.pos[:3] = np.nan
+    dt = np.where(rng.random(n) < 0.1, 0.0, 1 / 23)
+    got = a._loops(m, dt) + (a.int_xy, a.int_att, a.int_z)
+    want = b._loops_numpy(m, dt) + (b.int_xy, b.int_att, b.int_z)
+    x = m.euler.ravel()
+    libm = all(np.array_equal(f(x), [g(v) for v in x]) for f, g in ((np.sin, math.sin), (np.cos, math.cos)))
+    for u, w in zip(got, want):
+        assert np.isnan(u[:3]).all() and np.isnan(w[:3]).all()
+        if libm:
+            assert np.array_equal(u, w, equal_nan=True)
+        else:
+            np.testing.assert_allclose(u, w, rtol=1e-12, atol=1e-300)
+    F_z, tau_x, _ = got[:3]
+    assert (np.abs(tau_x[3:]) == gains.max_torque[3:]).any() and (np.abs(a.int_xy[3:]) == gains.i_limit_xy[3:, None]).any()

@@ -16,6 +16,7 @@
 #include "fwmav/inversion.hpp"
 #include "fwmav/mocap.hpp"
 #include "fwmav/neighbours.hpp"
+#include "fwmav/pid.hpp"
 #include "fwmav/thermal.hpp"
 #include "fwmav/turbulence.hpp"
 
@@ -327,6 +328,40 @@ PYBIND11_MODULE(_engine, m) {
   }, py::arg("pos"), py::arg("points"), py::arg("fbase"), py::arg("count"), py::arg("useful"),
      "(rows,) [m]: distance from each row of pos (rows, 3) to the nearest point fbase[r] + j with useful[r, j] "
      "(useful (rows, count)), NaN where none (cpp/include/fwmav/neighbours.hpp)");
+
+  {
+    py::tuple names(kPidGains);
+    for (int k = 0; k < kPidGains; ++k) names[k] = kPidGainNames[k];
+    m.attr("PID_GAINS") = names;
+  }
+  m.def("pid_loops", [](carray setpoint, carray sp_vel, carray pos, carray vel, carray euler, carray euler_rate,
+                        carray att_offset, carray dt, carray mass, carray gains, carray int_xy, carray int_att,
+                        carray int_z) {
+    const py::ssize_t n = dt.size();
+    auto fail = [](const std::string& what) { throw py::value_error("pid_loops: " + what); };
+    for (const carray* a : {&setpoint, &sp_vel, &pos, &vel, &euler, &euler_rate})
+      if (a->size() != 3 * n) fail("setpoint, sp_vel, pos, vel, euler, euler_rate: expected (n, 3) for n = dt.size");
+    if (att_offset.size() != 2 * n || int_xy.size() != 2 * n || int_att.size() != 2 * n)
+      fail("att_offset, int_xy, int_att: expected (n, 2)");
+    if (mass.size() != n || int_z.size() != n) fail("mass, int_z: expected (n,)");
+    if (gains.size() != kPidGains * n) fail("gains: expected (" + std::to_string(kPidGains) + ", n) in PID_GAINS order");
+    py::array_t<double> F_z(n), tau_x(n), tau_y(n), ixy({n, (py::ssize_t)2}), iatt({n, (py::ssize_t)2}), iz(n);
+    std::copy(int_xy.data(), int_xy.data() + 2 * n, ixy.mutable_data());
+    std::copy(int_att.data(), int_att.data() + 2 * n, iatt.mutable_data());
+    std::copy(int_z.data(), int_z.data() + n, iz.mutable_data());
+    {
+      py::gil_scoped_release nogil;
+      pid_loops((int)n, setpoint.data(), sp_vel.data(), pos.data(), vel.data(), euler.data(), euler_rate.data(),
+                att_offset.data(), dt.data(), mass.data(), gains.data(), ixy.mutable_data(), iatt.mutable_data(),
+                iz.mutable_data(), F_z.mutable_data(), tau_x.mutable_data(), tau_y.mutable_data());
+    }
+    return py::make_tuple(F_z, tau_x, tau_y, ixy, iatt, iz);
+  }, py::arg("setpoint"), py::arg("sp_vel"), py::arg("pos"), py::arg("vel"), py::arg("euler"), py::arg("euler_rate"),
+     py::arg("att_offset"), py::arg("dt"), py::arg("mass"), py::arg("gains"), py::arg("int_xy"), py::arg("int_att"),
+     py::arg("int_z"),
+     "(F_z (n,) [N], tau_x, tau_y (n,) [N m], int_xy (n, 2), int_att (n, 2), int_z (n,)): the controller's PID loops "
+     "for n agents (Controller.update; gains (21, n) in PID_GAINS order), the integrators advanced "
+     "(cpp/include/fwmav/pid.hpp)");
 
   m.def("flowers_at", [](carray pos, std::optional<barray> mask, carray flower_pos, carray radius, iarray fbase, int count,
                          iarray x_order, carray x_sorted, double cut, double hover, double vertical_tolerance) {

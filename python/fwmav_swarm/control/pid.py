@@ -200,29 +200,22 @@ class Controller:
         touched = landing & (m.pos[:, 2] <= ms.touchdown_z)
         self.phase[:] = np.where(touched, self.OFF, self.phase)
 
-    # ------------------------------------------------------------------ one control update
-    def update(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
-        """(V_pp (N,2), V_b (N,2)) for the next wing beat from a measurement. m.t and m.valid may be
-        per agent ((N,) arrays: the stacked measurement of a vectorised env's copies). An agent without
-        a valid measurement gets trim V_pp and neutral V_b and keeps its state (its update time
-        advances)."""
-        g, n = self.g, self.n
-        t = np.broadcast_to(np.asarray(m.t, float), (n,))
-        valid = np.broadcast_to(np.asarray(m.valid, bool), (n,))
-        # dt per agent: 0 at an agent's first update (elementwise the same numbers as one scalar dt)
-        dt = np.where(np.isnan(self.t_last), 0.0, t - self.t_last)
-        self.t_last[:] = t
-        keep = ~valid                              # agents whose state must not change
-        trim, neutral = self.trim_vpp.copy(), np.full((n, 2), DRIVER_NEUTRAL_V)
-        if keep.all():
-            return trim, neutral
-        saved = {k: getattr(self, k)[keep].copy() for k in self.LOOP_STATE} if keep.any() else None   # t_last: above
-        if self.case_guard is not None:
-            hot = (m.T_case.max(1) >= self.case_guard) & (self.phase != self.OFF) & ~keep
-            if hot.any() and self.mission is None:
-                self.mission = Mission(waypoints=self.setpoint[:, None, :].copy())
-            self.phase[:] = np.where(hot, self.LANDING, self.phase)
-        self._mission(m, dt)
+    def _loops(self, m: Measurement, dt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The PID loops of every agent (F_z [N], tau_x, tau_y [N m]) from the measurement m and the
+        update intervals dt (n,) [s]; the integrators (int_xy, int_att, int_z) advance in place. In C++
+        (cpp/include/fwmav/pid.hpp); `_loops_numpy` is its twin."""
+        from .. import _engine
+        g = self.g
+        gains = np.stack([np.broadcast_to(np.asarray(getattr(g, k), float), (self.n,)) for k in _engine.PID_GAINS])
+        mass = np.broadcast_to(np.asarray(self.mass, float), (self.n,))
+        F_z, tau_x, tau_y, self.int_xy[:], self.int_att[:], self.int_z[:] = _engine.pid_loops(
+            self.setpoint, self.sp_vel, m.pos, m.vel, m.euler, m.euler_rate, self.att_offset, dt, mass, gains,
+            self.int_xy, self.int_att, self.int_z)
+        return F_z, tau_x, tau_y
+
+    def _loops_numpy(self, m: Measurement, dt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The NumPy twin of `_loops` (tests/test_control_units.py)."""
+        g = self.g
         roll, pitch, yaw = m.euler.T
         droll, dpitch = m.euler_rate[:, 0], m.euler_rate[:, 1]
         # position / velocity loop -> desired horizontal acceleration (heading frame) -> tilt
@@ -256,6 +249,32 @@ class Controller:
         fz_pid = np.clip(g.z_p * ez + g.z_d * evz, -self.mass * g.max_z_acc, self.mass * g.max_z_acc) + self.int_z
         tilt = np.clip(np.cos(roll) * np.cos(pitch), 0.7, 1.0)
         F_z = (self.mass * G + fz_pid) / tilt
+        return F_z, tau_x, tau_y
+
+    # ------------------------------------------------------------------ one control update
+    def update(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """(V_pp (N,2), V_b (N,2)) for the next wing beat from a measurement. m.t and m.valid may be
+        per agent ((N,) arrays: the stacked measurement of a vectorised env's copies). An agent without
+        a valid measurement gets trim V_pp and neutral V_b and keeps its state (its update time
+        advances)."""
+        g, n = self.g, self.n
+        t = np.broadcast_to(np.asarray(m.t, float), (n,))
+        valid = np.broadcast_to(np.asarray(m.valid, bool), (n,))
+        # dt per agent: 0 at an agent's first update (elementwise the same numbers as one scalar dt)
+        dt = np.where(np.isnan(self.t_last), 0.0, t - self.t_last)
+        self.t_last[:] = t
+        keep = ~valid                              # agents whose state must not change
+        trim, neutral = self.trim_vpp.copy(), np.full((n, 2), DRIVER_NEUTRAL_V)
+        if keep.all():
+            return trim, neutral
+        saved = {k: getattr(self, k)[keep].copy() for k in self.LOOP_STATE} if keep.any() else None   # t_last: above
+        if self.case_guard is not None:
+            hot = (m.T_case.max(1) >= self.case_guard) & (self.phase != self.OFF) & ~keep
+            if hot.any() and self.mission is None:
+                self.mission = Mission(waypoints=self.setpoint[:, None, :].copy())
+            self.phase[:] = np.where(hot, self.LANDING, self.phase)
+        self._mission(m, dt)
+        F_z, tau_x, tau_y = self._loops(m, dt)
         inv = self.calib.invert(F_z, tau_x, tau_y, group_size=self.group_size)
         self.last_inversion = inv
         vpp, vb = inv.vpp, inv.vb
