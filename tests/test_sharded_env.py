@@ -62,6 +62,7 @@ def test_sharded_equals_one_vectorised_env():
             resets += int(ra[4]["reset"].sum())
         assert resets >= E                                           # every copy autoreset at least once
         assert np.array_equal(one.state(), sh.state())
+        assert len(sh.worker_step_s) == 2 and all(s > 0 for s in sh.worker_step_s)
     finally:
         sh.close()
         one.close()

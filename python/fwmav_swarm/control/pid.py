@@ -205,8 +205,10 @@ class Controller:
         update intervals dt (n,) [s]; the integrators (int_xy, int_att, int_z) advance in place. In C++
         (cpp/include/fwmav/pid.hpp); `_loops_numpy` is its twin."""
         from .. import _engine
-        g = self.g
-        gains = np.stack([np.broadcast_to(np.asarray(getattr(g, k), float), (self.n,)) for k in _engine.PID_GAINS])
+        vals = [getattr(self.g, k) for k in _engine.PID_GAINS]
+        if not all(np.shape(v) == (self.n,) for v in vals):     # Gains.broadcast makes them (n,) arrays
+            vals = [np.broadcast_to(np.asarray(v, float), (self.n,)) for v in vals]
+        gains = np.stack(vals).astype(float, copy=False)
         mass = np.broadcast_to(np.asarray(self.mass, float), (self.n,))
         F_z, tau_x, tau_y, self.int_xy[:], self.int_att[:], self.int_z[:] = _engine.pid_loops(
             self.setpoint, self.sp_vel, m.pos, m.vel, m.euler, m.euler_rate, self.att_offset, dt, mass, gains,

@@ -33,6 +33,7 @@ import dataclasses
 import multiprocessing as mp
 import os
 import signal
+import time
 import traceback
 from contextlib import contextmanager
 
@@ -75,6 +76,7 @@ def _worker(conn, lo: int, hi: int, env_kwargs: dict, raw: dict, layout: dict) -
         conn.send(("error", _portable(ex)))
         return
     conn.send(("ok", None))
+    step_s = 0.0          # [s] wall time in env.step and the copies into shared memory
 
     def publish(obs):
         buf["obs"][:] = obs
@@ -93,6 +95,7 @@ def _worker(conn, lo: int, hi: int, env_kwargs: dict, raw: dict, layout: dict) -
                 publish(obs)
                 reply = None
             elif cmd == "step":
+                t0 = time.perf_counter()
                 obs, rew, term, trunc, info = env.step(buf["actions"])
                 publish(obs)
                 buf["rew"][:], buf["term"][:], buf["trunc"][:] = rew, term, trunc
@@ -102,12 +105,13 @@ def _worker(conn, lo: int, hi: int, env_kwargs: dict, raw: dict, layout: dict) -
                     buf["has_final"][e] = fo is not None
                     if fo is not None:
                         buf["final"][e] = fo
+                step_s += time.perf_counter() - t0
                 reply = None
             elif cmd == "call":
                 name, args = arg
                 reply = getattr(env, name)(*args)
             elif cmd == "get":
-                reply = getattr(env, arg)
+                reply = step_s if arg == "step_s" else getattr(env, arg)
             elif cmd == "close":
                 env.close()
                 conn.send(("ok", None))
@@ -296,6 +300,12 @@ class ShardedVecPollinationEnv:
     def engine_s(self) -> float:
         """[s] the largest of the workers' wall time inside their engine calls (the shards run at once)."""
         return max(self._send_all("get", ["engine_s"] * self.workers))
+
+    @property
+    def worker_step_s(self) -> list[float]:
+        """[s] each worker's wall time inside its steps (VecPollinationEnv.step and the copies into shared
+        memory); the rest of this env's step time is the messages and waiting for the slowest shard."""
+        return self._send_all("get", ["step_s"] * self.workers)
 
     @property
     def engine_calls(self) -> int:
