@@ -199,6 +199,9 @@ def test_pid_loops_cpp_equal_numpy_twin():
     their limits, so every clip acts), some at dt = 0 and some rows NaN: thrust, torques and the three
     integrators, bitwise where the C library's sin and cos are NumPy's (to 1e-12 elsewhere)."""
     import math
+
+    from fwmav_swarm import _engine
+    assert sorted(_engine.PID_GAINS) == sorted(C.Gains.__dataclass_fields__)     # one gain list for both
     rng = np.random.default_rng(7)
     n = 200
     gains = C.Gains(**{f: rng.uniform(0.5, 2.0, n) * getattr(C.Gains(), f) for f in C.Gains.__dataclass_fields__})

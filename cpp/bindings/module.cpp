@@ -336,7 +336,7 @@ PYBIND11_MODULE(_engine, m) {
   }
   m.def("pid_loops", [](carray setpoint, carray sp_vel, carray pos, carray vel, carray euler, carray euler_rate,
                         carray att_offset, carray dt, carray mass, carray gains, carray int_xy, carray int_att,
-                        carray int_z) {
+                        carray int_z, double gravity) {
     const py::ssize_t n = dt.size();
     auto fail = [](const std::string& what) { throw py::value_error("pid_loops: " + what); };
     for (const carray* a : {&setpoint, &sp_vel, &pos, &vel, &euler, &euler_rate})
@@ -353,14 +353,14 @@ PYBIND11_MODULE(_engine, m) {
       py::gil_scoped_release nogil;
       pid_loops((int)n, setpoint.data(), sp_vel.data(), pos.data(), vel.data(), euler.data(), euler_rate.data(),
                 att_offset.data(), dt.data(), mass.data(), gains.data(), ixy.mutable_data(), iatt.mutable_data(),
-                iz.mutable_data(), F_z.mutable_data(), tau_x.mutable_data(), tau_y.mutable_data());
+                iz.mutable_data(), F_z.mutable_data(), tau_x.mutable_data(), tau_y.mutable_data(), gravity);
     }
     return py::make_tuple(F_z, tau_x, tau_y, ixy, iatt, iz);
   }, py::arg("setpoint"), py::arg("sp_vel"), py::arg("pos"), py::arg("vel"), py::arg("euler"), py::arg("euler_rate"),
      py::arg("att_offset"), py::arg("dt"), py::arg("mass"), py::arg("gains"), py::arg("int_xy"), py::arg("int_att"),
-     py::arg("int_z"),
+     py::arg("int_z"), py::arg("gravity"),
      "(F_z (n,) [N], tau_x, tau_y (n,) [N m], int_xy (n, 2), int_att (n, 2), int_z (n,)): the controller's PID loops "
-     "for n agents (Controller.update; gains (21, n) in PID_GAINS order), the integrators advanced "
+     "for n agents (Controller.update; gains (21, n) in PID_GAINS order; gravity [m/s^2]), the integrators advanced "
      "(cpp/include/fwmav/pid.hpp)");
 
   m.def("flowers_at", [](carray pos, std::optional<barray> mask, carray flower_pos, carray radius, iarray fbase, int count,

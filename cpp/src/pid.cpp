@@ -8,8 +8,6 @@ namespace fwmav {
 
 namespace {
 
-constexpr double G = 9.81;   // [m/s^2] as python/fwmav_swarm/control/pid.py
-
 // np.clip for doubles: NaN stays NaN, then max with lo (a > b ? a : b), then min with hi (a < b ? a : b)
 inline double clip(double x, double lo, double hi) {
   if (std::isnan(x)) return x;
@@ -22,7 +20,7 @@ inline double clip(double x, double lo, double hi) {
 void pid_loops(int n, const double* setpoint, const double* sp_vel, const double* pos, const double* vel,
                const double* euler, const double* euler_rate, const double* att_offset, const double* dt,
                const double* mass, const double* gains, double* int_xy, double* int_att, double* int_z, double* F_z,
-               double* tau_x, double* tau_y) {
+               double* tau_x, double* tau_y, double G) {
   auto g = [&](int k, int i) { return gains[static_cast<long>(k) * n + i]; };
   enum { roll_p, roll_i, roll_d, pitch_p, pitch_i, pitch_d, z_p, z_i, z_d, fwd_p, fwd_i, fwd_d, lat_p, lat_i, lat_d,
          max_tilt, max_torque, max_z_acc, i_limit_att, i_limit_z, i_limit_xy };

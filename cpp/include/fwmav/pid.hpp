@@ -18,10 +18,10 @@ constexpr const char* kPidGainNames[kPidGains] = {
 
 // Per agent i of n: setpoint, sp_vel, pos, vel, euler (roll, pitch, yaw), euler_rate (3 per agent),
 // att_offset (2: roll, pitch), dt [s], mass [kg], gains (kPidGains x n). int_xy (2), int_att (2), int_z (1)
-// are updated in place; out: F_z [N], tau_x, tau_y [N m].
+// are updated in place; out: F_z [N], tau_x, tau_y [N m]. G: gravity [m/s^2] (the controller's, pid.py).
 void pid_loops(int n, const double* setpoint, const double* sp_vel, const double* pos, const double* vel,
                const double* euler, const double* euler_rate, const double* att_offset, const double* dt,
                const double* mass, const double* gains, double* int_xy, double* int_att, double* int_z, double* F_z,
-               double* tau_x, double* tau_y);
+               double* tau_x, double* tau_y, double G);
 
 }  // namespace fwmav

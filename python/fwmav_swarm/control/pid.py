@@ -212,7 +212,7 @@ class Controller:
         mass = np.broadcast_to(np.asarray(self.mass, float), (self.n,))
         F_z, tau_x, tau_y, self.int_xy[:], self.int_att[:], self.int_z[:] = _engine.pid_loops(
             self.setpoint, self.sp_vel, m.pos, m.vel, m.euler, m.euler_rate, self.att_offset, dt, mass, gains,
-            self.int_xy, self.int_att, self.int_z)
+            self.int_xy, self.int_att, self.int_z, G)
         return F_z, tau_x, tau_y
 
     def _loops_numpy(self, m: Measurement, dt: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
