@@ -182,10 +182,11 @@ timed `step` calls. One step = one control period of all E copies: their E x N v
 in ONE `step_sampled` call (full fidelity: the C++ engine; averaged: `averaged.AveragedSwarm`'s
 C++ kernel, `_engine.averaged_step`). *Engine* = that call; *Python* = the rest. Batched over all
 E x N agents at once: actions to commands, the PID stack and the inverse calibration (one
-`Controller`; the Newton iteration in C++), the wind (`WindField.at_many`), the mocap frames of a
+`Controller`; the PID loops and the Newton iteration in C++), the wind (`WindField.at_many`), the mocap frames of a
 period, their schedules and the estimator's fits (one `SensorBank`: every copy's motion capture as
 arrays over copies, each copy's noise from its own generator; the frames' attitude in C++), the
-task model (`TaskModel(copies=E)`; the flower each vehicle is at in C++) and the observations
+task model (`TaskModel(copies=E)`; the flower each vehicle is at, the contacts and the useful flowers
+in C++) and the observations
 (`ObservationBuilder.observe_many`; nearest flowers and neighbours, and the flower and vehicle
 rows, in C++). Still once per copy: the bookkeeping of each copy's episode.
 

@@ -118,3 +118,25 @@ def test_agent_vec_env_on_sharded_env():
     finally:
         b.close()
         a.close()
+
+
+def test_gymnasium_adapter_on_sharded_env():
+    """GymAgentVectorEnv over the sharded env gives what it gives over one VecPollinationEnv."""
+    pytest.importorskip("gymnasium")
+    from fwmav_swarm.envs.vector import GymAgentVectorEnv
+    one = VecPollinationEnv(num_envs=2, max_cycles=6, **WINDY)
+    sh = ShardedVecPollinationEnv(num_envs=2, workers=2, max_cycles=6, calibration=one.calibration, **WINDY)
+    a, b = GymAgentVectorEnv(one), GymAgentVectorEnv(sh)
+    try:
+        oa, _ = a.reset(seed=9)
+        ob, _ = b.reset(seed=9)
+        assert np.array_equal(oa, ob)
+        rng = np.random.default_rng(2)
+        for _ in range(8):                                           # through the copies' autoreset
+            act = rng.uniform(-0.5, 0.5, (a.num_envs, one.action_dim))
+            ra, rb = a.step(act), b.step(act)
+            for x, y in zip(ra[:4], rb[:4]):
+                assert np.array_equal(x, y)
+    finally:
+        b.close()
+        a.close()
