@@ -479,10 +479,14 @@ def test_copies_in_one_model_equal_separate_models():
         if k == 150:
             ev[2, 4] = EVENT_BITS["crashed"]
         p = rng.uniform(0.5, 1.0, (E, N, 2))
-        if k == 250:                                  # copy 0 starts again
-            fresh = TaskModel.from_scenario(scn, fields[0])
-            single[0] = fresh
+        if k == 250:                                  # copy 0 starts again, on another field
+            fields[0] = generate_flowers(load_scenario("pollination", {"simulation.seed": 99}))
+            target[0] = rng.integers(0, F, N)
+            pos[0] = fields[0].pos[target[0]] + [0, 0, HOVER]
+            single[0] = TaskModel.from_scenario(scn, fields[0])
             multi.load_copy(0, TaskModel.from_scenario(scn, fields[0]))
+            fresh = TaskModel.from_scenario(scn, FlowerField.concat(fields), copies=E)
+            assert all(np.array_equal(a, b) for a, b in zip(multi._x_index(), fresh._x_index()))
         rm = multi.step(pos.reshape(-1, 3), vel.reshape(-1, 3), T.reshape(-1, 2), ev.reshape(-1), DT, p.reshape(-1, 2))
         for e in range(E):
             rs = single[e].step(pos[e], vel[e], T[e], ev[e], DT, p[e])

@@ -81,7 +81,7 @@ def _worker(conn, lo: int, hi: int, env_kwargs: dict, raw: dict, layout: dict) -
     def publish(obs):
         buf["obs"][:] = obs
         buf["active"][:] = env.active
-        buf["num_cycles"][:] = [c.num_cycles for c in env.copies]
+        buf["num_cycles"][:] = env.num_cycles
         buf["episode_seed"][:] = [c.episode_seed for c in env.copies]
 
     while True:

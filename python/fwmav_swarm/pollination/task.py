@@ -347,7 +347,13 @@ class TaskModel:
             self.time[e], self.n_steps[e], self.collisions_total[e] = task.time, task.n_steps, task.collisions_total
         M = self._rows
         self._contacts = self._contacts[self._vcopy[self._contacts // M] != e]
-        self._vp, self._xi = None, None      # rebuilt when next needed
+        self._vp = None                      # rebuilt when next needed
+        if getattr(self, "_xi", None) is not None:   # the x index: only this copy's part
+            order, xs, _ = self._xi
+            x = self.flowers.pos[f, 0]
+            o = np.argsort(x, kind="stable")          # as _x_index's lexsort orders a copy
+            order[f], xs[f] = o, x[o]
+            self._xi = (order, xs, self._x_cut())
 
     _VEHICLE_STATE = ("status", "load", "load_source", "load_mixed", "visits", "deliveries", "pollinations", "collisions",
                       "energy_j", "thermal_ks", "peak_case_c", "time_on_hive_s", "dwell_flower", "dwell_time", "latched",
@@ -435,15 +441,19 @@ class TaskModel:
 
     def _x_index(self) -> tuple[np.ndarray, np.ndarray, float]:
         """Each copy's flowers sorted by x (flowers_at looks only at those within the largest zone
-        radius in x): (local indices (E F,), their x (E F,) [m], the cut [m]), kept until a copy's
-        flowers change."""
+        radius in x): (local indices (E F,), their x (E F,) [m], the cut [m]); load_copy redoes the
+        part of the copy whose flowers it changes."""
         if getattr(self, "_xi", None) is None:
             x = self.flowers.pos[:, 0]
             g = np.lexsort((x, self._fcopy))                       # by copy, then x
             local = g - self._fcopy[g] * self._n_flowers
-            rmax = float(self.flowers.radius.max()) if self.flowers.n else 0.0
-            self._xi = (local.astype(np.int64), np.ascontiguousarray(x[g]), rmax * (1.0 + 1e-9) + 1e-12)
+            self._xi = (local.astype(np.int64), np.ascontiguousarray(x[g]), self._x_cut())
         return self._xi
+
+    def _x_cut(self) -> float:
+        """[m] how far in x flowers_at looks: the largest zone radius, widened against rounding."""
+        rmax = float(self.flowers.radius.max()) if self.flowers.n else 0.0
+        return rmax * (1.0 + 1e-9) + 1e-12
 
     @property
     def visit_points(self) -> np.ndarray:
